@@ -1,0 +1,2 @@
+//! The `granseg` command line: glue only.
+fn main() {}

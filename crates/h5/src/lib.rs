@@ -1,0 +1,2 @@
+//! The only crate of granseg that links HDF5.
+#![deny(missing_docs)]

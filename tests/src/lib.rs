@@ -1,0 +1,1 @@
+//! Cross-crate integration and literature checks; the tests live in `tests/tests/`.

@@ -1,0 +1,2 @@
+//! Project tasks of granseg (`cargo xtask …`).
+fn main() {}
