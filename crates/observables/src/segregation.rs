@@ -1,0 +1,177 @@
+//! Centres of mass per species and the segregation state from particle heights (Schröter et al.
+//! 2006, §IV C): a large particle is "bottom" if its centre lies within 0.7 d_L of the base and
+//! "top" if it lies more than 0.3 d_L above the mean height of the small particles;
+//! p = n_t/(n_t + n_b).
+//!
+//! The base is the plate surface at the time of the view (`PlateView::z_m`): in a final state the
+//! plate rests, and during shaking this is the surface the particles lie on. Heights in the
+//! results are measured from the floor (lowest plate position), like every height in this crate.
+
+use granseg_physics::{Observer, Sampling, Species, StateView};
+
+use crate::dataset::{Dataset, Datasets, join};
+use crate::error::{Error, non_negative};
+
+/// The thresholds of the height rule, in units of d_L.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeightRule {
+    /// A large particle is "bottom" if its centre is less than this many d_L above the base.
+    pub bottom_within_d_large: f64,
+    /// A large particle is "top" if its centre is more than this many d_L above the mean height
+    /// of the small particles.
+    pub top_above_small_d_large: f64,
+}
+
+impl Default for HeightRule {
+    /// The paper's values: 0.7 d_L and 0.3 d_L.
+    fn default() -> Self {
+        HeightRule { bottom_within_d_large: 0.7, top_above_small_d_large: 0.3 }
+    }
+}
+
+impl HeightRule {
+    /// Check both thresholds are finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        non_negative("segregation", "bottom_within_d_large", self.bottom_within_d_large)?;
+        non_negative("segregation", "top_above_small_d_large", self.top_above_small_d_large)?;
+        Ok(())
+    }
+}
+
+/// Segregation state of one configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegregationState {
+    /// Time of the view, in seconds.
+    pub time_s: f64,
+    /// Number of large particles on top (Brazil-nut state), n_t.
+    pub n_top: usize,
+    /// Number of large particles at the bottom (reverse state), n_b.
+    pub n_bottom: usize,
+    /// Number of large particles.
+    pub n_large: usize,
+    /// p = n_t/(n_t + n_b); NaN when n_t + n_b = 0.
+    pub p: f64,
+    /// Mean height of the large particles above the floor (centre of mass, equal masses), in m.
+    pub centre_of_mass_large_m: f64,
+    /// Mean height of the small particles above the floor, in m.
+    pub centre_of_mass_small_m: f64,
+}
+
+/// Mass-weighted mean heights above the floor of the large and small particles, in metres
+/// (NaN for an absent species), indexed by `Species::index()`.
+pub fn centres_of_mass_m(view: &StateView<'_>) -> [f64; 2] {
+    let mut m = [0.0; 2];
+    let mut mz = [0.0; 2];
+    for i in 0..view.len() {
+        let s = view.species[i].index();
+        m[s] += view.masses_kg[i];
+        mz[s] += view.masses_kg[i] * (view.positions_m[i].z - view.container.floor_m);
+    }
+    [mz[0] / m[0], mz[1] / m[1]]
+}
+
+/// The segregation state of `view` by the height rule. Usable on a single final state.
+pub fn segregation_state(view: &StateView<'_>, rule: &HeightRule) -> SegregationState {
+    let d = view.d_large_m;
+    let mut small_sum = 0.0;
+    let mut small_n = 0usize;
+    for i in 0..view.len() {
+        if view.species[i] == Species::Small {
+            small_sum += view.positions_m[i].z;
+            small_n += 1;
+        }
+    }
+    // With no small particles no large particle can be "top" (the mean is undefined).
+    let top_level = small_sum / small_n as f64 + rule.top_above_small_d_large * d;
+    let bottom_level = view.plate.z_m + rule.bottom_within_d_large * d;
+    let (mut n_top, mut n_bottom, mut n_large) = (0, 0, 0);
+    for i in 0..view.len() {
+        if view.species[i] != Species::Large {
+            continue;
+        }
+        n_large += 1;
+        let z = view.positions_m[i].z;
+        if z < bottom_level {
+            n_bottom += 1;
+        } else if z > top_level {
+            n_top += 1;
+        }
+    }
+    let [com_l, com_s] = centres_of_mass_m(view);
+    SegregationState {
+        time_s: view.time_s,
+        n_top,
+        n_bottom,
+        n_large,
+        p: if n_top + n_bottom == 0 {
+            f64::NAN
+        } else {
+            n_top as f64 / (n_top + n_bottom) as f64
+        },
+        centre_of_mass_large_m: com_l,
+        centre_of_mass_small_m: com_s,
+    }
+}
+
+/// Time series of [`SegregationState`]s, one per sample.
+#[derive(Debug, Clone)]
+pub struct SegregationSeries {
+    sampling: Sampling,
+    rule: HeightRule,
+    d_large_m: f64,
+    states: Vec<SegregationState>,
+}
+
+impl SegregationSeries {
+    /// A series sampled as `sampling` says, classified by `rule`.
+    pub fn new(rule: HeightRule, sampling: Sampling) -> Result<Self, Error> {
+        rule.validate()?;
+        Ok(SegregationSeries { sampling, rule, d_large_m: f64::NAN, states: Vec::new() })
+    }
+
+    /// The states recorded so far.
+    pub fn states(&self) -> &[SegregationState] {
+        &self.states
+    }
+}
+
+impl Observer for SegregationSeries {
+    fn sampling(&self) -> Sampling {
+        self.sampling
+    }
+
+    fn observe(&mut self, view: &StateView<'_>) {
+        self.d_large_m = view.d_large_m;
+        self.states.push(segregation_state(view, &self.rule));
+    }
+}
+
+impl Datasets for SegregationSeries {
+    fn datasets(&self, prefix: &str) -> Vec<Dataset> {
+        let col = |f: &dyn Fn(&SegregationState) -> f64| self.states.iter().map(f).collect();
+        let d = self.d_large_m;
+        vec![
+            Dataset::vector(&join(prefix, "time"), "s", "sample times", col(&|s| s.time_s)),
+            Dataset::vector(&join(prefix, "n_top"), "1", "large particles on top", col(&|s| s.n_top as f64)),
+            Dataset::vector(
+                &join(prefix, "n_bottom"),
+                "1",
+                "large particles at the bottom",
+                col(&|s| s.n_bottom as f64),
+            ),
+            Dataset::vector(&join(prefix, "p"), "1", "n_t/(n_t+n_b); NaN if both are 0", col(&|s| s.p)),
+            Dataset::vector(
+                &join(prefix, "centre_of_mass_large"),
+                "d_L",
+                "mean height of the large particles above the floor",
+                col(&|s| s.centre_of_mass_large_m / d),
+            ),
+            Dataset::vector(
+                &join(prefix, "centre_of_mass_small"),
+                "d_L",
+                "mean height of the small particles above the floor",
+                col(&|s| s.centre_of_mass_small_m / d),
+            ),
+        ]
+    }
+}

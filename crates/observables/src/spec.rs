@@ -1,0 +1,288 @@
+//! Config-attachable observer specifications: `[[observer]]` tables of a run config, e.g.
+//!
+//! ```toml
+//! [[observer]]
+//! kind = "profiles"
+//! phase_deg = 90.0          # phase-resolved: one sample at this plate phase …
+//! every_cycles = 1          # … every this many cycles
+//! bin_width_d_large = 0.1
+//!
+//! [[observer]]
+//! kind = "msd"
+//! interval_s = 0.001        # or samples_per_cycle = 20, or phase_deg = …
+//! ```
+//!
+//! Lengths are in units of d_L (field names say so). Exactly one of `phase_deg`,
+//! `samples_per_cycle`, `interval_s` chooses the sampling; `samples_per_cycle = k` means an
+//! interval of 1/(k f), k evenly spaced phases per cycle (uniform over phases). Unknown fields
+//! are errors; [`ObserverSpec::build`] validates every value and names field and value.
+
+use granseg_physics::{Observer, Sampling, StateView};
+use serde::Deserialize;
+
+use crate::convection::SidewallConvection;
+use crate::dataset::{Dataset, Datasets};
+use crate::error::{Error, non_negative, positive};
+use crate::msd::Msd;
+use crate::profiles::Profiles;
+use crate::segregation::{HeightRule, SegregationSeries};
+
+/// One `[[observer]]` table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ObserverSpec {
+    /// n(z), T(z) per species ([`Profiles`]).
+    Profiles(ProfilesSpec),
+    /// n_t, n_b, p and centres of mass over time ([`SegregationSeries`]).
+    Segregation(SegregationSpec),
+    /// Mean v_z at the side walls ([`SidewallConvection`]).
+    SidewallConvection(ConvectionSpec),
+    /// Mean-square displacement ([`Msd`]).
+    Msd(MsdSpec),
+}
+
+/// When to sample; exactly one of the three ways.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplingSpec {
+    /// Fixed plate phase in degrees, 0 at the upward zero crossing, in [0, 360).
+    pub phase_deg: Option<f64>,
+    /// With `phase_deg`: sample every this many cycles (default 1).
+    pub every_cycles: Option<u32>,
+    /// This many evenly spaced samples per cycle (needs the drive frequency).
+    pub samples_per_cycle: Option<u32>,
+    /// A fixed interval of simulated time, in seconds.
+    pub interval_s: Option<f64>,
+}
+
+/// Fields of `kind = "profiles"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfilesSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// Bin width in d_L (default 0.1).
+    pub bin_width_d_large: Option<f64>,
+    /// Top of the binned range in d_L above the floor (default: the container height).
+    pub max_height_d_large: Option<f64>,
+    /// Sampling.
+    #[serde(flatten)]
+    pub sampling: SamplingSpec,
+}
+
+/// Fields of `kind = "segregation"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegregationSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// "Bottom" threshold above the base, in d_L (default 0.7).
+    pub bottom_within_d_large: Option<f64>,
+    /// "Top" threshold above the small particles' mean height, in d_L (default 0.3).
+    pub top_above_small_d_large: Option<f64>,
+    /// Sampling.
+    #[serde(flatten)]
+    pub sampling: SamplingSpec,
+}
+
+/// Fields of `kind = "sidewall_convection"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvectionSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// Largest surface-to-wall gap of a particle in the layer, in d_L (default 0.5).
+    pub layer_width_d_large: Option<f64>,
+    /// Sampling.
+    #[serde(flatten)]
+    pub sampling: SamplingSpec,
+}
+
+/// Fields of `kind = "msd"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MsdSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// Lags per level (default 16).
+    pub points_per_level: Option<usize>,
+    /// Lag ratio between levels (default 2).
+    pub base: Option<u64>,
+    /// Number of levels (default 24).
+    pub levels: Option<usize>,
+    /// Sampling.
+    #[serde(flatten)]
+    pub sampling: SamplingSpec,
+}
+
+/// What a spec needs to know about the run to become an observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BuildContext {
+    /// d_L, in metres.
+    pub d_large_m: f64,
+    /// Frequency of the drive, in Hz (needed for `samples_per_cycle`); `None` without a drive.
+    pub frequency_hz: Option<f64>,
+    /// Default top of the profiles' range: container height above the floor, in metres.
+    pub container_height_m: f64,
+}
+
+impl SamplingSpec {
+    fn resolve(&self, context: &'static str, ctx: &BuildContext) -> Result<Sampling, Error> {
+        let given = [self.phase_deg.is_some(), self.samples_per_cycle.is_some(), self.interval_s.is_some()];
+        if given.iter().filter(|g| **g).count() != 1 {
+            return Err(Error::Conflict {
+                context,
+                message: "give exactly one of `phase_deg`, `samples_per_cycle`, `interval_s`".into(),
+            });
+        }
+        if self.every_cycles.is_some() && self.phase_deg.is_none() {
+            return Err(Error::Conflict { context, message: "`every_cycles` needs `phase_deg`".into() });
+        }
+        if let Some(phase) = self.phase_deg {
+            if !(phase.is_finite() && (0.0..360.0).contains(&phase)) {
+                return Err(Error::invalid(context, "phase_deg", phase, "0 <= phase_deg < 360"));
+            }
+            let every = self.every_cycles.unwrap_or(1);
+            if every == 0 {
+                return Err(Error::invalid(context, "every_cycles", every, ">= 1"));
+            }
+            return Ok(Sampling::PlatePhase { phase_rad: phase.to_radians(), every_cycles: every });
+        }
+        if let Some(k) = self.samples_per_cycle {
+            if k == 0 {
+                return Err(Error::invalid(context, "samples_per_cycle", k, ">= 1"));
+            }
+            let f = match ctx.frequency_hz {
+                Some(f) if f.is_finite() && f > 0.0 => f,
+                other => {
+                    return Err(Error::invalid(
+                        context,
+                        "samples_per_cycle",
+                        format!("{k} (drive frequency {other:?})"),
+                        "only with a drive of frequency > 0",
+                    ));
+                }
+            };
+            return Ok(Sampling::Interval { interval_s: 1.0 / (f * k as f64) });
+        }
+        let dt = self.interval_s.unwrap_or(f64::NAN);
+        positive(context, "interval_s", dt)?;
+        Ok(Sampling::Interval { interval_s: dt })
+    }
+}
+
+impl ObserverSpec {
+    /// The kind as written in configs.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ObserverSpec::Profiles(_) => "profiles",
+            ObserverSpec::Segregation(_) => "segregation",
+            ObserverSpec::SidewallConvection(_) => "sidewall_convection",
+            ObserverSpec::Msd(_) => "msd",
+        }
+    }
+
+    /// Validate every field and build the observer.
+    pub fn build(&self, ctx: &BuildContext) -> Result<BuiltObserver, Error> {
+        let kind = self.kind();
+        positive(kind, "d_large_m", ctx.d_large_m)?;
+        let d = ctx.d_large_m;
+        let (name, observer) = match self {
+            ObserverSpec::Profiles(s) => {
+                let sampling = s.sampling.resolve(kind, ctx)?;
+                let width = positive(kind, "bin_width_d_large", s.bin_width_d_large.unwrap_or(0.1))?;
+                let height = match s.max_height_d_large {
+                    Some(h) => positive(kind, "max_height_d_large", h)? * d,
+                    None => positive(kind, "container_height_m", ctx.container_height_m)?,
+                };
+                (&s.name, Inner::Profiles(Profiles::new(width * d, height, sampling)?))
+            }
+            ObserverSpec::Segregation(s) => {
+                let sampling = s.sampling.resolve(kind, ctx)?;
+                let rule = HeightRule {
+                    bottom_within_d_large: s.bottom_within_d_large.unwrap_or(0.7),
+                    top_above_small_d_large: s.top_above_small_d_large.unwrap_or(0.3),
+                };
+                (&s.name, Inner::Segregation(SegregationSeries::new(rule, sampling)?))
+            }
+            ObserverSpec::SidewallConvection(s) => {
+                let sampling = s.sampling.resolve(kind, ctx)?;
+                let width = non_negative(kind, "layer_width_d_large", s.layer_width_d_large.unwrap_or(0.5))?;
+                (&s.name, Inner::Convection(SidewallConvection::new(width * d, sampling)?))
+            }
+            ObserverSpec::Msd(s) => {
+                let sampling = s.sampling.resolve(kind, ctx)?;
+                let msd = Msd::new(
+                    s.points_per_level.unwrap_or(16),
+                    s.base.unwrap_or(2),
+                    s.levels.unwrap_or(24),
+                    sampling,
+                )?;
+                (&s.name, Inner::Msd(Box::new(msd)))
+            }
+        };
+        let name = name.clone().unwrap_or_else(|| kind.to_owned());
+        if name.is_empty() || name.contains('/') {
+            return Err(Error::invalid(kind, "name", format!("{name:?}"), "non-empty, without '/'"));
+        }
+        Ok(BuiltObserver { name, inner: observer })
+    }
+}
+
+#[derive(Debug)]
+enum Inner {
+    Profiles(Profiles),
+    Segregation(SegregationSeries),
+    Convection(SidewallConvection),
+    Msd(Box<Msd>),
+}
+
+/// An observer built from a spec: observes, and reports datasets under its name.
+#[derive(Debug)]
+pub struct BuiltObserver {
+    name: String,
+    inner: Inner,
+}
+
+impl BuiltObserver {
+    /// The dataset group name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The results under the observer's name.
+    pub fn results(&self) -> Vec<Dataset> {
+        self.datasets(&self.name)
+    }
+}
+
+impl Observer for BuiltObserver {
+    fn sampling(&self) -> Sampling {
+        match &self.inner {
+            Inner::Profiles(o) => o.sampling(),
+            Inner::Segregation(o) => o.sampling(),
+            Inner::Convection(o) => o.sampling(),
+            Inner::Msd(o) => o.sampling(),
+        }
+    }
+
+    fn observe(&mut self, view: &StateView<'_>) {
+        match &mut self.inner {
+            Inner::Profiles(o) => o.observe(view),
+            Inner::Segregation(o) => o.observe(view),
+            Inner::Convection(o) => o.observe(view),
+            Inner::Msd(o) => o.observe(view),
+        }
+    }
+}
+
+impl Datasets for BuiltObserver {
+    fn datasets(&self, prefix: &str) -> Vec<Dataset> {
+        match &self.inner {
+            Inner::Profiles(o) => o.datasets(prefix),
+            Inner::Segregation(o) => o.datasets(prefix),
+            Inner::Convection(o) => o.datasets(prefix),
+            Inner::Msd(o) => o.datasets(prefix),
+        }
+    }
+}
