@@ -1,2 +1,32 @@
-//! Project tasks of granseg (`cargo xtask …`).
-fn main() {}
+//! Project tasks of granseg (`cargo xtask …`): benchmarks now; figures and validation later.
+
+mod bench;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "Project tasks of granseg")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Events per second of the engine on the reference cases (writes target/bench/engine.json).
+    Bench {
+        /// Events timed per case and repetition.
+        #[arg(long, default_value_t = 2_000_000)]
+        events: u64,
+        /// Timed repetitions per case (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Bench { events, repeats } => bench::run(events, repeats),
+    }
+}

@@ -1,9 +1,34 @@
 //! granseg-physics: an event-driven engine of rough inelastic spheres under gravity, shaken by a
 //! sinusoidal plate, in a tube with frictional side walls or periodic lateral boundaries.
+//!
+//! The key design choice is *one pending event per particle* with lazy invalidation: every
+//! particle keeps only its earliest event in a fixed-size tournament tree, a pair event records
+//! its partner's collision counter, and a popped event whose partner has collided since is simply
+//! re-predicted. Together with delayed states (a particle is advanced only when it takes part in
+//! an event) and a cell list with cell-crossing events, the work per event is local and nothing
+//! is allocated in the event loop.
+//!
+//! Layers, bottom up: [`dynamics`] (root finders) and [`collision`] (the Walton rule) are pure
+//! primitives; [`engine`] schedules and applies them; [`run`] drives stages and observers;
+//! [`config`] and [`init`] turn a TOML text into a starting state. The crate does no I/O.
 #![deny(missing_docs)]
 
+pub mod collision;
+pub mod config;
+pub mod dynamics;
+pub mod engine;
+pub mod error;
+pub mod event;
+pub mod init;
 pub mod observer;
+pub mod queue;
+pub mod run;
 pub mod species;
 
+pub use config::{RunConfig, Validated};
+pub use engine::{Boundary, Drive, Engine, ParticleInit, Setup};
+pub use error::{ConfigError, EngineError};
+pub use event::{EventCounts, EventKind};
 pub use observer::{ContainerView, Observer, PlateView, Sampling, StateView};
+pub use run::{run, Progress, RunError, RunOutput};
 pub use species::Species;

@@ -1,0 +1,605 @@
+//! The typed run configuration (TOML, units in the field names) and its validation.
+//!
+//! Parsing is `serde` with unknown fields rejected; [`RunConfig::validate`] then checks every
+//! value and names the field, the value and what is allowed. Nothing here reads files: callers
+//! pass the TOML text.
+
+use serde::{Deserialize, Serialize};
+
+use crate::collision::Surface;
+use crate::engine::{Boundary, Setup};
+use crate::error::ConfigError;
+
+/// Diameter of the large spheres in the paper, in mm.
+pub const D_LARGE_MM: f64 = 2.38;
+/// Density of brass 260, in g/cm³.
+pub const DENSITY_G_CM3: f64 = 8.4;
+/// Side of the paper's square tube, in mm.
+pub const TUBE_WIDTH_MM: f64 = 25.0;
+/// Length of the paper's tube, in mm.
+pub const TUBE_HEIGHT_MM: f64 = 360.0;
+/// Gravitational acceleration, in m/s².
+pub const GRAVITY_M_S2: f64 = 9.81;
+
+/// A whole run: the sample, the container, the contact model and the stages.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Master seed of the run (initial placement and every other random choice).
+    pub seed: u64,
+    /// The particles.
+    pub sample: SampleConfig,
+    /// The container.
+    #[serde(default)]
+    pub container: ContainerConfig,
+    /// The contact model.
+    #[serde(default)]
+    pub collisions: CollisionConfig,
+    /// Engine options.
+    #[serde(default)]
+    pub engine: EngineConfig,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputConfig,
+    /// The stages, run in order.
+    #[serde(rename = "stage")]
+    pub stages: Vec<StageConfig>,
+}
+
+/// The particles: sizes, material and how many of each species.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleConfig {
+    /// Diameter of the large spheres, in mm.
+    #[serde(default = "default_d_large")]
+    pub d_large_mm: f64,
+    /// Diameter of the small spheres, in mm.
+    pub d_small_mm: f64,
+    /// Density of both species, in g/cm³.
+    #[serde(default = "default_density")]
+    pub density_g_cm3: f64,
+    /// Number of large spheres (or give `layers_large`).
+    pub n_large: Option<u32>,
+    /// Number of small spheres (or give `layers_small`).
+    pub n_small: Option<u32>,
+    /// Solid volume of the large spheres as a number of layers (SPEC §2: one layer is the
+    /// volume of 128 spheres of 2.38 mm in a 25 mm × 25 mm tube, scaled with the tube area).
+    pub layers_large: Option<f64>,
+    /// Solid volume of the small spheres as a number of layers.
+    pub layers_small: Option<f64>,
+    /// Standard deviation of each initial velocity component, in m/s (default: 0 in a tube,
+    /// 1 m/s in a periodic box).
+    pub initial_speed_m_s: Option<f64>,
+}
+
+fn default_d_large() -> f64 {
+    D_LARGE_MM
+}
+fn default_density() -> f64 {
+    DENSITY_G_CM3
+}
+
+/// Lateral boundary as written in the config.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lateral {
+    /// Four frictional side walls.
+    Walls,
+    /// Periodic in x and y.
+    Periodic,
+    /// Fully periodic cube without gravity and plate (validation); `width_mm` is its side.
+    PeriodicBox,
+}
+
+/// The container.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContainerConfig {
+    /// Side of the square tube, in mm.
+    #[serde(default = "default_width")]
+    pub width_mm: f64,
+    /// Height of the lid above the plate's rest position, in mm.
+    #[serde(default = "default_height")]
+    pub height_mm: f64,
+    /// Lateral boundary.
+    #[serde(default = "default_lateral")]
+    pub lateral: Lateral,
+    /// Gravitational acceleration, in m/s².
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: f64,
+}
+
+fn default_width() -> f64 {
+    TUBE_WIDTH_MM
+}
+fn default_height() -> f64 {
+    TUBE_HEIGHT_MM
+}
+fn default_lateral() -> Lateral {
+    Lateral::Walls
+}
+fn default_gravity() -> f64 {
+    GRAVITY_M_S2
+}
+
+impl Default for ContainerConfig {
+    fn default() -> Self {
+        ContainerConfig {
+            width_mm: TUBE_WIDTH_MM,
+            height_mm: TUBE_HEIGHT_MM,
+            lateral: Lateral::Walls,
+            gravity_m_s2: GRAVITY_M_S2,
+        }
+    }
+}
+
+/// The contact model (Walton 1993 with the paper's fitted constants as defaults, §IV C).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollisionConfig {
+    /// Normal restitution e, particle–particle.
+    pub e_normal: f64,
+    /// Friction μ, particle–particle.
+    pub mu: f64,
+    /// Minimum tangential restitution β_p, particle–particle.
+    pub beta_particle: f64,
+    /// Normal restitution e, particle–wall (side walls, plate, lid).
+    pub e_normal_wall: f64,
+    /// Friction μ, particle–wall.
+    pub mu_wall: f64,
+    /// Minimum tangential restitution β_w, particle–wall.
+    pub beta_wall: f64,
+    /// Use the velocity-dependent restitution of Bizon et al. (1998).
+    pub velocity_dependent: bool,
+    /// TC model duration t_c in s (Luding & McNamara 1998); 0 is off.
+    pub tc_s: f64,
+}
+
+impl Default for CollisionConfig {
+    fn default() -> Self {
+        CollisionConfig {
+            e_normal: 0.78,
+            mu: 0.3,
+            beta_particle: 0.5,
+            e_normal_wall: 0.78,
+            mu_wall: 0.3,
+            beta_wall: 0.9,
+            velocity_dependent: true,
+            tc_s: 0.0,
+        }
+    }
+}
+
+/// Engine options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EngineConfig {
+    /// Resting-contact threshold at the plate, in m/s (docs/physics.md).
+    pub rest_speed_m_s: f64,
+    /// Check for overlaps after every event.
+    pub paranoid: bool,
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        EngineConfig { rest_speed_m_s: 1e-3, paranoid: false }
+    }
+}
+
+/// Output options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputConfig {
+    /// Interval of the kinetic-energy and event-count time series, in s.
+    pub series_interval_s: f64,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        OutputConfig { series_interval_s: 0.01 }
+    }
+}
+
+/// What a stage does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StageKind {
+    /// Shake at (f, Γ or A) for a number of cycles or seconds.
+    #[default]
+    Shake,
+    /// Stop the plate and let the bed come to rest (the TC model is switched on, see
+    /// docs/physics.md); ends when the kinetic energy falls below the threshold.
+    Stop,
+}
+
+/// One stage of the protocol.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageConfig {
+    /// Name, used in the stage log.
+    pub name: String,
+    /// Shake or stop.
+    #[serde(default)]
+    pub kind: StageKind,
+    /// Frequency f, in Hz (shake).
+    pub frequency_hz: Option<f64>,
+    /// Dimensionless acceleration Γ = (2πf)²A/g (shake; or give an amplitude).
+    pub gamma: Option<f64>,
+    /// Amplitude A, in mm.
+    pub amplitude_mm: Option<f64>,
+    /// Amplitude A in units of d_L.
+    pub amplitude_dl: Option<f64>,
+    /// Duration in plate cycles.
+    pub cycles: Option<f64>,
+    /// Duration in seconds (for a stop: the longest it may take).
+    pub duration_s: Option<f64>,
+    /// TC duration for this stage, in s (default: the collision model's, or for a stop 1e-4).
+    pub tc_s: Option<f64>,
+    /// Stop: ends when the kinetic energy per particle is below this many m_S g d_S.
+    pub rest_energy: Option<f64>,
+}
+
+/// A validated stage in SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stage {
+    /// Name.
+    pub name: String,
+    /// Shake or stop.
+    pub kind: StageKind,
+    /// Frequency, in Hz (0 for a stop).
+    pub frequency_hz: f64,
+    /// Amplitude, in m (0 for a stop).
+    pub amplitude_m: f64,
+    /// Duration (the longest, for a stop), in s.
+    pub duration_s: f64,
+    /// TC duration, in s (0: off).
+    pub tc_s: f64,
+    /// Stop criterion: kinetic energy per particle, in J (0 for a shake).
+    pub rest_energy_j: f64,
+}
+
+/// The sample as particle counts and sizes, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Number of large spheres.
+    pub n_large: usize,
+    /// Number of small spheres.
+    pub n_small: usize,
+    /// Large diameter, in m.
+    pub d_large_m: f64,
+    /// Small diameter, in m.
+    pub d_small_m: f64,
+    /// Density, in kg/m³.
+    pub density_kg_m3: f64,
+    /// Standard deviation of each initial velocity component, in m/s.
+    pub initial_speed_m_s: f64,
+}
+
+impl Sample {
+    /// Mass of a sphere of diameter `d` (m), in kg: ρπd³/6.
+    pub fn mass(&self, d: f64) -> f64 {
+        self.density_kg_m3 * std::f64::consts::PI * d * d * d / 6.0
+    }
+}
+
+/// Solid volume of one layer in a tube of side `width_m`, in m³: the volume of 128 spheres of
+/// 2.38 mm in 25 mm × 25 mm (SPEC §2), scaled with the cross-section.
+pub fn layer_volume_m3(width_m: f64) -> f64 {
+    let d = D_LARGE_MM * 1e-3;
+    let w = TUBE_WIDTH_MM * 1e-3;
+    128.0 * std::f64::consts::PI * d * d * d / 6.0 * (width_m / w).powi(2)
+}
+
+fn range(field: String, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange { field, value: value.to_string(), allowed: allowed.to_string() })
+    }
+}
+
+impl RunConfig {
+    /// Parse TOML text (no validation beyond the types; see [`RunConfig::validate`]).
+    pub fn from_toml(text: &str) -> Result<RunConfig, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string().trim_end().replace('\n', " ")))
+    }
+
+    /// Parse and validate.
+    pub fn parse(text: &str) -> Result<(RunConfig, Validated), ConfigError> {
+        let config = RunConfig::from_toml(text)?;
+        let validated = config.validate()?;
+        Ok((config, validated))
+    }
+
+    /// The configuration as TOML text (stored with every run file).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a RunConfig always serialises")
+    }
+
+    /// Check every value and convert to SI.
+    pub fn validate(&self) -> Result<Validated, ConfigError> {
+        let s = &self.sample;
+        range("sample.d_large_mm".into(), s.d_large_mm, s.d_large_mm > 0.0, "must be > 0")?;
+        range("sample.d_small_mm".into(), s.d_small_mm, s.d_small_mm > 0.0 && s.d_small_mm <= s.d_large_mm, "must be > 0 and ≤ sample.d_large_mm")?;
+        range("sample.density_g_cm3".into(), s.density_g_cm3, s.density_g_cm3 > 0.0, "must be > 0")?;
+        let c = &self.container;
+        range("container.width_mm".into(), c.width_mm, c.width_mm > 0.0, "must be > 0")?;
+        range("container.height_mm".into(), c.height_mm, c.height_mm > 0.0, "must be > 0")?;
+        range("container.gravity_m_s2".into(), c.gravity_m_s2, c.gravity_m_s2 >= 0.0, "must be ≥ 0")?;
+        if c.lateral != Lateral::PeriodicBox && c.gravity_m_s2 == 0.0 {
+            return Err(ConfigError::OutOfRange {
+                field: "container.gravity_m_s2".into(),
+                value: "0".into(),
+                allowed: "must be > 0 for a tube (use lateral = \"periodic_box\" for no gravity)".into(),
+            });
+        }
+        let width_m = c.width_mm * 1e-3;
+        let count = |n: Option<u32>, layers: Option<f64>, d_mm: f64, name: &str| -> Result<usize, ConfigError> {
+            match (n, layers) {
+                (Some(n), None) => Ok(n as usize),
+                (None, Some(l)) => {
+                    range(format!("sample.layers_{name}"), l, l >= 0.0, "must be ≥ 0")?;
+                    let d = d_mm * 1e-3;
+                    let v = std::f64::consts::PI * d * d * d / 6.0;
+                    Ok((l * layer_volume_m3(width_m) / v).round() as usize)
+                }
+                (Some(_), Some(_)) => Err(ConfigError::Conflict {
+                    field: format!("sample.n_{name}"),
+                    problem: format!("give either n_{name} or layers_{name}, not both"),
+                }),
+                (None, None) => Err(ConfigError::Conflict {
+                    field: format!("sample.n_{name}"),
+                    problem: format!("missing: give n_{name} or layers_{name}"),
+                }),
+            }
+        };
+        let sample = Sample {
+            n_large: count(s.n_large, s.layers_large, s.d_large_mm, "large")?,
+            n_small: count(s.n_small, s.layers_small, s.d_small_mm, "small")?,
+            d_large_m: s.d_large_mm * 1e-3,
+            d_small_m: s.d_small_mm * 1e-3,
+            density_kg_m3: s.density_g_cm3 * 1e3,
+            initial_speed_m_s: s.initial_speed_m_s.unwrap_or(if c.lateral == Lateral::PeriodicBox { 1.0 } else { 0.0 }),
+        };
+        range("sample.initial_speed_m_s".into(), sample.initial_speed_m_s, sample.initial_speed_m_s >= 0.0, "must be ≥ 0")?;
+        if sample.n_large + sample.n_small == 0 {
+            return Err(ConfigError::Conflict { field: "sample".into(), problem: "no particles".into() });
+        }
+        let k = &self.collisions;
+        for (name, v) in [("e_normal", k.e_normal), ("e_normal_wall", k.e_normal_wall)] {
+            range(format!("collisions.{name}"), v, (0.0..=1.0).contains(&v), "must be in [0, 1]")?;
+        }
+        for (name, v) in [("mu", k.mu), ("mu_wall", k.mu_wall)] {
+            range(format!("collisions.{name}"), v, v >= 0.0, "must be ≥ 0")?;
+        }
+        for (name, v) in [("beta_particle", k.beta_particle), ("beta_wall", k.beta_wall)] {
+            range(format!("collisions.{name}"), v, (-1.0..=1.0).contains(&v), "must be in [−1, 1]")?;
+        }
+        range("collisions.tc_s".into(), k.tc_s, k.tc_s >= 0.0, "must be ≥ 0 (0 is off)")?;
+        let e = &self.engine;
+        range("engine.rest_speed_m_s".into(), e.rest_speed_m_s, e.rest_speed_m_s > 0.0, "must be > 0")?;
+        range("output.series_interval_s".into(), self.output.series_interval_s, self.output.series_interval_s > 0.0, "must be > 0")?;
+
+        if self.stages.is_empty() {
+            return Err(ConfigError::Conflict { field: "stage".into(), problem: "at least one [[stage]] is needed".into() });
+        }
+        let gravity = if c.lateral == Lateral::PeriodicBox { 0.0 } else { c.gravity_m_s2 };
+        let mut stages = Vec::with_capacity(self.stages.len());
+        for (n, st) in self.stages.iter().enumerate() {
+            stages.push(self.validate_stage(n, st, &sample, gravity)?);
+        }
+        let max_amplitude_m = stages.iter().map(|s| s.amplitude_m).fold(0.0, f64::max);
+        if c.lateral != Lateral::PeriodicBox && max_amplitude_m * 2.0 >= c.height_mm * 1e-3 {
+            return Err(ConfigError::DoesNotFit {
+                what: format!("the plate amplitude {} mm is too large for a {} mm tube", max_amplitude_m * 1e3, c.height_mm),
+            });
+        }
+        let setup = Setup {
+            width_m,
+            height_m: c.height_mm * 1e-3,
+            boundary: match c.lateral {
+                Lateral::Walls => Boundary::Walls,
+                Lateral::Periodic => Boundary::PeriodicLateral,
+                Lateral::PeriodicBox => Boundary::PeriodicBox,
+            },
+            gravity_m_s2: gravity,
+            particle: Surface { e_normal: k.e_normal, mu: k.mu, beta: k.beta_particle },
+            wall: Surface { e_normal: k.e_normal_wall, mu: k.mu_wall, beta: k.beta_wall },
+            velocity_dependent: k.velocity_dependent && gravity > 0.0,
+            tc_s: k.tc_s,
+            rest_speed_m_s: e.rest_speed_m_s,
+            max_amplitude_m,
+            paranoid: e.paranoid,
+        };
+        if setup.boundary != Boundary::Walls && width_m < 3.0 * sample.d_large_m {
+            return Err(ConfigError::DoesNotFit {
+                what: format!("a periodic width of {} mm is less than three large diameters", c.width_mm),
+            });
+        }
+        if width_m < sample.d_large_m {
+            return Err(ConfigError::DoesNotFit {
+                what: format!("large spheres of {} mm do not fit a {} mm tube", s.d_large_mm, c.width_mm),
+            });
+        }
+        Ok(Validated { seed: self.seed, sample, setup, stages, series_interval_s: self.output.series_interval_s })
+    }
+
+    fn validate_stage(&self, n: usize, st: &StageConfig, sample: &Sample, gravity: f64) -> Result<Stage, ConfigError> {
+        let field = |name: &str| format!("stage[{n}].{name}");
+        let periodic_box = self.container.lateral == Lateral::PeriodicBox;
+        let tc_default = self.collisions.tc_s;
+        match st.kind {
+            StageKind::Stop => {
+                for (name, v) in [
+                    ("frequency_hz", st.frequency_hz),
+                    ("gamma", st.gamma),
+                    ("amplitude_mm", st.amplitude_mm),
+                    ("amplitude_dl", st.amplitude_dl),
+                    ("cycles", st.cycles),
+                ] {
+                    if v.is_some() {
+                        return Err(ConfigError::Conflict { field: field(name), problem: "a stop stage has no drive or cycles".into() });
+                    }
+                }
+                let duration = st.duration_s.unwrap_or(5.0);
+                range(field("duration_s"), duration, duration > 0.0, "must be > 0")?;
+                let tc = st.tc_s.unwrap_or(1e-4);
+                range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0")?;
+                let rest = st.rest_energy.unwrap_or(1e-4);
+                range(field("rest_energy"), rest, rest > 0.0, "must be > 0")?;
+                let scale = sample.mass(sample.d_small_m) * gravity.max(GRAVITY_M_S2) * sample.d_small_m;
+                Ok(Stage {
+                    name: st.name.clone(),
+                    kind: StageKind::Stop,
+                    frequency_hz: 0.0,
+                    amplitude_m: 0.0,
+                    duration_s: duration,
+                    tc_s: tc,
+                    rest_energy_j: rest * scale,
+                })
+            }
+            StageKind::Shake => {
+                if st.rest_energy.is_some() {
+                    return Err(ConfigError::Conflict { field: field("rest_energy"), problem: "only a stop stage has a rest criterion".into() });
+                }
+                let tc = st.tc_s.unwrap_or(tc_default);
+                range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0")?;
+                let (frequency, amplitude) = if periodic_box {
+                    for (name, v) in [("frequency_hz", st.frequency_hz), ("gamma", st.gamma), ("amplitude_mm", st.amplitude_mm), ("amplitude_dl", st.amplitude_dl), ("cycles", st.cycles)] {
+                        if v.is_some() {
+                            return Err(ConfigError::Conflict { field: field(name), problem: "a periodic box has no plate; give duration_s only".into() });
+                        }
+                    }
+                    (0.0, 0.0)
+                } else {
+                    let f = st.frequency_hz.ok_or_else(|| ConfigError::Conflict { field: field("frequency_hz"), problem: "missing".into() })?;
+                    range(field("frequency_hz"), f, f > 0.0, "must be > 0")?;
+                    let omega = 2.0 * std::f64::consts::PI * f;
+                    let amplitude = match (st.gamma, st.amplitude_mm, st.amplitude_dl) {
+                        (Some(gm), None, None) => {
+                            range(field("gamma"), gm, gm >= 0.0, "must be ≥ 0")?;
+                            gm * gravity / (omega * omega)
+                        }
+                        (None, Some(a), None) => {
+                            range(field("amplitude_mm"), a, a >= 0.0, "must be ≥ 0")?;
+                            a * 1e-3
+                        }
+                        (None, None, Some(a)) => {
+                            range(field("amplitude_dl"), a, a >= 0.0, "must be ≥ 0")?;
+                            a * sample.d_large_m
+                        }
+                        (None, None, None) => {
+                            return Err(ConfigError::Conflict { field: field("gamma"), problem: "missing: give gamma, amplitude_mm or amplitude_dl".into() })
+                        }
+                        _ => {
+                            return Err(ConfigError::Conflict { field: field("gamma"), problem: "give only one of gamma, amplitude_mm, amplitude_dl".into() })
+                        }
+                    };
+                    (f, amplitude)
+                };
+                let duration = match (st.cycles, st.duration_s) {
+                    (Some(cy), None) if !periodic_box => {
+                        range(field("cycles"), cy, cy > 0.0, "must be > 0")?;
+                        cy / frequency
+                    }
+                    (None, Some(d)) => {
+                        range(field("duration_s"), d, d > 0.0, "must be > 0")?;
+                        d
+                    }
+                    (Some(_), Some(_)) => {
+                        return Err(ConfigError::Conflict { field: field("cycles"), problem: "give either cycles or duration_s, not both".into() })
+                    }
+                    _ => return Err(ConfigError::Conflict { field: field("duration_s"), problem: "missing: give cycles or duration_s".into() }),
+                };
+                Ok(Stage {
+                    name: st.name.clone(),
+                    kind: StageKind::Shake,
+                    frequency_hz: frequency,
+                    amplitude_m: amplitude,
+                    duration_s: duration,
+                    tc_s: tc,
+                    rest_energy_j: 0.0,
+                })
+            }
+        }
+    }
+}
+
+/// A validated configuration in SI units: what the run driver needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Validated {
+    /// Master seed.
+    pub seed: u64,
+    /// Particle counts and sizes.
+    pub sample: Sample,
+    /// Engine setup.
+    pub setup: Setup,
+    /// Stages.
+    pub stages: Vec<Stage>,
+    /// Interval of the time series, in s.
+    pub series_interval_s: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TYPICAL: &str = r#"
+seed = 1
+[sample]
+d_small_mm = 1.19
+layers_large = 1.0
+layers_small = 1.0
+[[stage]]
+name = "shake"
+frequency_hz = 15.0
+gamma = 4.5
+cycles = 10
+"#;
+
+    #[test]
+    fn one_layer_of_each_is_128_large_and_1024_small() {
+        let (_, v) = RunConfig::parse(TYPICAL).unwrap();
+        assert_eq!((v.sample.n_large, v.sample.n_small), (128, 1024));
+        // A = Γ g/(2πf)² = 4.5·9.81/(30π)² = 4.970 mm.
+        assert!((v.stages[0].amplitude_m - 4.5 * 9.81 / (30.0 * std::f64::consts::PI).powi(2)).abs() < 1e-15);
+        assert!((v.stages[0].duration_s - 10.0 / 15.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn paper_64_1540_is_half_and_one_and_a_half_layers() {
+        let text = TYPICAL.replace("layers_large = 1.0", "layers_large = 0.5").replace("layers_small = 1.0", "layers_small = 1.5");
+        let (_, v) = RunConfig::parse(&text).unwrap();
+        // The paper says 1540; 1.5 layers of 1.19 mm spheres are 1536.
+        assert_eq!((v.sample.n_large, v.sample.n_small), (64, 1536));
+    }
+
+    fn error(text: &str) -> String {
+        RunConfig::parse(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn errors_name_field_value_and_range() {
+        let e = error(&TYPICAL.replace("gamma = 4.5", "gamma = -1"));
+        assert_eq!(e, "stage[0].gamma = -1: must be ≥ 0");
+        let e = error(&TYPICAL.replace("seed = 1", "seed = 1\n[collisions]\ne_normal = 1.5"));
+        assert_eq!(e, "collisions.e_normal = 1.5: must be in [0, 1]");
+        let e = error(&TYPICAL.replace("layers_large = 1.0", "layers_large = 1.0\nn_large = 3"));
+        assert!(e.contains("sample.n_large") && e.contains("not both"), "{e}");
+        let e = error(&TYPICAL.replace("cycles = 10", "cycles = 10\nduration_s = 3"));
+        assert!(e.contains("stage[0].cycles"), "{e}");
+    }
+
+    #[test]
+    fn unknown_fields_are_errors() {
+        let e = error(&TYPICAL.replace("gamma = 4.5", "gamma = 4.5\ngama = 3"));
+        assert!(e.contains("unknown field") && e.contains("gama"), "{e}");
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let (c, _) = RunConfig::parse(TYPICAL).unwrap();
+        let again = RunConfig::from_toml(&c.to_toml()).unwrap();
+        assert_eq!(c, again);
+    }
+}

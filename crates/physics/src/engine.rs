@@ -1,0 +1,910 @@
+//! The event-driven engine: state, cell list, prediction and the event loop.
+//!
+//! Phases of [`Engine::run_until`], in order, for every popped event:
+//! 1. pop the earliest leaf of the tournament tree (one pending event per particle);
+//! 2. re-check it: a pair event whose partner collided since the prediction is stale, and the
+//!    particle is re-predicted instead (lazy invalidation by per-particle collision counters);
+//! 3. advance only the particles involved to the event time (delayed states);
+//! 4. apply the rule (collision, or a cell move);
+//! 5. re-predict only the particles involved against their 27 neighbouring cells, the walls,
+//!    the plate and the lid.
+//!
+//! Nothing here allocates after construction.
+
+use glam::DVec3;
+
+use crate::collision::{self, Body, Surface, Q_SOLID_SPHERE};
+use crate::dynamics::{self, Gap, SinusoidGap};
+use crate::error::EngineError;
+use crate::event::{EventCounts, EventKind};
+use crate::observer::{ContainerView, PlateView, StateView};
+use crate::queue::EventQueue;
+use crate::species::Species;
+
+/// Lateral boundary condition of the container.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Boundary {
+    /// Four frictional side walls that move vertically with the container.
+    Walls,
+    /// x and y periodic (no side walls), plate and lid as for walls.
+    PeriodicLateral,
+    /// Fully periodic cube: no gravity, no plate, no lid (for validation).
+    PeriodicBox,
+}
+
+/// Everything the engine needs to know about the system, in SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// Container extent in x and y, in m (the cube side for a periodic box).
+    pub width_m: f64,
+    /// Lid height above z = 0 (the tube length), in m; the cube side for a periodic box.
+    pub height_m: f64,
+    /// Lateral boundary.
+    pub boundary: Boundary,
+    /// Gravitational acceleration g, in m/s² (ignored, taken as 0, for a periodic box).
+    pub gravity_m_s2: f64,
+    /// Particle–particle contact constants.
+    pub particle: Surface,
+    /// Particle–wall (side walls, plate, lid) contact constants.
+    pub wall: Surface,
+    /// Use the velocity-dependent restitution e(v_n) of Bizon et al. (1998).
+    pub velocity_dependent: bool,
+    /// Duration t_c of the TC model (Luding & McNamara 1998), in s; 0 switches it off.
+    pub tc_s: f64,
+    /// Resting-contact rule at the plate: a sphere that meets the plate with a relative normal
+    /// speed below this leaves it at exactly this speed, in m/s (see docs/physics.md).
+    pub rest_speed_m_s: f64,
+    /// Largest plate amplitude of the whole run, in m (sizes the cell grid below z = 0).
+    pub max_amplitude_m: f64,
+    /// Check for overlaps after every event (and the whole system every 1000 events).
+    pub paranoid: bool,
+}
+
+/// One particle to start from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParticleInit {
+    /// Centre, in m.
+    pub position_m: DVec3,
+    /// Velocity, in m/s.
+    pub velocity_m_s: DVec3,
+    /// Angular velocity, in rad/s.
+    pub angular_velocity_rad_s: DVec3,
+    /// Radius, in m.
+    pub radius_m: f64,
+    /// Mass, in kg.
+    pub mass_kg: f64,
+    /// Species.
+    pub species: Species,
+}
+
+/// The sinusoidal drive of the plate: z_p(t) = A sin(ω (t − t₀)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Amplitude A, in m.
+    pub amplitude_m: f64,
+    /// Frequency f, in Hz.
+    pub frequency_hz: f64,
+    /// Time origin t₀ of the phase, in s.
+    pub origin_s: f64,
+}
+
+impl Drive {
+    /// The plate at rest.
+    pub const REST: Drive = Drive { amplitude_m: 0.0, frequency_hz: 0.0, origin_s: 0.0 };
+
+    fn omega(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.frequency_hz
+    }
+
+    /// Phase ω (t − t₀), in rad (not reduced).
+    pub fn phase(&self, t: f64) -> f64 {
+        self.omega() * (t - self.origin_s)
+    }
+
+    /// Plate height at time t, in m.
+    pub fn z(&self, t: f64) -> f64 {
+        self.amplitude_m * self.phase(t).sin()
+    }
+
+    /// Plate velocity at time t, in m/s.
+    pub fn velocity(&self, t: f64) -> f64 {
+        self.amplitude_m * self.omega() * self.phase(t).cos()
+    }
+}
+
+/// Kinematic state of a particle at its own time `t` (delayed states): 64 bytes, what the
+/// neighbour scan reads.
+#[derive(Debug, Clone, Copy)]
+struct Kin {
+    r: DVec3,
+    v: DVec3,
+    t: f64,
+    radius: f64,
+}
+
+/// The one pending event of a particle.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    time: f64,
+    partner: u32,
+    partner_count: u32,
+    kind: EventKind,
+    face: u8,
+}
+
+const NONE: u32 = u32::MAX;
+const NO_EVENT: Pending = Pending { time: f64::INFINITY, partner: NONE, partner_count: 0, kind: EventKind::None, face: 0 };
+
+/// Gap below which a sphere counts as touching the plate or lid, relative to its radius.
+const TOUCH_TOLERANCE: f64 = 1e-12;
+/// Overlap allowed before paranoid mode reports one, relative to the contact distance.
+pub const OVERLAP_TOLERANCE: f64 = 1e-9;
+
+/// Uniform cell grid with a doubly linked list of particles per cell.
+#[derive(Debug, Clone)]
+struct Cells {
+    n: [usize; 3],
+    size: [f64; 3],
+    origin: [f64; 3],
+    periodic: [bool; 3],
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl Cells {
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
+    }
+
+    fn coords(&self, cell: usize) -> [usize; 3] {
+        let nx = self.n[0];
+        let ny = self.n[1];
+        [cell % nx, (cell / nx) % ny, cell / (nx * ny)]
+    }
+
+    fn locate(&self, r: DVec3) -> usize {
+        let mut c = [0usize; 3];
+        for (k, ck) in c.iter_mut().enumerate() {
+            let x = ((r[k] - self.origin[k]) / self.size[k]).floor();
+            *ck = (x.max(0.0) as usize).min(self.n[k] - 1);
+        }
+        self.index(c)
+    }
+
+    fn insert(&mut self, i: usize, cell: usize) {
+        let h = self.head[cell];
+        self.next[i] = h;
+        self.prev[i] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = i as u32;
+        }
+        self.head[cell] = i as u32;
+        self.cell_of[i] = cell as u32;
+    }
+
+    fn remove(&mut self, i: usize) {
+        let (p, n) = (self.prev[i], self.next[i]);
+        if p != NONE {
+            self.next[p as usize] = n;
+        } else {
+            self.head[self.cell_of[i] as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+    }
+
+    /// Lower and upper face of a cell along axis k; open (±∞) where the grid ends without
+    /// periodicity, so the end rows hold everything beyond them.
+    fn bounds(&self, c: usize, k: usize) -> (f64, f64) {
+        let lo = self.origin[k] + c as f64 * self.size[k];
+        let hi = lo + self.size[k];
+        let lo = if c == 0 && !self.periodic[k] { f64::NEG_INFINITY } else { lo };
+        let hi = if c + 1 == self.n[k] && !self.periodic[k] { f64::INFINITY } else { hi };
+        (lo, hi)
+    }
+
+    /// The up to three cell coordinates neighbouring `c` along axis k (fewer at closed ends).
+    fn neighbours(&self, c: usize, k: usize) -> ([usize; 3], usize) {
+        let n = self.n[k];
+        if self.periodic[k] {
+            ([(c + n - 1) % n, c, (c + 1) % n], 3)
+        } else {
+            let mut out = [0; 3];
+            let mut len = 0;
+            if c > 0 {
+                out[len] = c - 1;
+                len += 1;
+            }
+            out[len] = c;
+            len += 1;
+            if c + 1 < n {
+                out[len] = c + 1;
+                len += 1;
+            }
+            (out, len)
+        }
+    }
+}
+
+/// The event-driven engine. See the module documentation for the phases of an event.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    setup: Setup,
+    gravity: f64,
+    time: f64,
+    drive: Drive,
+    kin: Vec<Kin>,
+    omega: Vec<DVec3>,
+    mass: Vec<f64>,
+    species: Vec<Species>,
+    radii: Vec<f64>,
+    images: Vec<[i32; 3]>,
+    count: Vec<u32>,
+    last_collision: Vec<f64>,
+    pending: Vec<Pending>,
+    queue: EventQueue,
+    cells: Cells,
+    counts: EventCounts,
+    box_len: [f64; 3],
+    // Scratch buffers for synchronised views.
+    view_positions: Vec<DVec3>,
+    view_velocities: Vec<DVec3>,
+    d_large: f64,
+    m_large: f64,
+    paranoid_countdown: u32,
+}
+
+impl Engine {
+    /// Build an engine at time 0 with the plate at rest. Fails if a particle overlaps another
+    /// or a boundary, or if a parameter is not physical.
+    pub fn new(setup: Setup, particles: &[ParticleInit]) -> Result<Engine, EngineError> {
+        let n = particles.len();
+        if n == 0 {
+            return Err(EngineError::Setup { what: "no particles".into() });
+        }
+        let max_d = particles.iter().map(|p| 2.0 * p.radius_m).fold(0.0, f64::max);
+        let gravity = if setup.boundary == Boundary::PeriodicBox { 0.0 } else { setup.gravity_m_s2 };
+        let periodic_xy = setup.boundary != Boundary::Walls;
+        let periodic_z = setup.boundary == Boundary::PeriodicBox;
+        let w = setup.width_m;
+        let (z0, z_extent) = if periodic_z {
+            (0.0, setup.height_m)
+        } else {
+            let below = setup.max_amplitude_m + max_d;
+            (-below, setup.height_m + setup.max_amplitude_m + below)
+        };
+        let count_along = |len: f64, periodic: bool| -> usize {
+            let c = (len / max_d).floor() as usize;
+            if periodic { c.max(3) } else { c.max(1) }
+        };
+        let nx = count_along(w, periodic_xy);
+        let nz = count_along(z_extent, periodic_z);
+        if periodic_xy && w / (nx as f64) < max_d {
+            return Err(EngineError::Setup {
+                what: format!("periodic width {w} m is less than three particle diameters ({max_d} m)"),
+            });
+        }
+        let cells = Cells {
+            n: [nx, nx, nz],
+            size: [w / nx as f64, w / nx as f64, z_extent / nz as f64],
+            origin: [0.0, 0.0, z0],
+            periodic: [periodic_xy, periodic_xy, periodic_z],
+            head: vec![NONE; nx * nx * nz],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            cell_of: vec![0; n],
+        };
+        let box_len = [w, w, if periodic_z { setup.height_m } else { 0.0 }];
+        let d_large = particles
+            .iter()
+            .filter(|p| p.species == Species::Large)
+            .map(|p| 2.0 * p.radius_m)
+            .next()
+            .unwrap_or(max_d);
+        let m_large = particles
+            .iter()
+            .filter(|p| p.species == Species::Large)
+            .map(|p| p.mass_kg)
+            .next()
+            .unwrap_or_else(|| particles.iter().map(|p| p.mass_kg).fold(0.0, f64::max));
+        let mut engine = Engine {
+            gravity,
+            time: 0.0,
+            drive: Drive::REST,
+            kin: particles
+                .iter()
+                .map(|p| Kin { r: p.position_m, v: p.velocity_m_s, t: 0.0, radius: p.radius_m })
+                .collect(),
+            omega: particles.iter().map(|p| p.angular_velocity_rad_s).collect(),
+            mass: particles.iter().map(|p| p.mass_kg).collect(),
+            species: particles.iter().map(|p| p.species).collect(),
+            radii: particles.iter().map(|p| p.radius_m).collect(),
+            images: vec![[0; 3]; n],
+            count: vec![0; n],
+            last_collision: vec![f64::NEG_INFINITY; n],
+            pending: vec![NO_EVENT; n],
+            queue: EventQueue::new(n + 1),
+            cells,
+            counts: EventCounts::default(),
+            box_len,
+            view_positions: vec![DVec3::ZERO; n],
+            view_velocities: vec![DVec3::ZERO; n],
+            d_large,
+            m_large,
+            paranoid_countdown: 0,
+            setup,
+        };
+        for i in 0..n {
+            let c = engine.cells.locate(engine.kin[i].r);
+            engine.cells.insert(i, c);
+        }
+        engine.check_all_overlaps()?;
+        for i in 0..n {
+            engine.predict(i);
+        }
+        Ok(engine)
+    }
+
+    /// Current simulation time, in s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.kin.len()
+    }
+
+    /// Always false: an engine holds at least one particle.
+    pub fn is_empty(&self) -> bool {
+        self.kin.is_empty()
+    }
+
+    /// Events processed so far, by kind.
+    pub fn counts(&self) -> EventCounts {
+        self.counts
+    }
+
+    /// The current drive of the plate.
+    pub fn drive(&self) -> Drive {
+        self.drive
+    }
+
+    /// The setup the engine was built with.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// Change the TC duration (e.g. for the stop stage), in s; 0 switches the model off.
+    pub fn set_tc(&mut self, tc_s: f64) {
+        self.setup.tc_s = tc_s;
+    }
+
+    /// Replace the plate drive now. The caller chooses a time where the plate path stays
+    /// continuous (a zero crossing, SPEC §2). Every particle is re-predicted.
+    pub fn set_drive(&mut self, drive: Drive) -> Result<(), EngineError> {
+        if drive.amplitude_m > self.setup.max_amplitude_m * (1.0 + 1e-12) {
+            return Err(EngineError::Setup {
+                what: format!(
+                    "amplitude {} m exceeds the largest amplitude {} m the engine was built for",
+                    drive.amplitude_m, self.setup.max_amplitude_m
+                ),
+            });
+        }
+        self.synchronise();
+        self.drive = drive;
+        for i in 0..self.kin.len() {
+            self.predict(i);
+        }
+        Ok(())
+    }
+
+    /// Process every event before `t_end`, then bring all particles to `t_end`.
+    pub fn run_until(&mut self, t_end: f64) -> Result<(), EngineError> {
+        let system = self.kin.len();
+        self.queue.update(system, t_end);
+        let mut stall_time = self.time;
+        let mut stall_events = 0u32;
+        loop {
+            let (leaf, t) = self.queue.min();
+            if leaf == system {
+                break;
+            }
+            if !(t >= self.time) {
+                return Err(EngineError::NonFiniteTime { time: self.time, particle: leaf, event_time: t });
+            }
+            self.time = t;
+            self.process(leaf)?;
+            stall_events += 1;
+            if stall_events == 1 << 22 {
+                if self.time - stall_time <= 1e-12 * (1.0 + self.time.abs()) {
+                    let ev = self.pending[leaf];
+                    return Err(EngineError::Stalled {
+                        time: self.time,
+                        events: stall_events as u64,
+                        particle: leaf,
+                        kind: ev.kind,
+                    });
+                }
+                stall_time = self.time;
+                stall_events = 0;
+            }
+        }
+        self.queue.update(system, f64::INFINITY);
+        self.time = t_end;
+        self.synchronise();
+        Ok(())
+    }
+
+    /// Process the pending event of particle `i` at the current time.
+    fn process(&mut self, i: usize) -> Result<(), EngineError> {
+        let ev = self.pending[i];
+        match ev.kind {
+            EventKind::Pair => {
+                let j = ev.partner as usize;
+                if self.count[j] != ev.partner_count {
+                    self.counts.stale += 1;
+                    self.advance(i);
+                    self.predict(i);
+                    return Ok(());
+                }
+                self.advance(i);
+                self.advance(j);
+                self.collide_pair(i, j);
+                self.counts.pair += 1;
+                self.predict(i);
+                self.predict(j);
+                self.paranoid_check(i, Some(j), ev.kind)?;
+            }
+            EventKind::Wall | EventKind::Plate | EventKind::Lid => {
+                self.advance(i);
+                self.collide_wall(i, ev.kind, ev.face);
+                self.predict(i);
+                self.paranoid_check(i, None, ev.kind)?;
+            }
+            EventKind::Cell => {
+                self.advance(i);
+                self.cross_cell(i, ev.face);
+                self.counts.cell += 1;
+                self.predict(i);
+            }
+            EventKind::None | EventKind::System => {
+                self.advance(i);
+                self.predict(i);
+            }
+        }
+        Ok(())
+    }
+
+    /// Free flight of particle `i` from its own time to the current time.
+    #[inline]
+    fn advance(&mut self, i: usize) {
+        let k = &mut self.kin[i];
+        let dt = self.time - k.t;
+        if dt != 0.0 {
+            k.r += k.v * dt;
+            k.r.z -= 0.5 * self.gravity * dt * dt;
+            k.v.z -= self.gravity * dt;
+            k.t = self.time;
+        }
+    }
+
+    /// Bring every particle to the current time.
+    fn synchronise(&mut self) {
+        for i in 0..self.kin.len() {
+            self.advance(i);
+        }
+    }
+
+    #[inline]
+    fn minimum_image(&self, mut d: DVec3) -> DVec3 {
+        for k in 0..3 {
+            if self.cells.periodic[k] {
+                let l = self.box_len[k];
+                d[k] -= l * (d[k] / l).round();
+            }
+        }
+        d
+    }
+
+    fn body(&self, i: usize) -> Body {
+        Body { v: self.kin[i].v, w: self.omega[i], m: self.mass[i], r: self.kin[i].radius }
+    }
+
+    fn set_body(&mut self, i: usize, b: &Body) {
+        self.kin[i].v = b.v;
+        self.omega[i] = b.w;
+    }
+
+    /// Normal restitution for a contact with normal approach speed `v_n` and length scale `d`.
+    fn restitution(&self, e: f64, v_n: f64, d: f64, tc_active: bool) -> f64 {
+        if tc_active {
+            return 1.0;
+        }
+        if self.setup.velocity_dependent {
+            collision::restitution(e, v_n, (self.gravity * d).sqrt())
+        } else {
+            e
+        }
+    }
+
+    fn tc_active(&self, i: usize) -> bool {
+        self.setup.tc_s > 0.0 && self.time - self.last_collision[i] < self.setup.tc_s
+    }
+
+    fn collide_pair(&mut self, i: usize, j: usize) {
+        let n = self.minimum_image(self.kin[i].r - self.kin[j].r).normalize();
+        let (mut a, mut b) = (self.body(i), self.body(j));
+        let g = collision::pair_contact_velocity(n, &a, &b);
+        let v_n = -g.dot(n);
+        if v_n > 0.0 {
+            let tc = self.tc_active(i) || self.tc_active(j);
+            let e = self.restitution(self.setup.particle.e_normal, v_n, a.r + b.r, tc);
+            let m = collision::reduced_mass(a.m, b.m);
+            let (jv, _) = collision::walton_impulse(n, g, m, m * (1.0 + e) * v_n, &self.setup.particle);
+            collision::apply_pair(n, jv, &mut a, &mut b);
+            self.set_body(i, &a);
+            self.set_body(j, &b);
+        }
+        self.count[i] = self.count[i].wrapping_add(1);
+        self.count[j] = self.count[j].wrapping_add(1);
+        self.last_collision[i] = self.time;
+        self.last_collision[j] = self.time;
+    }
+
+    fn collide_wall(&mut self, i: usize, kind: EventKind, face: u8) {
+        let (n, v_wall) = match kind {
+            EventKind::Plate => (DVec3::Z, DVec3::new(0.0, 0.0, self.drive.velocity(self.time))),
+            EventKind::Lid => (DVec3::NEG_Z, DVec3::new(0.0, 0.0, self.drive.velocity(self.time))),
+            _ => {
+                // Side walls move with the container.
+                let n = match face {
+                    0 => DVec3::X,
+                    1 => DVec3::NEG_X,
+                    2 => DVec3::Y,
+                    _ => DVec3::NEG_Y,
+                };
+                (n, DVec3::new(0.0, 0.0, self.drive.velocity(self.time)))
+            }
+        };
+        let mut a = self.body(i);
+        let g = collision::wall_contact_velocity(n, &a, v_wall);
+        let v_n = -g.dot(n);
+        match kind {
+            EventKind::Plate => self.counts.plate += 1,
+            EventKind::Lid => self.counts.lid += 1,
+            _ => self.counts.wall += 1,
+        }
+        if v_n > 0.0 || kind == EventKind::Plate {
+            let j_normal = if kind == EventKind::Plate && v_n < self.setup.rest_speed_m_s {
+                // Resting-contact rule: leave the plate at the threshold speed.
+                self.counts.plate_resting += 1;
+                a.m * (v_n + self.setup.rest_speed_m_s)
+            } else {
+                let tc = self.tc_active(i);
+                let e = self.restitution(self.setup.wall.e_normal, v_n, 2.0 * a.r, tc);
+                a.m * (1.0 + e) * v_n
+            };
+            let (jv, _) = collision::walton_impulse(n, g, a.m, j_normal, &self.setup.wall);
+            collision::apply_wall(n, jv, &mut a);
+            self.set_body(i, &a);
+        }
+        self.count[i] = self.count[i].wrapping_add(1);
+        self.last_collision[i] = self.time;
+    }
+
+    fn cross_cell(&mut self, i: usize, face: u8) {
+        let axis = (face / 2) as usize;
+        let up = face % 2 == 1;
+        let old = self.cells.cell_of[i] as usize;
+        let mut c = self.cells.coords(old);
+        let n = self.cells.n[axis];
+        if up {
+            if c[axis] + 1 == n {
+                c[axis] = 0;
+                self.kin[i].r[axis] -= self.box_len[axis];
+                self.images[i][axis] += 1;
+            } else {
+                c[axis] += 1;
+            }
+        } else if c[axis] == 0 {
+            c[axis] = n - 1;
+            self.kin[i].r[axis] += self.box_len[axis];
+            self.images[i][axis] -= 1;
+        } else {
+            c[axis] -= 1;
+        }
+        self.cells.remove(i);
+        let cell = self.cells.index(c);
+        self.cells.insert(i, cell);
+    }
+
+    /// Predict the earliest event of particle `i` (whose state is at the current time) and
+    /// enter it in the queue.
+    fn predict(&mut self, i: usize) {
+        let now = self.time;
+        let k = self.kin[i];
+        let g = self.gravity;
+        let mut best = NO_EVENT;
+
+        // Cell crossing.
+        let cell = self.cells.cell_of[i] as usize;
+        let c = self.cells.coords(cell);
+        for axis in 0..2 {
+            let (lo, hi) = self.cells.bounds(c[axis], axis);
+            if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], lo, hi) {
+                let bound = if up { hi } else { lo };
+                if bound.is_finite() && tau < best.time {
+                    best = Pending { time: tau, kind: EventKind::Cell, face: (2 * axis + up as usize) as u8, ..NO_EVENT };
+                }
+            }
+        }
+        let (lo, hi) = self.cells.bounds(c[2], 2);
+        if hi.is_finite() {
+            if let Some(tau) = dynamics::parabola_exit_up(k.r.z, k.v.z, g, hi) {
+                if tau < best.time {
+                    best = Pending { time: tau, kind: EventKind::Cell, face: 5, ..NO_EVENT };
+                }
+            }
+        }
+        if lo.is_finite() {
+            if let Some(tau) = dynamics::parabola_exit_down(k.r.z, k.v.z, g, lo) {
+                if tau < best.time {
+                    best = Pending { time: tau, kind: EventKind::Cell, face: 4, ..NO_EVENT };
+                }
+            }
+        }
+
+        // Side walls: planar, moving only vertically, so the times are linear in x and y.
+        if self.setup.boundary == Boundary::Walls {
+            let w = self.setup.width_m;
+            for axis in 0..2 {
+                if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
+                    if tau < best.time {
+                        best = Pending { time: tau, kind: EventKind::Wall, face: (2 * axis + up as usize) as u8, ..NO_EVENT };
+                    }
+                }
+            }
+        }
+
+        // Pairs in the 27 neighbouring cells.
+        let (xs, nxs) = self.cells.neighbours(c[0], 0);
+        let (ys, nys) = self.cells.neighbours(c[1], 1);
+        let (zs, nzs) = self.cells.neighbours(c[2], 2);
+        for &cz in &zs[..nzs] {
+            for &cy in &ys[..nys] {
+                for &cx in &xs[..nxs] {
+                    let mut j = self.cells.head[self.cells.index([cx, cy, cz])];
+                    while j != NONE {
+                        let ju = j as usize;
+                        if ju != i {
+                            let kj = &self.kin[ju];
+                            let dt = now - kj.t;
+                            let mut rj = kj.r + kj.v * dt;
+                            rj.z -= 0.5 * g * dt * dt;
+                            let mut vj = kj.v;
+                            vj.z -= g * dt;
+                            let dr = self.minimum_image(k.r - rj);
+                            let dv = k.v - vj;
+                            if let Some(tau) = dynamics::pair_time(dr, dv, k.radius + kj.radius) {
+                                if tau < best.time {
+                                    best = Pending {
+                                        time: tau,
+                                        partner: j,
+                                        partner_count: self.count[ju],
+                                        kind: EventKind::Pair,
+                                        face: 0,
+                                    };
+                                }
+                            }
+                        }
+                        j = self.cells.next[ju];
+                    }
+                }
+            }
+        }
+
+        // Plate and lid, searched only up to the best event found so far.
+        if self.setup.boundary != Boundary::PeriodicBox {
+            let horizon = best.time.min(1e3);
+            let mut gap = SinusoidGap {
+                z: k.r.z,
+                vz: k.v.z,
+                g,
+                radius: k.radius,
+                offset: 0.0,
+                amplitude: self.drive.amplitude_m,
+                omega: self.drive.omega(),
+                phase: self.drive.phase(now),
+                above: false,
+            };
+            let tol = TOUCH_TOLERANCE * k.radius;
+            if let Some(tau) = dynamics::first_contact(&gap, horizon, tol) {
+                if tau < best.time {
+                    best = Pending { time: tau, kind: EventKind::Plate, ..NO_EVENT };
+                }
+            }
+            gap.above = true;
+            gap.offset = self.setup.height_m;
+            if gap.lower_bound(horizon.min(best.time)) <= tol {
+                if let Some(tau) = dynamics::first_contact(&gap, horizon.min(best.time), tol) {
+                    if tau < best.time {
+                        best = Pending { time: tau, kind: EventKind::Lid, ..NO_EVENT };
+                    }
+                }
+            }
+        }
+
+        best.time += now;
+        self.pending[i] = best;
+        self.queue.update(i, best.time);
+    }
+
+    /// Position of particle `i` at the current time without changing its stored state.
+    #[inline]
+    fn position_now(&self, i: usize) -> DVec3 {
+        let k = &self.kin[i];
+        let dt = self.time - k.t;
+        let mut r = k.r + k.v * dt;
+        r.z -= 0.5 * self.gravity * dt * dt;
+        r
+    }
+
+    /// Largest relative overlap of particle `i` with any neighbour or boundary, and with whom
+    /// (`None` for a boundary).
+    fn worst_overlap(&self, i: usize) -> (f64, Option<usize>) {
+        let ri = self.position_now(i);
+        let rad = self.kin[i].radius;
+        let mut worst = (0.0, None);
+        let c = self.cells.coords(self.cells.cell_of[i] as usize);
+        let (xs, nxs) = self.cells.neighbours(c[0], 0);
+        let (ys, nys) = self.cells.neighbours(c[1], 1);
+        let (zs, nzs) = self.cells.neighbours(c[2], 2);
+        for &cz in &zs[..nzs] {
+            for &cy in &ys[..nys] {
+                for &cx in &xs[..nxs] {
+                    let mut j = self.cells.head[self.cells.index([cx, cy, cz])];
+                    while j != NONE {
+                        let ju = j as usize;
+                        if ju != i {
+                            let sigma = rad + self.kin[ju].radius;
+                            let d = self.minimum_image(ri - self.position_now(ju)).length();
+                            let overlap = (sigma - d) / sigma;
+                            if overlap > worst.0 {
+                                worst = (overlap, Some(ju));
+                            }
+                        }
+                        j = self.cells.next[ju];
+                    }
+                }
+            }
+        }
+        let mut boundary = |gap: f64| {
+            let overlap = -gap / (2.0 * rad);
+            if overlap > worst.0 {
+                worst = (overlap, None);
+            }
+        };
+        if self.setup.boundary == Boundary::Walls {
+            let w = self.setup.width_m;
+            boundary(ri.x - rad);
+            boundary(w - rad - ri.x);
+            boundary(ri.y - rad);
+            boundary(w - rad - ri.y);
+        }
+        if self.setup.boundary != Boundary::PeriodicBox {
+            let zp = self.drive.z(self.time);
+            boundary(ri.z - rad - zp);
+            boundary(self.setup.height_m + zp - rad - ri.z);
+        }
+        worst
+    }
+
+    fn overlap_error(&self, i: usize, worst: (f64, Option<usize>), kind: EventKind) -> EngineError {
+        EngineError::Overlap {
+            time: self.time,
+            particle: i,
+            partner: worst.1,
+            relative_overlap: worst.0,
+            last_event: kind,
+        }
+    }
+
+    fn paranoid_check(&mut self, i: usize, j: Option<usize>, kind: EventKind) -> Result<(), EngineError> {
+        if !self.setup.paranoid {
+            return Ok(());
+        }
+        for p in std::iter::once(i).chain(j) {
+            let worst = self.worst_overlap(p);
+            if worst.0 > OVERLAP_TOLERANCE {
+                return Err(self.overlap_error(p, worst, kind));
+            }
+        }
+        if self.paranoid_countdown == 0 {
+            self.paranoid_countdown = 1000;
+            self.check_all_overlaps()?;
+        }
+        self.paranoid_countdown -= 1;
+        Ok(())
+    }
+
+    /// Check every particle for overlaps beyond [`OVERLAP_TOLERANCE`].
+    pub fn check_all_overlaps(&self) -> Result<(), EngineError> {
+        for i in 0..self.kin.len() {
+            let worst = self.worst_overlap(i);
+            if worst.0 > OVERLAP_TOLERANCE {
+                return Err(self.overlap_error(i, worst, EventKind::None));
+            }
+        }
+        Ok(())
+    }
+
+    /// Translational and rotational kinetic energy of all particles now, in J. Exact at any
+    /// time (each particle's velocity is advanced to now).
+    pub fn kinetic_energy(&self) -> (f64, f64) {
+        let mut trans = 0.0;
+        let mut rot = 0.0;
+        for i in 0..self.kin.len() {
+            let k = &self.kin[i];
+            let mut v = k.v;
+            v.z -= self.gravity * (self.time - k.t);
+            trans += 0.5 * self.mass[i] * v.length_squared();
+            rot += 0.5 * Q_SOLID_SPHERE * self.mass[i] * k.radius * k.radius * self.omega[i].length_squared();
+        }
+        (trans, rot)
+    }
+
+    /// Total momentum now, in kg m/s.
+    pub fn momentum(&self) -> DVec3 {
+        let mut p = DVec3::ZERO;
+        for i in 0..self.kin.len() {
+            let k = &self.kin[i];
+            let mut v = k.v;
+            v.z -= self.gravity * (self.time - k.t);
+            p += self.mass[i] * v;
+        }
+        p
+    }
+
+    /// A read-only view of the synchronised state (call after [`Engine::run_until`]).
+    pub fn view(&mut self) -> StateView<'_> {
+        self.synchronise();
+        for i in 0..self.kin.len() {
+            self.view_positions[i] = self.kin[i].r;
+            self.view_velocities[i] = self.kin[i].v;
+        }
+        let phase = self.drive.phase(self.time).rem_euclid(2.0 * std::f64::consts::PI);
+        let periodic_z = self.setup.boundary == Boundary::PeriodicBox;
+        StateView {
+            time_s: self.time,
+            gravity_m_s2: self.gravity,
+            d_large_m: self.d_large,
+            m_large_kg: self.m_large,
+            plate: PlateView {
+                z_m: self.drive.z(self.time),
+                velocity_m_s: self.drive.velocity(self.time),
+                phase_rad: if self.drive.frequency_hz > 0.0 { phase } else { 0.0 },
+                amplitude_m: self.drive.amplitude_m,
+                frequency_hz: self.drive.frequency_hz,
+            },
+            container: ContainerView {
+                lx_m: self.setup.width_m,
+                ly_m: self.setup.width_m,
+                lz_m: self.setup.height_m,
+                periodic_lateral: self.setup.boundary != Boundary::Walls,
+                periodic_z,
+                floor_m: if periodic_z { 0.0 } else { -self.drive.amplitude_m },
+            },
+            positions_m: &self.view_positions,
+            velocities_m_s: &self.view_velocities,
+            angular_velocities_rad_s: &self.omega,
+            images: &self.images,
+            species: &self.species,
+            radii_m: &self.radii,
+            masses_kg: &self.mass,
+        }
+    }
+}

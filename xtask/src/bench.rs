@@ -1,0 +1,132 @@
+//! `cargo xtask bench`: events per second of the engine on the three reference cases, with the
+//! ratio to the stated baselines; results also go to `target/bench/engine.json`.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use granseg_physics::{run::build_engine, Drive, RunConfig};
+
+/// A benchmark case.
+struct Case {
+    name: &'static str,
+    config: String,
+    /// Drive during the measurement (None: periodic box).
+    drive: Option<(f64, f64)>,
+    /// Simulated time to reach a steady state before timing, in s.
+    warmup_s: f64,
+    /// Baseline figures quoted in the issue: (label, events/s).
+    baselines: &'static [(&'static str, f64)],
+}
+
+fn hard_spheres() -> String {
+    // N = 10976 elastic smooth spheres of 2.38 mm at packing fraction 0.30 in a periodic cube.
+    let n = 10976.0;
+    let d: f64 = 2.38;
+    let side = (n * std::f64::consts::PI * d.powi(3) / (6.0 * 0.30)).cbrt();
+    format!(
+        r#"seed = 1
+[sample]
+d_small_mm = 2.38
+n_large = 10976
+n_small = 0
+[container]
+lateral = "periodic_box"
+width_mm = {side}
+height_mm = {side}
+[collisions]
+e_normal = 1.0
+mu = 0.0
+beta_particle = -1.0
+velocity_dependent = false
+[[stage]]
+name = "run"
+duration_s = 1.0
+"#
+    )
+}
+
+fn typical(f: f64, gamma: f64) -> String {
+    format!(
+        r#"seed = 1
+[sample]
+d_small_mm = 1.19
+layers_large = 1.0
+layers_small = 1.0
+[[stage]]
+name = "shake"
+frequency_hz = {f}
+gamma = {gamma}
+cycles = 100
+"#
+    )
+}
+
+/// Run the benchmarks; `events` is the number of events timed per case, `repeats` the number of
+/// timed repetitions (the median is reported).
+pub fn run(events: u64, repeats: usize) -> Result<()> {
+    let cases = [
+        Case {
+            name: "hard_spheres_N10976_phi0.30",
+            config: hard_spheres(),
+            drive: None,
+            warmup_s: 0.002,
+            baselines: &[("DynamO", 115e3), ("Smallenburg 2022", 550e3), ("target", 1.1e6)],
+        },
+        Case {
+            name: "typical_15Hz_gamma4.5_walls",
+            config: typical(15.0, 4.5),
+            drive: Some((15.0, 4.5)),
+            warmup_s: 2.0,
+            baselines: &[("DynamO (simplified)", 90e3), ("target", 1.0e6)],
+        },
+        Case {
+            name: "typical_80Hz_gamma20_walls",
+            config: typical(80.0, 20.0),
+            drive: Some((80.0, 20.0)),
+            warmup_s: 1.0,
+            baselines: &[("target", 1.0e6)],
+        },
+    ];
+    let mut json = String::from("{\n  \"unit\": \"events per second\",\n  \"cases\": [\n");
+    for (k, case) in cases.iter().enumerate() {
+        let (_, validated) = RunConfig::parse(&case.config).context("benchmark config")?;
+        let mut engine = build_engine(&validated)?;
+        if let Some((f, gamma)) = case.drive {
+            let omega = 2.0 * std::f64::consts::PI * f;
+            engine.set_drive(Drive { amplitude_m: gamma * 9.81 / (omega * omega), frequency_hz: f, origin_s: 0.0 })?;
+        }
+        engine.run_until(case.warmup_s)?;
+        let mut rates = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let e0 = engine.counts().total();
+            let started = Instant::now();
+            let mut t = engine.time();
+            // Advance in short slices until the event budget is used.
+            while engine.counts().total() - e0 < events {
+                t += 1e-3;
+                engine.run_until(t)?;
+            }
+            let elapsed = started.elapsed().as_secs_f64();
+            rates.push((engine.counts().total() - e0) as f64 / elapsed);
+        }
+        rates.sort_by(f64::total_cmp);
+        let median = rates[rates.len() / 2];
+        let ratios: Vec<String> =
+            case.baselines.iter().map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3)).collect();
+        println!("{:<32} {:>10.0} events/s (median of {repeats})  {}", case.name, median, ratios.join(", "));
+        json.push_str(&format!(
+            "    {{\"name\": \"{}\", \"events_per_second\": {:.0}, \"runs\": [{}], \"baselines\": {{{}}}}}{}\n",
+            case.name,
+            median,
+            rates.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", "),
+            case.baselines.iter().map(|(l, b)| format!("\"{l}\": {b}")).collect::<Vec<_>>().join(", "),
+            if k + 1 < cases.len() { "," } else { "" }
+        ));
+    }
+    json.push_str("  ]\n}\n");
+    let dir = std::path::Path::new("target/bench");
+    std::fs::create_dir_all(dir)?;
+    std::fs::write(dir.join("engine.json"), json)?;
+    println!("wrote target/bench/engine.json");
+    Ok(())
+}
