@@ -68,7 +68,7 @@ impl Msd {
         sampling: Sampling,
     ) -> Result<Self, Error> {
         const CTX: &str = "msd";
-        if points_per_level < 2 || points_per_level > 1024 {
+        if !(2..=1024).contains(&points_per_level) {
             return Err(Error::invalid(CTX, "points_per_level", points_per_level, "2 ..= 1024"));
         }
         if !(2..=16).contains(&base) {
@@ -167,7 +167,7 @@ impl Observer for Msd {
         let now = self.sample_index;
         let mut step = 1u64;
         for l in 0..self.levels.len() {
-            if now % step != 0 {
+            if !now.is_multiple_of(step) {
                 break;
             }
             let first = self.first_bin(l);
@@ -179,10 +179,9 @@ impl Observer for Msd {
                 bin.pairs += 1;
                 bin.sum_dt += view.time_s - level.times[slot];
                 let old = &level.positions[slot * n..(slot + 1) * n];
-                for i in 0..n {
-                    let d = self.scratch[i] - old[i];
+                for ((new, old), &s) in self.scratch.iter().zip(old).zip(&self.species) {
+                    let d = *new - *old;
                     let h = d.x * d.x + d.y * d.y;
-                    let s = self.species[i];
                     bin.sum_horizontal[s] += h;
                     bin.sum_total[s] += h + d.z * d.z;
                     bin.count[s] += 1;

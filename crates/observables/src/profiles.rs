@@ -121,7 +121,8 @@ impl Profiles {
             for (b, acc) in self.sums[s].iter().enumerate() {
                 let n = acc[0] / samples / width_d;
                 density[s][b] = if self.samples == 0 { f64::NAN } else { n };
-                if self.samples == 0 || !(n >= 1.0) {
+                // Missing below one particle per d_L (NaN-safe: n is finite here).
+                if self.samples == 0 || n < 1.0 {
                     continue;
                 }
                 let mut t = [0.0; 3];
