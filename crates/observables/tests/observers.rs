@@ -420,3 +420,150 @@ fn built_observers_report_consistent_datasets() {
         }
     }
 }
+
+// ---------------------------------------------------------------- real runs (engine)
+
+/// Passes views on to `inner` only from `from_s` on (lets a gas equilibrate first).
+struct After<O> {
+    from_s: f64,
+    inner: O,
+}
+
+impl<O: Observer> Observer for After<O> {
+    fn sampling(&self) -> Sampling {
+        self.inner.sampling()
+    }
+    fn observe(&mut self, view: &granseg_physics::StateView<'_>) {
+        if view.time_s >= self.from_s {
+            self.inner.observe(view);
+        }
+    }
+}
+
+/// Mean (m/3)|v|² per species over all samples (what T must equal in a gas at rest).
+struct KineticTemperature {
+    sum: [f64; 2],
+    count: [u64; 2],
+}
+
+impl Observer for KineticTemperature {
+    fn sampling(&self) -> Sampling {
+        Sampling::Interval { interval_s: 0.01 }
+    }
+    fn observe(&mut self, view: &granseg_physics::StateView<'_>) {
+        for i in 0..view.len() {
+            let s = view.species[i].index();
+            self.sum[s] += view.masses_kg[i] * view.velocities_m_s[i].length_squared() / 3.0;
+            self.count[s] += 1;
+        }
+    }
+}
+
+#[test]
+fn elastic_gas_in_a_periodic_box_profiles_match_its_kinetic_energy() {
+    // Elastic smooth spheres (e = 1, μ = 0), no gravity: energy is conserved and the gas
+    // equilibrates, so (i) Σ n Δz = N per species in every sample, (ii) the n-weighted mean of
+    // T(z) equals (m/3)⟨v²⟩ up to the small per-bin mean velocities, (iii) T_L/T_S → 1 (Eq. 6).
+    let text = r#"
+seed = 5
+[sample]
+d_small_mm = 1.19
+n_large = 40
+n_small = 160
+[container]
+lateral = "periodic_box"
+width_mm = 25.0
+height_mm = 25.0
+gravity_m_s2 = 0.0
+[collisions]
+e_normal = 1.0
+mu = 0.0
+e_normal_wall = 1.0
+mu_wall = 0.0
+velocity_dependent = false
+[[stage]]
+name = "gas"
+duration_s = 3.0
+"#;
+    let (_, config) = granseg_physics::RunConfig::parse(text).unwrap();
+    // The box's z extent is `height_m` (the config's height_mm), not its width.
+    let height = config.setup.height_m;
+    let d_large = config.sample.d_large_m;
+    let every = Sampling::Interval { interval_s: 0.01 };
+    let mut profiles = After { from_s: 1.0, inner: Profiles::new(d_large, height, every).unwrap() };
+    let mut kinetic = After { from_s: 1.0, inner: KineticTemperature { sum: [0.0; 2], count: [0; 2] } };
+    let mut observers: [&mut dyn Observer; 2] = [&mut profiles, &mut kinetic];
+    granseg_physics::run(&config, &mut observers, &mut |_| {}).unwrap();
+
+    let r = profiles.inner.result();
+    assert!(r.samples >= 190, "{} samples", r.samples);
+    assert_eq!(r.outside, 0);
+    let width_d = r.bin_width_m / d_large;
+    for (s, n) in [(0, 40.0), (1, 160.0)] {
+        let total: f64 = r.density_per_d_large[s].iter().map(|x| x * width_d).sum();
+        close(total, n, 1e-9, "Σ n Δz");
+        let n_sum: f64 = r.density_per_d_large[s].iter().sum();
+        let t_profile: f64 = r.density_per_d_large[s]
+            .iter()
+            .zip(&r.temperature_j[s][Component::Total as usize])
+            .map(|(n, t)| n * t)
+            .sum::<f64>()
+            / n_sum;
+        let k = &kinetic.inner;
+        let t_kinetic = k.sum[s] / k.count[s] as f64;
+        close(t_profile, t_kinetic, 0.05, &format!("species {s}: profile T vs (m/3)<v²>"));
+    }
+    for c in [Component::Horizontal, Component::Vertical] {
+        let w = weighted_temperature_ratio(&r, c);
+        close(w.ratio, 1.0, 0.2, &format!("elastic equipartition, {c:?}"));
+        assert!(w.weight_used > 0.99);
+    }
+}
+
+#[test]
+fn sample_built_with_all_large_on_top_has_p_one() {
+    // A layer of small spheres on the resting plate with a layer of large spheres just above:
+    // after settling under gravity every large particle is "top" by the height rule.
+    let text = r#"
+seed = 1
+[sample]
+d_small_mm = 1.19
+n_large = 1
+n_small = 1
+[[stage]]
+name = "rest"
+frequency_hz = 15.0
+gamma = 0.0
+cycles = 1.0
+"#;
+    let (_, config) = granseg_physics::RunConfig::parse(text).unwrap();
+    let (r_l, r_s) = (0.5 * config.sample.d_large_m, 0.5 * config.sample.d_small_m);
+    let mass = |r: f64| config.sample.mass(2.0 * r);
+    let width = config.setup.width_m;
+    let mut particles = Vec::new();
+    let mut layer = |species, r: f64, z: f64| {
+        let per_row = (width / (2.0 * r * 1.05)).floor() as usize;
+        let pitch = width / per_row as f64;
+        for i in 0..per_row {
+            for j in 0..per_row {
+                particles.push(granseg_physics::ParticleInit {
+                    position_m: DVec3::new((i as f64 + 0.5) * pitch, (j as f64 + 0.5) * pitch, z),
+                    velocity_m_s: DVec3::ZERO,
+                    angular_velocity_rad_s: DVec3::ZERO,
+                    radius_m: r,
+                    mass_kg: mass(r),
+                    species,
+                });
+            }
+        }
+    };
+    layer(Species::Small, r_s, r_s * 1.02);
+    layer(Species::Large, r_l, 2.0 * r_s + r_l * 1.05);
+    let mut engine = granseg_physics::Engine::new(config.setup.clone(), &particles).unwrap();
+    engine.run_until(0.05).unwrap();
+    let state = segregation_state(&engine.view(), &HeightRule::default());
+    assert!(state.n_large > 50, "{state:?}");
+    assert_eq!((state.n_top, state.n_bottom), (state.n_large, 0), "{state:?}");
+    assert_eq!(state.p, 1.0);
+    assert!(state.centre_of_mass_large_m > state.centre_of_mass_small_m);
+}
