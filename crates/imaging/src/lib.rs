@@ -1,3 +1,39 @@
-//! Synthetic imaging of sphere packings and the paper's particle counter (filled by issue 4).
-//! Knows no physics types: plain spheres and a camera go in.
+//! Synthetic imaging of sphere packings and the paper's particle counter (Schröter et al.,
+//! PRE 74, 011307, 2006, §IV A). Knows no physics types: plain spheres and a camera go in.
+//!
+//! **Key design choice: the counter is tested against images whose truth is known exactly.** The
+//! renderer produces, for one orthographic view, the two images the experiment takes (point light:
+//! a spot at each visible sphere's centre; diffuse light: shaded disks) and an id buffer saying
+//! which sphere every pixel shows. The counter sees only the two images; [`validate`] compares its
+//! output with the id buffer, and with the height rule of the segregation measure.
+//!
+//! Code map:
+//! - [`geometry`]: [`Sphere`], [`Container`], [`Sizes`], [`Camera`] (top, bottom, side views);
+//! - [`render`](mod@render): z-buffer rasteriser of sphere disks, illuminations, seeded noise, blur and
+//!   uneven illumination, [`IdBuffer`];
+//! - [`counter`]: spots → candidates → template correlation → [`Detection`]s, annotated PNG;
+//! - [`validate`]: false positives, misses, misclassifications, count error; n_t, n_b from images
+//!   versus heights; [`validate_state`] does all of it for one state in one call;
+//! - [`packing`]: random deposited packings for tests and demos;
+//! - [`io`]: CSV and PNG formats.
 #![deny(missing_docs)]
+
+pub mod counter;
+pub mod error;
+pub mod geometry;
+pub mod io;
+pub mod packing;
+pub mod render;
+pub mod validate;
+
+pub use counter::{CorrelationMethod, Counter, CounterConfig, Detection, Templates, annotate, class_counts};
+pub use error::{Error, Result};
+pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};
+pub use render::{
+    DiffuseLight, IdBuffer, Illumination, Imperfections, NO_ID, PointLight, RenderOptions, Rendered,
+    render,
+};
+pub use validate::{
+    HeightRule, ImageValidation, StateValidation, TopBottom, TruthParticle, height_rule_counts,
+    validate_detections, validate_state, visible_truth,
+};

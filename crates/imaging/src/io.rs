@@ -1,0 +1,194 @@
+//! File formats: sphere lists and ground truth as CSV, images as PNG, id buffers as 24-bit RGB
+//! PNG (value = id + 1, 0 = background), detections as CSV.
+//!
+//! Sphere CSV: a header naming the columns `x_m,y_m,z_m,radius_m,id` (any order; extra columns
+//! are ignored), one sphere per line, SI units; blank lines and lines starting with `#` are
+//! skipped.
+
+use std::io::Write;
+use std::path::Path;
+
+use image::{GrayImage, Rgb, RgbImage};
+
+use crate::counter::Detection;
+use crate::error::{Error, Result};
+use crate::geometry::{SizeClass, Sphere};
+use crate::render::{IdBuffer, NO_ID};
+use crate::validate::TruthParticle;
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |source| Error::Io { path: path.display().to_string(), source }
+}
+
+fn img_err(path: &Path) -> impl FnOnce(image::ImageError) -> Error + '_ {
+    move |source| Error::Image { path: path.display().to_string(), source }
+}
+
+/// Data lines of a CSV text with their 1-based line numbers, and the header's column names.
+fn csv_lines<'a>(text: &'a str, source_name: &str) -> Result<(Vec<&'a str>, Vec<(usize, Vec<&'a str>)>)> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| (k + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let Some((_, header)) = lines.next() else {
+        return Err(Error::Csv { source_name: source_name.into(), line: 0, message: "no header".into() });
+    };
+    let header = header.split(',').map(str::trim).collect();
+    let rows = lines.map(|(k, l)| (k, l.split(',').map(str::trim).collect())).collect();
+    Ok((header, rows))
+}
+
+fn column(header: &[&str], name: &str, source_name: &str) -> Result<usize> {
+    header.iter().position(|h| *h == name).ok_or_else(|| Error::Csv {
+        source_name: source_name.into(),
+        line: 1,
+        message: format!("header lacks column `{name}` (has {})", header.join(",")),
+    })
+}
+
+fn field<T: std::str::FromStr>(row: &[&str], col: usize, name: &str, line: usize, source_name: &str) -> Result<T> {
+    let text = row.get(col).copied().unwrap_or("");
+    text.parse().map_err(|_| Error::Csv {
+        source_name: source_name.into(),
+        line,
+        message: format!("{name} = `{text}` is not a number"),
+    })
+}
+
+/// Parses a sphere CSV (see the module doc); `source_name` appears in error messages.
+pub fn parse_spheres_csv(text: &str, source_name: &str) -> Result<Vec<Sphere>> {
+    let (header, rows) = csv_lines(text, source_name)?;
+    let cols: Vec<usize> = ["x_m", "y_m", "z_m", "radius_m", "id"]
+        .iter()
+        .map(|n| column(&header, n, source_name))
+        .collect::<Result<_>>()?;
+    rows.iter()
+        .map(|(line, row)| {
+            let f = |k: usize, n: &str| field::<f64>(row, cols[k], n, *line, source_name);
+            let s = Sphere {
+                center: [f(0, "x_m")?, f(1, "y_m")?, f(2, "z_m")?],
+                radius: f(3, "radius_m")?,
+                id: field(row, cols[4], "id", *line, source_name)?,
+            };
+            s.check()?;
+            Ok(s)
+        })
+        .collect()
+}
+
+/// Reads a sphere CSV file.
+pub fn read_spheres_csv(path: &Path) -> Result<Vec<Sphere>> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    parse_spheres_csv(&text, &path.display().to_string())
+}
+
+/// Writes spheres in the format [`parse_spheres_csv`] reads.
+pub fn write_spheres_csv(mut w: impl Write, spheres: &[Sphere]) -> std::io::Result<()> {
+    writeln!(w, "x_m,y_m,z_m,radius_m,id")?;
+    for s in spheres {
+        writeln!(w, "{},{},{},{},{}", s.center[0], s.center[1], s.center[2], s.radius, s.id)?;
+    }
+    Ok(())
+}
+
+/// Saves a grey image as PNG.
+pub fn save_png_gray(path: &Path, img: &GrayImage) -> Result<()> {
+    img.save(path).map_err(img_err(path))
+}
+
+/// Saves an RGB image as PNG.
+pub fn save_png_rgb(path: &Path, img: &RgbImage) -> Result<()> {
+    img.save(path).map_err(img_err(path))
+}
+
+/// Loads any image and converts it to 8-bit grey.
+pub fn load_gray(path: &Path) -> Result<GrayImage> {
+    Ok(image::open(path).map_err(img_err(path))?.into_luma8())
+}
+
+/// Saves an id buffer as a 24-bit RGB PNG holding id + 1 (big-endian, 0 = background).
+pub fn save_ids_png(path: &Path, ids: &IdBuffer) -> Result<()> {
+    let mut img = RgbImage::new(ids.width(), ids.height());
+    for (k, p) in img.pixels_mut().enumerate() {
+        let id = ids.as_slice()[k];
+        let v = if id == NO_ID { 0 } else { id + 1 };
+        if v >= 1 << 24 {
+            return Err(Error::InvalidParameter {
+                field: "id",
+                value: id as f64,
+                reason: "must be below 2^24 - 1 to fit the id PNG",
+            });
+        }
+        *p = Rgb([(v >> 16) as u8, (v >> 8) as u8, v as u8]);
+    }
+    img.save(path).map_err(img_err(path))
+}
+
+/// Loads an id buffer written by [`save_ids_png`].
+pub fn load_ids_png(path: &Path) -> Result<IdBuffer> {
+    let img = image::open(path).map_err(img_err(path))?.into_rgb8();
+    let ids = img
+        .pixels()
+        .map(|p| {
+            let v = (u32::from(p[0]) << 16) | (u32::from(p[1]) << 8) | u32::from(p[2]);
+            if v == 0 { NO_ID } else { v - 1 }
+        })
+        .collect();
+    Ok(IdBuffer::from_vec(img.width(), img.height(), ids).expect("w*h pixels"))
+}
+
+/// Writes detections: `x_px,y_px,class,score_small,score_large`.
+pub fn write_detections_csv(mut w: impl Write, detections: &[Detection]) -> std::io::Result<()> {
+    writeln!(w, "x_px,y_px,class,score_small,score_large")?;
+    for d in detections {
+        writeln!(w, "{:.2},{:.2},{},{:.5},{:.5}", d.x, d.y, d.class.as_str(), d.score_small, d.score_large)?;
+    }
+    Ok(())
+}
+
+/// Writes the visible ground truth: `id,x_px,y_px,radius_px,class`.
+pub fn write_truth_csv(mut w: impl Write, truth: &[TruthParticle]) -> std::io::Result<()> {
+    writeln!(w, "id,x_px,y_px,radius_px,class")?;
+    for t in truth {
+        writeln!(w, "{},{:.4},{:.4},{:.4},{}", t.id, t.x, t.y, t.radius_px, t.class.as_str())?;
+    }
+    Ok(())
+}
+
+/// Parses the ground truth written by [`write_truth_csv`].
+pub fn parse_truth_csv(text: &str, source_name: &str) -> Result<Vec<TruthParticle>> {
+    let (header, rows) = csv_lines(text, source_name)?;
+    let cols: Vec<usize> = ["id", "x_px", "y_px", "radius_px", "class"]
+        .iter()
+        .map(|n| column(&header, n, source_name))
+        .collect::<Result<_>>()?;
+    rows.iter()
+        .map(|(line, row)| {
+            let class = match row.get(cols[4]).copied() {
+                Some("small") => SizeClass::Small,
+                Some("large") => SizeClass::Large,
+                other => {
+                    return Err(Error::Csv {
+                        source_name: source_name.into(),
+                        line: *line,
+                        message: format!("class = `{}` is neither small nor large", other.unwrap_or("")),
+                    });
+                }
+            };
+            Ok(TruthParticle {
+                id: field(row, cols[0], "id", *line, source_name)?,
+                x: field(row, cols[1], "x_px", *line, source_name)?,
+                y: field(row, cols[2], "y_px", *line, source_name)?,
+                radius_px: field(row, cols[3], "radius_px", *line, source_name)?,
+                class,
+            })
+        })
+        .collect()
+}
+
+/// Reads a ground-truth CSV file.
+pub fn read_truth_csv(path: &Path) -> Result<Vec<TruthParticle>> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    parse_truth_csv(&text, &path.display().to_string())
+}

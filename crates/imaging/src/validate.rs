@@ -1,0 +1,341 @@
+//! Validation of the counter: against the id buffer (false positives, misses,
+//! misclassifications, count error of large particles) and against the height rule of the
+//! segregation measure (SPEC §3: n_t, n_b from heights versus n_t, n_b counted in images).
+
+use crate::counter::{Counter, Detection};
+use crate::error::{Result, positive};
+use crate::geometry::{Camera, Container, SizeClass, Sizes, Sphere};
+use crate::render::{IdBuffer, RenderOptions, render};
+
+/// A sphere that an image shows, with its projected centre: the ground truth the counter is
+/// judged against. A sphere counts as visible when the id buffer shows it on at least half of the
+/// pixels within `CORE_RADIUS` (0.25) of its radius around its projected centre, the region of
+/// its point-light spot; a sphere cut by the image edge is visible if that holds inside the image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruthParticle {
+    /// The sphere's id.
+    pub id: u32,
+    /// Column of the projected centre, continuous pixel coordinates.
+    pub x: f64,
+    /// Row of the projected centre.
+    pub y: f64,
+    /// Radius in pixels.
+    pub radius_px: f64,
+    /// Class from the diameter ([`Sizes::classify_diameter`]).
+    pub class: SizeClass,
+}
+
+/// Radius of the core that must be visible, in units of the sphere's radius.
+pub const CORE_RADIUS: f64 = 0.25;
+
+/// The visible spheres of an image (see [`TruthParticle`]).
+pub fn visible_truth(
+    spheres: &[Sphere],
+    camera: &Camera,
+    ids: &IdBuffer,
+    sizes: &Sizes,
+) -> Vec<TruthParticle> {
+    spheres
+        .iter()
+        .filter_map(|s| {
+            let [x, y, _] = camera.project(s.center);
+            let radius_px = s.radius * camera.px_per_metre;
+            let rc = (CORE_RADIUS * radius_px).max(0.5);
+            let (mut total, mut shown) = (0usize, 0usize);
+            let (j0, j1) = ((y - rc).floor() as i64, (y + rc).ceil() as i64);
+            let (i0, i1) = ((x - rc).floor() as i64, (x + rc).ceil() as i64);
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
+                    if (px - x).hypot(py - y) > rc || !camera.contains(px, py) {
+                        continue;
+                    }
+                    total += 1;
+                    shown += usize::from(ids.get(i as u32, j as u32) == Some(s.id));
+                }
+            }
+            (total > 0 && 2 * shown >= total).then(|| TruthParticle {
+                id: s.id,
+                x,
+                y,
+                radius_px,
+                class: sizes.classify_diameter(2.0 * s.radius),
+            })
+        })
+        .collect()
+}
+
+/// How the counter did on one image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ImageValidation {
+    /// Visible small spheres (ground truth).
+    pub visible_small: usize,
+    /// Visible large spheres (ground truth).
+    pub visible_large: usize,
+    /// Detections classified small.
+    pub found_small: usize,
+    /// Detections classified large.
+    pub found_large: usize,
+    /// Detections matched to a visible sphere.
+    pub matched: usize,
+    /// Detections matched to no visible sphere, or to one already matched.
+    pub false_positives: usize,
+    /// Of the false positives, those classified large.
+    pub false_positives_large: usize,
+    /// Visible small spheres without a detection.
+    pub misses_small: usize,
+    /// Visible large spheres without a detection.
+    pub misses_large: usize,
+    /// Large spheres detected but classified small.
+    pub large_as_small: usize,
+    /// Small spheres detected but classified large.
+    pub small_as_large: usize,
+}
+
+impl ImageValidation {
+    /// Visible spheres of both classes.
+    pub fn visible(&self) -> usize {
+        self.visible_small + self.visible_large
+    }
+
+    /// Visible spheres without a detection.
+    pub fn misses(&self) -> usize {
+        self.misses_small + self.misses_large
+    }
+
+    /// Detected spheres given the wrong class.
+    pub fn misclassified(&self) -> usize {
+        self.large_as_small + self.small_as_large
+    }
+
+    /// (false positives + misses + misclassifications) / visible spheres.
+    pub fn error_rate(&self) -> f64 {
+        (self.false_positives + self.misses() + self.misclassified()) as f64
+            / self.visible().max(1) as f64
+    }
+
+    /// Errors that touch the large count (large misses, large↔small confusions, false positives
+    /// classified large) / visible large spheres.
+    pub fn large_error_rate(&self) -> f64 {
+        (self.misses_large + self.misclassified() + self.false_positives_large) as f64
+            / self.visible_large.max(1) as f64
+    }
+
+    /// |large found − large visible| / large visible: the error of the number the segregation
+    /// measure uses (errors of opposite sign cancel here, not in [`Self::large_error_rate`]).
+    pub fn large_count_error(&self) -> f64 {
+        (self.found_large as f64 - self.visible_large as f64).abs() / self.visible_large.max(1) as f64
+    }
+
+    /// Adds the counts of another image (to pool several images).
+    pub fn add(&mut self, o: &ImageValidation) {
+        self.visible_small += o.visible_small;
+        self.visible_large += o.visible_large;
+        self.found_small += o.found_small;
+        self.found_large += o.found_large;
+        self.matched += o.matched;
+        self.false_positives += o.false_positives;
+        self.false_positives_large += o.false_positives_large;
+        self.misses_small += o.misses_small;
+        self.misses_large += o.misses_large;
+        self.large_as_small += o.large_as_small;
+        self.small_as_large += o.small_as_large;
+    }
+}
+
+impl std::fmt::Display for ImageValidation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "visible {} small + {} large; found {} small + {} large; false positives {} \
+             ({} large); misses {} small + {} large; large→small {}, small→large {}; \
+             error rate {:.2}%, large error rate {:.2}%, large count error {:.2}%",
+            self.visible_small,
+            self.visible_large,
+            self.found_small,
+            self.found_large,
+            self.false_positives,
+            self.false_positives_large,
+            self.misses_small,
+            self.misses_large,
+            self.large_as_small,
+            self.small_as_large,
+            100.0 * self.error_rate(),
+            100.0 * self.large_error_rate(),
+            100.0 * self.large_count_error(),
+        )
+    }
+}
+
+/// Matches detections to the ground truth. A detection matches the sphere the id buffer shows
+/// at its position if that sphere is visible, not yet matched, and its projected centre is less
+/// than half its radius away; otherwise it is a false positive.
+pub fn validate_detections(
+    detections: &[Detection],
+    truth: &[TruthParticle],
+    ids: &IdBuffer,
+) -> ImageValidation {
+    let mut v = ImageValidation::default();
+    let mut by_id: std::collections::HashMap<u32, (usize, bool)> =
+        truth.iter().enumerate().map(|(k, t)| (t.id, (k, false))).collect();
+    for t in truth {
+        match t.class {
+            SizeClass::Small => v.visible_small += 1,
+            SizeClass::Large => v.visible_large += 1,
+        }
+    }
+    for d in detections {
+        match d.class {
+            SizeClass::Small => v.found_small += 1,
+            SizeClass::Large => v.found_large += 1,
+        }
+        let hit = ids.at(d.x, d.y).and_then(|id| by_id.get_mut(&id)).filter(|(k, used)| {
+            let t = &truth[*k];
+            !*used && (d.x - t.x).hypot(d.y - t.y) < 0.5 * t.radius_px
+        });
+        match hit {
+            Some((k, used)) => {
+                *used = true;
+                v.matched += 1;
+                match (truth[*k].class, d.class) {
+                    (SizeClass::Large, SizeClass::Small) => v.large_as_small += 1,
+                    (SizeClass::Small, SizeClass::Large) => v.small_as_large += 1,
+                    _ => {}
+                }
+            }
+            None => {
+                v.false_positives += 1;
+                if d.class == SizeClass::Large {
+                    v.false_positives_large += 1;
+                }
+            }
+        }
+    }
+    for (k, used) in by_id.values() {
+        if !used {
+            match truth[*k].class {
+                SizeClass::Small => v.misses_small += 1,
+                SizeClass::Large => v.misses_large += 1,
+            }
+        }
+    }
+    v
+}
+
+/// The height rule of the segregation measure (paper §IV C, SPEC §3), lengths in units of d_L:
+/// a large sphere is "bottom" if its centre is less than `bottom_within` above the base, "top"
+/// if it is more than `top_above_small_mean` above the mean centre height of the small spheres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeightRule {
+    /// Bottom cutoff above the base, units of d_L (0.7 in the paper).
+    pub bottom_within: f64,
+    /// Top cutoff above the small spheres' mean height, units of d_L (0.3 in the paper).
+    pub top_above_small_mean: f64,
+}
+
+impl Default for HeightRule {
+    fn default() -> Self {
+        HeightRule { bottom_within: 0.7, top_above_small_mean: 0.3 }
+    }
+}
+
+/// Numbers of large spheres at the top (n_t) and at the bottom (n_b).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopBottom {
+    /// Large spheres at the top surface, n_t.
+    pub n_t: usize,
+    /// Large spheres at the bottom, n_b.
+    pub n_b: usize,
+}
+
+impl TopBottom {
+    /// p = n_t / (n_t + n_b); `None` when both are zero.
+    pub fn p(&self) -> Option<f64> {
+        let n = self.n_t + self.n_b;
+        (n > 0).then(|| self.n_t as f64 / n as f64)
+    }
+}
+
+/// n_t and n_b by the height rule; classes from the diameters, `base_z` the zero height (the
+/// plate's lowest position, metres).
+pub fn height_rule_counts(spheres: &[Sphere], sizes: &Sizes, base_z: f64, rule: &HeightRule) -> TopBottom {
+    let small: Vec<f64> = spheres
+        .iter()
+        .filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Small)
+        .map(|s| s.center[2])
+        .collect();
+    let mean_small = if small.is_empty() {
+        base_z
+    } else {
+        small.iter().sum::<f64>() / small.len() as f64
+    };
+    let mut tb = TopBottom { n_t: 0, n_b: 0 };
+    for s in spheres.iter().filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Large) {
+        let z = s.center[2];
+        if z - base_z < rule.bottom_within * sizes.d_large {
+            tb.n_b += 1;
+        }
+        if z > mean_small + rule.top_above_small_mean * sizes.d_large {
+            tb.n_t += 1;
+        }
+    }
+    tb
+}
+
+/// Validation of one state in one call: render top and bottom views, count, compare with the id
+/// buffers, and compare the images' n_t, n_b with the height rule.
+#[derive(Debug, Clone)]
+pub struct StateValidation {
+    /// Counter against the top view's id buffer.
+    pub top: ImageValidation,
+    /// Counter against the bottom view's id buffer.
+    pub bottom: ImageValidation,
+    /// n_t = large found in the top view, n_b = large found in the bottom view.
+    pub images: TopBottom,
+    /// n_t, n_b from the height rule.
+    pub heights: TopBottom,
+}
+
+impl std::fmt::Display for StateValidation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let p = |tb: &TopBottom| tb.p().map_or("n/a".to_string(), |p| format!("{p:.3}"));
+        writeln!(f, "top view:    {}", self.top)?;
+        writeln!(f, "bottom view: {}", self.bottom)?;
+        writeln!(f, "images:      n_t = {}, n_b = {}, p = {}", self.images.n_t, self.images.n_b, p(&self.images))?;
+        write!(f, "height rule: n_t = {}, n_b = {}, p = {}", self.heights.n_t, self.heights.n_b, p(&self.heights))
+    }
+}
+
+/// Renders the top and bottom views of `spheres` in `container` at `px_per_d_large` pixels per
+/// d_L with `options`, counts both with the matching [`Counter`], and validates (see
+/// [`StateValidation`]). `base_z` is the zero of height for the height rule.
+pub fn validate_state(
+    spheres: &[Sphere],
+    container: Container,
+    sizes: Sizes,
+    base_z: f64,
+    px_per_d_large: f64,
+    options: &RenderOptions,
+    rule: &HeightRule,
+) -> Result<StateValidation> {
+    sizes.check()?;
+    let s = sizes.px_per_metre(positive("px_per_d_large", px_per_d_large)?);
+    let counter = Counter::for_rendering(sizes, s, options)?;
+    let one = |camera: Camera, seed_offset: u64| -> Result<(ImageValidation, usize)> {
+        let mut opts = *options;
+        opts.imperfections.seed = options.imperfections.seed.wrapping_add(seed_offset);
+        let r = render(spheres, &camera, &opts)?;
+        let det = counter.count(&r.point, &r.diffuse)?;
+        let truth = visible_truth(spheres, &camera, &r.ids, &sizes);
+        let v = validate_detections(&det, &truth, &r.ids);
+        Ok((v, v.found_large))
+    };
+    let (top, n_t) = one(Camera::top(container, s)?, 0)?;
+    let (bottom, n_b) = one(Camera::bottom(container, s)?, 1)?;
+    Ok(StateValidation {
+        top,
+        bottom,
+        images: TopBottom { n_t, n_b },
+        heights: height_rule_counts(spheres, &sizes, base_z, rule),
+    })
+}

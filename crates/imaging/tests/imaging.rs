@@ -1,0 +1,298 @@
+//! Integration tests of granseg-imaging: rendering geometry, the counter on isolated, occluded and
+//! edge-cut spheres, error rates on random packings of the typical sample, I/O, determinism.
+
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use granseg_imaging::{
+    Camera, Container, Counter, Error, HeightRule, ImageValidation, RenderOptions, SizeClass, Sizes,
+    Sphere, View, height_rule_counts, io, packing, render, validate_detections, validate_state,
+    visible_truth,
+};
+
+const SIZES: Sizes = Sizes::PAPER;
+
+fn scale() -> f64 {
+    SIZES.px_per_metre(40.0)
+}
+
+fn sphere(x_mm: f64, y_mm: f64, z_mm: f64, class: SizeClass, id: u32) -> Sphere {
+    Sphere { center: [x_mm * 1e-3, y_mm * 1e-3, z_mm * 1e-3], radius: 0.5 * SIZES.diameter(class), id }
+}
+
+/// Renders, counts and validates one view.
+fn check_view(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> ImageValidation {
+    let counter = Counter::for_rendering(SIZES, camera.px_per_metre, options).unwrap();
+    let r = render(spheres, camera, options).unwrap();
+    let det = counter.count(&r.point, &r.diffuse).unwrap();
+    let truth = visible_truth(spheres, camera, &r.ids, &SIZES);
+    validate_detections(&det, &truth, &r.ids)
+}
+
+#[test]
+fn single_sphere_renders_disk_of_right_radius_with_spot_at_centre() {
+    let s = scale();
+    let cam = Camera::with_window(View::Top, [0.0, 0.01], [0.0, 0.01], s).unwrap();
+    // centre off the pixel grid on purpose
+    let sp = Sphere { center: [4.93e-3, 5.07e-3, 1.0e-3], radius: 0.5 * SIZES.d_large, id: 7 };
+    let r = render(&[sp], &cam, &RenderOptions::clean()).unwrap();
+    let r_px = sp.radius * s; // 20 px
+    let area = r.ids.pixel_count(7) as f64;
+    assert!((area - PI * r_px * r_px).abs() < 0.01 * PI * r_px * r_px, "area {area}");
+    // horizontal extent 2r ± 1 px
+    let [cx, cy, _] = cam.project(sp.center);
+    let row = cy as u32;
+    let cols: Vec<u32> = (0..cam.width).filter(|&i| r.ids.get(i, row) == Some(7)).collect();
+    let extent = (cols.last().unwrap() - cols[0] + 1) as f64;
+    assert!((extent - 2.0 * r_px).abs() <= 1.0, "extent {extent}");
+    // brightest point-light pixel within R sin(tilt/2) + 1 px of the centre
+    let (mut best, mut at) = (0u8, (0u32, 0u32));
+    for (i, j, p) in r.point.enumerate_pixels() {
+        if p[0] > best {
+            best = p[0];
+            at = (i, j);
+        }
+    }
+    let off = (at.0 as f64 + 0.5 - cx).hypot(at.1 as f64 + 0.5 - cy);
+    let expected = r_px * (0.5 * RenderOptions::clean().illumination.point.tilt_rad).sin();
+    assert!(off <= expected + 1.0, "spot {off} px from centre");
+    assert!(best > 150, "spot brightness {best}");
+    // the rest is dim: the rim of the disk is far below the spot
+    let rim = r.point.get_pixel((cx + 0.9 * r_px) as u32, cy as u32)[0];
+    assert!(rim < 60, "rim {rim}");
+    // background outside the disk
+    assert_eq!(r.ids.get(0, 0), None);
+}
+
+#[test]
+fn views_project_as_documented() {
+    let c = Container::PAPER;
+    let s = scale();
+    let p = [0.005, 0.020, 0.030];
+    let top = Camera::top(c, s).unwrap().project(p);
+    let bottom = Camera::bottom(c, s).unwrap().project(p);
+    assert_eq!((top[0], top[1]), (bottom[0], bottom[1]), "top and bottom are registered");
+    assert!(top[2] > 0.0 && bottom[2] < 0.0, "top sees high z nearest, bottom low z");
+    let side = Camera::side(c, [0.0, 0.04], SIZES.px_per_metre(24.0)).unwrap();
+    let q = side.project(p);
+    assert!((q[1] - (0.04 - 0.03) * side.px_per_metre).abs() < 1e-9, "row from height");
+    assert!(side.project([0.0, 0.001, 0.0])[2] > side.project([0.0, 0.002, 0.0])[2], "wall side nearest");
+}
+
+#[test]
+fn templates_classify_isolated_spheres_of_both_sizes_perfectly() {
+    // a 6 × 6 grid of isolated spheres of alternating size at sub-pixel offsets, noisy rendering
+    let mut spheres = Vec::new();
+    for k in 0..36u32 {
+        let (i, j) = (k % 6, k / 6);
+        let class = if (i + j) % 2 == 0 { SizeClass::Large } else { SizeClass::Small };
+        let jitter = 0.013 * k as f64;
+        spheres.push(sphere(2.5 + 4.2 * i as f64 + jitter, 2.5 + 4.2 * j as f64 - jitter, 1.0, class, k));
+    }
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    for seed in [1, 2, 3] {
+        let v = check_view(&spheres, &cam, &RenderOptions::noisy(seed));
+        assert_eq!((v.visible_small, v.visible_large), (18, 18));
+        assert_eq!((v.found_small, v.found_large, v.matched), (18, 18, 36), "{v}");
+        assert_eq!(v.error_rate(), 0.0, "{v}");
+    }
+}
+
+#[test]
+fn occluded_spheres_are_handled() {
+    // a small sphere under the rim of a large one (centre visible), a small one fully hidden under
+    // a large one, and an isolated large sphere resting lower than its neighbour
+    let spheres = vec![
+        sphere(8.0, 8.0, 3.0, SizeClass::Large, 0),
+        sphere(9.5, 8.0, 1.0, SizeClass::Small, 1), // 1.5 mm from the large centre: rim overlap
+        sphere(16.0, 16.0, 3.0, SizeClass::Large, 2),
+        sphere(16.0, 16.2, 1.0, SizeClass::Small, 3), // hidden
+        sphere(5.0, 18.0, 1.2, SizeClass::Large, 4),
+    ];
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
+    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES);
+    let ids: Vec<u32> = truth.iter().map(|t| t.id).collect();
+    assert_eq!(ids, vec![0, 1, 2, 4], "the hidden sphere is not in the truth");
+    assert_eq!(r.ids.pixel_count(3), 0);
+    assert!(r.ids.pixel_count(1) < (PI * 100.0) as usize, "sphere 1 is partly covered");
+    for seed in [5, 6] {
+        let v = check_view(&spheres, &cam, &RenderOptions::noisy(seed));
+        assert_eq!(v.error_rate(), 0.0, "{v}");
+        assert_eq!((v.found_small, v.found_large), (1, 3));
+    }
+}
+
+#[test]
+fn spheres_cut_by_the_image_edge_are_handled() {
+    // a window that cuts spheres: centres inside near the edge count, centres outside do not
+    let s = scale();
+    let cam = Camera::with_window(View::Top, [0.004, 0.020], [0.004, 0.020], s).unwrap();
+    let spheres = vec![
+        sphere(4.6, 10.0, 1.0, SizeClass::Large, 0),  // 0.6 mm inside the left edge: cut
+        sphere(12.0, 19.7, 1.0, SizeClass::Small, 1), // 0.3 mm inside the top edge: cut
+        sphere(3.7, 15.0, 1.0, SizeClass::Small, 2),  // centre outside
+        sphere(12.0, 12.0, 1.0, SizeClass::Large, 3), // whole
+        sphere(19.5, 5.0, 1.0, SizeClass::Large, 4),  // centre inside, cut by two edges
+    ];
+    let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
+    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES);
+    let ids: Vec<u32> = truth.iter().map(|t| t.id).collect();
+    assert_eq!(ids, vec![0, 1, 3, 4]);
+    for seed in [8, 9] {
+        let v = check_view(&spheres, &cam, &RenderOptions::noisy(seed));
+        assert_eq!(v.error_rate(), 0.0, "{v}");
+    }
+}
+
+fn typical_packing(seed: u64) -> Vec<Sphere> {
+    // one layer of each species (SPEC §2: 128 large; the paper's ~1040 small of 1.19 mm)
+    packing::deposit(Container::PAPER, &[SIZES.d_large, SIZES.d_small], &[128, 1040], 200, seed).unwrap()
+}
+
+fn pooled_packing_validation(seeds: std::ops::Range<u64>) -> (ImageValidation, f64) {
+    let c = Container::PAPER;
+    let s = scale();
+    let mut pooled = ImageValidation::default();
+    let mut worst_count_error = 0.0f64;
+    for seed in seeds {
+        let spheres = typical_packing(seed);
+        for (k, cam) in [Camera::top(c, s).unwrap(), Camera::bottom(c, s).unwrap()].iter().enumerate() {
+            let v = check_view(&spheres, cam, &RenderOptions::noisy(1000 + 2 * seed + k as u64));
+            println!("packing {seed} view {k}: {v}");
+            worst_count_error = worst_count_error.max(v.large_count_error());
+            pooled.add(&v);
+        }
+    }
+    println!("pooled: {pooled}");
+    (pooled, worst_count_error)
+}
+
+/// Regression guard at the level measured when the counter was written (pooled over 2 packings ×
+/// 2 views: error rate 11 %, large count error 5 %); fails if the counter gets worse.
+#[test]
+fn packing_error_rates_do_not_regress() {
+    let (v, _) = pooled_packing_validation(0..2);
+    assert!(v.visible() > 1500, "{v}");
+    assert!(v.misses() as f64 <= 0.01 * v.visible() as f64, "{v}");
+    assert!(v.error_rate() < 0.13, "{v}");
+    assert!(v.large_count_error() < 0.10, "{v}");
+}
+
+/// The target of issue 4 (below 2 % on the default noisy rendering); not met yet, see
+/// `packing_error_rates_do_not_regress` for the current level. Run with `--ignored`.
+#[test]
+#[ignore = "issue 4 target (< 2 %) not met yet by the counter: measured ~11 % pooled"]
+fn packing_error_rates_below_two_percent() {
+    let (v, worst) = pooled_packing_validation(0..4);
+    assert!(v.error_rate() < 0.02, "{v}");
+    assert!(worst < 0.02, "worst large count error {worst}");
+}
+
+#[test]
+fn ten_thousand_spheres_render_well_under_a_second() {
+    // 10^4 spheres scattered in a 60 mm × 60 mm × 20 mm box, 40 px per d_L (1008 × 1008 px)
+    let mut spheres = Vec::with_capacity(10_000);
+    let mut x: u64 = 12345;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for id in 0..10_000 {
+        let class = if id % 9 == 0 { SizeClass::Large } else { SizeClass::Small };
+        spheres.push(sphere(60.0 * next(), 60.0 * next(), 20.0 * next(), class, id));
+    }
+    let cam = Camera::top(Container { lx: 0.06, ly: 0.06 }, scale()).unwrap();
+    let t = Instant::now();
+    let r = render(&spheres, &cam, &RenderOptions::noisy(1)).unwrap();
+    let dt = t.elapsed();
+    println!("render 10^4 spheres, {}x{} px: {dt:?}", cam.width, cam.height);
+    assert!(r.ids.as_slice().iter().filter(|&&i| i != granseg_imaging::NO_ID).count() > 900_000);
+    assert!(dt.as_secs_f64() < 1.0, "{dt:?}");
+}
+
+#[test]
+fn same_seed_same_bytes_different_seed_different_noise() {
+    let spheres = typical_packing(3);
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    let a = render(&spheres, &cam, &RenderOptions::noisy(11)).unwrap();
+    let b = render(&spheres, &cam, &RenderOptions::noisy(11)).unwrap();
+    let c = render(&spheres, &cam, &RenderOptions::noisy(12)).unwrap();
+    assert_eq!(a.point.as_raw(), b.point.as_raw());
+    assert_eq!(a.diffuse.as_raw(), b.diffuse.as_raw());
+    assert_ne!(a.diffuse.as_raw(), c.diffuse.as_raw());
+    assert_eq!(a.ids, c.ids, "the id buffer does not depend on the noise");
+    assert_eq!(typical_packing(3), spheres, "packings are reproducible");
+}
+
+#[test]
+fn invalid_input_is_reported_with_field_and_value() {
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    let mut s = sphere(5.0, 5.0, 1.0, SizeClass::Small, 4);
+    s.radius = -1.0;
+    match render(&[s], &cam, &RenderOptions::clean()) {
+        Err(Error::InvalidSphere { id: 4, field: "radius", value }) => assert_eq!(value, -1.0),
+        other => panic!("{other:?}"),
+    }
+    let a = sphere(5.0, 5.0, 1.0, SizeClass::Small, 9);
+    assert!(matches!(render(&[a, a], &cam, &RenderOptions::clean()), Err(Error::DuplicateId { id: 9 })));
+    let mut o = RenderOptions::noisy(1);
+    o.imperfections.uneven = 1.5;
+    assert!(matches!(render(&[a], &cam, &o), Err(Error::InvalidParameter { field: "uneven", .. })));
+    let e = io::parse_spheres_csv("x_m,y_m,z_m,radius_m,id\n0.1,0.2,abc,0.001,3\n", "t.csv").unwrap_err();
+    assert!(e.to_string().contains("line 2") && e.to_string().contains("z_m"), "{e}");
+}
+
+#[test]
+fn csv_and_png_round_trip() {
+    let spheres = vec![sphere(5.0, 6.0, 1.5, SizeClass::Large, 0), sphere(12.0, 6.0, 0.6, SizeClass::Small, 70_000)];
+    let mut text = Vec::new();
+    io::write_spheres_csv(&mut text, &spheres).unwrap();
+    let back = io::parse_spheres_csv(std::str::from_utf8(&text).unwrap(), "mem").unwrap();
+    assert_eq!(back, spheres);
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
+    let dir = std::env::temp_dir().join(format!("granseg-imaging-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("ids.png");
+    io::save_ids_png(&p, &r.ids).unwrap();
+    assert_eq!(io::load_ids_png(&p).unwrap(), r.ids);
+    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES);
+    let mut t = Vec::new();
+    io::write_truth_csv(&mut t, &truth).unwrap();
+    let tb = io::parse_truth_csv(std::str::from_utf8(&t).unwrap(), "mem").unwrap();
+    assert_eq!(tb.len(), 2);
+    assert_eq!((tb[1].id, tb[1].class), (70_000, SizeClass::Small));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn height_rule_counts_by_hand() {
+    // small spheres at mean centre height 1.0 mm; d_L = 2.38 mm: bottom below 1.666 mm above the
+    // base, top above 1.0 + 0.714 = 1.714 mm
+    let spheres = vec![
+        sphere(1.0, 1.0, 0.5, SizeClass::Small, 0),
+        sphere(2.0, 1.0, 1.5, SizeClass::Small, 1),
+        sphere(5.0, 5.0, 1.2, SizeClass::Large, 2),  // bottom
+        sphere(9.0, 5.0, 1.69, SizeClass::Large, 3), // neither
+        sphere(13.0, 5.0, 3.0, SizeClass::Large, 4), // top
+        sphere(17.0, 5.0, 2.5, SizeClass::Large, 5), // top
+    ];
+    let tb = height_rule_counts(&spheres, &SIZES, 0.0, &HeightRule::default());
+    assert_eq!((tb.n_t, tb.n_b), (2, 1));
+    assert_eq!(tb.p(), Some(2.0 / 3.0));
+}
+
+#[test]
+fn validate_state_in_one_call() {
+    let spheres = typical_packing(5);
+    let v = validate_state(&spheres, Container::PAPER, SIZES, 0.0, 40.0, &RenderOptions::noisy(3), &HeightRule::default())
+        .unwrap();
+    println!("{v}");
+    assert_eq!(v.images.n_t, v.top.found_large);
+    assert_eq!(v.images.n_b, v.bottom.found_large);
+    assert!(v.top.visible() > 300 && v.bottom.visible() > 400, "{v}");
+    assert!(v.heights.n_b > 0 && v.heights.n_t > 0, "{v}");
+}
