@@ -63,7 +63,7 @@ cycles = 100
 
 /// Run the benchmarks; `events` is the number of events timed per case, `repeats` the number of
 /// timed repetitions (the median is reported).
-pub fn run(events: u64, repeats: usize) -> Result<()> {
+pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
     let cases = [
         Case {
             name: "hard_spheres_N10976_phi0.30",
@@ -88,6 +88,7 @@ pub fn run(events: u64, repeats: usize) -> Result<()> {
         },
     ];
     let mut json = String::from("{\n  \"unit\": \"events per second\",\n  \"cases\": [\n");
+    let cases: Vec<&Case> = cases.iter().filter(|c| only.is_none_or(|o| c.name.contains(o))).collect();
     for (k, case) in cases.iter().enumerate() {
         let (_, validated) = RunConfig::parse(&case.config).context("benchmark config")?;
         let mut engine = build_engine(&validated)?;
@@ -113,7 +114,17 @@ pub fn run(events: u64, repeats: usize) -> Result<()> {
         let median = rates[rates.len() / 2];
         let ratios: Vec<String> =
             case.baselines.iter().map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3)).collect();
+        let c = engine.counts();
         println!("{:<32} {:>10.0} events/s (median of {repeats})  {}", case.name, median, ratios.join(", "));
+        println!(
+            "{:<32} mix: pair {:.1}%, cell {:.1}%, wall {:.1}%, plate {:.1}%; stale re-predictions {:.1}% of events",
+            "",
+            100.0 * c.pair as f64 / c.total() as f64,
+            100.0 * c.cell as f64 / c.total() as f64,
+            100.0 * c.wall as f64 / c.total() as f64,
+            100.0 * c.plate as f64 / c.total() as f64,
+            100.0 * c.stale as f64 / c.total() as f64
+        );
         json.push_str(&format!(
             "    {{\"name\": \"{}\", \"events_per_second\": {:.0}, \"runs\": [{}], \"baselines\": {{{}}}}}{}\n",
             case.name,

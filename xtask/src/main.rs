@@ -22,11 +22,14 @@ enum Command {
         /// Timed repetitions per case (the median is reported).
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        /// Run only the cases whose name contains this text.
+        #[arg(long)]
+        only: Option<String>,
     },
 }
 
 fn main() -> Result<()> {
     match Cli::parse().command {
-        Command::Bench { events, repeats } => bench::run(events, repeats),
+        Command::Bench { events, repeats, only } => bench::run(events, repeats, only.as_deref()),
     }
 }

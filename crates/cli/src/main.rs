@@ -1,2 +1,55 @@
-//! The `granseg` command line: glue only.
-fn main() {}
+//! The `granseg` command line: glue only. Parses arguments, reads files, shows progress and
+//! hands everything else to the library crates.
+
+mod imaging_cmd;
+mod run_cmd;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// granseg: size segregation of a shaken binary granular mixture (Schröter et al., PRE 2006).
+#[derive(Parser)]
+#[command(name = "granseg", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one simulation from a TOML config and write a run file (HDF5).
+    Run(run_cmd::RunArgs),
+    /// Render synthetic point-light and diffuse images and an id buffer from a sphere CSV.
+    Render(imaging_cmd::RenderArgs),
+    /// Count and classify particles in a point-light + diffuse image pair.
+    Count(imaging_cmd::CountArgs),
+}
+
+/// A failure the user can fix (bad input): exit code 2. Anything else: exit code 1.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(args) => run_cmd::run(args),
+        Command::Render(args) => imaging_cmd::render(args),
+        Command::Count(args) => imaging_cmd::count(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<UsageError>().is_some() { ExitCode::from(2) } else { ExitCode::from(1) }
+        }
+    }
+}

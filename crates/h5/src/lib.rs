@@ -46,9 +46,11 @@ mod element;
 mod error;
 mod names;
 mod reader;
+mod run_file;
 mod writer;
 
 pub use element::Element;
 pub use error::{Error, Result};
 pub use reader::{H5Reader, ObjectKind};
+pub use run_file::{write_run_file, Provenance, RUN_FORMAT};
 pub use writer::{DatasetWriter, GroupWriter, H5Writer};

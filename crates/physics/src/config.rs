@@ -235,7 +235,8 @@ pub struct StageConfig {
     pub duration_s: Option<f64>,
     /// TC duration for this stage, in s (default: the collision model's, or for a stop 1e-4).
     pub tc_s: Option<f64>,
-    /// Stop: ends when the kinetic energy per particle is below this many m_S g d_S.
+    /// Stop: ends when the kinetic energy per particle is below this many m_S g d_S (default
+    /// 1e-3: a sphere with that energy hops 1e-3 d_S high, far below what the height rule resolves).
     pub rest_energy: Option<f64>,
 }
 
@@ -445,7 +446,7 @@ impl RunConfig {
                 range(field("duration_s"), duration, duration > 0.0, "must be > 0")?;
                 let tc = st.tc_s.unwrap_or(1e-4);
                 range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0")?;
-                let rest = st.rest_energy.unwrap_or(1e-4);
+                let rest = st.rest_energy.unwrap_or(1e-3);
                 range(field("rest_energy"), rest, rest > 0.0, "must be > 0")?;
                 let scale = sample.mass(sample.d_small_m) * gravity.max(GRAVITY_M_S2) * sample.d_small_m;
                 Ok(Stage {

@@ -51,8 +51,9 @@ pub struct Setup {
     pub velocity_dependent: bool,
     /// Duration t_c of the TC model (Luding & McNamara 1998), in s; 0 switches it off.
     pub tc_s: f64,
-    /// Resting-contact rule at the plate: a sphere that meets the plate with a relative normal
-    /// speed below this leaves it at exactly this speed, in m/s (see docs/physics.md).
+    /// Resting-contact rule at the plate: a sphere never leaves the plate with a relative normal
+    /// speed below this; where e·v_n would be slower it leaves at exactly this speed, in m/s
+    /// (see docs/physics.md).
     pub rest_speed_m_s: f64,
     /// Largest plate amplitude of the whole run, in m (sizes the cell grid below z = 0).
     pub max_amplitude_m: f64,
@@ -499,12 +500,18 @@ impl Engine {
         }
     }
 
+    /// Minimum image of a separation. Positions stay wrapped into the box (a cell crossing at
+    /// the edge wraps them), so |d| < L and one comparison per axis suffices.
     #[inline]
     fn minimum_image(&self, mut d: DVec3) -> DVec3 {
         for k in 0..3 {
             if self.cells.periodic[k] {
                 let l = self.box_len[k];
-                d[k] -= l * (d[k] / l).round();
+                if d[k] > 0.5 * l {
+                    d[k] -= l;
+                } else if d[k] < -0.5 * l {
+                    d[k] += l;
+                }
             }
         }
         d
@@ -579,16 +586,15 @@ impl Engine {
             _ => self.counts.wall += 1,
         }
         if v_n > 0.0 || kind == EventKind::Plate {
-            let j_normal = if kind == EventKind::Plate && v_n < self.setup.rest_speed_m_s {
-                // Resting-contact rule: leave the plate at the threshold speed.
+            let tc = self.tc_active(i);
+            let e = self.restitution(self.setup.wall.e_normal, v_n, 2.0 * a.r, tc);
+            let mut v_out = e * v_n;
+            if kind == EventKind::Plate && v_out < self.setup.rest_speed_m_s {
+                // Resting-contact rule: a sphere never leaves the plate slower than the rest speed.
                 self.counts.plate_resting += 1;
-                a.m * (v_n + self.setup.rest_speed_m_s)
-            } else {
-                let tc = self.tc_active(i);
-                let e = self.restitution(self.setup.wall.e_normal, v_n, 2.0 * a.r, tc);
-                a.m * (1.0 + e) * v_n
-            };
-            let (jv, _) = collision::walton_impulse(n, g, a.m, j_normal, &self.setup.wall);
+                v_out = self.setup.rest_speed_m_s;
+            }
+            let (jv, _) = collision::walton_impulse(n, g, a.m, a.m * (v_n + v_out), &self.setup.wall);
             collision::apply_wall(n, jv, &mut a);
             self.set_body(i, &a);
         }
