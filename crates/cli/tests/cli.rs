@@ -1,0 +1,93 @@
+//! The `granseg` binary end to end: a short run writes a readable run file, the same seed gives
+//! the same bytes, and bad input fails with exit code 2, one line, and no file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use granseg_h5::H5Reader;
+
+const SHORT: &str = r#"
+seed = 7
+[sample]
+d_small_mm = 1.19
+layers_large = 0.5
+layers_small = 0.5
+[[stage]]
+name = "shake"
+frequency_hz = 15.0
+gamma = 4.5
+cycles = 3
+[[stage]]
+name = "stop"
+kind = "stop"
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("granseg-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn granseg(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_granseg")).args(args).output().unwrap()
+}
+
+fn run(dir: &Path, config: &str, out: &str) -> std::process::Output {
+    let cfg = dir.join("config.toml");
+    std::fs::write(&cfg, config).unwrap();
+    granseg(&["run", cfg.to_str().unwrap(), "-o", dir.join(out).to_str().unwrap(), "--quiet"])
+}
+
+#[test]
+fn run_writes_a_run_file_and_same_seed_gives_same_bytes() {
+    let dir = scratch("run");
+    for out in ["a.h5", "b.h5"] {
+        let o = run(&dir, SHORT, out);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let a = std::fs::read(dir.join("a.h5")).unwrap();
+    let b = std::fs::read(dir.join("b.h5")).unwrap();
+    assert!(a == b, "same config and seed must give identical bytes");
+
+    let r = H5Reader::open(dir.join("a.h5")).unwrap();
+    assert_eq!(r.attr_str("/", "format").unwrap(), "granseg-run/1");
+    assert_eq!(r.attr_u64("/", "seed").unwrap(), 7);
+    assert!(r.attr_str("/", "config_toml").unwrap().contains("layers_large = 0.5"));
+    // 0.5 layers of each: 64 large + 512 small.
+    assert_eq!(r.shape("final_state/position").unwrap(), vec![576, 3]);
+    assert_eq!(r.units("final_state/position").unwrap(), "m");
+    let species = r.read_vec::<u8>("final_state/species").unwrap();
+    assert_eq!(species.iter().filter(|&&s| s == 0).count(), 64);
+    // The stop stage brought the bed to rest: every centre lies above the plate at rest.
+    assert_eq!(r.attr_i64("stages/01", "came_to_rest").unwrap(), 1);
+    let z: Vec<f64> = r.read_vec::<f64>("final_state/position").unwrap().chunks(3).map(|p| p[2]).collect();
+    let radius = r.read_vec::<f64>("final_state/radius").unwrap();
+    assert!(z.iter().zip(&radius).all(|(z, r)| *z >= r * (1.0 - 1e-9)));
+    let time = r.read_vec::<f64>("series/time").unwrap();
+    assert!(time.windows(2).all(|w| w[1] >= w[0]) && time.len() > 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn assert_usage_error(o: &std::process::Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{err} should mention {needle}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line_and_no_file() {
+    let dir = scratch("bad");
+    let out = dir.join("out.h5");
+    let o = granseg(&["run", dir.join("missing.toml").to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_usage_error(&o, "missing.toml");
+    assert_usage_error(&run(&dir, &SHORT.replace("gamma = 4.5", "gamma = 4.5\ngama = 1"), "out.h5"), "gama");
+    assert_usage_error(&run(&dir, &SHORT.replace("gamma = 4.5", "gamma = -2"), "out.h5"), "stage[0].gamma");
+    let too_many = SHORT.replace("layers_small = 0.5", "layers_small = 400.0");
+    assert_usage_error(&run(&dir, &too_many, "out.h5"), "does not fit");
+    assert!(!out.exists());
+    assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".h5")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
