@@ -21,6 +21,10 @@ use crate::observer::{ContainerView, PlateView, StateView};
 use crate::queue::EventQueue;
 use crate::species::Species;
 
+mod cells;
+
+use cells::{cross_ranges, AxisRange, Grid, Region, NONE};
+
 /// Lateral boundary condition of the container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Boundary {
@@ -133,102 +137,12 @@ struct Pending {
     face: u8,
 }
 
-const NONE: u32 = u32::MAX;
 const NO_EVENT: Pending = Pending { time: f64::INFINITY, partner: NONE, partner_count: 0, kind: EventKind::None, face: 0 };
 
 /// Gap below which a sphere counts as touching the plate or lid, relative to its radius.
 const TOUCH_TOLERANCE: f64 = 1e-12;
 /// Overlap allowed before paranoid mode reports one, relative to the contact distance.
 pub const OVERLAP_TOLERANCE: f64 = 1e-9;
-
-/// Uniform cell grid with a doubly linked list of particles per cell.
-#[derive(Debug, Clone)]
-struct Cells {
-    n: [usize; 3],
-    size: [f64; 3],
-    origin: [f64; 3],
-    periodic: [bool; 3],
-    head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-    cell_of: Vec<u32>,
-}
-
-impl Cells {
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
-    }
-
-    fn coords(&self, cell: usize) -> [usize; 3] {
-        let nx = self.n[0];
-        let ny = self.n[1];
-        [cell % nx, (cell / nx) % ny, cell / (nx * ny)]
-    }
-
-    fn locate(&self, r: DVec3) -> usize {
-        let mut c = [0usize; 3];
-        for (k, ck) in c.iter_mut().enumerate() {
-            let x = ((r[k] - self.origin[k]) / self.size[k]).floor();
-            *ck = (x.max(0.0) as usize).min(self.n[k] - 1);
-        }
-        self.index(c)
-    }
-
-    fn insert(&mut self, i: usize, cell: usize) {
-        let h = self.head[cell];
-        self.next[i] = h;
-        self.prev[i] = NONE;
-        if h != NONE {
-            self.prev[h as usize] = i as u32;
-        }
-        self.head[cell] = i as u32;
-        self.cell_of[i] = cell as u32;
-    }
-
-    fn remove(&mut self, i: usize) {
-        let (p, n) = (self.prev[i], self.next[i]);
-        if p != NONE {
-            self.next[p as usize] = n;
-        } else {
-            self.head[self.cell_of[i] as usize] = n;
-        }
-        if n != NONE {
-            self.prev[n as usize] = p;
-        }
-    }
-
-    /// Lower and upper face of a cell along axis k; open (±∞) where the grid ends without
-    /// periodicity, so the end rows hold everything beyond them.
-    fn bounds(&self, c: usize, k: usize) -> (f64, f64) {
-        let lo = self.origin[k] + c as f64 * self.size[k];
-        let hi = lo + self.size[k];
-        let lo = if c == 0 && !self.periodic[k] { f64::NEG_INFINITY } else { lo };
-        let hi = if c + 1 == self.n[k] && !self.periodic[k] { f64::INFINITY } else { hi };
-        (lo, hi)
-    }
-
-    /// The up to three cell coordinates neighbouring `c` along axis k (fewer at closed ends).
-    fn neighbours(&self, c: usize, k: usize) -> ([usize; 3], usize) {
-        let n = self.n[k];
-        if self.periodic[k] {
-            ([(c + n - 1) % n, c, (c + 1) % n], 3)
-        } else {
-            let mut out = [0; 3];
-            let mut len = 0;
-            if c > 0 {
-                out[len] = c - 1;
-                len += 1;
-            }
-            out[len] = c;
-            len += 1;
-            if c + 1 < n {
-                out[len] = c + 1;
-                len += 1;
-            }
-            (out, len)
-        }
-    }
-}
 
 /// The event-driven engine. See the module documentation for the phases of an event.
 #[derive(Debug, Clone)]
@@ -246,8 +160,29 @@ pub struct Engine {
     count: Vec<u32>,
     last_collision: Vec<f64>,
     pending: Vec<Pending>,
+    /// Best collision (pair or side wall, absolute time) of the last scan, kept across cell
+    /// crossings, which scan only the cells that entered the region.
+    coll: Vec<Pending>,
     queue: EventQueue,
-    cells: Cells,
+    /// Grid every particle is tracked in; lists hold the particles not in `coarse`.
+    fine: Grid,
+    /// Grid of the large particles (two-grid mode only); they are tracked in both.
+    coarse: Grid,
+    /// Whether particle i is tracked (and linked) in the coarse grid.
+    big: Vec<bool>,
+    two_grid: bool,
+    /// Fine cells a fine-list particle scans for fine-list partners.
+    region_ff: Region,
+    /// Fine cells a big particle scans for fine-list partners.
+    region_bf: Region,
+    /// Coarse cells a big particle scans for big partners.
+    region_bb: Region,
+    /// Coarse rows a fine-list particle scans for big partners, per fine row and axis.
+    ranges_fb: [Vec<AxisRange>; 3],
+    /// Contact distance between a fine-list and a big particle (upper bound), in m.
+    sigma_fb: f64,
+    periodic: [bool; 3],
+    any_periodic: bool,
     counts: EventCounts,
     box_len: [f64; 3],
     // Scratch buffers for synchronised views.
@@ -277,27 +212,53 @@ impl Engine {
             let below = setup.max_amplitude_m + max_d;
             (-below, setup.height_m + setup.max_amplitude_m + below)
         };
-        let count_along = |len: f64, periodic: bool| -> usize {
-            let c = (len / max_d).floor() as usize;
-            if periodic { c.max(3) } else { c.max(1) }
-        };
-        let nx = count_along(w, periodic_xy);
-        let nz = count_along(z_extent, periodic_z);
-        if periodic_xy && w / (nx as f64) < max_d {
+        if periodic_xy && w / (((w / max_d).floor() as usize).max(3) as f64) < max_d {
             return Err(EngineError::Setup {
                 what: format!("periodic width {w} m is less than three particle diameters ({max_d} m)"),
             });
         }
-        let cells = Cells {
-            n: [nx, nx, nz],
-            size: [w / nx as f64, w / nx as f64, z_extent / nz as f64],
-            origin: [0.0, 0.0, z0],
-            periodic: [periodic_xy, periodic_xy, periodic_z],
-            head: vec![NONE; nx * nx * nz],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
-            cell_of: vec![0; n],
+        let periodic = [periodic_xy, periodic_xy, periodic_z];
+        // A grid of cells no smaller than d (with a relative margin against round-off).
+        let grid = |d: f64| -> Grid {
+            let along = |len: f64, periodic: bool| -> usize {
+                let c = (len / (d * (1.0 + 1e-9))).floor() as usize;
+                if periodic { c.max(3) } else { c.max(1) }
+            };
+            let nx = along(w, periodic_xy);
+            let nz = along(z_extent, periodic_z);
+            Grid::new([nx, nx, nz], [w / nx as f64, w / nx as f64, z_extent / nz as f64], [0.0, 0.0, z0], periodic, n)
         };
+        // Two grids when the species differ clearly in size: fine cells for the small spheres,
+        // coarse ones (holding only the large) for the large.
+        let r_max = 0.5 * max_d;
+        let r_of = |sp: Species| particles.iter().filter(|p| p.species == sp).map(|p| p.radius_m).fold(0.0, f64::max);
+        let (r_small, r_large) = (r_of(Species::Small), r_of(Species::Large));
+        let mut layout = None;
+        if r_small > 0.0 && r_large > 1.4 * r_small {
+            let fine = grid(2.0 * r_small);
+            let coarse = grid(max_d);
+            let sigma_fb = r_small + r_large;
+            let ff = Region::new(fine.size, 2.0 * r_small);
+            let bf = Region::new(fine.size, sigma_fb);
+            let bb = Region::new(coarse.size, max_d);
+            let fits = |g: &Grid, r: &Region| (0..3).all(|k| !g.periodic[k] || g.n[k] as i32 >= 2 * r.reach[k] + 1);
+            if fits(&fine, &ff) && fits(&fine, &bf) && fits(&coarse, &bb) {
+                if let Some(ranges) = cross_ranges(&fine, &coarse, sigma_fb) {
+                    layout = Some((true, fine, coarse, ff, bf, bb, ranges, sigma_fb));
+                }
+            }
+        }
+        let (two_grid, fine, coarse, region_ff, region_bf, region_bb, ranges_fb, sigma_fb) = match layout {
+            Some(l) => l,
+            None => {
+                let fine = grid(max_d);
+                let ff = Region::new(fine.size, max_d);
+                let coarse = Grid::new([1, 1, 1], [1.0; 3], [0.0; 3], [false; 3], 0);
+                let empty = Region::new([1.0; 3], 0.5);
+                (false, fine, coarse, ff, empty.clone(), empty, Default::default(), 2.0 * r_max)
+            }
+        };
+        let big: Vec<bool> = particles.iter().map(|p| two_grid && p.species == Species::Large).collect();
         let box_len = [w, w, if periodic_z { setup.height_m } else { 0.0 }];
         let d_large = particles
             .iter()
@@ -327,8 +288,19 @@ impl Engine {
             count: vec![0; n],
             last_collision: vec![f64::NEG_INFINITY; n],
             pending: vec![NO_EVENT; n],
+            coll: vec![NO_EVENT; n],
             queue: EventQueue::new(n + 1),
-            cells,
+            fine,
+            coarse,
+            big,
+            two_grid,
+            region_ff,
+            region_bf,
+            region_bb,
+            ranges_fb,
+            sigma_fb,
+            periodic,
+            any_periodic: periodic.iter().any(|&p| p),
             counts: EventCounts::default(),
             box_len,
             view_positions: vec![DVec3::ZERO; n],
@@ -339,8 +311,14 @@ impl Engine {
             setup,
         };
         for i in 0..n {
-            let c = engine.cells.locate(engine.kin[i].r);
-            engine.cells.insert(i, c);
+            let r = engine.kin[i].r;
+            let big = engine.big[i];
+            let c = engine.fine.locate(r);
+            engine.fine.track(i, c, !big);
+            if big {
+                let c = engine.coarse.locate(r);
+                engine.coarse.track(i, c, true);
+            }
         }
         engine.check_all_overlaps()?;
         for i in 0..n {
@@ -468,9 +446,9 @@ impl Engine {
             }
             EventKind::Cell => {
                 self.advance(i);
-                self.cross_cell(i, ev.face);
+                let full = self.cross_cell(i, ev.face);
                 self.counts.cell += 1;
-                self.predict(i);
+                self.predict_from(i, if full { None } else { Some(ev.face) });
             }
             EventKind::None | EventKind::System => {
                 self.advance(i);
@@ -504,8 +482,11 @@ impl Engine {
     /// the edge wraps them), so |d| < L and one comparison per axis suffices.
     #[inline]
     fn minimum_image(&self, mut d: DVec3) -> DVec3 {
+        if !self.any_periodic {
+            return d;
+        }
         for k in 0..3 {
-            if self.cells.periodic[k] {
+            if self.periodic[k] {
                 let l = self.box_len[k];
                 if d[k] > 0.5 * l {
                     d[k] -= l;
@@ -602,120 +583,217 @@ impl Engine {
         self.last_collision[i] = self.time;
     }
 
-    fn cross_cell(&mut self, i: usize, face: u8) {
-        let axis = (face / 2) as usize;
-        let up = face % 2 == 1;
-        let old = self.cells.cell_of[i] as usize;
-        let mut c = self.cells.coords(old);
-        let n = self.cells.n[axis];
-        if up {
-            if c[axis] + 1 == n {
-                c[axis] = 0;
-                self.kin[i].r[axis] -= self.box_len[axis];
-                self.images[i][axis] += 1;
-            } else {
-                c[axis] += 1;
+    /// Move particle `i` through cell face `face` (0..6 in the fine grid, 6..12 in the coarse
+    /// one). Returns true when both grids changed (a large particle wrapping around a periodic
+    /// axis), so that the whole region must be scanned again.
+    fn cross_cell(&mut self, i: usize, face: u8) -> bool {
+        let coarse = face >= 6;
+        let f = face % 6;
+        let axis = (f / 2) as usize;
+        let up = f % 2 == 1;
+        let wrap = if coarse { self.coarse.step(i, axis, up) } else { self.fine.step(i, axis, up) };
+        if wrap != 0 {
+            self.kin[i].r[axis] -= wrap as f64 * self.box_len[axis];
+            self.images[i][axis] += wrap;
+            if self.big[i] {
+                // The other grid's edge is the same box edge: move there too.
+                let other = if coarse { &mut self.fine } else { &mut self.coarse };
+                let to = if wrap > 0 { 0 } else { other.n[axis] as u32 - 1 };
+                other.set_coord(i, axis, to);
+                return true;
             }
-        } else if c[axis] == 0 {
-            c[axis] = n - 1;
-            self.kin[i].r[axis] += self.box_len[axis];
-            self.images[i][axis] -= 1;
-        } else {
-            c[axis] -= 1;
         }
-        self.cells.remove(i);
-        let cell = self.cells.index(c);
-        self.cells.insert(i, cell);
+        false
     }
 
-    /// Predict the earliest event of particle `i` (whose state is at the current time) and
-    /// enter it in the queue.
-    fn predict(&mut self, i: usize) {
-        let now = self.time;
-        let k = self.kin[i];
-        let g = self.gravity;
-        let mut best = NO_EVENT;
-
-        // Cell crossing.
-        let cell = self.cells.cell_of[i] as usize;
-        let c = self.cells.coords(cell);
+    /// Earliest exit of a centre with state `k` from the cell at coordinates `c` of `grid`:
+    /// (time from now, face), +∞ if none.
+    #[inline]
+    fn exit(grid: &Grid, c: [u32; 3], k: &Kin, g: f64) -> (f64, u8) {
+        let mut best = (f64::INFINITY, 0u8);
         for axis in 0..2 {
-            let (lo, hi) = self.cells.bounds(c[axis], axis);
+            let (lo, hi) = grid.bounds(c[axis], axis);
             if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], lo, hi) {
                 let bound = if up { hi } else { lo };
-                if bound.is_finite() && tau < best.time {
-                    best = Pending { time: tau, kind: EventKind::Cell, face: (2 * axis + up as usize) as u8, ..NO_EVENT };
+                if bound.is_finite() && tau < best.0 {
+                    best = (tau, (2 * axis + up as usize) as u8);
                 }
             }
         }
-        let (lo, hi) = self.cells.bounds(c[2], 2);
+        let (lo, hi) = grid.bounds(c[2], 2);
         if hi.is_finite() {
             if let Some(tau) = dynamics::parabola_exit_up(k.r.z, k.v.z, g, hi) {
-                if tau < best.time {
-                    best = Pending { time: tau, kind: EventKind::Cell, face: 5, ..NO_EVENT };
+                if tau < best.0 {
+                    best = (tau, 5);
                 }
             }
         }
         if lo.is_finite() {
             if let Some(tau) = dynamics::parabola_exit_down(k.r.z, k.v.z, g, lo) {
-                if tau < best.time {
-                    best = Pending { time: tau, kind: EventKind::Cell, face: 4, ..NO_EVENT };
+                if tau < best.0 {
+                    best = (tau, 4);
                 }
             }
         }
+        best
+    }
 
-        // Side walls: planar, moving only vertically, so the times are linear in x and y.
-        if self.setup.boundary == Boundary::Walls {
-            let w = self.setup.width_m;
-            for axis in 0..2 {
-                if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
-                    if tau < best.time {
-                        best = Pending { time: tau, kind: EventKind::Wall, face: (2 * axis + up as usize) as u8, ..NO_EVENT };
+    /// Walk the lists of the cells at offsets `offsets` from `c` in `grid`, calling `f` for every
+    /// particle but `i`.
+    #[inline]
+    fn scan_offsets(grid: &Grid, c: [u32; 3], offsets: &[[i32; 3]], i: usize, f: &mut impl FnMut(usize)) {
+        for &o in offsets {
+            if let Some(cell) = grid.offset(c, o) {
+                let mut j = grid.head[cell];
+                while j != NONE {
+                    let ju = j as usize;
+                    if ju != i {
+                        f(ju);
                     }
+                    j = grid.next[ju];
                 }
             }
         }
+    }
 
-        // Pairs in the 27 neighbouring cells.
-        let (xs, nxs) = self.cells.neighbours(c[0], 0);
-        let (ys, nys) = self.cells.neighbours(c[1], 1);
-        let (zs, nzs) = self.cells.neighbours(c[2], 2);
-        for &cz in &zs[..nzs] {
-            for &cy in &ys[..nys] {
-                for &cx in &xs[..nxs] {
-                    let mut j = self.cells.head[self.cells.index([cx, cy, cz])];
-                    while j != NONE {
-                        let ju = j as usize;
-                        if ju != i {
-                            let kj = &self.kin[ju];
-                            let dt = now - kj.t;
-                            let mut rj = kj.r + kj.v * dt;
-                            rj.z -= 0.5 * g * dt * dt;
-                            let mut vj = kj.v;
-                            vj.z -= g * dt;
-                            let dr = self.minimum_image(k.r - rj);
-                            let dv = k.v - vj;
-                            if let Some(tau) = dynamics::pair_time(dr, dv, k.radius + kj.radius) {
-                                if tau < best.time {
-                                    best = Pending {
-                                        time: tau,
-                                        partner: j,
-                                        partner_count: self.count[ju],
-                                        kind: EventKind::Pair,
-                                        face: 0,
-                                    };
-                                }
+    /// Call `f` for every possible partner of particle `i`: all of them (`entered` = None), or,
+    /// right after `i` crossed face `entered`, those in the cells that entered its region.
+    #[inline]
+    fn visit(&self, i: usize, entered: Option<u8>, mut f: impl FnMut(usize)) {
+        if !self.big[i] {
+            let c = self.fine.coords[i];
+            let offsets = match entered {
+                Some(face) => &self.region_ff.entering[face as usize],
+                None => &self.region_ff.all,
+            };
+            Self::scan_offsets(&self.fine, c, offsets, i, &mut f);
+            if self.two_grid {
+                // Large partners: the coarse cells within σ of the own fine cell.
+                let s2 = self.sigma_fb * self.sigma_fb;
+                let rx = &self.ranges_fb[0][c[0] as usize];
+                let ry = &self.ranges_fb[1][c[1] as usize];
+                let rz = &self.ranges_fb[2][c[2] as usize];
+                for z in 0..rz.len as usize {
+                    for y in 0..ry.len as usize {
+                        let gyz = rz.gap2[z] + ry.gap2[y];
+                        if gyz >= s2 {
+                            continue;
+                        }
+                        for x in 0..rx.len as usize {
+                            if gyz + rx.gap2[x] >= s2 {
+                                continue;
+                            }
+                            let cell = self.coarse.index([rx.rows[x], ry.rows[y], rz.rows[z]]);
+                            let mut j = self.coarse.head[cell];
+                            while j != NONE {
+                                f(j as usize);
+                                j = self.coarse.next[j as usize];
                             }
                         }
-                        j = self.cells.next[ju];
                     }
                 }
             }
+        } else {
+            let cf = self.fine.coords[i];
+            let cc = self.coarse.coords[i];
+            match entered {
+                None => {
+                    Self::scan_offsets(&self.fine, cf, &self.region_bf.all, i, &mut f);
+                    Self::scan_offsets(&self.coarse, cc, &self.region_bb.all, i, &mut f);
+                }
+                Some(face) if face < 6 => {
+                    Self::scan_offsets(&self.fine, cf, &self.region_bf.entering[face as usize], i, &mut f);
+                }
+                Some(face) => {
+                    Self::scan_offsets(&self.coarse, cc, &self.region_bb.entering[face as usize - 6], i, &mut f);
+                }
+            }
+        }
+    }
+
+    /// Predict the earliest event of particle `i` (whose state is at the current time) and
+    /// enter it in the queue.
+    fn predict(&mut self, i: usize) {
+        self.predict_from(i, None);
+    }
+
+    /// As [`Engine::predict`]; with `entered` = Some(face) right after a crossing of that face,
+    /// when the kept best collision is still valid and only the new cells need a scan.
+    fn predict_from(&mut self, i: usize, entered: Option<u8>) {
+        let now = self.time;
+        let k = self.kin[i];
+        let g = self.gravity;
+
+        // Cell crossing (of either grid).
+        let (mut x_tau, mut x_face) = Self::exit(&self.fine, self.fine.coords[i], &k, g);
+        if self.big[i] {
+            let (tau, face) = Self::exit(&self.coarse, self.coarse.coords[i], &k, g);
+            if tau < x_tau {
+                x_tau = tau;
+                x_face = face + 6;
+            }
+        }
+
+        // Collisions: the kept one if still valid, else the side walls, then the pairs.
+        let kept = self.coll[i];
+        let (mut best, entered) = match entered {
+            Some(face) if !(kept.kind == EventKind::Pair && self.count[kept.partner as usize] != kept.partner_count) => {
+                (kept, Some(face))
+            }
+            _ => {
+                let mut best = NO_EVENT;
+                // Side walls: planar, moving only vertically, so the times are linear in x and y.
+                if self.setup.boundary == Boundary::Walls {
+                    let w = self.setup.width_m;
+                    for axis in 0..2 {
+                        if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
+                            if now + tau < best.time {
+                                best = Pending {
+                                    time: now + tau,
+                                    kind: EventKind::Wall,
+                                    face: (2 * axis + up as usize) as u8,
+                                    ..NO_EVENT
+                                };
+                            }
+                        }
+                    }
+                }
+                (best, None)
+            }
+        };
+        {
+            let kin = &self.kin;
+            let count = &self.count;
+            self.visit(i, entered, |j| {
+                let kj = &kin[j];
+                let dt = now - kj.t;
+                let mut rj = kj.r + kj.v * dt;
+                rj.z -= 0.5 * g * dt * dt;
+                let mut vj = kj.v;
+                vj.z -= g * dt;
+                let dr = self.minimum_image(k.r - rj);
+                let dv = k.v - vj;
+                if let Some(tau) = dynamics::pair_time(dr, dv, k.radius + kj.radius) {
+                    if now + tau < best.time {
+                        best = Pending {
+                            time: now + tau,
+                            partner: j as u32,
+                            partner_count: count[j],
+                            kind: EventKind::Pair,
+                            face: 0,
+                        };
+                    }
+                }
+            });
+        }
+        self.coll[i] = best;
+        if now + x_tau <= best.time {
+            best = Pending { time: now + x_tau, kind: EventKind::Cell, face: x_face, ..NO_EVENT };
         }
 
         // Plate and lid, searched only up to the best event found so far.
         if self.setup.boundary != Boundary::PeriodicBox {
-            let horizon = best.time.min(1e3);
+            let horizon = (best.time - now).min(1e3);
             let mut gap = SinusoidGap {
                 z: k.r.z,
                 vz: k.v.z,
@@ -729,22 +807,22 @@ impl Engine {
             };
             let tol = TOUCH_TOLERANCE * k.radius;
             if let Some(tau) = dynamics::first_contact(&gap, horizon, tol) {
-                if tau < best.time {
-                    best = Pending { time: tau, kind: EventKind::Plate, ..NO_EVENT };
+                if now + tau < best.time {
+                    best = Pending { time: now + tau, kind: EventKind::Plate, ..NO_EVENT };
                 }
             }
             gap.above = true;
             gap.offset = self.setup.height_m;
-            if gap.lower_bound(horizon.min(best.time)) <= tol {
-                if let Some(tau) = dynamics::first_contact(&gap, horizon.min(best.time), tol) {
-                    if tau < best.time {
-                        best = Pending { time: tau, kind: EventKind::Lid, ..NO_EVENT };
+            let horizon = horizon.min(best.time - now);
+            if gap.lower_bound(horizon) <= tol {
+                if let Some(tau) = dynamics::first_contact(&gap, horizon, tol) {
+                    if now + tau < best.time {
+                        best = Pending { time: now + tau, kind: EventKind::Lid, ..NO_EVENT };
                     }
                 }
             }
         }
 
-        best.time += now;
         self.pending[i] = best;
         self.queue.update(i, best.time);
     }
@@ -765,29 +843,14 @@ impl Engine {
         let ri = self.position_now(i);
         let rad = self.kin[i].radius;
         let mut worst = (0.0, None);
-        let c = self.cells.coords(self.cells.cell_of[i] as usize);
-        let (xs, nxs) = self.cells.neighbours(c[0], 0);
-        let (ys, nys) = self.cells.neighbours(c[1], 1);
-        let (zs, nzs) = self.cells.neighbours(c[2], 2);
-        for &cz in &zs[..nzs] {
-            for &cy in &ys[..nys] {
-                for &cx in &xs[..nxs] {
-                    let mut j = self.cells.head[self.cells.index([cx, cy, cz])];
-                    while j != NONE {
-                        let ju = j as usize;
-                        if ju != i {
-                            let sigma = rad + self.kin[ju].radius;
-                            let d = self.minimum_image(ri - self.position_now(ju)).length();
-                            let overlap = (sigma - d) / sigma;
-                            if overlap > worst.0 {
-                                worst = (overlap, Some(ju));
-                            }
-                        }
-                        j = self.cells.next[ju];
-                    }
-                }
+        self.visit(i, None, |ju| {
+            let sigma = rad + self.kin[ju].radius;
+            let d = self.minimum_image(ri - self.position_now(ju)).length();
+            let overlap = (sigma - d) / sigma;
+            if overlap > worst.0 {
+                worst = (overlap, Some(ju));
             }
-        }
+        });
         let mut boundary = |gap: f64| {
             let overlap = -gap / (2.0 * rad);
             if overlap > worst.0 {

@@ -1,0 +1,93 @@
+//! Event-rate driver for profiling the engine (callgrind, perf) and for long paranoid checks.
+//!
+//! Runs as a test so it needs no harness settings: `cargo bench -p granseg-physics --bench events
+//! --no-run`, then run the binary with `--nocapture drive` and these variables:
+//! `GS_CASE` (`hs`, `15`, `80`), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
+//! or `GS_SECONDS` (simulated seconds timed), `GS_PARANOID` (1 to check overlaps after every
+//! event). It prints the rate, the event mix and a checksum of the final state.
+
+use std::time::Instant;
+
+use granseg_physics::{run::build_engine, Drive, RunConfig};
+
+fn hard_spheres() -> String {
+    let n = 10976.0;
+    let d: f64 = 2.38;
+    let side = (n * std::f64::consts::PI * d.powi(3) / (6.0 * 0.30)).cbrt();
+    format!(
+        "seed = 1\n[sample]\nd_small_mm = 2.38\nn_large = 10976\nn_small = 0\n[container]\nlateral = \"periodic_box\"\n\
+         width_mm = {side}\nheight_mm = {side}\n[collisions]\ne_normal = 1.0\nmu = 0.0\nbeta_particle = -1.0\n\
+         velocity_dependent = false\n[[stage]]\nname = \"run\"\nduration_s = 1.0\n"
+    )
+}
+
+fn typical(f: f64, gamma: f64) -> String {
+    format!(
+        "seed = 1\n[sample]\nd_small_mm = 1.19\nlayers_large = 1.0\nlayers_small = 1.0\n[[stage]]\nname = \"shake\"\n\
+         frequency_hz = {f}\ngamma = {gamma}\ncycles = 100\n"
+    )
+}
+
+fn var(name: &str, default: f64) -> f64 {
+    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+#[test]
+fn drive() {
+    let case = std::env::var("GS_CASE").unwrap_or_else(|_| "15".into());
+    let (config, drive, warm) = match case.as_str() {
+        "hs" => (hard_spheres(), None, 0.002),
+        "80" => (typical(80.0, 20.0), Some((80.0, 20.0)), 1.0),
+        _ => (typical(15.0, 4.5), Some((15.0, 4.5)), 2.0),
+    };
+    let warm = var("GS_WARM", warm);
+    let events = var("GS_EVENTS", 1e6) as u64;
+    let seconds = var("GS_SECONDS", 0.0);
+    let (_, mut validated) = RunConfig::parse(&config).expect("config");
+    validated.setup.paranoid = var("GS_PARANOID", 0.0) != 0.0;
+    let mut engine = build_engine(&validated).expect("engine");
+    if let Some((f, gamma)) = drive {
+        let omega = 2.0 * std::f64::consts::PI * f;
+        engine
+            .set_drive(Drive { amplitude_m: gamma * 9.81 / (omega * omega), frequency_hz: f, origin_s: 0.0 })
+            .expect("drive");
+    }
+    let t0 = Instant::now();
+    engine.run_until(warm).expect("warm-up");
+    let c0 = engine.counts();
+    println!("warm-up: {} events in {:.3} s", c0.total(), t0.elapsed().as_secs_f64());
+    let started = Instant::now();
+    let mut t = engine.time();
+    if seconds > 0.0 {
+        let end = t + seconds;
+        while t < end {
+            t += 1e-3;
+            engine.run_until(t).expect("run");
+        }
+    } else {
+        while engine.counts().total() - c0.total() < events {
+            t += 1e-3;
+            engine.run_until(t).expect("run");
+        }
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    let c = engine.counts();
+    let n = c.total() - c0.total();
+    let (et, er) = engine.kinetic_energy();
+    let view = engine.view();
+    let mut sum = 0.0;
+    for p in view.positions_m {
+        sum += p.x + 2.0 * p.y + 3.0 * p.z;
+    }
+    println!(
+        "case {case}: {n} events in {elapsed:.3} s = {:.0} events/s; t = {t:.4}; pair {} cell {} wall {} plate {} lid {} stale {}",
+        n as f64 / elapsed,
+        c.pair - c0.pair,
+        c.cell - c0.cell,
+        c.wall - c0.wall,
+        c.plate - c0.plate,
+        c.lid - c0.lid,
+        c.stale - c0.stale
+    );
+    println!("checksum {sum:.17e} energy {et:.17e} {er:.17e}");
+}
