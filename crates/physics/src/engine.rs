@@ -23,7 +23,7 @@ use crate::species::Species;
 
 mod cells;
 
-use cells::{cross_ranges, AxisRange, Grid, Region, NONE};
+use cells::{cross_ranges, AxisRange, Grid, Region, MAX_REACH, NONE};
 
 /// Lateral boundary condition of the container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -144,6 +144,59 @@ const TOUCH_TOLERANCE: f64 = 1e-12;
 /// Overlap allowed before paranoid mode reports one, relative to the contact distance.
 pub const OVERLAP_TOLERANCE: f64 = 1e-9;
 
+/// Something shown every candidate partner of a particle by [`Engine::visit`].
+trait Visitor {
+    /// Partner `j`, whose image next to the particle is shifted by `shift`.
+    fn see(&mut self, engine: &Engine, j: usize, shift: DVec3);
+}
+
+/// The earliest pair collision of a particle with state `k` at time `now`.
+struct PairSearch {
+    k: Kin,
+    now: f64,
+    g: f64,
+    best: Pending,
+}
+
+impl Visitor for PairSearch {
+    #[inline(always)]
+    fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
+        let kj = &e.kin[j];
+        let dt = self.now - kj.t;
+        let g = self.g;
+        // Partner's state now; dv first, and the cheap approach test before anything else.
+        let dv = DVec3::new(self.k.v.x - kj.v.x, self.k.v.y - kj.v.y, self.k.v.z - (kj.v.z - g * dt));
+        let rj = DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt);
+        // The cell's image shift instead of a minimum-image search (the same image for every
+        // pair that can reach contact).
+        let dr = (self.k.r - rj) + shift;
+        if let Some(tau) = dynamics::pair_time(dr, dv, self.k.radius + kj.radius) {
+            let t = self.now + tau;
+            if t < self.best.time {
+                self.best = Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, face: 0 };
+            }
+        }
+    }
+}
+
+/// The worst overlap of a sphere at `r` of radius `radius` with its neighbours.
+struct OverlapSearch {
+    r: DVec3,
+    radius: f64,
+    worst: (f64, Option<usize>),
+}
+
+impl Visitor for OverlapSearch {
+    fn see(&mut self, e: &Engine, j: usize, _shift: DVec3) {
+        let sigma = self.radius + e.kin[j].radius;
+        let d = e.minimum_image(self.r - e.position_now(j)).length();
+        let overlap = (sigma - d) / sigma;
+        if overlap > self.worst.0 {
+            self.worst = (overlap, Some(j));
+        }
+    }
+}
+
 /// The event-driven engine. See the module documentation for the phases of an event.
 #[derive(Debug, Clone)]
 pub struct Engine {
@@ -181,8 +234,11 @@ pub struct Engine {
     ranges_fb: [Vec<AxisRange>; 3],
     /// Contact distance between a fine-list and a big particle (upper bound), in m.
     sigma_fb: f64,
-    periodic: [bool; 3],
     any_periodic: bool,
+    /// Box length along periodic axes (0 along closed ones), for the minimum image.
+    image_len: [f64; 3],
+    /// Half of it (∞ along closed axes).
+    image_half: [f64; 3],
     counts: EventCounts,
     box_len: [f64; 3],
     // Scratch buffers for synchronised views.
@@ -218,6 +274,8 @@ impl Engine {
             });
         }
         let periodic = [periodic_xy, periodic_xy, periodic_z];
+        let box_len = [w, w, if periodic_z { setup.height_m } else { 0.0 }];
+        let period: [f64; 3] = std::array::from_fn(|k| if periodic[k] { box_len[k] } else { 0.0 });
         // A grid of cells no smaller than d (with a relative margin against round-off).
         let grid = |d: f64| -> Grid {
             let along = |len: f64, periodic: bool| -> usize {
@@ -226,7 +284,7 @@ impl Engine {
             };
             let nx = along(w, periodic_xy);
             let nz = along(z_extent, periodic_z);
-            Grid::new([nx, nx, nz], [w / nx as f64, w / nx as f64, z_extent / nz as f64], [0.0, 0.0, z0], periodic, n)
+            Grid::new([nx, nx, nz], [w / nx as f64, w / nx as f64, z_extent / nz as f64], [0.0, 0.0, z0], periodic, period, n)
         };
         // Two grids when the species differ clearly in size: fine cells for the small spheres,
         // coarse ones (holding only the large) for the large.
@@ -241,9 +299,11 @@ impl Engine {
             let ff = Region::new(fine.size, 2.0 * r_small);
             let bf = Region::new(fine.size, sigma_fb);
             let bb = Region::new(coarse.size, max_d);
-            let fits = |g: &Grid, r: &Region| (0..3).all(|k| !g.periodic[k] || g.n[k] as i32 >= 2 * r.reach[k] + 1);
+            let fits = |g: &Grid, r: &Region| {
+                (0..3).all(|k| r.reach[k] <= MAX_REACH && (!g.periodic[k] || g.n[k] as i32 >= 2 * r.reach[k] + 1))
+            };
             if fits(&fine, &ff) && fits(&fine, &bf) && fits(&coarse, &bb) {
-                if let Some(ranges) = cross_ranges(&fine, &coarse, sigma_fb) {
+                if let Some(ranges) = cross_ranges(&fine, &coarse, sigma_fb, period) {
                     layout = Some((true, fine, coarse, ff, bf, bb, ranges, sigma_fb));
                 }
             }
@@ -253,13 +313,12 @@ impl Engine {
             None => {
                 let fine = grid(max_d);
                 let ff = Region::new(fine.size, max_d);
-                let coarse = Grid::new([1, 1, 1], [1.0; 3], [0.0; 3], [false; 3], 0);
+                let coarse = Grid::new([1, 1, 1], [1.0; 3], [0.0; 3], [false; 3], [0.0; 3], 0);
                 let empty = Region::new([1.0; 3], 0.5);
                 (false, fine, coarse, ff, empty.clone(), empty, Default::default(), 2.0 * r_max)
             }
         };
         let big: Vec<bool> = particles.iter().map(|p| two_grid && p.species == Species::Large).collect();
-        let box_len = [w, w, if periodic_z { setup.height_m } else { 0.0 }];
         let d_large = particles
             .iter()
             .filter(|p| p.species == Species::Large)
@@ -299,8 +358,9 @@ impl Engine {
             region_bb,
             ranges_fb,
             sigma_fb,
-            periodic,
             any_periodic: periodic.iter().any(|&p| p),
+            image_len: std::array::from_fn(|k| if periodic[k] { box_len[k] } else { 0.0 }),
+            image_half: std::array::from_fn(|k| if periodic[k] { 0.5 * box_len[k] } else { f64::INFINITY }),
             counts: EventCounts::default(),
             box_len,
             view_positions: vec![DVec3::ZERO; n],
@@ -479,23 +539,24 @@ impl Engine {
     }
 
     /// Minimum image of a separation. Positions stay wrapped into the box (a cell crossing at
-    /// the edge wraps them), so |d| < L and one comparison per axis suffices.
+    /// the edge wraps them), so |d| < L and one comparison per axis suffices; closed axes have
+    /// L = 0 and L/2 = ∞.
     #[inline]
-    fn minimum_image(&self, mut d: DVec3) -> DVec3 {
+    fn minimum_image(&self, d: DVec3) -> DVec3 {
         if !self.any_periodic {
             return d;
         }
-        for k in 0..3 {
-            if self.periodic[k] {
-                let l = self.box_len[k];
-                if d[k] > 0.5 * l {
-                    d[k] -= l;
-                } else if d[k] < -0.5 * l {
-                    d[k] += l;
-                }
+        let (l, h) = (self.image_len, self.image_half);
+        let fold = |d: f64, l: f64, h: f64| {
+            if d > h {
+                d - l
+            } else if d < -h {
+                d + l
+            } else {
+                d
             }
-        }
-        d
+        };
+        DVec3::new(fold(d.x, l[0], h[0]), fold(d.y, l[1], h[1]), fold(d.z, l[2], h[2]))
     }
 
     fn body(&self, i: usize) -> Body {
@@ -638,35 +699,41 @@ impl Engine {
         best
     }
 
-    /// Walk the lists of the cells at offsets `offsets` from `c` in `grid`, calling `f` for every
-    /// particle but `i`.
-    #[inline]
-    fn scan_offsets(grid: &Grid, c: [u32; 3], offsets: &[[i32; 3]], i: usize, f: &mut impl FnMut(usize)) {
-        for &o in offsets {
-            if let Some(cell) = grid.offset(c, o) {
-                let mut j = grid.head[cell];
-                while j != NONE {
-                    let ju = j as usize;
-                    if ju != i {
-                        f(ju);
-                    }
-                    j = grid.next[ju];
+    /// Walk the lists of the cells at the (shifted) region offsets `offsets` from `c` in
+    /// `grid`, showing every particle but `i` to `v`.
+    #[inline(always)]
+    fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], offsets: &[[u8; 3]], i: usize, v: &mut V) {
+        let (rx, ry, rz) = (grid.rows(c[0], 0), grid.rows(c[1], 1), grid.rows(c[2], 2));
+        let (sx, sy, sz) = (grid.shifts(c[0], 0), grid.shifts(c[1], 1), grid.shifts(c[2], 2));
+        for &[ox, oy, oz] in offsets {
+            // A row past a closed end is NONE, which puts the sum past the end of `head`.
+            let cell = rx[ox as usize] as u64 + ry[oy as usize] as u64 + rz[oz as usize] as u64;
+            let Some(&head) = grid.head.get(cell as usize) else {
+                continue;
+            };
+            let shift = DVec3::new(sx[ox as usize], sy[oy as usize], sz[oz as usize]);
+            let mut j = head;
+            while j != NONE {
+                let ju = j as usize;
+                if ju != i {
+                    v.see(self, ju, shift);
                 }
+                j = grid.next[ju];
             }
         }
     }
 
-    /// Call `f` for every possible partner of particle `i`: all of them (`entered` = None), or,
+    /// Show `v` every possible partner of particle `i`: all of them (`entered` = None), or,
     /// right after `i` crossed face `entered`, those in the cells that entered its region.
-    #[inline]
-    fn visit(&self, i: usize, entered: Option<u8>, mut f: impl FnMut(usize)) {
+    #[inline(always)]
+    fn visit<V: Visitor>(&self, i: usize, entered: Option<u8>, v: &mut V) {
         if !self.big[i] {
             let c = self.fine.coords[i];
             let offsets = match entered {
                 Some(face) => &self.region_ff.entering[face as usize],
                 None => &self.region_ff.all,
             };
-            Self::scan_offsets(&self.fine, c, offsets, i, &mut f);
+            self.scan_region(&self.fine, c, offsets, i, v);
             if self.two_grid {
                 // Large partners: the coarse cells within σ of the own fine cell.
                 let s2 = self.sigma_fb * self.sigma_fb;
@@ -684,9 +751,10 @@ impl Engine {
                                 continue;
                             }
                             let cell = self.coarse.index([rx.rows[x], ry.rows[y], rz.rows[z]]);
+                            let shift = DVec3::new(rx.shift[x], ry.shift[y], rz.shift[z]);
                             let mut j = self.coarse.head[cell];
                             while j != NONE {
-                                f(j as usize);
+                                v.see(self, j as usize, shift);
                                 j = self.coarse.next[j as usize];
                             }
                         }
@@ -696,17 +764,14 @@ impl Engine {
         } else {
             let cf = self.fine.coords[i];
             let cc = self.coarse.coords[i];
+            let (bf, bb) = (&self.region_bf, &self.region_bb);
             match entered {
                 None => {
-                    Self::scan_offsets(&self.fine, cf, &self.region_bf.all, i, &mut f);
-                    Self::scan_offsets(&self.coarse, cc, &self.region_bb.all, i, &mut f);
+                    self.scan_region(&self.fine, cf, &bf.all, i, v);
+                    self.scan_region(&self.coarse, cc, &bb.all, i, v);
                 }
-                Some(face) if face < 6 => {
-                    Self::scan_offsets(&self.fine, cf, &self.region_bf.entering[face as usize], i, &mut f);
-                }
-                Some(face) => {
-                    Self::scan_offsets(&self.coarse, cc, &self.region_bb.entering[face as usize - 6], i, &mut f);
-                }
+                Some(face) if face < 6 => self.scan_region(&self.fine, cf, &bf.entering[face as usize], i, v),
+                Some(face) => self.scan_region(&self.coarse, cc, &bb.entering[face as usize - 6], i, v),
             }
         }
     }
@@ -736,7 +801,7 @@ impl Engine {
 
         // Collisions: the kept one if still valid, else the side walls, then the pairs.
         let kept = self.coll[i];
-        let (mut best, entered) = match entered {
+        let (best, entered) = match entered {
             Some(face) if !(kept.kind == EventKind::Pair && self.count[kept.partner as usize] != kept.partner_count) => {
                 (kept, Some(face))
             }
@@ -761,31 +826,9 @@ impl Engine {
                 (best, None)
             }
         };
-        {
-            let kin = &self.kin;
-            let count = &self.count;
-            self.visit(i, entered, |j| {
-                let kj = &kin[j];
-                let dt = now - kj.t;
-                let mut rj = kj.r + kj.v * dt;
-                rj.z -= 0.5 * g * dt * dt;
-                let mut vj = kj.v;
-                vj.z -= g * dt;
-                let dr = self.minimum_image(k.r - rj);
-                let dv = k.v - vj;
-                if let Some(tau) = dynamics::pair_time(dr, dv, k.radius + kj.radius) {
-                    if now + tau < best.time {
-                        best = Pending {
-                            time: now + tau,
-                            partner: j as u32,
-                            partner_count: count[j],
-                            kind: EventKind::Pair,
-                            face: 0,
-                        };
-                    }
-                }
-            });
-        }
+        let mut search = PairSearch { k, now, g, best };
+        self.visit(i, entered, &mut search);
+        let mut best = search.best;
         self.coll[i] = best;
         if now + x_tau <= best.time {
             best = Pending { time: now + x_tau, kind: EventKind::Cell, face: x_face, ..NO_EVENT };
@@ -843,14 +886,9 @@ impl Engine {
         let ri = self.position_now(i);
         let rad = self.kin[i].radius;
         let mut worst = (0.0, None);
-        self.visit(i, None, |ju| {
-            let sigma = rad + self.kin[ju].radius;
-            let d = self.minimum_image(ri - self.position_now(ju)).length();
-            let overlap = (sigma - d) / sigma;
-            if overlap > worst.0 {
-                worst = (overlap, Some(ju));
-            }
-        });
+        let mut search = OverlapSearch { r: ri, radius: rad, worst };
+        self.visit(i, None, &mut search);
+        worst = search.worst;
         let mut boundary = |gap: f64| {
             let overlap = -gap / (2.0 * rad);
             if overlap > worst.0 {

@@ -5,68 +5,79 @@
 //! and the minimum are O(log N) on a fixed array, with no allocation after construction.
 
 /// A tournament (winner) tree of f64 times keyed by leaf index.
+///
+/// Nodes are stored as (time, leaf) pairs in one array, the root at 1 and leaf `l` at
+/// `width + l`, so replaying a path reads each sibling once and no indirection.
 #[derive(Debug, Clone)]
 pub struct EventQueue {
     /// Number of leaves rounded up to a power of two.
     width: usize,
-    /// Time of each leaf (padding leaves hold +∞).
-    times: Vec<f64>,
-    /// Internal nodes 1..width hold the winning leaf of their subtree; node 1 is the root.
-    winners: Vec<u32>,
+    /// Node k: the earliest (time, leaf) of its subtree; padding leaves hold +∞.
+    nodes: Vec<Node>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Node {
+    time: f64,
+    leaf: u32,
 }
 
 impl EventQueue {
     /// A queue of `leaves` leaves, all at +∞.
     pub fn new(leaves: usize) -> Self {
         let width = leaves.max(2).next_power_of_two();
-        let mut q = EventQueue { width, times: vec![f64::INFINITY; width], winners: vec![0; width] };
-        for node in (1..width).rev() {
-            q.winners[node] = q.play(node);
+        let mut nodes = vec![Node { time: f64::INFINITY, leaf: 0 }; 2 * width];
+        for (l, node) in nodes[width..].iter_mut().enumerate() {
+            node.leaf = l as u32;
         }
-        q
+        for k in (1..width).rev() {
+            nodes[k] = Self::winner(nodes[2 * k], nodes[2 * k + 1]);
+        }
+        EventQueue { width, nodes }
     }
 
+    /// Winner of a left and a right child. Ties go to the left (lower leaf index), which keeps
+    /// the order deterministic.
     #[inline]
-    fn child_winner(&self, child: usize) -> u32 {
-        if child >= self.width { (child - self.width) as u32 } else { self.winners[child] }
-    }
-
-    #[inline]
-    fn play(&self, node: usize) -> u32 {
-        let a = self.child_winner(2 * node);
-        let b = self.child_winner(2 * node + 1);
-        // Ties go to the lower index, which keeps the order deterministic.
-        if self.times[b as usize] < self.times[a as usize] { b } else { a }
+    fn winner(left: Node, right: Node) -> Node {
+        if right.time < left.time { right } else { left }
     }
 
     /// Set the time of `leaf` and replay its path to the root.
     #[inline]
     pub fn update(&mut self, leaf: usize, time: f64) {
-        self.times[leaf] = time;
-        let mut node = (leaf + self.width) / 2;
-        while node >= 1 {
-            let old = self.winners[node];
-            let w = self.play(node);
-            self.winners[node] = w;
-            // An unchanged winner that is not the updated leaf means nothing above changes.
-            if w == old && old as usize != leaf {
+        let nodes = &mut self.nodes[..];
+        let mut pos = leaf + self.width;
+        nodes[pos].time = time;
+        // The winner of the subtree at `pos`, carried up.
+        let mut w = nodes[pos];
+        while pos > 1 {
+            let sib = nodes[pos ^ 1];
+            // As `winner(left, right)`: the right child wins only if strictly earlier.
+            let sib_wins = if pos & 1 == 1 { !(w.time < sib.time) } else { sib.time < w.time };
+            if sib_wins {
+                w = sib;
+            }
+            pos /= 2;
+            // A parent that already holds the winner means nothing above changes.
+            if nodes[pos] == w {
                 break;
             }
-            node /= 2;
+            nodes[pos] = w;
         }
     }
 
     /// The leaf with the earliest time and that time.
     #[inline]
     pub fn min(&self) -> (usize, f64) {
-        let leaf = self.winners[1] as usize;
-        (leaf, self.times[leaf])
+        let n = self.nodes[1];
+        (n.leaf as usize, n.time)
     }
 
     /// Time of a leaf.
     #[inline]
     pub fn time(&self, leaf: usize) -> f64 {
-        self.times[leaf]
+        self.nodes[leaf + self.width].time
     }
 }
 

@@ -8,8 +8,15 @@
 
 use glam::DVec3;
 
-/// No particle (end of a list).
+/// No particle (end of a list); also marks a row past a closed end in a row table.
 pub(super) const NONE: u32 = u32::MAX;
+
+/// Largest reach (in cells, along one axis) of a scan region.
+pub(super) const MAX_REACH: i32 = 4;
+
+/// Along one axis, the rows at offsets −MAX_REACH..=MAX_REACH from a row, as multiples of the
+/// axis stride (so that a cell index is the sum of three entries), or [`NONE`] past a closed end.
+pub(super) type RowTable = [u32; 2 * MAX_REACH as usize + 1];
 
 /// A uniform grid with one doubly linked list of particles per cell.
 #[derive(Debug, Clone)]
@@ -32,6 +39,11 @@ pub(super) struct Grid {
     /// Cell coordinates of each tracked particle.
     pub coords: Vec<[u32; 3]>,
     linked: Vec<bool>,
+    /// Row tables of every row along each axis.
+    row_tables: [Vec<RowTable>; 3],
+    /// For each row table entry, the image shift (0 or ±period) that brings a partner in that
+    /// row next to a particle in the row of the table.
+    shift_tables: [Vec<[f64; 2 * MAX_REACH as usize + 1]>; 3],
 }
 
 /// Largest integer not above `x`, without a libm call.
@@ -42,8 +54,9 @@ pub(super) fn floor_i(x: f64) -> i64 {
 }
 
 impl Grid {
-    /// A grid of `n` cells of `size` from `origin`, for `particles` particles, none tracked.
-    pub fn new(n: [usize; 3], size: [f64; 3], origin: [f64; 3], periodic: [bool; 3], particles: usize) -> Grid {
+    /// A grid of `n` cells of `size` from `origin`, for `particles` particles, none tracked;
+    /// `period` is the box length along periodic axes.
+    pub fn new(n: [usize; 3], size: [f64; 3], origin: [f64; 3], periodic: [bool; 3], period: [f64; 3], particles: usize) -> Grid {
         Grid {
             n,
             size,
@@ -55,6 +68,40 @@ impl Grid {
             cell_of: vec![0; particles],
             coords: vec![[0; 3]; particles],
             linked: vec![false; particles],
+            row_tables: std::array::from_fn(|k| {
+                let stride = [1, n[0] as u32, (n[0] * n[1]) as u32];
+                (0..n[k] as i32)
+                    .map(|c| {
+                        std::array::from_fn(|s| {
+                            let nk = n[k] as i32;
+                            let mut x = c + s as i32 - MAX_REACH;
+                            if x < 0 || x >= nk {
+                                if !periodic[k] {
+                                    return NONE;
+                                }
+                                x = x.rem_euclid(nk);
+                            }
+                            x as u32 * stride[k]
+                        })
+                    })
+                    .collect()
+            }),
+            shift_tables: std::array::from_fn(|k| {
+                (0..n[k] as i32)
+                    .map(|c| {
+                        std::array::from_fn(|s| {
+                            let x = c + s as i32 - MAX_REACH;
+                            if !periodic[k] || (0..n[k] as i32).contains(&x) {
+                                0.0
+                            } else if x < 0 {
+                                period[k]
+                            } else {
+                                -period[k]
+                            }
+                        })
+                    })
+                    .collect()
+            }),
         }
     }
 
@@ -155,23 +202,16 @@ impl Grid {
         (lo, lo + self.size[k])
     }
 
-    /// Cell index at offset `o` from coordinates `c`, wrapped along periodic axes; `None` past a
-    /// closed end.
+    /// The row table of row `c` along axis k.
     #[inline]
-    pub fn offset(&self, c: [u32; 3], o: [i32; 3]) -> Option<usize> {
-        let mut t = [0u32; 3];
-        for k in 0..3 {
-            let n = self.n[k] as i32;
-            let mut x = c[k] as i32 + o[k];
-            if x < 0 || x >= n {
-                if !self.periodic[k] {
-                    return None;
-                }
-                x = if x < 0 { x + n } else { x - n };
-            }
-            t[k] = x as u32;
-        }
-        Some(self.index(t))
+    pub fn rows(&self, c: u32, k: usize) -> &RowTable {
+        &self.row_tables[k][c as usize]
+    }
+
+    /// The image shifts of the row table of row `c` along axis k.
+    #[inline]
+    pub fn shifts(&self, c: u32, k: usize) -> &[f64; 2 * MAX_REACH as usize + 1] {
+        &self.shift_tables[k][c as usize]
     }
 }
 
@@ -180,11 +220,11 @@ impl Grid {
 /// reach contact before one of the two leaves its cell.
 #[derive(Debug, Clone)]
 pub(super) struct Region {
-    /// All offsets.
-    pub all: Vec<[i32; 3]>,
+    /// All offsets, each shifted by [`MAX_REACH`] (an index into a [`RowTable`]).
+    pub all: Vec<[u8; 3]>,
     /// After a move through face f (2 × axis + up), the offsets that were not in the region of
-    /// the old cell.
-    pub entering: [Vec<[i32; 3]>; 6],
+    /// the old cell (shifted as `all`).
+    pub entering: [Vec<[u8; 3]>; 6],
     /// Largest |offset| along each axis.
     pub reach: [i32; 3],
 }
@@ -208,18 +248,20 @@ impl Region {
                 }
             }
         }
+        let shift = |o: &[i32; 3]| -> [u8; 3] { std::array::from_fn(|k| (o[k] + MAX_REACH) as u8) };
         let entering = std::array::from_fn(|face| {
             let axis = face / 2;
             let e = if face % 2 == 1 { 1 } else { -1 };
             all.iter()
-                .copied()
                 .filter(|o| {
-                    let mut old = *o;
+                    let mut old = **o;
                     old[axis] += e;
                     !inside(old)
                 })
+                .map(shift)
                 .collect()
         });
+        let all = all.iter().map(shift).collect();
         Region { all, entering, reach }
     }
 }
@@ -232,13 +274,15 @@ pub(super) struct AxisRange {
     pub rows: [u32; 5],
     /// Squared gap between the fine row's box and each coarse row's box, in m².
     pub gap2: [f64; 5],
+    /// Image shift of each coarse row (0 or ±period).
+    pub shift: [f64; 5],
     /// Number of rows.
     pub len: u8,
 }
 
 /// For every fine row along each axis, the coarse rows within σ; `None` if a range would visit a
 /// periodic coarse row twice or needs more than five rows.
-pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64) -> Option<[Vec<AxisRange>; 3]> {
+pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64; 3]) -> Option<[Vec<AxisRange>; 3]> {
     let mut out: [Vec<AxisRange>; 3] = Default::default();
     for k in 0..3 {
         for cf in 0..fine.n[k] {
@@ -256,17 +300,18 @@ pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64) -> Option<[Ve
                 if gap >= sigma {
                     continue;
                 }
-                let row = if cc < 0 || cc >= nc {
+                let (row, shift) = if cc < 0 || cc >= nc {
                     if !coarse.periodic[k] {
                         continue;
                     }
-                    cc.rem_euclid(nc)
+                    (cc.rem_euclid(nc), if cc < 0 { period[k] } else { -period[k] })
                 } else {
-                    cc
+                    (cc, 0.0)
                 };
                 if r.len as usize == r.rows.len() {
                     return None;
                 }
+                r.shift[r.len as usize] = shift;
                 r.rows[r.len as usize] = row as u32;
                 r.gap2[r.len as usize] = gap * gap;
                 r.len += 1;
