@@ -2,7 +2,7 @@
 //!
 //! Runs as a test so it needs no harness settings: `cargo bench -p granseg-physics --bench events
 //! --no-run`, then run the binary with `--nocapture drive` and these variables:
-//! `GS_CASE` (`hs`, `15`, `80`), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
+//! `GS_CASE` (`hs`, `mix`, `15`, `80`), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
 //! or `GS_SECONDS` (simulated seconds timed), `GS_PARANOID` (1 to check overlaps after every
 //! event). It prints the rate, the event mix and a checksum of the final state.
 
@@ -10,14 +10,16 @@ use std::time::Instant;
 
 use granseg_physics::{run::build_engine, Drive, RunConfig};
 
-fn hard_spheres() -> String {
+fn hard_spheres(n_small: u32) -> String {
     let n = 10976.0;
     let d: f64 = 2.38;
+    let n_large = 10976 - n_small;
     let side = (n * std::f64::consts::PI * d.powi(3) / (6.0 * 0.30)).cbrt();
     format!(
-        "seed = 1\n[sample]\nd_small_mm = 2.38\nn_large = 10976\nn_small = 0\n[container]\nlateral = \"periodic_box\"\n\
+        "seed = 1\n[sample]\nd_small_mm = {d_small}\nn_large = {n_large}\nn_small = {n_small}\n[container]\nlateral = \"periodic_box\"\n\
          width_mm = {side}\nheight_mm = {side}\n[collisions]\ne_normal = 1.0\nmu = 0.0\nbeta_particle = -1.0\n\
-         velocity_dependent = false\n[[stage]]\nname = \"run\"\nduration_s = 1.0\n"
+         velocity_dependent = false\n[[stage]]\nname = \"run\"\nduration_s = 1.0\n",
+        d_small = if n_small > 0 { 1.19 } else { 2.38 }
     )
 }
 
@@ -36,7 +38,9 @@ fn var(name: &str, default: f64) -> f64 {
 fn drive() {
     let case = std::env::var("GS_CASE").unwrap_or_else(|_| "15".into());
     let (config, drive, warm) = match case.as_str() {
-        "hs" => (hard_spheres(), None, 0.002),
+        "hs" => (hard_spheres(0), None, 0.002),
+        // Binary mixture (half the spheres 1.19 mm) in the periodic box: both grids, with wraps.
+        "mix" => (hard_spheres(5488), None, 0.002),
         "80" => (typical(80.0, 20.0), Some((80.0, 20.0)), 1.0),
         _ => (typical(15.0, 4.5), Some((15.0, 4.5)), 2.0),
     };
