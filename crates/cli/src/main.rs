@@ -3,6 +3,7 @@
 
 mod imaging_cmd;
 mod run_cmd;
+mod theory_cmd;
 
 use std::process::ExitCode;
 
@@ -24,6 +25,8 @@ enum Command {
     Render(imaging_cmd::RenderArgs),
     /// Count and classify particles in a point-light + diffuse image pair.
     Count(imaging_cmd::CountArgs),
+    /// Print the kinetic-theory and model predictions (Barrat–Trizac, Brey, Hong, Γ ↔ A).
+    Theory(theory_cmd::TheoryArgs),
 }
 
 /// A failure the user can fix (bad input): exit code 2. Anything else: exit code 1.
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(args),
         Command::Render(args) => imaging_cmd::render(args),
         Command::Count(args) => imaging_cmd::count(args),
+        Command::Theory(args) => theory_cmd::theory(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

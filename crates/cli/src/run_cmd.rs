@@ -5,7 +5,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use granseg_h5::{write_run_file, Provenance};
-use granseg_physics::{RunConfig, RunError};
+use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
+use granseg_observables::Dataset;
+use granseg_physics::config::StageKind;
+use granseg_physics::{Observer, RunConfig, RunError, Validated};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::UsageError;
@@ -47,6 +50,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
     }
 
+    let mut observers = build_observers(&config, &validated).map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
+
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(
         ProgressStyle::with_template("{prefix:>14} [{bar:30}] {percent:>3}% {msg} (eta {eta})")
@@ -57,7 +62,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut current_stage = usize::MAX;
     let mut stage_clock = Instant::now();
     let mut stage_events = 0u64;
-    let output = granseg_physics::run(&validated, &mut [], &mut |p: &granseg_physics::Progress<'_>| {
+    let mut attached: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
+    let output = granseg_physics::run(&validated, &mut attached, &mut |p: &granseg_physics::Progress<'_>| {
         if p.stage != current_stage {
             current_stage = p.stage;
             stage_clock = Instant::now();
@@ -81,7 +87,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         version: env!("CARGO_PKG_VERSION"),
         git_revision: env!("GRANSEG_GIT_REV"),
     };
-    write_run_file(&args.output, &provenance, &output).with_context(|| format!("writing {}", args.output.display()))?;
+    let results: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
+    write_run_file(&args.output, &provenance, &output, &results).with_context(|| format!("writing {}", args.output.display()))?;
     if !args.quiet {
         let secs = started.elapsed().as_secs_f64();
         for st in &output.stages {
@@ -107,4 +114,40 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Interpret the `[[observer]]` tables of a config (SPEC §3 observers, `granseg-observables`).
+fn build_observers(config: &RunConfig, validated: &Validated) -> std::result::Result<Vec<BuiltObserver>, String> {
+    let mut built = Vec::with_capacity(config.observers.len());
+    let mut names = std::collections::HashSet::new();
+    for (k, table) in config.observers.iter().enumerate() {
+        let spec: ObserverSpec = toml::Value::Table(table.clone()).try_into().map_err(|e| format!("observer[{k}]: {}", e.to_string().trim().replace('\n', " ")))?;
+        let stages = spec.sampling().stages.clone();
+        if let Some(list) = &stages {
+            for name in list {
+                if !validated.stages.iter().any(|s| &s.name == name) {
+                    return Err(format!("observer[{k}].stages: no stage is named {name:?}"));
+                }
+            }
+        }
+        // The drive frequency the observer sees: its first stage's, or the last shaking stage's.
+        let frequency = validated
+            .stages
+            .iter()
+            .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
+            .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
+            .map(|s| s.frequency_hz)
+            .next_back();
+        let ctx = BuildContext {
+            d_large_m: validated.sample.d_large_m,
+            frequency_hz: frequency,
+            container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
+        };
+        let observer = spec.build(&ctx).map_err(|e| format!("observer[{k}]: {e}"))?;
+        if !names.insert(observer.name().to_string()) {
+            return Err(format!("observer[{k}].name: {:?} is used twice (give each observer a distinct name)", observer.name()));
+        }
+        built.push(observer);
+    }
+    Ok(built)
 }

@@ -91,3 +91,60 @@ fn bad_input_exits_2_with_one_line_and_no_file() {
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".h5")));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+const OBSERVED: &str = r#"
+[[observer]]
+kind = "segregation"
+interval_s = 0.02
+stages = ["shake"]
+[[observer]]
+kind = "profiles"
+name = "profiles_90"
+phase_deg = 90.0
+stages = ["shake"]
+"#;
+
+#[test]
+fn observers_attached_in_the_config_write_their_results_into_the_run_file() {
+    let dir = scratch("observers");
+    let o = run(&dir, &format!("{SHORT}{OBSERVED}"), "obs.h5");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = H5Reader::open(dir.join("obs.h5")).unwrap();
+    // Sampled every 0.02 s during the 3 cycles (0.2 s) of the shake stage only.
+    let t = r.read_vec::<f64>("observers/segregation/time").unwrap();
+    assert!((9..=11).contains(&t.len()), "{} samples", t.len());
+    assert!(t.iter().all(|&t| t <= 0.2 + 1e-12));
+    let p = r.read_vec::<f64>("observers/segregation/p").unwrap();
+    assert_eq!(p.len(), t.len());
+    // One phase-resolved sample per cycle.
+    let samples = r.read_vec::<f64>("observers/profiles_90/samples").unwrap();
+    assert_eq!(samples, vec![3.0]);
+    assert_eq!(r.units("observers/profiles_90/temperature_total_small").unwrap(), "m_L g d_L");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_observer_of_an_unknown_stage_or_kind_is_a_usage_error() {
+    let dir = scratch("observers-bad");
+    let bad_stage = format!("{SHORT}{}", OBSERVED.replace("stages = [\"shake\"]\n[[observer]]", "stages = [\"shaek\"]\n[[observer]]"));
+    assert_usage_error(&run(&dir, &bad_stage, "x.h5"), "observer[0].stages");
+    let bad_kind = format!("{SHORT}[[observer]]\nkind = \"temperature\"\ninterval_s = 1.0\n");
+    assert_usage_error(&run(&dir, &bad_kind, "x.h5"), "observer[0]");
+    assert!(!dir.join("x.h5").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn theory_prints_the_table_ii_row_and_the_driving_conversion() {
+    let o = granseg(&["theory", "--frequency-hz", "80", "--amplitude-dl", "0.33"]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    // Table II of the paper: Barrat–Trizac 1.51, 2.62, 9.11 for d_L/d_S = 1.5, 2, 3.
+    for (ratio, bt) in [("1.5", "1.507"), ("2", "2.618"), ("3", "9.112")] {
+        assert!(out.lines().any(|l| l.split_whitespace().next() == Some(ratio) && l.contains(bt)), "{ratio}: {out}");
+    }
+    // 80 Hz at A = 0.33 d_L is the paper's Γ ≈ 20.
+    assert!(out.contains("Γ = 20."), "{out}");
+    let bad = granseg(&["theory", "--gamma", "3"]);
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use granseg_physics::config::StageKind;
+use granseg_observables::Dataset;
 use granseg_physics::RunOutput;
 
 use crate::{H5Writer, Result};
@@ -27,8 +28,15 @@ fn xyz(v: &[glam::DVec3]) -> Vec<f64> {
     v.iter().flat_map(|p| [p.x, p.y, p.z]).collect()
 }
 
-/// Write a run file atomically: final state, time series, stage log, config and seed.
-pub fn write_run_file(path: impl AsRef<Path>, provenance: &Provenance<'_>, out: &RunOutput) -> Result<()> {
+/// Write a run file atomically: final state, time series, stage log, config and seed, and the
+/// results of the attached observers under `/observers/` (each dataset's path-like name, e.g.
+/// `profiles/number_density_large`, becomes `/observers/profiles/number_density_large`).
+pub fn write_run_file(
+    path: impl AsRef<Path>,
+    provenance: &Provenance<'_>,
+    out: &RunOutput,
+    observers: &[Dataset],
+) -> Result<()> {
     let w = H5Writer::create(path)?;
     let root = w.root();
     root.attr_str("format", RUN_FORMAT)?
@@ -89,5 +97,14 @@ pub fn write_run_file(path: impl AsRef<Path>, provenance: &Provenance<'_>, out: 
         }
     }
     drop(log);
+
+    for d in observers {
+        let (group, name) = match d.name.rsplit_once('/') {
+            Some((g, n)) => (format!("observers/{g}"), n),
+            None => ("observers".to_string(), d.name.as_str()),
+        };
+        let g = w.group(&group)?;
+        g.dataset_shaped(name, &d.values, &d.shape, &d.units)?.describe(&d.description)?;
+    }
     w.finish()
 }

@@ -12,6 +12,7 @@
 //! interval_s = 0.001        # or samples_per_cycle = 20, or phase_deg = …
 //! ```
 //!
+//! `stages = ["shake"]` limits sampling to the named stages (default: every stage).
 //! Lengths are in units of d_L (field names say so). Exactly one of `phase_deg`,
 //! `samples_per_cycle`, `interval_s` chooses the sampling; `samples_per_cycle = k` means an
 //! interval of 1/(k f), k evenly spaced phases per cycle (uniform over phases). Unknown fields
@@ -42,7 +43,7 @@ pub enum ObserverSpec {
 }
 
 /// When to sample; exactly one of the three ways.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SamplingSpec {
     /// Fixed plate phase in degrees, 0 at the upward zero crossing, in [0, 360).
@@ -53,6 +54,8 @@ pub struct SamplingSpec {
     pub samples_per_cycle: Option<u32>,
     /// A fixed interval of simulated time, in seconds.
     pub interval_s: Option<f64>,
+    /// Names of the stages during which to sample (default: every stage).
+    pub stages: Option<Vec<String>>,
 }
 
 /// Fields of `kind = "profiles"`.
@@ -172,6 +175,16 @@ impl SamplingSpec {
 }
 
 impl ObserverSpec {
+    /// The sampling part of the spec.
+    pub fn sampling(&self) -> &SamplingSpec {
+        match self {
+            ObserverSpec::Profiles(s) => &s.sampling,
+            ObserverSpec::Segregation(s) => &s.sampling,
+            ObserverSpec::SidewallConvection(s) => &s.sampling,
+            ObserverSpec::Msd(s) => &s.sampling,
+        }
+    }
+
     /// The kind as written in configs.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -225,7 +238,13 @@ impl ObserverSpec {
         if name.is_empty() || name.contains('/') {
             return Err(Error::invalid(kind, "name", format!("{name:?}"), "non-empty, without '/'"));
         }
-        Ok(BuiltObserver { name, inner: observer })
+        let stages = self.sampling().stages.clone();
+        if let Some(list) = &stages {
+            if list.is_empty() {
+                return Err(Error::invalid(kind, "stages", "[]", "at least one stage name (or leave it out for every stage)"));
+            }
+        }
+        Ok(BuiltObserver { name, inner: observer, stages })
     }
 }
 
@@ -242,6 +261,7 @@ enum Inner {
 pub struct BuiltObserver {
     name: String,
     inner: Inner,
+    stages: Option<Vec<String>>,
 }
 
 impl BuiltObserver {
@@ -264,6 +284,10 @@ impl Observer for BuiltObserver {
             Inner::Convection(o) => o.sampling(),
             Inner::Msd(o) => o.sampling(),
         }
+    }
+
+    fn observes_stage(&self, stage: &str) -> bool {
+        self.stages.as_ref().is_none_or(|list| list.iter().any(|s| s == stage))
     }
 
     fn observe(&mut self, view: &StateView<'_>) {

@@ -20,6 +20,10 @@ pub const TUBE_WIDTH_MM: f64 = 25.0;
 pub const TUBE_HEIGHT_MM: f64 = 360.0;
 /// Gravitational acceleration, in m/s².
 pub const GRAVITY_M_S2: f64 = 9.81;
+/// TC duration of a stop stage unless set, in s (docs/physics.md, "The stop").
+pub const STOP_TC_S: f64 = 1e-3;
+/// Rest criterion of a stop stage unless set: kinetic energy per particle in m_S g d_S.
+pub const STOP_REST_ENERGY: f64 = 1e-2;
 
 /// A whole run: the sample, the container, the contact model and the stages.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +48,10 @@ pub struct RunConfig {
     /// The stages, run in order.
     #[serde(rename = "stage")]
     pub stages: Vec<StageConfig>,
+    /// `[[observer]]` tables, kept as TOML here and interpreted by the observables crate
+    /// (the physics crate knows no observer kinds).
+    #[serde(default, rename = "observer", skip_serializing_if = "Vec::is_empty")]
+    pub observers: Vec<toml::Table>,
 }
 
 /// The particles: sizes, material and how many of each species.
@@ -233,10 +241,12 @@ pub struct StageConfig {
     pub cycles: Option<f64>,
     /// Duration in seconds (for a stop: the longest it may take).
     pub duration_s: Option<f64>,
-    /// TC duration for this stage, in s (default: the collision model's, or for a stop 1e-4).
+    /// TC duration for this stage, in s (default: the collision model's; for a stop
+    /// [`STOP_TC_S`]).
     pub tc_s: Option<f64>,
     /// Stop: ends when the kinetic energy per particle is below this many m_S g d_S (default
-    /// 1e-3: a sphere with that energy hops 1e-3 d_S high, far below what the height rule resolves).
+    /// [`STOP_REST_ENERGY`] = 1e-2: a sphere with that energy hops 0.01 d_S high, far below the
+    /// 0.3 d_L the height rule resolves).
     pub rest_energy: Option<f64>,
 }
 
@@ -417,6 +427,25 @@ impl RunConfig {
                 what: format!("a periodic width of {} mm is less than three large diameters", c.width_mm),
             });
         }
+        if setup.boundary != Boundary::PeriodicBox {
+            // Placement is a loose random packing (init::PLACEMENT_PACKING) between the plate's and
+            // the lid's extreme positions; refuse at once what cannot fit rather than search.
+            let solid = std::f64::consts::PI / 6.0
+                * (sample.n_large as f64 * sample.d_large_m.powi(3) + sample.n_small as f64 * sample.d_small_m.powi(3));
+            let room = width_m * width_m * (setup.height_m - 2.0 * max_amplitude_m);
+            if solid > crate::init::PLACEMENT_PACKING * room {
+                return Err(ConfigError::DoesNotFit {
+                    what: format!(
+                        "{} large + {} small spheres fill {:.0} mm³, more than the {:.0} mm³ a loose packing (φ = {}) can place in the tube",
+                        sample.n_large,
+                        sample.n_small,
+                        solid * 1e9,
+                        crate::init::PLACEMENT_PACKING * room * 1e9,
+                        crate::init::PLACEMENT_PACKING
+                    ),
+                });
+            }
+        }
         if width_m < sample.d_large_m {
             return Err(ConfigError::DoesNotFit {
                 what: format!("large spheres of {} mm do not fit a {} mm tube", s.d_large_mm, c.width_mm),
@@ -444,9 +473,9 @@ impl RunConfig {
                 }
                 let duration = st.duration_s.unwrap_or(5.0);
                 range(field("duration_s"), duration, duration > 0.0, "must be > 0")?;
-                let tc = st.tc_s.unwrap_or(1e-4);
+                let tc = st.tc_s.unwrap_or(STOP_TC_S);
                 range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0")?;
-                let rest = st.rest_energy.unwrap_or(1e-3);
+                let rest = st.rest_energy.unwrap_or(STOP_REST_ENERGY);
                 range(field("rest_energy"), rest, rest > 0.0, "must be > 0")?;
                 let scale = sample.mass(sample.d_small_m) * gravity.max(GRAVITY_M_S2) * sample.d_small_m;
                 Ok(Stage {

@@ -114,4 +114,9 @@ pub trait Observer {
     fn sampling(&self) -> Sampling;
     /// Receive one synchronised view of the state.
     fn observe(&mut self, view: &StateView<'_>);
+    /// Whether the observer samples during the stage named `stage` (default: every stage).
+    fn observes_stage(&self, stage: &str) -> bool {
+        let _ = stage;
+        true
+    }
 }

@@ -207,8 +207,13 @@ pub fn run_engine(
         engine.set_tc(stage.tc_s);
         let mut next_stop_check = if stage.kind == StageKind::Stop { start + STOP_CHECK_S } else { f64::INFINITY };
         let mut came_to_rest = None;
-        let mut next_obs: Vec<f64> =
-            observers.iter().zip(&last_obs).map(|(o, &l)| next_sample_time(o.sampling(), l, start, &drive)).collect();
+        let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
+        let mut next_obs: Vec<f64> = observers
+            .iter()
+            .zip(&last_obs)
+            .zip(&active)
+            .map(|((o, &l), &on)| if on { next_sample_time(o.sampling(), l, start, &drive) } else { f64::INFINITY })
+            .collect();
         loop {
             let t_obs = next_obs.iter().cloned().fold(f64::INFINITY, f64::min);
             let t_next = end.min(next_series).min(t_obs).min(next_stop_check);
