@@ -218,24 +218,21 @@ pub struct Engine {
     /// crossings, which scan only the cells that entered the region.
     coll: Vec<Pending>,
     queue: EventQueue,
-    /// Grid of the small particles (of all in single-grid mode).
+    /// Grid every particle is tracked in; lists hold the particles not in `coarse`.
     fine: Grid,
-    /// Grid of the large particles (two-grid mode only).
+    /// Grid of the large particles (two-grid mode only); they are tracked in both.
     coarse: Grid,
-    /// Whether particle i is tracked in the coarse grid (else in the fine one).
+    /// Whether particle i is tracked (and linked) in the coarse grid.
     big: Vec<bool>,
     two_grid: bool,
     /// Fine cells a fine-list particle scans for fine-list partners.
     region_ff: Region,
+    /// Fine cells a big particle scans for fine-list partners.
+    region_bf: Region,
     /// Coarse cells a big particle scans for big partners.
     region_bb: Region,
-    /// Coarse rows a fine-grid particle scans for big partners, per fine row and axis: those
-    /// whose boxes come within σ_SL of its fine box.
+    /// Coarse rows a fine-list particle scans for big partners, per fine row and axis.
     ranges_fb: [Vec<AxisRange>; 3],
-    /// Fine rows a big particle scans for fine-grid partners, per coarse row and axis: the same
-    /// relation between a fine and a coarse box, seen from the coarse side, so that a pair is
-    /// tested by whichever of the two changed cell last.
-    ranges_bf: [Vec<AxisRange>; 3],
     /// Contact distance between a fine-list and a big particle (upper bound), in m.
     sigma_fb: f64,
     any_periodic: bool,
@@ -299,30 +296,28 @@ impl Engine {
         if r_small > 0.0 && r_large > 1.4 * r_small {
             let fine = grid(2.0 * r_small);
             let coarse = grid(max_d);
-            // With a relative margin, so that the fine and the coarse side agree on every pair
-            // that can reach contact despite round-off in the box bounds.
+            // With a relative margin against round-off in the box bounds.
             let sigma_fb = (r_small + r_large) * (1.0 + 1e-9);
             let ff = Region::new(fine.size, 2.0 * r_small);
+            let bf = Region::new(fine.size, sigma_fb);
             let bb = Region::new(coarse.size, max_d);
             let fits = |g: &Grid, r: &Region| {
                 (0..3).all(|k| r.reach[k] <= MAX_REACH && (!g.periodic[k] || g.n[k] as i32 >= 2 * r.reach[k] + 1))
             };
-            if fits(&fine, &ff) && fits(&coarse, &bb) {
-                let fb = cross_ranges(&fine, &coarse, sigma_fb, period);
-                let bf = cross_ranges(&coarse, &fine, sigma_fb, period);
-                if let (Some(fb), Some(bf)) = (fb, bf) {
-                    layout = Some((true, fine, coarse, ff, bb, fb, bf, sigma_fb));
+            if fits(&fine, &ff) && fits(&fine, &bf) && fits(&coarse, &bb) {
+                if let Some(ranges) = cross_ranges(&fine, &coarse, sigma_fb, period) {
+                    layout = Some((true, fine, coarse, ff, bf, bb, ranges, sigma_fb));
                 }
             }
         }
-        let (two_grid, fine, coarse, region_ff, region_bb, ranges_fb, ranges_bf, sigma_fb) = match layout {
+        let (two_grid, fine, coarse, region_ff, region_bf, region_bb, ranges_fb, sigma_fb) = match layout {
             Some(l) => l,
             None => {
                 let fine = grid(max_d);
                 let ff = Region::new(fine.size, max_d);
                 let coarse = Grid::new([1, 1, 1], [1.0; 3], [0.0; 3], [false; 3], [0.0; 3], 0);
                 let empty = Region::new([1.0; 3], 0.5);
-                (false, fine, coarse, ff, empty, Default::default(), Default::default(), 2.0 * r_max)
+                (false, fine, coarse, ff, empty.clone(), empty, Default::default(), 2.0 * r_max)
             }
         };
         let big: Vec<bool> = particles.iter().map(|p| two_grid && p.species == Species::Large).collect();
@@ -361,9 +356,9 @@ impl Engine {
             big,
             two_grid,
             region_ff,
+            region_bf,
             region_bb,
             ranges_fb,
-            ranges_bf,
             sigma_fb,
             any_periodic: periodic.iter().any(|&p| p),
             image_len: std::array::from_fn(|k| if periodic[k] { box_len[k] } else { 0.0 }),
@@ -379,12 +374,12 @@ impl Engine {
         };
         for i in 0..n {
             let r = engine.kin[i].r;
-            if engine.big[i] {
+            let big = engine.big[i];
+            let c = engine.fine.locate(r);
+            engine.fine.track(i, c, !big);
+            if big {
                 let c = engine.coarse.locate(r);
                 engine.coarse.track(i, c, true);
-            } else {
-                let c = engine.fine.locate(r);
-                engine.fine.track(i, c, true);
             }
         }
         engine.check_all_overlaps()?;
@@ -513,9 +508,9 @@ impl Engine {
             }
             EventKind::Cell => {
                 self.advance(i);
-                self.cross_cell(i, ev.face);
+                let full = self.cross_cell(i, ev.face);
                 self.counts.cell += 1;
-                self.predict_from(i, Some(ev.face));
+                self.predict_from(i, if full { None } else { Some(ev.face) });
             }
             EventKind::None | EventKind::System => {
                 self.advance(i);
@@ -651,16 +646,29 @@ impl Engine {
         self.last_collision[i] = self.time;
     }
 
-    /// Move particle `i` through face `face` of its cell (in the grid it is tracked in).
-    fn cross_cell(&mut self, i: usize, face: u8) {
-        let axis = (face / 2) as usize;
-        let up = face % 2 == 1;
-        let grid = if self.big[i] { &mut self.coarse } else { &mut self.fine };
-        let wrap = grid.step(i, axis, up);
+    /// Move particle `i` through cell face `face` (0..6 in the fine grid, 6..12 in the coarse
+    /// one). Returns true when the whole region must be scanned again: after a coarse crossing
+    /// (small spheres test a large one by its coarse cell, so those that came into range while
+    /// it was in the old coarse cell have not tested it in the new one), and when both grids
+    /// changed (a large particle wrapping around a periodic axis).
+    fn cross_cell(&mut self, i: usize, face: u8) -> bool {
+        let coarse = face >= 6;
+        let f = face % 6;
+        let axis = (f / 2) as usize;
+        let up = f % 2 == 1;
+        let wrap = if coarse { self.coarse.step(i, axis, up) } else { self.fine.step(i, axis, up) };
         if wrap != 0 {
             self.kin[i].r[axis] -= wrap as f64 * self.box_len[axis];
             self.images[i][axis] += wrap;
+            if self.big[i] {
+                // The other grid's edge is the same box edge: move there too.
+                let other = if coarse { &mut self.fine } else { &mut self.coarse };
+                let to = if wrap > 0 { 0 } else { other.n[axis] as u32 - 1 };
+                other.set_coord(i, axis, to);
+                return true;
+            }
         }
+        coarse
     }
 
     /// Earliest exit of a centre with state `k` from the cell at coordinates `c` of `grid`:
@@ -719,75 +727,56 @@ impl Engine {
         }
     }
 
-    /// Walk the lists of the cells of `grid` whose rows are in the ranges `r` (of the own cell)
-    /// and within σ (squared: `s2`), skipping those that were already within σ of the old cell
-    /// when the own cell just changed through face `entered` (`old` = the old cell's ranges).
-    #[inline(always)]
-    fn scan_ranges<V: Visitor>(grid: &Grid, e: &Engine, r: [&AxisRange; 3], old: Option<(u8, &AxisRange)>, s2: f64, v: &mut V) {
-        let mut og = [[f64::INFINITY; cells::RANGE_ROWS]; 3];
-        if let Some((face, ro)) = old {
-            let axis = (face / 2) as usize;
-            for k in 0..3 {
-                if k != axis {
-                    og[k] = r[k].gap2;
-                }
-            }
-            for q in 0..r[axis].len as usize {
-                og[axis][q] = ro.gap2_of(r[axis].rows[q]);
-            }
-        }
-        let [rx, ry, rz] = r;
-        for z in 0..rz.len as usize {
-            for y in 0..ry.len as usize {
-                // Sums in the same order as on the old cell, so "was within σ" is exact.
-                let gyz = rz.gap2[z] + ry.gap2[y];
-                if gyz >= s2 {
-                    continue;
-                }
-                let oyz = og[2][z] + og[1][y];
-                for x in 0..rx.len as usize {
-                    if gyz + rx.gap2[x] >= s2 || oyz + og[0][x] < s2 {
-                        continue;
-                    }
-                    let cell = grid.index([rx.rows[x], ry.rows[y], rz.rows[z]]);
-                    let shift = DVec3::new(rx.shift[x], ry.shift[y], rz.shift[z]);
-                    let mut j = grid.head[cell];
-                    while j != NONE {
-                        v.see(e, j as usize, shift);
-                        j = grid.next[j as usize];
-                    }
-                }
-            }
-        }
-    }
-
     /// Show `v` every possible partner of particle `i`: all of them (`entered` = None), or,
-    /// right after `i` crossed face `entered` of its cell, those in the cells that entered its
-    /// region. Small–large pairs are related by the fine box of the small and the coarse box of
-    /// the large one, from both sides.
+    /// right after `i` crossed face `entered`, those in the cells that entered its region.
     #[inline(always)]
     fn visit<V: Visitor>(&self, i: usize, entered: Option<u8>, v: &mut V) {
-        let big = self.big[i];
-        let (own, other, region, ranges) = if big {
-            (&self.coarse, &self.fine, &self.region_bb, &self.ranges_bf)
+        if !self.big[i] {
+            let c = self.fine.coords[i];
+            let offsets = match entered {
+                Some(face) => &self.region_ff.entering[face as usize],
+                None => &self.region_ff.all,
+            };
+            self.scan_region(&self.fine, c, offsets, i, v);
+            if self.two_grid {
+                // Large partners: the coarse cells within σ of the own fine cell.
+                let s2 = self.sigma_fb * self.sigma_fb;
+                let rx = &self.ranges_fb[0][c[0] as usize];
+                let ry = &self.ranges_fb[1][c[1] as usize];
+                let rz = &self.ranges_fb[2][c[2] as usize];
+                for z in 0..rz.len as usize {
+                    for y in 0..ry.len as usize {
+                        let gyz = rz.gap2[z] + ry.gap2[y];
+                        if gyz >= s2 {
+                            continue;
+                        }
+                        for x in 0..rx.len as usize {
+                            if gyz + rx.gap2[x] >= s2 {
+                                continue;
+                            }
+                            let cell = self.coarse.index([rx.rows[x], ry.rows[y], rz.rows[z]]);
+                            let shift = DVec3::new(rx.shift[x], ry.shift[y], rz.shift[z]);
+                            let mut j = self.coarse.head[cell];
+                            while j != NONE {
+                                v.see(self, j as usize, shift);
+                                j = self.coarse.next[j as usize];
+                            }
+                        }
+                    }
+                }
+            }
         } else {
-            (&self.fine, &self.coarse, &self.region_ff, &self.ranges_fb)
-        };
-        let c = own.coords[i];
-        let offsets = match entered {
-            Some(face) => &region.entering[face as usize],
-            None => &region.all,
-        };
-        self.scan_region(own, c, offsets, i, v);
-        if self.two_grid {
-            let r = [&ranges[0][c[0] as usize], &ranges[1][c[1] as usize], &ranges[2][c[2] as usize]];
-            let old = entered.map(|face| {
-                let axis = (face / 2) as usize;
-                let n = own.n[axis] as u32;
-                let c_old = if face % 2 == 1 { (c[axis] + n - 1) % n } else { (c[axis] + 1) % n };
-                (face, &ranges[axis][c_old as usize])
-            });
-            Self::scan_ranges(other, self, r, old, self.sigma_fb * self.sigma_fb, v);
+            let cf = self.fine.coords[i];
+            let cc = self.coarse.coords[i];
+            let (bf, bb) = (&self.region_bf, &self.region_bb);
+            match entered {
+                None => {
+                    self.scan_region(&self.fine, cf, &bf.all, i, v);
+                    self.scan_region(&self.coarse, cc, &bb.all, i, v);
+                }
+                Some(face) if face < 6 => self.scan_region(&self.fine, cf, &bf.entering[face as usize], i, v),
+                Some(face) => self.scan_region(&self.coarse, cc, &bb.entering[face as usize - 6], i, v),
+            }
         }
     }
 
@@ -804,9 +793,15 @@ impl Engine {
         let k = self.kin[i];
         let g = self.gravity;
 
-        // Cell crossing (in the grid the particle is tracked in).
-        let grid = if self.big[i] { &self.coarse } else { &self.fine };
-        let (x_tau, x_face) = Self::exit(grid, grid.coords[i], &k, g);
+        // Cell crossing (of either grid).
+        let (mut x_tau, mut x_face) = Self::exit(&self.fine, self.fine.coords[i], &k, g);
+        if self.big[i] {
+            let (tau, face) = Self::exit(&self.coarse, self.coarse.coords[i], &k, g);
+            if tau < x_tau {
+                x_tau = tau;
+                x_face = face + 6;
+            }
+        }
 
         // Collisions: the kept one if still valid, else the side walls, then the pairs.
         let kept = self.coll[i];

@@ -266,41 +266,23 @@ impl Region {
     }
 }
 
-/// Largest number of rows of an [`AxisRange`].
-pub(super) const RANGE_ROWS: usize = 8;
-
-/// Along one axis, for one row of a grid: the rows of another grid whose boxes come within σ of
-/// it, and the squared gaps.
+/// Along one axis, for one fine row: the coarse rows whose boxes come within σ of it, and the
+/// squared gaps.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct AxisRange {
-    /// Rows of the other grid (wrapped).
-    pub rows: [u32; RANGE_ROWS],
-    /// Squared gap between the row's box and each other row's box, in m².
-    pub gap2: [f64; RANGE_ROWS],
-    /// Image shift of each other row (0 or ±period).
-    pub shift: [f64; RANGE_ROWS],
+    /// Coarse rows (wrapped).
+    pub rows: [u32; 5],
+    /// Squared gap between the fine row's box and each coarse row's box, in m².
+    pub gap2: [f64; 5],
+    /// Image shift of each coarse row (0 or ±period).
+    pub shift: [f64; 5],
     /// Number of rows.
     pub len: u8,
 }
 
-impl AxisRange {
-    /// Squared gap to other row `row` if it is in the range, else +∞.
-    #[inline]
-    pub fn gap2_of(&self, row: u32) -> f64 {
-        let mut g = f64::INFINITY;
-        for q in 0..self.len as usize {
-            if self.rows[q] == row {
-                g = self.gap2[q];
-            }
-        }
-        g
-    }
-}
-
-/// For every row of `from` along each axis, the rows of `to` within σ; `None` if a range would
-/// visit a periodic row twice or needs more than [`RANGE_ROWS`] rows.
-pub(super) fn cross_ranges(from: &Grid, to: &Grid, sigma: f64, period: [f64; 3]) -> Option<[Vec<AxisRange>; 3]> {
-    let (fine, coarse) = (from, to);
+/// For every fine row along each axis, the coarse rows within σ; `None` if a range would visit a
+/// periodic coarse row twice or needs more than five rows.
+pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64; 3]) -> Option<[Vec<AxisRange>; 3]> {
     let mut out: [Vec<AxisRange>; 3] = Default::default();
     for k in 0..3 {
         for cf in 0..fine.n[k] {
