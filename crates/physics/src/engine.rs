@@ -302,12 +302,14 @@ impl Engine {
             let bf = Region::new(fine.size, sigma_fb);
             let bb = Region::new(coarse.size, max_d);
             let fits = |g: &Grid, r: &Region| {
-                (0..3).all(|k| r.reach[k] <= MAX_REACH && (!g.periodic[k] || g.n[k] as i32 >= 2 * r.reach[k] + 1))
+                (0..3).all(|k| r.reach[k] <= MAX_REACH && (!g.periodic[k] || g.n[k] as i32 > 2 * r.reach[k]))
             };
-            if fits(&fine, &ff) && fits(&fine, &bf) && fits(&coarse, &bb) {
-                if let Some(ranges) = cross_ranges(&fine, &coarse, sigma_fb, period) {
-                    layout = Some((true, fine, coarse, ff, bf, bb, ranges, sigma_fb));
-                }
+            if fits(&fine, &ff)
+                && fits(&fine, &bf)
+                && fits(&coarse, &bb)
+                && let Some(ranges) = cross_ranges(&fine, &coarse, sigma_fb, period)
+            {
+                layout = Some((true, fine, coarse, ff, bf, bb, ranges, sigma_fb));
             }
         }
         let (two_grid, fine, coarse, region_ff, region_bf, region_bb, ranges_fb, sigma_fb) = match layout {
@@ -454,7 +456,8 @@ impl Engine {
             if leaf == system {
                 break;
             }
-            if !(t >= self.time) {
+            // Written so that a NaN time fails too.
+            if t.partial_cmp(&self.time).is_none_or(|o| o == std::cmp::Ordering::Less) {
                 return Err(EngineError::NonFiniteTime { time: self.time, particle: leaf, event_time: t });
             }
             self.time = t;
@@ -676,8 +679,8 @@ impl Engine {
     #[inline]
     fn exit(grid: &Grid, c: [u32; 3], k: &Kin, g: f64) -> (f64, u8) {
         let mut best = (f64::INFINITY, 0u8);
-        for axis in 0..2 {
-            let (lo, hi) = grid.bounds(c[axis], axis);
+        for (axis, &ca) in c.iter().enumerate().take(2) {
+            let (lo, hi) = grid.bounds(ca, axis);
             if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], lo, hi) {
                 let bound = if up { hi } else { lo };
                 if bound.is_finite() && tau < best.0 {
@@ -686,19 +689,17 @@ impl Engine {
             }
         }
         let (lo, hi) = grid.bounds(c[2], 2);
-        if hi.is_finite() {
-            if let Some(tau) = dynamics::parabola_exit_up(k.r.z, k.v.z, g, hi) {
-                if tau < best.0 {
-                    best = (tau, 5);
-                }
-            }
+        if hi.is_finite()
+            && let Some(tau) = dynamics::parabola_exit_up(k.r.z, k.v.z, g, hi)
+            && tau < best.0
+        {
+            best = (tau, 5);
         }
-        if lo.is_finite() {
-            if let Some(tau) = dynamics::parabola_exit_down(k.r.z, k.v.z, g, lo) {
-                if tau < best.0 {
-                    best = (tau, 4);
-                }
-            }
+        if lo.is_finite()
+            && let Some(tau) = dynamics::parabola_exit_down(k.r.z, k.v.z, g, lo)
+            && tau < best.0
+        {
+            best = (tau, 4);
         }
         best
     }
@@ -815,15 +816,15 @@ impl Engine {
                 if self.setup.boundary == Boundary::Walls {
                     let w = self.setup.width_m;
                     for axis in 0..2 {
-                        if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
-                            if now + tau < best.time {
-                                best = Pending {
-                                    time: now + tau,
-                                    kind: EventKind::Wall,
-                                    face: (2 * axis + up as usize) as u8,
-                                    ..NO_EVENT
-                                };
-                            }
+                        if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius)
+                            && now + tau < best.time
+                        {
+                            best = Pending {
+                                time: now + tau,
+                                kind: EventKind::Wall,
+                                face: (2 * axis + up as usize) as u8,
+                                ..NO_EVENT
+                            };
                         }
                     }
                 }
@@ -859,20 +860,19 @@ impl Engine {
                 above: false,
             };
             let tol = TOUCH_TOLERANCE * k.radius;
-            if let Some(tau) = dynamics::first_contact(&gap, horizon, tol) {
-                if now + tau < best.time {
-                    best = Pending { time: now + tau, kind: EventKind::Plate, ..NO_EVENT };
-                }
+            if let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
+                && now + tau < best.time
+            {
+                best = Pending { time: now + tau, kind: EventKind::Plate, ..NO_EVENT };
             }
             gap.above = true;
             gap.offset = self.setup.height_m;
             let horizon = horizon.min(best.time - now);
-            if gap.lower_bound(horizon) <= tol {
-                if let Some(tau) = dynamics::first_contact(&gap, horizon, tol) {
-                    if now + tau < best.time {
-                        best = Pending { time: now + tau, kind: EventKind::Lid, ..NO_EVENT };
-                    }
-                }
+            if gap.lower_bound(horizon) <= tol
+                && let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
+                && now + tau < best.time
+            {
+                best = Pending { time: now + tau, kind: EventKind::Lid, ..NO_EVENT };
             }
         }
 

@@ -54,7 +54,8 @@ impl EventQueue {
         while pos > 1 {
             let sib = nodes[pos ^ 1];
             // As `winner(left, right)`: the right child wins only if strictly earlier.
-            let sib_wins = if pos & 1 == 1 { !(w.time < sib.time) } else { sib.time < w.time };
+            // (`w.time < sib.time` is false for a NaN too, as in the comparison it mirrors.)
+            let sib_wins = if pos & 1 == 1 { w.time.partial_cmp(&sib.time) != Some(std::cmp::Ordering::Less) } else { sib.time < w.time };
             if sib_wins {
                 w = sib;
             }
