@@ -1,7 +1,7 @@
 //! Event-rate driver for profiling the engine (callgrind, perf) and for long paranoid checks.
 //!
 //! Runs as a test so it needs no harness settings: `cargo bench -p granseg-physics --bench events
-//! --no-run`, then run the binary with `--nocapture drive` and these variables:
+//! --no-run`, then run the binary with `--ignored --nocapture drive` and these variables:
 //! `GS_CASE` (`hs`, `mix`, `15`, `80`), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
 //! or `GS_SECONDS` (simulated seconds timed), `GS_PARANOID` (1 to check overlaps after every
 //! event). It prints the rate, the event mix and a checksum of the final state.
@@ -35,6 +35,7 @@ fn var(name: &str, default: f64) -> f64 {
 }
 
 #[test]
+#[ignore = "a profiling driver, run on purpose with --ignored"]
 fn drive() {
     let case = std::env::var("GS_CASE").unwrap_or_else(|_| "15".into());
     let (config, drive, warm) = match case.as_str() {
