@@ -1,6 +1,7 @@
 //! The `granseg` command line: glue only. Parses arguments, reads files, shows progress and
 //! hands everything else to the library crates.
 
+mod dump;
 mod imaging_cmd;
 mod run_cmd;
 mod theory_cmd;

@@ -8,7 +8,9 @@ use granseg_h5::{write_run_file, Provenance};
 use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
 use granseg_observables::Dataset;
 use granseg_physics::config::StageKind;
-use granseg_physics::{Observer, RunConfig, RunError, Validated};
+use granseg_physics::{Observer, RunConfig, RunError, Sampling, Validated};
+
+use crate::dump::XyzDump;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::UsageError;
@@ -30,6 +32,15 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+    /// Write extended XYZ frames (OVITO) to this file.
+    #[arg(long)]
+    dump: Option<PathBuf>,
+    /// Interval between dumped frames, in s of simulated time (default 0.01).
+    #[arg(long, conflicts_with = "dump_phase_deg")]
+    dump_interval_s: Option<f64>,
+    /// Dump one frame per cycle at this plate phase, in degrees (0 = upward zero crossing).
+    #[arg(long)]
+    dump_phase_deg: Option<f64>,
 }
 
 /// Run the command.
@@ -62,7 +73,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut current_stage = usize::MAX;
     let mut stage_clock = Instant::now();
     let mut stage_events = 0u64;
+    let mut dump = match &args.dump {
+        None => None,
+        Some(path) => {
+            let sampling = match (args.dump_interval_s, args.dump_phase_deg) {
+                (_, Some(p)) if (0.0..360.0).contains(&p) => Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 },
+                (_, Some(p)) => return Err(UsageError(format!("--dump-phase-deg = {p}: must be in [0, 360)")).into()),
+                (Some(dt), None) if dt > 0.0 && dt.is_finite() => Sampling::Interval { interval_s: dt },
+                (Some(dt), None) => return Err(UsageError(format!("--dump-interval-s = {dt}: must be > 0")).into()),
+                (None, None) => Sampling::Interval { interval_s: 0.01 },
+            };
+            Some(XyzDump::create(path, sampling).map_err(|e| UsageError(format!("cannot create {}: {e}", path.display())))?)
+        }
+    };
     let mut attached: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
+    if let Some(d) = dump.as_mut() {
+        attached.push(d);
+    }
     let output = granseg_physics::run(&validated, &mut attached, &mut |p: &granseg_physics::Progress<'_>| {
         if p.stage != current_stage {
             current_stage = p.stage;
@@ -80,6 +107,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         other => anyhow::Error::new(other),
     })?;
     bar.finish_and_clear();
+    drop(attached);
+    if let (Some(d), Some(path)) = (dump, &args.dump) {
+        let frames = d.finish().with_context(|| format!("writing {}", path.display()))?;
+        if !args.quiet {
+            eprintln!("wrote {frames} frames to {}", path.display());
+        }
+    }
 
     let provenance = Provenance {
         config_toml: &config.to_toml(),

@@ -148,3 +148,32 @@ fn theory_prints_the_table_ii_row_and_the_driving_conversion() {
     let bad = granseg(&["theory", "--gamma", "3"]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn dump_writes_extended_xyz_frames() {
+    let dir = scratch("dump");
+    let cfg = dir.join("config.toml");
+    std::fs::write(&cfg, SHORT).unwrap();
+    let xyz = dir.join("traj.xyz");
+    let o = granseg(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "-o",
+        dir.join("d.h5").to_str().unwrap(),
+        "--quiet",
+        "--dump",
+        xyz.to_str().unwrap(),
+        "--dump-phase-deg",
+        "90",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&xyz).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // 3 cycles of shaking, one frame per cycle at phase 90°; the stop has no plate phase.
+    assert_eq!(lines.len(), 3 * (576 + 2));
+    assert_eq!(lines[0], "576");
+    assert!(lines[1].contains("Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:omega:R:3"));
+    assert_eq!(lines[2].split_whitespace().count(), 11);
+    assert!(lines[2].starts_with("L ") && lines[578 - 1].starts_with("S "));
+    let _ = std::fs::remove_dir_all(&dir);
+}
