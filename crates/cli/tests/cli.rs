@@ -177,3 +177,42 @@ fn dump_writes_extended_xyz_frames() {
     assert!(lines[2].starts_with("L ") && lines[578 - 1].starts_with("S "));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let script = std::fs::read_to_string(root.join("tests/python/run_example.py")).unwrap();
+    let docs = std::fs::read_to_string(root.join("docs/hdf5-layout.md")).unwrap();
+    assert!(docs.contains(&format!("<!-- begin tests/python/run_example.py -->\n```python\n{script}```")), "docs embed the script verbatim");
+    if std::env::var("GRANSEG_SKIP_PY").is_ok_and(|v| v == "1") {
+        eprintln!("GRANSEG_SKIP_PY=1: skipped the h5py check");
+        return;
+    }
+    let dir = scratch("h5py");
+    let o = run(&dir, SHORT, "r.h5");
+    assert!(o.status.success());
+    let out = Command::new("python3").arg(root.join("tests/python/run_example.py")).arg(dir.join("r.h5")).output().unwrap();
+    assert!(out.status.success(), "python3 with h5py is needed (pip install h5py): {}", String::from_utf8_lossy(&out.stderr));
+    let json = String::from_utf8_lossy(&out.stdout);
+
+    let r = H5Reader::open(dir.join("r.h5")).unwrap();
+    let z: Vec<f64> = r.read_vec::<f64>("final_state/position").unwrap().chunks(3).map(|p| p[2]).collect();
+    let species = r.read_vec::<u8>("final_state/species").unwrap();
+    let d = 2.38e-3;
+    let small: Vec<f64> = z.iter().zip(&species).filter(|(_, s)| **s == 1).map(|(z, _)| *z).collect();
+    let top = small.iter().sum::<f64>() / small.len() as f64 + 0.3 * d;
+    let large: Vec<f64> = z.iter().zip(&species).filter(|(_, s)| **s == 0).map(|(z, _)| *z).collect();
+    let n_top = large.iter().filter(|&&z| z > top).count();
+    let n_bottom = large.iter().filter(|&&z| z < 0.7 * d).count();
+    for expected in [
+        "\"particles\": 576".to_string(),
+        "\"large\": 64".to_string(),
+        format!("\"n_top\": {n_top}"),
+        format!("\"n_bottom\": {n_bottom}"),
+        "\"stages\": [\"shake\", \"stop\"]".to_string(),
+        "\"seed\": 7".to_string(),
+    ] {
+        assert!(json.contains(&expected), "{expected} in {json}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
