@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let t1 = Instant::now();
             let det = counter.count(&r.point, &r.diffuse)?;
             let t_count = t1.elapsed();
-            let truth = visible_truth(&spheres, &camera, &r.ids, &sizes);
+            let truth = visible_truth(&spheres, &camera, &r.ids, &sizes, &opts.illumination.point);
             let v = validate_detections(&det, &truth, &r.ids);
             println!("packing {seed} {name}: render {t_render:.2?}, count {t_count:.2?}: {v}");
             pooled.add(&v);

@@ -1,24 +1,43 @@
 //! The paper's particle counter (§IV A): candidate centres from the spots of the point-light
 //! image, then normalized cross-correlation of each candidate's patch of the diffuse image with
-//! templates of an isolated small and an isolated large sphere; the better match decides.
+//! templates of an isolated small and an isolated large sphere, and the spot itself measured
+//! against the point-light images of the same two isolated spheres.
 //!
 //! Steps, in order:
 //! 1. smooth the point-light image (Gaussian, `spot_smoothing_px`), keep pixels at or above
 //!    `spot_threshold` that are the maximum of their `(2r+1)²` block
 //!    (`imageproc::suppress::suppress_non_maximum`, r = `nms_radius_px`);
 //! 2. refine each peak to the intensity-weighted centroid of its spot;
-//! 3. find the candidate's own visible region in the (smoothed) diffuse image: the pixels
-//!    reached from the centre by steps that never brighten by more than `region_tolerance` grey
-//!    levels (a sphere's shading falls monotonically from its centre to its dark rim, so the
-//!    region stops at the rim or at an occluder's rim), within `mask_radius · R_L`, dilated by
-//!    `region_dilation_px` so that it includes the rim itself;
-//! 4. correlate the patch with both templates inside that region (normalized cross-correlation,
-//!    zero-mean by default, see [`CorrelationMethod`]); the larger score wins.
+//! 3. find the candidate's own visible region in the (smoothed) diffuse image: rays from the spot
+//!    that stop where the intensity rises by more than `region_tolerance` above its minimum so
+//!    far (the seam to a neighbour or an occluder), shrunk by `rim_margin_px`, within
+//!    `mask_radius · R_L`;
+//! 4. correlate the patch, centred for each class on the sphere centre the spot implies, with
+//!    both templates inside that region (zero-mean normalized cross-correlation by default, see
+//!    [`CorrelationMethod`]): the scores of [`Detection`];
+//! 5. measure the spot: its area above half its height ([`Detection::spot_area_px`]) and its
+//!    light above the dim level, relative to a whole spot of its class under the local
+//!    illumination ([`Detection::spot_fraction`]; the local illumination is the median peak of
+//!    the candidates within `gain_radius`);
+//! 6. decide: with `spot_size_class` (the default) a spot of at least `large_spot_min` of the
+//!    large template's area is a large sphere, any other a small one; without it the larger
+//!    correlation score decides (the paper's rule, `large_margin` in favour of small);
+//! 7. keep the candidate if its spot fraction is at least `min_spot_light` (0.5: the ground
+//!    truth's own definition of visible, [`crate::SPOT_VISIBLE_FRACTION`]) and, if small, at most
+//!    `small_spot_light_max` (more light than a whole small spot, in a spot too small for a
+//!    visible large one: the uncovered edge of a large sphere's hidden spot).
+//!
+//! Why the spot decides the class by default. The spot's width scales with the sphere's radius
+//! (half maximum at `0.24 R`) and the spot is, by the definition of visible, at least half
+//! shown; the diffuse shading of a large sphere of which only the cap shows between small
+//! neighbours is, inside that cap, an affine copy of a small sphere's, which a zero-mean
+//! correlation cannot tell apart. On the engine packings of the tests the correlation rule misses
+//! 79 of 455 visible large spheres (6.7 % errors over 8 images); the spot rule none (3.2 %).
 //!
 //! Why the region: in a dense packing a fixed disk around a small sphere is full of its
-//! neighbours, and partly hidden spheres show only a crescent. Restricted to the particle's own
-//! pixels, a small sphere is a dome that ends in a dark rim at `r_S` (small template), a large
-//! sphere a dome that is still bright there (large template).
+//! neighbours, and partly hidden spheres show only a crescent. Region growing pixel by pixel
+//! leaks (a path can climb a neighbour's dome in small steps sideways); rays from the spot
+//! cannot.
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use imageproc::template_matching::{MatchTemplateMethod, find_extremes, match_template_with_mask};
@@ -42,17 +61,34 @@ pub struct CounterConfig {
     pub nms_radius_px: u32,
     /// Outer bound of the compared region, in units of the large radius.
     pub mask_radius: f64,
-    /// σ of the Gaussian smoothing of the diffuse image before region growing, pixels.
+    /// σ of the Gaussian smoothing of the diffuse image before the rays are cast, pixels.
     pub region_smoothing_px: f64,
-    /// Largest brightening (grey levels) allowed in one step of region growing.
+    /// A ray stops where the smoothed diffuse image rises by more than this (grey levels) above
+    /// its minimum along the ray so far.
     pub region_tolerance: f64,
-    /// Dilation of the grown region, pixels.
-    pub region_dilation_px: u32,
+    /// The compared region ends this far inside the seam where its ray stopped, pixels (the
+    /// blurred seam mixes in the neighbour's light, which the isolated templates lack).
+    pub rim_margin_px: f64,
     /// How a patch is compared with a template.
     pub method: CorrelationMethod,
     /// A candidate is large only if its large score exceeds its small score by this margin
     /// (small spheres are the majority, and a particle seen only inside `r_S` is ambiguous).
     pub large_margin: f32,
+    /// Decide the class by the spot's area instead of the correlation scores (see the module
+    /// doc): large if the spot has at least `large_spot_min` of the large template's area.
+    pub spot_size_class: bool,
+    /// Radius of the neighbourhood that sets the local illumination, units of R_L.
+    pub gain_radius: f64,
+    /// With `spot_size_class`: a spot of at least this fraction of the large template's spot area
+    /// is a visible large sphere's.
+    pub large_spot_min: f64,
+    /// A candidate is kept only if its spot's light (summed above the dim level) is at least this
+    /// fraction of a whole spot's of its class under the local illumination (0 keeps all). The
+    /// default, 0.5, is the ground truth's definition of visible ([`crate::SPOT_VISIBLE_FRACTION`]).
+    pub min_spot_light: f64,
+    /// A candidate classified small whose spot is brighter than this multiple of a whole small
+    /// spot is the uncovered edge of a large sphere's spot, and is dropped.
+    pub small_spot_light_max: f64,
 }
 
 /// How a patch of the diffuse image is compared with a template, inside the mask.
@@ -63,18 +99,27 @@ pub enum CorrelationMethod {
     #[default]
     ZeroMean,
     /// imageproc's `MatchTemplateMethod::CrossCorrelationNormalized` with the mask
-    /// (`match_template_with_mask`). It does not subtract the means, so in a dense packing, where the patch
-    /// is bright almost everywhere, both templates score near 1 and the large one nearly always
-    /// wins (measured on the typical sample: 93 % errors, every small sphere called large). Kept
-    /// to make that comparison reproducible.
+    /// (`match_template_with_mask`). It does not subtract the means, so in a dense packing, where
+    /// the patch is bright almost everywhere, both templates score near 1 and the large one nearly
+    /// always wins: measured on the engine packings of the tests, with the ray region and the
+    /// correlation deciding, 89–92 % errors, nearly every small sphere called large (the seams
+    /// between touching spheres are far brighter than the isolated templates' dark surround).
+    /// Kept to make that comparison reproducible.
     Imageproc,
+    /// Normalized cross-correlation without mean subtraction, computed here: the cosine of the
+    /// angle between patch and template inside the mask, equivalently the least-squares fit of
+    /// the patch by `gain × template`. Scores as [`CorrelationMethod::Imageproc`] does, without
+    /// its cost.
+    Gain,
 }
 
 impl CounterConfig {
     /// Defaults for the given sizes and scale: threshold 100/255, smoothing σ = 1 px, suppression
-    /// block half-width 0.3 d_S (two spots are at least d_S apart), region within 1.1 R_L grown
-    /// with a tolerance of 3 grey levels on the diffuse image smoothed with σ = 1 px, dilated by
-    /// 2 px; large only if its score beats the small one by 0.06.
+    /// block half-width 0.3 d_S (two spots are at least d_S apart); region within 1.1 R_L, rays
+    /// stopping at a rise of 10 grey levels on the diffuse image smoothed with σ = 1 px, region
+    /// ending 1.5 px inside the seam; class by the spot (large from half the large template's spot
+    /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
+    /// 1.1 times a small one's; local illumination from the candidates within 4 R_L.
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
         let d_small_px = sizes.d_small * px_per_metre;
         CounterConfig {
@@ -85,10 +130,15 @@ impl CounterConfig {
             nms_radius_px: (0.3 * d_small_px).round().max(1.0) as u32,
             mask_radius: 1.1,
             region_smoothing_px: 1.0,
-            region_tolerance: 3.0,
-            region_dilation_px: 2,
+            region_tolerance: 10.0,
+            rim_margin_px: 1.5,
             method: CorrelationMethod::ZeroMean,
             large_margin: 0.06,
+            spot_size_class: true,
+            gain_radius: 4.0,
+            large_spot_min: 0.5,
+            min_spot_light: 0.5,
+            small_spot_light_max: 1.1,
         }
     }
 
@@ -99,6 +149,7 @@ impl CounterConfig {
         positive("mask_radius", self.mask_radius)?;
         non_negative("region_smoothing_px", self.region_smoothing_px)?;
         non_negative("region_tolerance", self.region_tolerance)?;
+        non_negative("rim_margin_px", self.rim_margin_px)?;
         if self.nms_radius_px == 0 {
             return Err(Error::InvalidParameter {
                 field: "nms_radius_px",
@@ -127,6 +178,20 @@ pub struct Templates {
     pub small: GrayImage,
     /// Template of the large sphere.
     pub large: GrayImage,
+    /// Point-light image of the isolated small sphere (same window).
+    pub point_small: GrayImage,
+    /// Point-light image of the isolated large sphere (same window).
+    pub point_large: GrayImage,
+    /// Offset `(col, row)` in pixels of the small sphere's spot centroid (as the counter finds
+    /// it) from the sphere's centre.
+    pub spot_offset_small: [f64; 2],
+    /// The same for the large sphere.
+    pub spot_offset_large: [f64; 2],
+    /// Spot area (see [`Detection::spot_area_px`]), peak grey level and spot light (grey levels
+    /// above the dim level summed over the spot's disk) of the small template.
+    pub spot_small: (f64, f64, f64),
+    /// The same for the large template.
+    pub spot_large: (f64, f64, f64),
 }
 
 impl Templates {
@@ -146,13 +211,43 @@ impl Templates {
                 ..Imperfections::NONE
             },
         };
-        let one = |d: f64| -> Result<GrayImage> {
+        let one = |d: f64| -> Result<OneTemplate> {
             let sphere = Sphere { center: [0.0, 0.0, 0.0], radius: 0.5 * d, id: 0 };
-            Ok(render(&[sphere], &camera, &opts)?.diffuse)
+            let r = render(&[sphere], &camera, &opts)?;
+            let centre = h as f64 + 0.5;
+            let offset = spot_centroids(config, &r.point)
+                .into_iter()
+                .map(|[x, y]| [x - centre, y - centre])
+                .min_by(|p, q| p[0].hypot(p[1]).total_cmp(&q[0].hypot(q[1])))
+                .unwrap_or([0.0, 0.0]);
+            let smooth = smoothed(&r.point, config.spot_smoothing_px);
+            let (area, peak, at) = spot_area(
+                &smooth,
+                centre + offset[0],
+                centre + offset[1],
+                config.radius_px(SizeClass::Large),
+                DIM_FRACTION,
+            );
+            let light = spot_light(&smooth, at, spot_disk_px(0.5 * d * config.px_per_metre), DIM_FRACTION * peak);
+            Ok((r.diffuse, r.point, offset, (area, peak, light)))
         };
-        Ok(Templates { small: one(config.sizes.d_small)?, large: one(config.sizes.d_large)? })
+        let (small, point_small, spot_offset_small, spot_small) = one(config.sizes.d_small)?;
+        let (large, point_large, spot_offset_large, spot_large) = one(config.sizes.d_large)?;
+        Ok(Templates {
+            small,
+            large,
+            point_small,
+            point_large,
+            spot_offset_small,
+            spot_offset_large,
+            spot_small,
+            spot_large,
+        })
     }
 }
+
+/// Diffuse image, point-light image, spot offset and spot (area, peak, light) of one template.
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64));
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,6 +262,13 @@ pub struct Detection {
     pub score_small: f32,
     /// Normalized cross-correlation with the large template.
     pub score_large: f32,
+    /// Area of the spot, pixels: the pixels near the peak of the smoothed point-light image that
+    /// are brighter than half-way between the dim level and the peak.
+    pub spot_area_px: f64,
+    /// The spot's light (grey levels above the dim level, summed over its disk) as a fraction of a
+    /// whole spot's of the detected class under the local illumination: the counter's estimate of
+    /// the visible fraction of the spot that defines the ground truth.
+    pub spot_fraction: f64,
 }
 
 /// The counter: configuration and templates.
@@ -220,113 +322,84 @@ impl Counter {
 
     /// Candidate centres: spots of the point-light image, refined to their centroids.
     pub fn candidates(&self, point: &GrayImage) -> Vec<[f64; 2]> {
-        let c = &self.config;
-        let smooth = if c.spot_smoothing_px > 0.0 {
-            imageproc::filter::gaussian_blur_f32(point, c.spot_smoothing_px as f32)
-        } else {
-            point.clone()
-        };
-        let peaks = imageproc::suppress::suppress_non_maximum(&smooth, c.nms_radius_px);
-        let (w, h) = smooth.dimensions();
-        let r = c.nms_radius_px as i64;
-        let thr = c.spot_threshold;
-        let mut out = Vec::new();
-        for (i, j, p) in peaks.enumerate_pixels() {
-            if p[0] < thr.max(1) {
-                continue;
-            }
-            // centroid of the spot: weights (v − thr) within the suppression block
-            let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
-            for dj in -r..=r {
-                for di in -r..=r {
-                    let (x, y) = (i as i64 + di, j as i64 + dj);
-                    if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 || di * di + dj * dj > r * r {
-                        continue;
-                    }
-                    let v = smooth.get_pixel(x as u32, y as u32)[0];
-                    if v >= thr {
-                        let wgt = f64::from(v - thr) + 1.0;
-                        sw += wgt;
-                        sx += wgt * (x as f64 + 0.5);
-                        sy += wgt * (y as f64 + 0.5);
-                    }
-                }
-            }
-            out.push([sx / sw, sy / sw]);
-        }
-        out
+        spot_centroids(&self.config, point)
     }
 
-    /// Scores `(small, large)` of the diffuse image's patch centred at `(x, y)`; `smooth` is the
-    /// diffuse image smoothed by `region_smoothing_px` (see [`Counter::count`]).
+    /// Stop radius (pixels) of each ray cast from `(x, y)` in `smooth`: the first radius at which
+    /// the intensity rises by more than `region_tolerance` above its minimum along the ray so far
+    /// (the seam to a neighbour or an occluder), the image edge, or `mask_radius · R_L`.
+    fn ray_stops(&self, smooth: &GrayImage, x: f64, y: f64) -> Vec<f64> {
+        let c = &self.config;
+        let rmax = c.mask_radius * c.radius_px(SizeClass::Large);
+        (0..RAYS)
+            .map(|k| {
+                let (sin, cos) = (std::f64::consts::TAU * k as f64 / RAYS as f64).sin_cos();
+                let mut min = f64::INFINITY;
+                let mut r = 0.0;
+                while r <= rmax {
+                    let Some(v) = bilinear(smooth, x + r * cos, y + r * sin) else { return r };
+                    if v > min + c.region_tolerance {
+                        return r;
+                    }
+                    min = min.min(v);
+                    r += RAY_STEP_PX;
+                }
+                rmax
+            })
+            .collect()
+    }
+
+    /// Scores `(small, large)` of the candidate at `(x, y)`: its patch of the diffuse image,
+    /// centred for each class on the sphere centre implied by the spot (the spot's offset from the
+    /// centre is measured on the point-light templates), compared with that class's template
+    /// inside the candidate's own visible region (rays from the spot that stop at the first seam,
+    /// shrunk by `rim_margin_px`). `smooth` is the diffuse image smoothed by `region_smoothing_px`.
     fn scores(&self, diffuse: &GrayImage, smooth: &GrayImage, x: f64, y: f64) -> (f32, f32) {
         let c = &self.config;
         let h = c.template_half_px() as i64;
         let side = (2 * h + 1) as u32;
-        let (w, ht) = diffuse.dimensions();
-        let (ci, cj) = (x.floor() as i64, y.floor() as i64);
-        let at = |img: &GrayImage, a: i64, b: i64| -> Option<u8> {
-            let (xi, yj) = (ci - h + a, cj - h + b);
-            (xi >= 0 && yj >= 0 && xi < w as i64 && yj < ht as i64)
-                .then(|| img.get_pixel(xi as u32, yj as u32)[0])
-        };
-        let patch = GrayImage::from_fn(side, side, |a, b| Luma([at(diffuse, a as i64, b as i64).unwrap_or(0)]));
-        // region growing from the centre, breadth first (about radially outward)
-        let rmax = c.mask_radius * c.radius_px(SizeClass::Large);
-        let n = side as usize;
-        let mut region = vec![false; n * n];
-        let mut queue = std::collections::VecDeque::new();
-        let start = (h as usize) * n + h as usize;
-        if at(smooth, h, h).is_some() {
-            region[start] = true;
-            queue.push_back((h, h));
-        }
-        while let Some((a, b)) = queue.pop_front() {
-            let v = f64::from(at(smooth, a, b).unwrap_or(0));
-            for (da, db) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
-                let (qa, qb) = (a + da, b + db);
-                if qa < 0 || qb < 0 || qa >= side as i64 || qb >= side as i64 {
-                    continue;
-                }
-                let k = qb as usize * n + qa as usize;
-                if region[k] || ((qa - h) as f64).hypot((qb - h) as f64) > rmax {
-                    continue;
-                }
-                let Some(q) = at(smooth, qa, qb) else { continue };
-                if f64::from(q) <= v + c.region_tolerance {
-                    region[k] = true;
-                    queue.push_back((qa, qb));
-                }
-            }
-        }
-        let d = c.region_dilation_px as i64;
-        let mask = GrayImage::from_fn(side, side, |a, b| {
-            let (a, b) = (a as i64, b as i64);
-            if ((a - h) as f64).hypot((b - h) as f64) > rmax || at(diffuse, a, b).is_none() {
-                return Luma([0]);
-            }
-            for qb in (b - d).max(0)..=(b + d).min(side as i64 - 1) {
-                for qa in (a - d).max(0)..=(a + d).min(side as i64 - 1) {
-                    if (qa - a) * (qa - a) + (qb - b) * (qb - b) <= d * d && region[qb as usize * n + qa as usize] {
-                        return Luma([1]);
+        let stops = self.ray_stops(smooth, x, y);
+        let score = |class: SizeClass| -> f32 {
+            let (t, [ox, oy]) = match class {
+                SizeClass::Small => (&self.templates.small, self.templates.spot_offset_small),
+                SizeClass::Large => (&self.templates.large, self.templates.spot_offset_large),
+            };
+            // the sphere centre implied by the spot, and pixel (a, b) of the patch ↔ image point
+            // (cx + a − h, cy + b − h) (template centres sit at pixel centres)
+            let (cx, cy) = (x - ox, y - oy);
+            let mut patch = GrayImage::new(side, side);
+            let mut mask = GrayImage::new(side, side);
+            for b in 0..side {
+                for a in 0..side {
+                    let (px, py) = (cx + (a as i64 - h) as f64, cy + (b as i64 - h) as f64);
+                    let (dx, dy) = (px - x, py - y);
+                    let rho = dx.hypot(dy);
+                    let k = ((dy.atan2(dx) / std::f64::consts::TAU * RAYS as f64).round() as i64)
+                        .rem_euclid(RAYS as i64) as usize;
+                    if rho >= stops[k] - c.rim_margin_px {
+                        continue;
+                    }
+                    if let Some(v) = bilinear(diffuse, px, py) {
+                        patch.put_pixel(a, b, Luma([v.round().clamp(0.0, 255.0) as u8]));
+                        mask.put_pixel(a, b, Luma([1]));
                     }
                 }
             }
-            Luma([0])
-        });
-        let score = |t: &GrayImage| match c.method {
-            CorrelationMethod::ZeroMean => zero_mean_ncc(&patch, t, &mask),
-            CorrelationMethod::Imageproc => {
-                let m = match_template_with_mask(
-                    &patch,
-                    t,
-                    MatchTemplateMethod::CrossCorrelationNormalized,
-                    &mask,
-                );
-                find_extremes(&m).max_value
+            match c.method {
+                CorrelationMethod::ZeroMean => zero_mean_ncc(&patch, t, &mask),
+                CorrelationMethod::Gain => gain_ncc(&patch, t, &mask),
+                CorrelationMethod::Imageproc => {
+                    let m = match_template_with_mask(
+                        &patch,
+                        t,
+                        MatchTemplateMethod::CrossCorrelationNormalized,
+                        &mask,
+                    );
+                    find_extremes(&m).max_value
+                }
             }
         };
-        (score(&self.templates.small), score(&self.templates.large))
+        (score(SizeClass::Small), score(SizeClass::Large))
     }
 
     /// Finds and classifies all particles: candidates from `point`, classes from `diffuse`.
@@ -345,15 +418,66 @@ impl Counter {
         } else {
             diffuse.clone()
         };
-        Ok(self
+        let c = &self.config;
+        let point_smooth = smoothed(point, c.spot_smoothing_px);
+        let t = &self.templates;
+        // a half-visible large spot against a whole small one
+        let large_min = c.large_spot_min * t.spot_large.0;
+        let all: Vec<(Detection, f64, [f64; 2])> = self
             .candidates(point)
             .into_iter()
             .map(|[x, y]| {
                 let (score_small, score_large) = self.scores(diffuse, &smooth, x, y);
-                let class = if score_large > score_small + self.config.large_margin { SizeClass::Large } else { SizeClass::Small };
-                Detection { x, y, class, score_small, score_large }
+                let (spot_area_px, peak, [px, py]) =
+                    spot_area(&point_smooth, x, y, c.radius_px(SizeClass::Large), DIM_FRACTION);
+                let large = if c.spot_size_class {
+                    spot_area_px >= large_min
+                } else {
+                    score_large > score_small + c.large_margin
+                };
+                let class = if large { SizeClass::Large } else { SizeClass::Small };
+                let reference = match class {
+                    SizeClass::Small => t.spot_small.1,
+                    SizeClass::Large => t.spot_large.1,
+                };
+                let d = Detection {
+                    x,
+                    y,
+                    class,
+                    score_small,
+                    score_large,
+                    spot_area_px,
+                    spot_fraction: f64::NAN,
+                };
+                (d, peak / reference.max(1.0), [px, py])
             })
-            .collect())
+            .collect();
+        // the local illumination: median relative peak of the candidates nearby (most spots are
+        // whole)
+        let radius = c.gain_radius * c.radius_px(SizeClass::Large);
+        let mut near = Vec::new();
+        let mut out = Vec::with_capacity(all.len());
+        for (d, _, at) in &all {
+            near.clear();
+            near.extend(all.iter().filter(|(e, _, _)| (e.x - d.x).hypot(e.y - d.y) <= radius).map(|(_, r, _)| *r));
+            near.sort_by(f64::total_cmp);
+            let gain = near[near.len() / 2];
+            // the spot's light against a whole spot of its class under this illumination
+            let (_, peak_t, light_t) = match d.class {
+                SizeClass::Small => t.spot_small,
+                SizeClass::Large => t.spot_large,
+            };
+            let light = spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), DIM_FRACTION * gain * peak_t);
+            let mut d = *d;
+            d.spot_fraction = light / (gain * light_t).max(1e-9);
+            // a spot too large for a small sphere's and with more light than a whole one: the
+            // uncovered edge of a large sphere's spot whose peak is hidden
+            let too_bright = c.spot_size_class && d.class == SizeClass::Small && d.spot_fraction > c.small_spot_light_max;
+            if d.spot_fraction >= c.min_spot_light && !too_bright {
+                out.push(d);
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -390,6 +514,154 @@ fn zero_mean_ncc(region: &GrayImage, template: &GrayImage, mask: &GrayImage) -> 
         }
     }
     best as f32
+}
+
+/// Normalized cross-correlation without mean subtraction of `template` with `region` inside
+/// `mask != 0`: `Σ p t / √(Σ p² Σ t²)`.
+fn gain_ncc(region: &GrayImage, template: &GrayImage, mask: &GrayImage) -> f32 {
+    let (mut pt, mut pp, mut tt) = (0.0f64, 0.0f64, 0.0f64);
+    for (a, b, m) in mask.enumerate_pixels() {
+        if m[0] == 0 {
+            continue;
+        }
+        let p = f64::from(region.get_pixel(a, b)[0]);
+        let t = f64::from(template.get_pixel(a, b)[0]);
+        pt += p * t;
+        pp += p * p;
+        tt += t * t;
+    }
+    if pp > 0.0 && tt > 0.0 { (pt / (pp * tt).sqrt()) as f32 } else { -1.0 }
+}
+
+/// Spots of a point-light image (smoothing, threshold, non-maximum suppression), refined to
+/// their intensity-weighted centroids.
+fn spot_centroids(config: &CounterConfig, point: &GrayImage) -> Vec<[f64; 2]> {
+    let c = config;
+    let smooth = if c.spot_smoothing_px > 0.0 {
+        imageproc::filter::gaussian_blur_f32(point, c.spot_smoothing_px as f32)
+    } else {
+        point.clone()
+    };
+    let peaks = imageproc::suppress::suppress_non_maximum(&smooth, c.nms_radius_px);
+    let (w, h) = smooth.dimensions();
+    let r = c.nms_radius_px as i64;
+    let thr = c.spot_threshold;
+    let mut out = Vec::new();
+    for (i, j, p) in peaks.enumerate_pixels() {
+        if p[0] < thr.max(1) {
+            continue;
+        }
+        // centroid of the spot: weights (v − thr) within the suppression block
+        let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
+        for dj in -r..=r {
+            for di in -r..=r {
+                let (x, y) = (i as i64 + di, j as i64 + dj);
+                if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 || di * di + dj * dj > r * r {
+                    continue;
+                }
+                let v = smooth.get_pixel(x as u32, y as u32)[0];
+                if v >= thr {
+                    let wgt = f64::from(v - thr) + 1.0;
+                    sw += wgt;
+                    sx += wgt * (x as f64 + 0.5);
+                    sy += wgt * (y as f64 + 0.5);
+                }
+            }
+        }
+        out.push([sx / sw, sy / sw]);
+    }
+    out
+}
+
+/// Area (pixels) of the spot whose peak is nearest `(x, y)` in the smoothed point-light image:
+/// the pixels within `radius` of the peak, connected to it, at or above half-way between the dim
+/// level (`dim_fraction` of the peak) and the peak.
+fn spot_area(smooth: &GrayImage, x: f64, y: f64, radius: f64, dim_fraction: f64) -> (f64, f64, [f64; 2]) {
+    let (w, h) = smooth.dimensions();
+    let (ci, cj) = ((x.floor() as i64).clamp(0, w as i64 - 1), (y.floor() as i64).clamp(0, h as i64 - 1));
+    // the peak: brightest pixel within 2 px
+    let (mut pi, mut pj, mut peak) = (ci, cj, 0u8);
+    for j in (cj - 2).max(0)..=(cj + 2).min(h as i64 - 1) {
+        for i in (ci - 2).max(0)..=(ci + 2).min(w as i64 - 1) {
+            let v = smooth.get_pixel(i as u32, j as u32)[0];
+            if v > peak {
+                (pi, pj, peak) = (i, j, v);
+            }
+        }
+    }
+    let peak = f64::from(peak);
+    let level = 0.5 * (peak + dim_fraction * peak);
+    let mut seen = std::collections::HashSet::new();
+    let mut stack = vec![(pi, pj)];
+    seen.insert((pi, pj));
+    while let Some((i, j)) = stack.pop() {
+        for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+            let (qi, qj) = (i + di, j + dj);
+            if qi < 0 || qj < 0 || qi >= w as i64 || qj >= h as i64 || seen.contains(&(qi, qj)) {
+                continue;
+            }
+            if ((qi - pi) as f64).hypot((qj - pj) as f64) > radius {
+                continue;
+            }
+            if f64::from(smooth.get_pixel(qi as u32, qj as u32)[0]) >= level {
+                seen.insert((qi, qj));
+                stack.push((qi, qj));
+            }
+        }
+    }
+    (seen.len() as f64, peak, [pi as f64 + 0.5, pj as f64 + 0.5])
+}
+
+/// Radius of the disk over which a spot's light is summed: half the sphere's radius and 2 px
+/// for the blur, pixels.
+fn spot_disk_px(radius_px: f64) -> f64 {
+    0.5 * radius_px + 2.0
+}
+
+/// Grey levels above `baseline` summed over the pixels within `radius` of `at` in `smooth`.
+fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f64 {
+    let (w, h) = smooth.dimensions();
+    let mut sum = 0.0;
+    for j in (at[1] - radius).floor().max(0.0) as u32..=((at[1] + radius).ceil() as u32).min(h - 1) {
+        for i in (at[0] - radius).floor().max(0.0) as u32..=((at[0] + radius).ceil() as u32).min(w - 1) {
+            if (i as f64 + 0.5 - at[0]).hypot(j as f64 + 0.5 - at[1]) <= radius {
+                sum += (f64::from(smooth.get_pixel(i, j)[0]) - baseline).max(0.0);
+            }
+        }
+    }
+    sum
+}
+
+/// Dim level of the point-light image relative to a spot's peak (ambient and Lambertian parts
+/// against the spot, about 0.16 / 0.96 for the default light).
+const DIM_FRACTION: f64 = 0.17;
+
+/// `img` smoothed by a Gaussian of σ = `sigma` pixels (a copy if `sigma` is 0).
+fn smoothed(img: &GrayImage, sigma: f64) -> GrayImage {
+    if sigma > 0.0 { imageproc::filter::gaussian_blur_f32(img, sigma as f32) } else { img.clone() }
+}
+
+/// Rays cast per candidate to find its visible region.
+const RAYS: usize = 72;
+/// Step along a ray, pixels.
+const RAY_STEP_PX: f64 = 0.5;
+
+/// Bilinear interpolation of `img` at continuous pixel position `(x, y)` (pixel centres at
+/// `i + ½`); `None` outside the image.
+fn bilinear(img: &GrayImage, x: f64, y: f64) -> Option<f64> {
+    let (w, h) = img.dimensions();
+    if !(x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64) {
+        return None;
+    }
+    let (fx, fy) = ((x - 0.5).max(0.0), (y - 0.5).max(0.0));
+    let (i0, j0) = ((fx as u32).min(w - 1), (fy as u32).min(h - 1));
+    let (i1, j1) = ((i0 + 1).min(w - 1), (j0 + 1).min(h - 1));
+    let (tx, ty) = (fx - f64::from(i0), fy - f64::from(j0));
+    let p = |i, j| f64::from(img.get_pixel(i, j)[0]);
+    Some(
+        (1.0 - ty) * ((1.0 - tx) * p(i0, j0) + tx * p(i1, j0))
+            + ty * ((1.0 - tx) * p(i0, j1) + tx * p(i1, j1)),
+    )
 }
 
 /// Number of detections of each class, `(small, large)`.

@@ -92,6 +92,16 @@ pub fn write_spheres_csv(mut w: impl Write, spheres: &[Sphere]) -> std::io::Resu
     Ok(())
 }
 
+/// Writes spheres like [`write_spheres_csv`], coordinates and radii rounded to 0.1 µm (seven
+/// decimals in metres): compact files, e.g. test fixtures, at a precision far below a pixel.
+pub fn write_spheres_csv_compact(mut w: impl Write, spheres: &[Sphere]) -> std::io::Result<()> {
+    writeln!(w, "x_m,y_m,z_m,radius_m,id")?;
+    for s in spheres {
+        writeln!(w, "{:.7},{:.7},{:.7},{:.7},{}", s.center[0], s.center[1], s.center[2], s.radius, s.id)?;
+    }
+    Ok(())
+}
+
 /// Saves a grey image as PNG.
 pub fn save_png_gray(path: &Path, img: &GrayImage) -> Result<()> {
     img.save(path).map_err(img_err(path))

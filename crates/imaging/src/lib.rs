@@ -34,6 +34,7 @@ pub use render::{
     render,
 };
 pub use validate::{
-    HeightRule, ImageValidation, StateValidation, TopBottom, TruthParticle, height_rule_counts,
+    HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom, TruthParticle,
+    height_rule_counts, spot_visible_fraction,
     validate_detections, validate_state, visible_truth,
 };

@@ -98,6 +98,23 @@ pub struct PointLight {
     pub background: f64,
 }
 
+impl PointLight {
+    /// Direction of the light in view coordinates (u right, v up, depth towards the camera).
+    pub fn direction(&self) -> [f64; 3] {
+        [
+            self.tilt_rad.sin() * self.azimuth_rad.cos(),
+            self.tilt_rad.sin() * self.azimuth_rad.sin(),
+            self.tilt_rad.cos(),
+        ]
+    }
+
+    /// The half vector of light and view direction: where the normal points at the spot's peak.
+    pub fn half_vector(&self) -> [f64; 3] {
+        let l = self.direction();
+        normalise([l[0], l[1], l[2] + 1.0])
+    }
+}
+
 impl Default for PointLight {
     fn default() -> Self {
         PointLight {
@@ -313,12 +330,8 @@ pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> R
     let p = &options.illumination.point;
     let dl = &options.illumination.diffuse;
     // light direction in view coordinates (u right, v up, depth towards the camera)
-    let l = [
-        p.tilt_rad.sin() * p.azimuth_rad.cos(),
-        p.tilt_rad.sin() * p.azimuth_rad.sin(),
-        p.tilt_rad.cos(),
-    ];
-    let hv = normalise([l[0], l[1], l[2] + 1.0]);
+    let l = p.direction();
+    let hv = p.half_vector();
     let mut point = vec![p.background as f32; w * h];
     let mut diffuse = vec![dl.background as f32; w * h];
     let mut ids = vec![NO_ID; w * h];

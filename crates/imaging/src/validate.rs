@@ -5,12 +5,19 @@
 use crate::counter::{Counter, Detection};
 use crate::error::{Result, positive};
 use crate::geometry::{Camera, Container, SizeClass, Sizes, Sphere};
-use crate::render::{IdBuffer, RenderOptions, render};
+use crate::render::{IdBuffer, PointLight, RenderOptions, render};
 
 /// A sphere that an image shows, with its projected centre: the ground truth the counter is
-/// judged against. A sphere counts as visible when the id buffer shows it on at least half of the
-/// pixels within `CORE_RADIUS` (0.25) of its radius around its projected centre, the region of
-/// its point-light spot; a sphere cut by the image edge is visible if that holds inside the image.
+/// judged against.
+///
+/// **Visibility is defined by the spot**, the one thing of a sphere the counter's first step can
+/// see: a sphere is visible when the id buffer shows it on pixels that carry at least
+/// [`SPOT_VISIBLE_FRACTION`] (half) of its point-light spot's weight `max(n·h, 0)^shininess` (the
+/// Blinn–Phong term of [`crate::PointLight`], evaluated on the sphere's own disk whether hidden or
+/// not). A sphere cut by the image edge counts with the part of its spot inside the image, against
+/// the spot's full weight. This is sharper than a fraction of the disk: a large sphere with only
+/// its cap showing between small ones is visible (its spot is), a sphere whose spot is more than
+/// half hidden behind a neighbour's rim is not, whatever area of it shows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TruthParticle {
     /// The sphere's id.
@@ -25,42 +32,56 @@ pub struct TruthParticle {
     pub class: SizeClass,
 }
 
-/// Radius of the core that must be visible, in units of the sphere's radius.
-pub const CORE_RADIUS: f64 = 0.25;
+/// Fraction of a sphere's spot weight that must be shown for it to count as visible.
+pub const SPOT_VISIBLE_FRACTION: f64 = 0.5;
 
-/// The visible spheres of an image (see [`TruthParticle`]).
+/// Fraction of the spot weight of `sphere` that the image shows (see [`TruthParticle`]).
+pub fn spot_visible_fraction(sphere: &Sphere, camera: &Camera, ids: &IdBuffer, light: &PointLight) -> f64 {
+    let [x, y, _] = camera.project(sphere.center);
+    let r = sphere.radius * camera.px_per_metre;
+    let hv = light.half_vector();
+    let (mut total, mut shown) = (0.0, 0.0);
+    let (j0, j1) = ((y - r).floor() as i64, (y + r).ceil() as i64);
+    let (i0, i1) = ((x - r).floor() as i64, (x + r).ceil() as i64);
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
+            let (nu, nv) = ((px - x) / r, -(py - y) / r);
+            let q = 1.0 - nu * nu - nv * nv;
+            if q < 0.0 {
+                continue;
+            }
+            let w = (nu * hv[0] + nv * hv[1] + q.sqrt() * hv[2]).max(0.0).powf(light.shininess);
+            total += w;
+            if camera.contains(px, py) && ids.get(i as u32, j as u32) == Some(sphere.id) {
+                shown += w;
+            }
+        }
+    }
+    if total > 0.0 { shown / total } else { 0.0 }
+}
+
+/// The visible spheres of an image (see [`TruthParticle`]); `light` is the point light the image
+/// was rendered with.
 pub fn visible_truth(
     spheres: &[Sphere],
     camera: &Camera,
     ids: &IdBuffer,
     sizes: &Sizes,
+    light: &PointLight,
 ) -> Vec<TruthParticle> {
     spheres
         .iter()
-        .filter_map(|s| {
+        .filter(|s| spot_visible_fraction(s, camera, ids, light) >= SPOT_VISIBLE_FRACTION)
+        .map(|s| {
             let [x, y, _] = camera.project(s.center);
-            let radius_px = s.radius * camera.px_per_metre;
-            let rc = (CORE_RADIUS * radius_px).max(0.5);
-            let (mut total, mut shown) = (0usize, 0usize);
-            let (j0, j1) = ((y - rc).floor() as i64, (y + rc).ceil() as i64);
-            let (i0, i1) = ((x - rc).floor() as i64, (x + rc).ceil() as i64);
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
-                    if (px - x).hypot(py - y) > rc || !camera.contains(px, py) {
-                        continue;
-                    }
-                    total += 1;
-                    shown += usize::from(ids.get(i as u32, j as u32) == Some(s.id));
-                }
-            }
-            (total > 0 && 2 * shown >= total).then(|| TruthParticle {
+            TruthParticle {
                 id: s.id,
                 x,
                 y,
-                radius_px,
+                radius_px: s.radius * camera.px_per_metre,
                 class: sizes.classify_diameter(2.0 * s.radius),
-            })
+            }
         })
         .collect()
 }
@@ -326,7 +347,7 @@ pub fn validate_state(
         opts.imperfections.seed = options.imperfections.seed.wrapping_add(seed_offset);
         let r = render(spheres, &camera, &opts)?;
         let det = counter.count(&r.point, &r.diffuse)?;
-        let truth = visible_truth(spheres, &camera, &r.ids, &sizes);
+        let truth = visible_truth(spheres, &camera, &r.ids, &sizes, &opts.illumination.point);
         let v = validate_detections(&det, &truth, &r.ids);
         Ok((v, v.found_large))
     };

@@ -25,7 +25,7 @@ fn check_view(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> I
     let counter = Counter::for_rendering(SIZES, camera.px_per_metre, options).unwrap();
     let r = render(spheres, camera, options).unwrap();
     let det = counter.count(&r.point, &r.diffuse).unwrap();
-    let truth = visible_truth(spheres, camera, &r.ids, &SIZES);
+    let truth = visible_truth(spheres, camera, &r.ids, &SIZES, &options.illumination.point);
     validate_detections(&det, &truth, &r.ids)
 }
 
@@ -111,7 +111,7 @@ fn occluded_spheres_are_handled() {
     ];
     let cam = Camera::top(Container::PAPER, scale()).unwrap();
     let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
-    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES);
+    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES, &RenderOptions::clean().illumination.point);
     let ids: Vec<u32> = truth.iter().map(|t| t.id).collect();
     assert_eq!(ids, vec![0, 1, 2, 4], "the hidden sphere is not in the truth");
     assert_eq!(r.ids.pixel_count(3), 0);
@@ -136,7 +136,7 @@ fn spheres_cut_by_the_image_edge_are_handled() {
         sphere(19.5, 5.0, 1.0, SizeClass::Large, 4),  // centre inside, cut by two edges
     ];
     let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
-    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES);
+    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES, &RenderOptions::clean().illumination.point);
     let ids: Vec<u32> = truth.iter().map(|t| t.id).collect();
     assert_eq!(ids, vec![0, 1, 3, 4]);
     for seed in [8, 9] {
@@ -150,43 +150,114 @@ fn typical_packing(seed: u64) -> Vec<Sphere> {
     packing::deposit(Container::PAPER, &[SIZES.d_large, SIZES.d_small], &[128, 1040], 200, seed).unwrap()
 }
 
-fn pooled_packing_validation(seeds: std::ops::Range<u64>) -> (ImageValidation, f64) {
+/// Settled packings of the typical sample from the engine (tests/data/README.md says how they were
+/// made). Seeds 11 and 12 were used while tuning the counter; 13 and 14 were not.
+const ENGINE_TUNING: [(&str, &str); 2] = [
+    ("engine_seed11", include_str!("data/engine_seed11.csv")),
+    ("engine_seed12", include_str!("data/engine_seed12.csv")),
+];
+const ENGINE_HELD_OUT: [(&str, &str); 2] = [
+    ("engine_seed13", include_str!("data/engine_seed13.csv")),
+    ("engine_seed14", include_str!("data/engine_seed14.csv")),
+];
+
+fn engine_packing(csv: &str, name: &str) -> Vec<Sphere> {
+    io::parse_spheres_csv(csv, name).unwrap()
+}
+
+/// Top and bottom views of each packing, default noisy rendering (noise seed from the name and
+/// the view); prints each image's figures, returns the pooled figures and the worst per-image
+/// large-count error.
+fn pooled_views(packings: &[(String, Vec<Sphere>)]) -> (ImageValidation, f64) {
     let c = Container::PAPER;
     let s = scale();
     let mut pooled = ImageValidation::default();
     let mut worst_count_error = 0.0f64;
-    for seed in seeds {
-        let spheres = typical_packing(seed);
-        for (k, cam) in [Camera::top(c, s).unwrap(), Camera::bottom(c, s).unwrap()].iter().enumerate() {
-            let v = check_view(&spheres, cam, &RenderOptions::noisy(1000 + 2 * seed + k as u64));
-            println!("packing {seed} view {k}: {v}");
-            worst_count_error = worst_count_error.max(v.large_count_error());
-            pooled.add(&v);
+    for (k, (name, spheres)) in packings.iter().enumerate() {
+        for (v, cam) in [Camera::top(c, s).unwrap(), Camera::bottom(c, s).unwrap()].iter().enumerate() {
+            let seed = 1000 + 2 * k as u64 + v as u64;
+            let iv = check_view(spheres, cam, &RenderOptions::noisy(seed));
+            println!("{name} {}: {iv}", ["top", "bottom"][v]);
+            worst_count_error = worst_count_error.max(iv.large_count_error());
+            pooled.add(&iv);
         }
     }
     println!("pooled: {pooled}");
     (pooled, worst_count_error)
 }
 
-/// Regression guard at the level measured when the counter was written (pooled over 2 packings ×
-/// 2 views: error rate 11 %, large count error 5 %); fails if the counter gets worse.
-#[test]
-fn packing_error_rates_do_not_regress() {
-    let (v, _) = pooled_packing_validation(0..2);
-    assert!(v.visible() > 1500, "{v}");
-    assert!(v.misses() as f64 <= 0.01 * v.visible() as f64, "{v}");
-    assert!(v.error_rate() < 0.13, "{v}");
-    assert!(v.large_count_error() < 0.10, "{v}");
+fn engine_set(set: &[(&str, &str)]) -> Vec<(String, Vec<Sphere>)> {
+    set.iter().map(|(name, csv)| (name.to_string(), engine_packing(csv, name))).collect()
 }
 
-/// The target of issue 4 (below 2 % on the default noisy rendering); not met yet, see
-/// `packing_error_rates_do_not_regress` for the current level. Run with `--ignored`.
 #[test]
-#[ignore = "issue 4 target (< 2 %) not met yet by the counter: measured ~11 % pooled"]
-fn packing_error_rates_below_two_percent() {
-    let (v, worst) = pooled_packing_validation(0..4);
+fn engine_fixtures_are_settled_packings_of_the_typical_sample() {
+    for (name, csv) in ENGINE_TUNING.iter().chain(&ENGINE_HELD_OUT) {
+        let spheres = engine_packing(csv, name);
+        let large = spheres.iter().filter(|s| SIZES.classify_diameter(2.0 * s.radius) == SizeClass::Large).count();
+        assert_eq!((spheres.len(), large), (1152, 128), "{name}");
+        for (i, a) in spheres.iter().enumerate() {
+            let [x, y, z] = a.center;
+            // inside the 25 mm tube and above the plate (file precision 0.1 µm)
+            let tol = 2e-7;
+            assert!(x >= a.radius - tol && x <= 0.025 - a.radius + tol && y >= a.radius - tol && y <= 0.025 - a.radius + tol, "{name} {i}");
+            assert!(z >= a.radius - tol && z < 0.012, "{name} {i}: z {z}");
+            for b in &spheres[i + 1..] {
+                let d = ((x - b.center[0]).powi(2) + (y - b.center[1]).powi(2) + (z - b.center[2]).powi(2)).sqrt();
+                assert!(d >= a.radius + b.radius - 1e-6, "{name}: overlap {i}-{}", b.id);
+            }
+        }
+    }
+}
+
+/// Engine packings, the seeds used while tuning: measured 2.9 % pooled over 2 packings × 2 views
+/// (39 false positives, 14 misses, no misclassification in 1826 visible), large-count error
+/// 0–4.6 % per image.
+#[test]
+fn engine_packings_tuning_set_error_rates() {
+    let (v, worst) = pooled_views(&engine_set(&ENGINE_TUNING));
+    assert!(v.visible() > 1700, "{v}");
+    assert_eq!(v.misclassified(), 0, "{v}");
+    assert!(v.error_rate() < 0.035, "{v}");
+    assert!(v.large_count_error() < 0.03, "{v}");
+    assert!(worst < 0.06, "worst large count error {worst}");
+}
+
+/// Engine packings not used for tuning: measured 3.5 % pooled (48 false positives, 16 misses, no
+/// misclassification in 1812 visible), large-count error 3–7 % per image.
+#[test]
+fn engine_packings_held_out_error_rates() {
+    let (v, worst) = pooled_views(&engine_set(&ENGINE_HELD_OUT));
+    assert!(v.visible() > 1700, "{v}");
+    assert!(v.misclassified() <= 2, "{v}");
+    assert!(v.error_rate() < 0.045, "{v}");
+    assert!(v.large_count_error() < 0.06, "{v}");
+    assert!(worst < 0.10, "worst large count error {worst}");
+}
+
+/// The target of issue 4: below 2 % on the default noisy rendering of engine packings, every
+/// image, pooled over all four packings. Not met yet (measured 3.2 % pooled, see the two tests
+/// above). Run with `--ignored`.
+#[test]
+#[ignore = "issue 4 target (< 2 %) not met yet: measured 3.2 % pooled on the engine packings"]
+fn engine_packings_error_rates_below_two_percent() {
+    let all: Vec<_> = ENGINE_TUNING.iter().chain(&ENGINE_HELD_OUT).copied().collect();
+    let (v, worst) = pooled_views(&engine_set(&all));
     assert!(v.error_rate() < 0.02, "{v}");
     assert!(worst < 0.02, "worst large count error {worst}");
+}
+
+/// Deposited packings (no rolling: loose, with holes through which deeper spheres show), a harder
+/// secondary case. Measured 4.7 % pooled over 2 packings × 2 views (was 11 % with the counter of
+/// commit 144de5b); fails if the counter gets worse.
+#[test]
+fn deposit_packing_error_rates_do_not_regress() {
+    let packings: Vec<_> = (0..2).map(|seed| (format!("deposit{seed}"), typical_packing(seed))).collect();
+    let (v, worst) = pooled_views(&packings);
+    assert!(v.visible() > 1500, "{v}");
+    assert!(v.error_rate() < 0.06, "{v}");
+    assert!(v.large_count_error() < 0.06, "{v}");
+    assert!(worst < 0.12, "worst large count error {worst}");
 }
 
 #[test]
@@ -259,7 +330,7 @@ fn csv_and_png_round_trip() {
     let p = dir.join("ids.png");
     io::save_ids_png(&p, &r.ids).unwrap();
     assert_eq!(io::load_ids_png(&p).unwrap(), r.ids);
-    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES);
+    let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES, &RenderOptions::clean().illumination.point);
     let mut t = Vec::new();
     io::write_truth_csv(&mut t, &truth).unwrap();
     let tb = io::parse_truth_csv(std::str::from_utf8(&t).unwrap(), "mem").unwrap();

@@ -1,0 +1,152 @@
+//! `granseg render` and `granseg count` end to end on a run file written by `granseg run`:
+//! images of the final state, counting an image pair against its ground truth, and
+//! `count --validate` against the height rule.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use granseg_h5::H5Reader;
+use granseg_imaging::{HeightRule, Sizes, Sphere, height_rule_counts, io};
+
+/// Half a layer of each species, a short shake, then rest: a small settled bed.
+const TINY: &str = r#"
+seed = 3
+[sample]
+d_small_mm = 1.19
+layers_large = 0.5
+layers_small = 0.5
+[[stage]]
+name = "shake"
+frequency_hz = 15.0
+gamma = 4.5
+cycles = 3
+[[stage]]
+name = "stop"
+kind = "stop"
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("granseg-imaging-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn granseg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_granseg")).args(args).output().unwrap()
+}
+
+fn ok(o: Output) -> String {
+    assert!(o.status.success(), "stdout {}\nstderr {}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Writes the tiny run file and returns its path.
+fn tiny_run(dir: &Path) -> PathBuf {
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let run = dir.join("tiny.h5");
+    ok(granseg(&["run", s(&cfg), "-o", s(&run), "--quiet"]));
+    run
+}
+
+/// The numbers after `key = ` in `line`.
+fn value(line: &str, key: &str) -> usize {
+    let at = line.find(key).unwrap_or_else(|| panic!("{key} in {line}")) + key.len();
+    line[at..].chars().take_while(char::is_ascii_digit).collect::<String>().parse().unwrap()
+}
+
+#[test]
+fn render_and_count_a_run_file() {
+    let dir = scratch("run");
+    let run = tiny_run(&dir);
+    let (point, diffuse, ids, truth, csv) =
+        (dir.join("p.png"), dir.join("d.png"), dir.join("ids.png"), dir.join("truth.csv"), dir.join("spheres.csv"));
+    let out = ok(granseg(&[
+        "render", s(&run), "--view", "top", "--light", "point", "-o", s(&point), "--ids", s(&ids), "--truth", s(&truth),
+        "--spheres-csv", s(&csv),
+    ]));
+    assert!(out.contains("rendered 576 spheres, 420x420 px"), "{out}");
+    ok(granseg(&["render", s(&run), "--view", "top", "--light", "diffuse", "-o", s(&diffuse)]));
+    let p = io::load_gray(&point).unwrap();
+    let d = io::load_gray(&diffuse).unwrap();
+    assert_eq!(p.dimensions(), (420, 420));
+    assert_ne!(p.as_raw(), d.as_raw(), "the two lights give different images");
+
+    // the sphere list is the run file's final state (to 0.1 µm)
+    let r = H5Reader::open(&run).unwrap();
+    let pos = r.read_vec::<f64>("final_state/position").unwrap();
+    let spheres = io::read_spheres_csv(&csv).unwrap();
+    assert_eq!(spheres.len(), 576);
+    assert!(spheres.iter().zip(pos.chunks(3)).all(|(s, p)| (0..3).all(|k| (s.center[k] - p[k]).abs() < 1e-7)));
+
+    // counting the pair against its ground truth
+    let out = ok(granseg(&["count", s(&point), s(&diffuse), "--ids", s(&ids), "--truth", s(&truth), "--annotated", s(&dir.join("a.png"))]));
+    assert!(out.contains("found ") && out.contains("validation: visible"), "{out}");
+    assert!(dir.join("a.png").exists());
+
+    // the CSV input gives the same image as the run file, up to pixels flipped by the 0.1 µm
+    // rounding of the CSV
+    let from_csv = dir.join("p_csv.png");
+    ok(granseg(&["render", s(&csv), "--view", "top", "--light", "point", "-o", s(&from_csv)]));
+    let q = io::load_gray(&from_csv).unwrap();
+    let differ = q.as_raw().iter().zip(p.as_raw()).filter(|(a, b)| a.abs_diff(**b) > 2).count();
+    assert!(differ < p.as_raw().len() / 200, "{differ} pixels differ");
+
+    // side and bottom views
+    ok(granseg(&["render", s(&run), "--view", "side", "--light", "diffuse", "-o", s(&dir.join("side.png"))]));
+    let side = io::load_gray(&dir.join("side.png")).unwrap();
+    assert_eq!(side.width(), 252, "24 px per d_L across 25 mm");
+    ok(granseg(&["render", s(&run), "--view", "bottom", "-o", s(&dir.join("bottom.png"))]));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn count_validate_prints_image_figures_and_height_rule() {
+    let dir = scratch("validate");
+    let run = tiny_run(&dir);
+    let out = ok(granseg(&["count", "--validate", s(&run)]));
+    println!("{out}");
+    let line = |start: &str| out.lines().find(|l| l.starts_with(start)).unwrap_or_else(|| panic!("{start} in {out}"));
+    for view in ["top ", "bottom "] {
+        let l = line(view);
+        for key in ["false positives", "misses", "misclassified", "large count", "error rate"] {
+            assert!(l.contains(key), "{l}");
+        }
+    }
+    // n_t, n_b of the height rule, computed here from the run file
+    let r = H5Reader::open(&run).unwrap();
+    let pos = r.read_vec::<f64>("final_state/position").unwrap();
+    let radius = r.read_vec::<f64>("final_state/radius").unwrap();
+    let spheres: Vec<Sphere> = pos
+        .chunks(3)
+        .zip(&radius)
+        .enumerate()
+        .map(|(k, (p, &radius))| Sphere { center: [p[0], p[1], p[2]], radius, id: k as u32 })
+        .collect();
+    let tb = height_rule_counts(&spheres, &Sizes::PAPER, 0.0, &HeightRule::default());
+    let h = line("height rule");
+    assert_eq!((value(h, "n_t = "), value(h, "n_b = ")), (tb.n_t, tb.n_b), "{h}");
+    // n_t, n_b from the images are the large particles found in the top and bottom views
+    let i = line("images");
+    let found = |view: &str| value(line(view), "large count ");
+    assert_eq!((value(i, "n_t = "), value(i, "n_b = ")), (found("top "), found("bottom ")), "{i}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_imaging_input_exits_2() {
+    let dir = scratch("bad");
+    let one = granseg(&["count", s(&dir.join("only.png"))]);
+    assert_eq!(one.status.code(), Some(2), "{}", String::from_utf8_lossy(&one.stderr));
+    let missing = granseg(&["render", s(&dir.join("missing.h5")), "-o", s(&dir.join("x.png"))]);
+    assert_eq!(missing.status.code(), Some(2), "{}", String::from_utf8_lossy(&missing.stderr));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("missing.h5"));
+    let not_run = granseg(&["count", "--validate", s(&dir.join("x.csv"))]);
+    assert_eq!(not_run.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
