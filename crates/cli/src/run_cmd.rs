@@ -4,10 +4,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use granseg_h5::{write_run_file, Provenance};
+use granseg_h5::{read_checkpoint, write_checkpoint, write_run_file, Provenance};
 use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
 use granseg_observables::Dataset;
 use granseg_physics::config::StageKind;
+use granseg_physics::run::{build_engine, restore_engine, run_engine, RunCheckpoint};
 use granseg_physics::{Observer, RunConfig, RunError, Sampling, Validated};
 
 use crate::dump::XyzDump;
@@ -32,6 +33,12 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+    /// Write a checkpoint to this file at every checkpoint time (`output.checkpoint_interval_s`).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Continue from the checkpoint file (if it exists) instead of starting over.
+    #[arg(long, requires = "checkpoint")]
+    resume: bool,
     /// Write extended XYZ frames (OVITO) to this file.
     #[arg(long)]
     dump: Option<PathBuf>,
@@ -90,7 +97,37 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if let Some(d) = dump.as_mut() {
         attached.push(d);
     }
-    let output = granseg_physics::run(&validated, &mut attached, &mut |p: &granseg_physics::Progress<'_>| {
+    let config_toml = config.to_toml();
+    let resume_from = match (&args.checkpoint, args.resume) {
+        (Some(path), true) if path.exists() => {
+            let (stored, cp) = read_checkpoint(path).map_err(|e| UsageError(format!("cannot read checkpoint {}: {e}", path.display())))?;
+            if stored != config_toml {
+                return Err(UsageError(format!("checkpoint {} belongs to another config (or seed)", path.display())).into());
+            }
+            if !attached.is_empty() {
+                return Err(UsageError("--resume cannot continue [[observer]]s or --dump: their state is not in the checkpoint".into()).into());
+            }
+            Some(cp)
+        }
+        _ => None,
+    };
+    let mut engine = match &resume_from {
+        Some(cp) => restore_engine(&validated, cp),
+        None => build_engine(&validated),
+    }
+    .map_err(|e| match e {
+        RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", args.config.display()))),
+        other => anyhow::Error::new(other),
+    })?;
+    let mut checkpoint_error: Option<anyhow::Error> = None;
+    let mut on_checkpoint = |cp: &RunCheckpoint| {
+        if let (Some(path), None) = (&args.checkpoint, &checkpoint_error) {
+            if let Err(e) = write_checkpoint(path, &config_toml, cp) {
+                checkpoint_error = Some(anyhow::Error::new(e).context(format!("writing checkpoint {}", path.display())));
+            }
+        }
+    };
+    let output = run_engine(&mut engine, &validated, &mut attached, &mut |p: &granseg_physics::Progress<'_>| {
         if p.stage != current_stage {
             current_stage = p.stage;
             stage_clock = Instant::now();
@@ -101,13 +138,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
         let rate = (p.events - stage_events) as f64 / stage_clock.elapsed().as_secs_f64().max(1e-9);
         bar.set_position((p.fraction * 1000.0) as u64);
         bar.set_message(format!("t = {:.3} s, {:.2e} events, {:.0}k events/s", p.time_s, p.events as f64, rate / 1e3));
-    })
+    }, resume_from.as_ref(), &mut on_checkpoint)
     .map_err(|e| match e {
         RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", args.config.display()))),
         other => anyhow::Error::new(other),
     })?;
     bar.finish_and_clear();
     drop(attached);
+    if let Some(e) = checkpoint_error {
+        return Err(e);
+    }
     if let (Some(d), Some(path)) = (dump, &args.dump) {
         let frames = d.finish().with_context(|| format!("writing {}", path.display()))?;
         if !args.quiet {
@@ -116,7 +156,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
 
     let provenance = Provenance {
-        config_toml: &config.to_toml(),
+        config_toml: &config_toml,
         seed: config.seed,
         version: env!("CARGO_PKG_VERSION"),
         git_revision: env!("GRANSEG_GIT_REV"),

@@ -216,3 +216,47 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_killed_run_resumed_from_its_checkpoint_gives_the_same_bytes() {
+    let dir = scratch("resume");
+    let config = SHORT.replace("[[stage]]\nname = \"shake\"", "[output]\ncheckpoint_interval_s = 0.05\n[[stage]]\nname = \"shake\"");
+    let cfg = dir.join("config.toml");
+    std::fs::write(&cfg, &config).unwrap();
+    let (cfg, full, part, ckpt) =
+        (cfg.to_str().unwrap(), dir.join("full.h5"), dir.join("part.h5"), dir.join("ckpt.h5"));
+    let o = granseg(&["run", cfg, "-o", full.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // Start with checkpoints, kill the process as soon as the first checkpoint exists.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_granseg"))
+        .args(["run", cfg, "-o", part.to_str().unwrap(), "--quiet", "--checkpoint", ckpt.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !ckpt.exists() && started.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(ckpt.exists(), "a checkpoint was written");
+    let _ = std::fs::remove_file(&part);
+
+    let o = granseg(&["run", cfg, "-o", part.to_str().unwrap(), "--quiet", "--checkpoint", ckpt.to_str().unwrap(), "--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&full).unwrap() == std::fs::read(&part).unwrap(), "resumed run differs from the uninterrupted one");
+
+    // A checkpoint of another config is refused.
+    std::fs::write(dir.join("other.toml"), config.replace("seed = 7", "seed = 8")).unwrap();
+    let o = granseg(&[
+        "run",
+        dir.join("other.toml").to_str().unwrap(),
+        "-o",
+        dir.join("other.h5").to_str().unwrap(),
+        "--checkpoint",
+        ckpt.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_usage_error(&o, "another config");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -42,6 +42,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod checkpoint;
 mod element;
 mod error;
 mod names;
@@ -49,6 +50,7 @@ mod reader;
 mod run_file;
 mod writer;
 
+pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FORMAT};
 pub use element::Element;
 pub use error::{Error, Result};
 pub use reader::{H5Reader, ObjectKind};

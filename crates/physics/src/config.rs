@@ -200,11 +200,15 @@ impl Default for EngineConfig {
 pub struct OutputConfig {
     /// Interval of the kinetic-energy and event-count time series, in s.
     pub series_interval_s: f64,
+    /// Interval between checkpoints, in s of simulated time (rounded up to the next upward zero
+    /// crossing of the plate). The engine is rebuilt at these times whether or not a checkpoint
+    /// file is written, so a resumed run gives the same bytes as one that never stopped.
+    pub checkpoint_interval_s: f64,
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        OutputConfig { series_interval_s: 0.01 }
+        OutputConfig { series_interval_s: 0.01, checkpoint_interval_s: 10.0 }
     }
 }
 
@@ -390,6 +394,8 @@ impl RunConfig {
         let e = &self.engine;
         range("engine.rest_speed_m_s".into(), e.rest_speed_m_s, e.rest_speed_m_s > 0.0, "must be > 0")?;
         range("output.series_interval_s".into(), self.output.series_interval_s, self.output.series_interval_s > 0.0, "must be > 0")?;
+        let cp = self.output.checkpoint_interval_s;
+        range("output.checkpoint_interval_s".into(), cp, cp > 0.0, "must be > 0")?;
 
         if self.stages.is_empty() {
             return Err(ConfigError::Conflict { field: "stage".into(), problem: "at least one [[stage]] is needed".into() });
@@ -451,7 +457,14 @@ impl RunConfig {
                 what: format!("large spheres of {} mm do not fit a {} mm tube", s.d_large_mm, c.width_mm),
             });
         }
-        Ok(Validated { seed: self.seed, sample, setup, stages, series_interval_s: self.output.series_interval_s })
+        Ok(Validated {
+            seed: self.seed,
+            sample,
+            setup,
+            stages,
+            series_interval_s: self.output.series_interval_s,
+            checkpoint_interval_s: cp,
+        })
     }
 
     fn validate_stage(&self, n: usize, st: &StageConfig, sample: &Sample, gravity: f64) -> Result<Stage, ConfigError> {
@@ -568,6 +581,8 @@ pub struct Validated {
     pub stages: Vec<Stage>,
     /// Interval of the time series, in s.
     pub series_interval_s: f64,
+    /// Interval between checkpoints (engine rebuilds), in s.
+    pub checkpoint_interval_s: f64,
 }
 
 #[cfg(test)]

@@ -22,6 +22,9 @@ use crate::queue::EventQueue;
 use crate::species::Species;
 
 mod cells;
+mod state;
+
+pub use state::EngineState;
 
 use cells::{cross_ranges, AxisRange, Grid, Region, MAX_REACH, NONE};
 

@@ -9,7 +9,7 @@
 use glam::DVec3;
 
 use crate::config::{StageKind, Validated};
-use crate::engine::{Drive, Engine};
+use crate::engine::{Drive, Engine, EngineState};
 use crate::error::{ConfigError, EngineError};
 use crate::event::EventCounts;
 use crate::init;
@@ -155,10 +155,40 @@ fn next_sample_time(sampling: Sampling, last: f64, now: f64, drive: &Drive) -> f
     }
 }
 
+/// Everything needed to continue a run from a checkpoint time: where the driver stands and the
+/// engine's state. Taken at upward zero crossings of the plate (or with the plate at rest).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunCheckpoint {
+    /// Index of the current stage.
+    pub stage: usize,
+    /// Start of the current stage, in s.
+    pub stage_start_s: f64,
+    /// Event counts at the start of the current stage.
+    pub stage_counts_before: EventCounts,
+    /// Next time-series sample, in s.
+    pub next_series_s: f64,
+    /// Next rest check of a stop stage, in s (∞ in a shaking stage).
+    pub next_stop_check_s: f64,
+    /// Stages finished so far.
+    pub records: Vec<StageRecord>,
+    /// Time series so far.
+    pub series: Series,
+    /// The engine.
+    pub engine: EngineState,
+}
+
 /// Build the engine of a validated config at its initial placement.
 pub fn build_engine(config: &Validated) -> Result<Engine, RunError> {
     let particles = init::place(config)?;
     Engine::new(config.setup.clone(), &particles).map_err(|source| RunError::Engine { stage: "setup".into(), source })
+}
+
+/// Rebuild the engine of a run from a checkpoint (sizes, masses and species come from the
+/// config's placement, which the seed fixes).
+pub fn restore_engine(config: &Validated, checkpoint: &RunCheckpoint) -> Result<Engine, RunError> {
+    let particles = init::place(config)?;
+    Engine::from_state(config.setup.clone(), &particles, &checkpoint.engine)
+        .map_err(|source| RunError::Engine { stage: "resume".into(), source })
 }
 
 /// Run every stage of `config`, feeding `observers` and reporting progress.
@@ -168,28 +198,49 @@ pub fn run(
     progress: &mut dyn FnMut(&Progress<'_>),
 ) -> Result<RunOutput, RunError> {
     let mut engine = build_engine(config)?;
-    run_engine(&mut engine, config, observers, progress)
+    run_engine(&mut engine, config, observers, progress, None, &mut |_| {})
 }
 
-/// Run every stage of `config` on an engine built for it.
+/// First upward zero crossing of `drive` at or after `t` (any time for a plate at rest).
+fn next_zero_crossing(drive: &Drive, t: f64) -> f64 {
+    if drive.frequency_hz <= 0.0 || drive.amplitude_m == 0.0 {
+        return t;
+    }
+    let period = 1.0 / drive.frequency_hz;
+    drive.origin_s + ((t - drive.origin_s) / period - 1e-9).ceil() * period
+}
+
+/// Run the stages of `config` on an engine built for it (or restored from `resume`), calling
+/// `checkpoint` at every checkpoint time (every `checkpoint_interval_s`, at zero crossings).
 pub fn run_engine(
     engine: &mut Engine,
     config: &Validated,
     observers: &mut [&mut dyn Observer],
     progress: &mut dyn FnMut(&Progress<'_>),
+    resume: Option<&RunCheckpoint>,
+    checkpoint: &mut dyn FnMut(&RunCheckpoint),
 ) -> Result<RunOutput, RunError> {
     let n = engine.len() as f64;
-    let mut series = Series::default();
-    let mut records = Vec::with_capacity(config.stages.len());
+    let (mut series, mut records, mut next_series, first_stage) = match resume {
+        Some(cp) => (cp.series.clone(), cp.records.clone(), cp.next_series_s, cp.stage),
+        None => {
+            let mut series = Series::default();
+            record_series(engine, &mut series);
+            (series, Vec::with_capacity(config.stages.len()), engine.time() + config.series_interval_s, 0)
+        }
+    };
     let mut last_obs = vec![f64::NEG_INFINITY; observers.len()];
-    let mut next_series = engine.time();
-    record_series(engine, &mut series);
-    next_series += config.series_interval_s;
 
-    for (index, stage) in config.stages.iter().enumerate() {
-        let start = engine.time();
-        let counts_before = engine.counts();
+    for (index, stage) in config.stages.iter().enumerate().skip(first_stage) {
         let wrap = |source| RunError::Engine { stage: stage.name.clone(), source };
+        let resumed = resume.filter(|cp| cp.stage == index);
+        let (start, counts_before, mut next_stop_check) = match resumed {
+            Some(cp) => (cp.stage_start_s, cp.stage_counts_before, cp.next_stop_check_s),
+            None => {
+                let t = engine.time();
+                (t, engine.counts(), if stage.kind == StageKind::Stop { t + STOP_CHECK_S } else { f64::INFINITY })
+            }
+        };
         let (drive, end) = match stage.kind {
             StageKind::Shake => {
                 let drive = Drive { amplitude_m: stage.amplitude_m, frequency_hz: stage.frequency_hz, origin_s: start };
@@ -203,20 +254,22 @@ pub fn run_engine(
             }
             StageKind::Stop => (Drive { origin_s: start, ..Drive::REST }, start + stage.duration_s),
         };
-        engine.set_drive(drive).map_err(wrap)?;
-        engine.set_tc(stage.tc_s);
-        let mut next_stop_check = if stage.kind == StageKind::Stop { start + STOP_CHECK_S } else { f64::INFINITY };
+        if resumed.is_none() {
+            engine.set_drive(drive).map_err(wrap)?;
+            engine.set_tc(stage.tc_s);
+        }
+        let mut next_checkpoint = next_zero_crossing(&drive, engine.time() + config.checkpoint_interval_s);
         let mut came_to_rest = None;
         let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
         let mut next_obs: Vec<f64> = observers
             .iter()
             .zip(&last_obs)
             .zip(&active)
-            .map(|((o, &l), &on)| if on { next_sample_time(o.sampling(), l, start, &drive) } else { f64::INFINITY })
+            .map(|((o, &l), &on)| if on { next_sample_time(o.sampling(), l, engine.time(), &drive) } else { f64::INFINITY })
             .collect();
         loop {
             let t_obs = next_obs.iter().cloned().fold(f64::INFINITY, f64::min);
-            let t_next = end.min(next_series).min(t_obs).min(next_stop_check);
+            let t_next = end.min(next_series).min(t_obs).min(next_stop_check).min(next_checkpoint);
             engine.run_until(t_next).map_err(wrap)?;
             let now = engine.time();
             if now >= next_series {
@@ -254,6 +307,20 @@ pub fn run_engine(
                     came_to_rest = Some(false);
                 }
                 break;
+            }
+            if now >= next_checkpoint {
+                engine.rebuild();
+                next_checkpoint = next_zero_crossing(&drive, now + config.checkpoint_interval_s);
+                checkpoint(&RunCheckpoint {
+                    stage: index,
+                    stage_start_s: start,
+                    stage_counts_before: counts_before,
+                    next_series_s: next_series,
+                    next_stop_check_s: next_stop_check,
+                    records: records.clone(),
+                    series: series.clone(),
+                    engine: engine.state(),
+                });
             }
         }
         let (et, er) = engine.kinetic_energy();

@@ -120,6 +120,18 @@ impl Grid {
         c
     }
 
+    /// Rebuild every cell list from the tracked coordinates, inserting in index order, so the
+    /// lists depend only on the coordinates (a checkpoint restores exactly these).
+    pub fn relink(&mut self) {
+        self.head.fill(NONE);
+        for i in 0..self.coords.len() {
+            self.cell_of[i] = self.index(self.coords[i]) as u32;
+            if self.linked[i] {
+                self.insert(i, self.cell_of[i] as usize);
+            }
+        }
+    }
+
     /// Start tracking particle `i` at cell coordinates `c`, linking it if `link`.
     pub fn track(&mut self, i: usize, c: [u32; 3], link: bool) {
         self.coords[i] = c;
