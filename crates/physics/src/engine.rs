@@ -251,6 +251,8 @@ pub struct Engine {
     d_large: f64,
     m_large: f64,
     paranoid_countdown: u32,
+    /// Σ r_ij · J_ij over all pair collisions, in J (collisional virial).
+    virial: f64,
 }
 
 impl Engine {
@@ -375,6 +377,7 @@ impl Engine {
             d_large,
             m_large,
             paranoid_countdown: 0,
+            virial: 0.0,
             setup,
         };
         for i in 0..n {
@@ -392,6 +395,14 @@ impl Engine {
             engine.predict(i);
         }
         Ok(engine)
+    }
+
+    /// Collisional virial: the sum over every pair collision so far of r_ij · J_ij (separation
+    /// times the impulse on i), in J. The pressure of a homogeneous gas over an interval Δt is
+    /// P V = N k T + ΔW / (3 Δt) with ΔW the growth of this sum (Allen & Tildesley, §5.5).
+    /// Not part of [`EngineState`]: a restored engine starts it at 0.
+    pub fn collision_virial(&self) -> f64 {
+        self.virial
     }
 
     /// Current simulation time, in s.
@@ -593,7 +604,8 @@ impl Engine {
     }
 
     fn collide_pair(&mut self, i: usize, j: usize) {
-        let n = self.minimum_image(self.kin[i].r - self.kin[j].r).normalize();
+        let r_ij = self.minimum_image(self.kin[i].r - self.kin[j].r);
+        let n = r_ij.normalize();
         let (mut a, mut b) = (self.body(i), self.body(j));
         let g = collision::pair_contact_velocity(n, &a, &b);
         let v_n = -g.dot(n);
@@ -605,6 +617,7 @@ impl Engine {
             collision::apply_pair(n, jv, &mut a, &mut b);
             self.set_body(i, &a);
             self.set_body(j, &b);
+            self.virial += r_ij.dot(jv);
         }
         self.count[i] = self.count[i].wrapping_add(1);
         self.count[j] = self.count[j].wrapping_add(1);
