@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use granseg_h5::{read_checkpoint, write_checkpoint, write_run_file, Provenance};
 use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
+use granseg_observables::segregation::{segregation_state, HeightRule};
 use granseg_observables::Dataset;
 use granseg_physics::config::StageKind;
 use granseg_physics::run::{build_engine, restore_engine, run_engine, RunCheckpoint};
@@ -137,7 +138,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         let rate = (p.events - stage_events) as f64 / stage_clock.elapsed().as_secs_f64().max(1e-9);
         bar.set_position((p.fraction * 1000.0) as u64);
-        bar.set_message(format!("t = {:.3} s, {:.2e} events, {:.0}k events/s", p.time_s, p.events as f64, rate / 1e3));
+        let stage = &validated.stages[p.stage];
+        let cycle = if stage.frequency_hz > 0.0 {
+            let total = (stage.duration_s * stage.frequency_hz - 1e-9).ceil().max(1.0);
+            format!("cycle {:.0}/{total:.0}, ", (p.fraction * total).floor())
+        } else {
+            String::new()
+        };
+        bar.set_message(format!("{cycle}t = {:.3} s, {:.2e} events, {:.0}k events/s", p.time_s, p.events as f64, rate / 1e3));
     }, resume_from.as_ref(), &mut on_checkpoint)
     .map_err(|e| match e {
         RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", args.config.display()))),
@@ -162,7 +170,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         git_revision: env!("GRANSEG_GIT_REV"),
     };
     let results: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
-    write_run_file(&args.output, &provenance, &output, &results).with_context(|| format!("writing {}", args.output.display()))?;
+    let segregation = segregation_state(&engine.view(), &HeightRule::default());
+    write_run_file(&args.output, &provenance, &output, &segregation, &results).with_context(|| format!("writing {}", args.output.display()))?;
     if !args.quiet {
         let secs = started.elapsed().as_secs_f64();
         for st in &output.stages {

@@ -204,6 +204,8 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
     let large: Vec<f64> = z.iter().zip(&species).filter(|(_, s)| **s == 0).map(|(z, _)| *z).collect();
     let n_top = large.iter().filter(|&&z| z > top).count();
     let n_bottom = large.iter().filter(|&&z| z < 0.7 * d).count();
+    assert_eq!(r.attr_u64("final_state", "n_top").unwrap(), n_top as u64);
+    assert_eq!(r.attr_u64("final_state", "n_bottom").unwrap(), n_bottom as u64);
     for expected in [
         "\"particles\": 576".to_string(),
         "\"large\": 64".to_string(),

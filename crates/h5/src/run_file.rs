@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use granseg_physics::config::StageKind;
+use granseg_observables::segregation::SegregationState;
 use granseg_observables::Dataset;
 use granseg_physics::RunOutput;
 
@@ -29,12 +30,14 @@ fn xyz(v: &[glam::DVec3]) -> Vec<f64> {
 }
 
 /// Write a run file atomically: final state, time series, stage log, config and seed, and the
-/// results of the attached observers under `/observers/` (each dataset's path-like name, e.g.
+/// segregation state of the final state by the height rule (attributes `n_top`, `n_bottom`, `p` of
+/// `/final_state`), and the results of the attached observers under `/observers/` (each dataset's path-like name, e.g.
 /// `profiles/number_density_large`, becomes `/observers/profiles/number_density_large`).
 pub fn write_run_file(
     path: impl AsRef<Path>,
     provenance: &Provenance<'_>,
     out: &RunOutput,
+    segregation: &SegregationState,
     observers: &[Dataset],
 ) -> Result<()> {
     let w = H5Writer::create(path)?;
@@ -48,7 +51,10 @@ pub fn write_run_file(
     let s = &out.final_state;
     let n = s.positions_m.len();
     let fs = w.group("final_state")?;
-    fs.attr_f64("time_s", s.time_s)?;
+    fs.attr_f64("time_s", s.time_s)?
+        .attr_u64("n_top", segregation.n_top as u64)?
+        .attr_u64("n_bottom", segregation.n_bottom as u64)?
+        .attr_f64("p", segregation.p)?;
     fs.dataset_shaped("position", &xyz(&s.positions_m), &[n, 3], "m")?.describe("particle centres (x, y, z); z = 0 is the plate at rest")?;
     fs.dataset_shaped("velocity", &xyz(&s.velocities_m_s), &[n, 3], "m/s")?.describe("particle velocities")?;
     fs.dataset_shaped("angular_velocity", &xyz(&s.angular_velocities_rad_s), &[n, 3], "rad/s")?.describe("particle angular velocities")?;
