@@ -67,10 +67,10 @@ impl Observer for XyzDump {
     }
 
     fn observe(&mut self, view: &StateView<'_>) {
-        if self.error.is_none() {
-            if let Err(e) = self.frame(view) {
-                self.error = Some(e);
-            }
+        if self.error.is_none()
+            && let Err(e) = self.frame(view)
+        {
+            self.error = Some(e);
         }
     }
 }

@@ -4,12 +4,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use granseg_h5::{read_checkpoint, write_checkpoint, write_run_file, Provenance};
-use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
-use granseg_observables::segregation::{segregation_state, HeightRule};
+use granseg_h5::{Provenance, read_checkpoint, write_checkpoint, write_run_file};
 use granseg_observables::Dataset;
+use granseg_observables::segregation::{HeightRule, segregation_state};
+use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
 use granseg_physics::config::StageKind;
-use granseg_physics::run::{build_engine, restore_engine, run_engine, RunCheckpoint};
+use granseg_physics::run::{RunCheckpoint, build_engine, restore_engine, run_engine};
 use granseg_physics::{Observer, RunConfig, RunError, Sampling, Validated};
 
 use crate::dump::XyzDump;
@@ -63,13 +63,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
         config.engine.paranoid = true;
     }
     let validated = config.validate().map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
-    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            return Err(UsageError(format!("output directory {} does not exist", dir.display())).into());
-        }
+    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        return Err(UsageError(format!("output directory {} does not exist", dir.display())).into());
     }
 
-    let mut observers = build_observers(&config, &validated).map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
+    let mut observers =
+        build_observers(&config, &validated).map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
 
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(
@@ -85,13 +86,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
         None => None,
         Some(path) => {
             let sampling = match (args.dump_interval_s, args.dump_phase_deg) {
-                (_, Some(p)) if (0.0..360.0).contains(&p) => Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 },
+                (_, Some(p)) if (0.0..360.0).contains(&p) => {
+                    Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 }
+                }
                 (_, Some(p)) => return Err(UsageError(format!("--dump-phase-deg = {p}: must be in [0, 360)")).into()),
                 (Some(dt), None) if dt > 0.0 && dt.is_finite() => Sampling::Interval { interval_s: dt },
                 (Some(dt), None) => return Err(UsageError(format!("--dump-interval-s = {dt}: must be > 0")).into()),
                 (None, None) => Sampling::Interval { interval_s: 0.01 },
             };
-            Some(XyzDump::create(path, sampling).map_err(|e| UsageError(format!("cannot create {}: {e}", path.display())))?)
+            Some(
+                XyzDump::create(path, sampling)
+                    .map_err(|e| UsageError(format!("cannot create {}: {e}", path.display())))?,
+            )
         }
     };
     let mut attached: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
@@ -101,12 +107,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let config_toml = config.to_toml();
     let resume_from = match (&args.checkpoint, args.resume) {
         (Some(path), true) if path.exists() => {
-            let (stored, cp) = read_checkpoint(path).map_err(|e| UsageError(format!("cannot read checkpoint {}: {e}", path.display())))?;
+            let (stored, cp) = read_checkpoint(path)
+                .map_err(|e| UsageError(format!("cannot read checkpoint {}: {e}", path.display())))?;
             if stored != config_toml {
-                return Err(UsageError(format!("checkpoint {} belongs to another config (or seed)", path.display())).into());
+                return Err(
+                    UsageError(format!("checkpoint {} belongs to another config (or seed)", path.display())).into()
+                );
             }
             if !attached.is_empty() {
-                return Err(UsageError("--resume cannot continue [[observer]]s or --dump: their state is not in the checkpoint".into()).into());
+                return Err(UsageError(
+                    "--resume cannot continue [[observer]]s or --dump: their state is not in the checkpoint".into(),
+                )
+                .into());
             }
             Some(cp)
         }
@@ -122,31 +134,43 @@ pub fn run(args: &RunArgs) -> Result<()> {
     })?;
     let mut checkpoint_error: Option<anyhow::Error> = None;
     let mut on_checkpoint = |cp: &RunCheckpoint| {
-        if let (Some(path), None) = (&args.checkpoint, &checkpoint_error) {
-            if let Err(e) = write_checkpoint(path, &config_toml, cp) {
-                checkpoint_error = Some(anyhow::Error::new(e).context(format!("writing checkpoint {}", path.display())));
-            }
+        if let (Some(path), None) = (&args.checkpoint, &checkpoint_error)
+            && let Err(e) = write_checkpoint(path, &config_toml, cp)
+        {
+            checkpoint_error = Some(anyhow::Error::new(e).context(format!("writing checkpoint {}", path.display())));
         }
     };
-    let output = run_engine(&mut engine, &validated, &mut attached, &mut |p: &granseg_physics::Progress<'_>| {
-        if p.stage != current_stage {
-            current_stage = p.stage;
-            stage_clock = Instant::now();
-            stage_events = p.events;
-            bar.reset();
-            bar.set_prefix(format!("{}/{} {}", p.stage + 1, p.stages, p.stage_name));
-        }
-        let rate = (p.events - stage_events) as f64 / stage_clock.elapsed().as_secs_f64().max(1e-9);
-        bar.set_position((p.fraction * 1000.0) as u64);
-        let stage = &validated.stages[p.stage];
-        let cycle = if stage.frequency_hz > 0.0 {
-            let total = (stage.duration_s * stage.frequency_hz - 1e-9).ceil().max(1.0);
-            format!("cycle {:.0}/{total:.0}, ", (p.fraction * total).floor())
-        } else {
-            String::new()
-        };
-        bar.set_message(format!("{cycle}t = {:.3} s, {:.2e} events, {:.0}k events/s", p.time_s, p.events as f64, rate / 1e3));
-    }, resume_from.as_ref(), &mut on_checkpoint)
+    let output = run_engine(
+        &mut engine,
+        &validated,
+        &mut attached,
+        &mut |p: &granseg_physics::Progress<'_>| {
+            if p.stage != current_stage {
+                current_stage = p.stage;
+                stage_clock = Instant::now();
+                stage_events = p.events;
+                bar.reset();
+                bar.set_prefix(format!("{}/{} {}", p.stage + 1, p.stages, p.stage_name));
+            }
+            let rate = (p.events - stage_events) as f64 / stage_clock.elapsed().as_secs_f64().max(1e-9);
+            bar.set_position((p.fraction * 1000.0) as u64);
+            let stage = &validated.stages[p.stage];
+            let cycle = if stage.frequency_hz > 0.0 {
+                let total = (stage.duration_s * stage.frequency_hz - 1e-9).ceil().max(1.0);
+                format!("cycle {:.0}/{total:.0}, ", (p.fraction * total).floor())
+            } else {
+                String::new()
+            };
+            bar.set_message(format!(
+                "{cycle}t = {:.3} s, {:.2e} events, {:.0}k events/s",
+                p.time_s,
+                p.events as f64,
+                rate / 1e3
+            ));
+        },
+        resume_from.as_ref(),
+        &mut on_checkpoint,
+    )
     .map_err(|e| match e {
         RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", args.config.display()))),
         other => anyhow::Error::new(other),
@@ -171,7 +195,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let results: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
     let segregation = segregation_state(&engine.view(), &HeightRule::default());
-    write_run_file(&args.output, &provenance, &output, &segregation, &results).with_context(|| format!("writing {}", args.output.display()))?;
+    write_run_file(&args.output, &provenance, &output, &segregation, &results)
+        .with_context(|| format!("writing {}", args.output.display()))?;
     if !args.quiet {
         let secs = started.elapsed().as_secs_f64();
         for st in &output.stages {
@@ -204,7 +229,9 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> std::result::Re
     let mut built = Vec::with_capacity(config.observers.len());
     let mut names = std::collections::HashSet::new();
     for (k, table) in config.observers.iter().enumerate() {
-        let spec: ObserverSpec = toml::Value::Table(table.clone()).try_into().map_err(|e| format!("observer[{k}]: {}", e.to_string().trim().replace('\n', " ")))?;
+        let spec: ObserverSpec = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e| format!("observer[{k}]: {}", e.to_string().trim().replace('\n', " ")))?;
         let stages = spec.sampling().stages.clone();
         if let Some(list) = &stages {
             for name in list {
@@ -228,7 +255,10 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> std::result::Re
         };
         let observer = spec.build(&ctx).map_err(|e| format!("observer[{k}]: {e}"))?;
         if !names.insert(observer.name().to_string()) {
-            return Err(format!("observer[{k}].name: {:?} is used twice (give each observer a distinct name)", observer.name()));
+            return Err(format!(
+                "observer[{k}].name: {:?} is used twice (give each observer a distinct name)",
+                observer.name()
+            ));
         }
         built.push(observer);
     }

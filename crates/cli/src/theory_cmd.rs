@@ -3,8 +3,8 @@
 
 use anyhow::Result;
 use granseg_observables::theory::{
-    amplitude_from_gamma_m, barrat_trizac_temperature_ratio, brey_intruder, epsilon_cond, epsilon_vf, gamma_from_amplitude,
-    hong_prediction, BinaryMixture,
+    BinaryMixture, amplitude_from_gamma_m, barrat_trizac_temperature_ratio, brey_intruder, epsilon_cond, epsilon_vf,
+    gamma_from_amplitude, hong_prediction,
 };
 use granseg_physics::config::{D_LARGE_MM, GRAVITY_M_S2};
 
@@ -49,7 +49,10 @@ pub fn theory(args: &TheoryArgs) -> Result<()> {
         Some(r) => vec![r],
         None => vec![1.5, 2.0, 3.0],
     };
-    println!("{:>7} {:>8} {:>9} {:>12} {:>10} {:>10} {:>8} {:>8}  Hong", "d_L/d_S", "N_L", "N_S", "BT T_L/T_S", "Brey phi", "Brey T", "e_cond", "e_vf");
+    println!(
+        "{:>7} {:>8} {:>9} {:>12} {:>10} {:>10} {:>8} {:>8}  Hong",
+        "d_L/d_S", "N_L", "N_S", "BT T_L/T_S", "Brey phi", "Brey T", "e_cond", "e_vf"
+    );
     for r in ratios {
         let n_small = args.n_small.unwrap_or(1040.0 * (r / 2.0f64).powi(3));
         let mut mixture = BinaryMixture::same_material(r, args.e_normal, args.n_large, n_small);
@@ -66,7 +69,9 @@ pub fn theory(args: &TheoryArgs) -> Result<()> {
             hong_prediction(cond, vf)
         );
     }
-    println!("(Barrat & Trizac 2002, white noise, Maxwellian; Brey et al. 2005, single intruder; Hong et al. 2001, Eqs. 2 and 4 of the paper)");
+    println!(
+        "(Barrat & Trizac 2002, white noise, Maxwellian; Brey et al. 2005, single intruder; Hong et al. 2001, Eqs. 2 and 4 of the paper)"
+    );
     if let Some(f) = args.frequency_hz {
         let d = D_LARGE_MM * 1e-3;
         if let Some(g) = args.gamma {

@@ -239,11 +239,10 @@ impl ObserverSpec {
             return Err(Error::invalid(kind, "name", format!("{name:?}"), "non-empty, without '/'"));
         }
         let stages = self.sampling().stages.clone();
-        if let Some(list) = &stages {
-            if list.is_empty() {
+        if let Some(list) = &stages
+            && list.is_empty() {
                 return Err(Error::invalid(kind, "stages", "[]", "at least one stage name (or leave it out for every stage)"));
             }
-        }
         Ok(BuiltObserver { name, inner: observer, stages })
     }
 }
