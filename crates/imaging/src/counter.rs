@@ -22,17 +22,21 @@
 //! 6. decide: with `spot_size_class` (the default) a spot of at least `large_spot_min` of the
 //!    large template's area is a large sphere, any other a small one; without it the larger
 //!    correlation score decides (the paper's rule, `large_margin` in favour of small);
-//! 7. keep the candidate if its spot fraction is at least `min_spot_light` (0.5: the ground
-//!    truth's own definition of visible, [`crate::SPOT_VISIBLE_FRACTION`]) and, if small, at most
-//!    `small_spot_light_max` (more light than a whole small spot, in a spot too small for a
-//!    visible large one: the uncovered edge of a large sphere's hidden spot).
+//! 7. keep the candidate if its spot fraction is at least what the counter measures on a spot that
+//!    is exactly half hidden (`min_spot_light` = 0.5 is the ground truth's own definition of
+//!    visible, [`crate::SPOT_VISIBLE_FRACTION`]; the measured value of a half-hidden spot is
+//!    calibrated per class on the templates, [`Templates::half_hidden_fraction`]), and, if the
+//!    spot says small, neither brighter than `small_spot_light_max` whole small spots nor on a
+//!    patch whose large score beats its small one by `large_veto_margin`: both mark the
+//!    uncovered edge of a large sphere's hidden spot.
 //!
 //! Why the spot decides the class by default. The spot's width scales with the sphere's radius
 //! (half maximum at `0.24 R`) and the spot is, by the definition of visible, at least half
 //! shown; the diffuse shading of a large sphere of which only the cap shows between small
 //! neighbours is, inside that cap, an affine copy of a small sphere's, which a zero-mean
-//! correlation cannot tell apart. On the engine packings of the tests the correlation rule misses
-//! 79 of 455 visible large spheres (6.7 % errors over 8 images); the spot rule none (3.2 %).
+//! correlation cannot tell apart. On the engine packings of the tests, before the calibration
+//! and the veto of step 7, the correlation rule missed 79 of 455 visible large spheres (6.7 %
+//! errors over 8 images), the spot rule none (3.2 %).
 //!
 //! Why the region: in a dense packing a fixed disk around a small sphere is full of its
 //! neighbours, and partly hidden spheres show only a crescent. Region growing pixel by pixel
@@ -45,6 +49,7 @@ use imageproc::template_matching::{MatchTemplateMethod, find_extremes, match_tem
 use crate::error::{Error, Result, non_negative, positive};
 use crate::geometry::{Camera, SizeClass, Sizes, Sphere, View};
 use crate::render::{Imperfections, RenderOptions, render};
+use crate::validate::{SPOT_VISIBLE_FRACTION, spot_visible_fraction};
 
 /// Parameters of the counter. [`CounterConfig::new`] derives them from the sizes and the scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,13 +87,17 @@ pub struct CounterConfig {
     /// With `spot_size_class`: a spot of at least this fraction of the large template's spot area
     /// is a visible large sphere's.
     pub large_spot_min: f64,
-    /// A candidate is kept only if its spot's light (summed above the dim level) is at least this
-    /// fraction of a whole spot's of its class under the local illumination (0 keeps all). The
+    /// A candidate is kept only if its spot's light (summed above the dim level) shows at least
+    /// this fraction of a whole spot's of its class under the local illumination, the measured
+    /// fraction being calibrated by [`Templates::half_hidden_fraction`] (0 keeps all). The
     /// default, 0.5, is the ground truth's definition of visible ([`crate::SPOT_VISIBLE_FRACTION`]).
     pub min_spot_light: f64,
     /// A candidate classified small whose spot is brighter than this multiple of a whole small
     /// spot is the uncovered edge of a large sphere's spot, and is dropped.
     pub small_spot_light_max: f64,
+    /// A candidate whose spot is small but whose large score beats its small score by more than
+    /// this is dropped (`f32::INFINITY` disables it).
+    pub large_veto_margin: f32,
 }
 
 /// How a patch of the diffuse image is compared with a template, inside the mask.
@@ -119,7 +128,8 @@ impl CounterConfig {
     /// stopping at a rise of 10 grey levels on the diffuse image smoothed with σ = 1 px, region
     /// ending 1.5 px inside the seam; class by the spot (large from half the large template's spot
     /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
-    /// 1.1 times a small one's; local illumination from the candidates within 4 R_L.
+    /// 1.1 times a small one's and its large score not above its small one; local illumination from
+    /// the candidates within 4 R_L.
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
         let d_small_px = sizes.d_small * px_per_metre;
         CounterConfig {
@@ -139,6 +149,7 @@ impl CounterConfig {
             large_spot_min: 0.5,
             min_spot_light: 0.5,
             small_spot_light_max: 1.1,
+            large_veto_margin: 0.0,
         }
     }
 
@@ -192,6 +203,10 @@ pub struct Templates {
     pub spot_small: (f64, f64, f64),
     /// The same for the large template.
     pub spot_large: (f64, f64, f64),
+    /// The spot fraction the counter measures on a sphere whose spot is exactly half hidden
+    /// (small, large): measured on a rendering of each template sphere under a small occluder
+    /// whose rim passes through the spot's peak, scaled to a true fraction of one half.
+    pub half_hidden_fraction: [f64; 2],
 }
 
 impl Templates {
@@ -228,11 +243,25 @@ impl Templates {
                 config.radius_px(SizeClass::Large),
                 DIM_FRACTION,
             );
-            let light = spot_light(&smooth, at, spot_disk_px(0.5 * d * config.px_per_metre), DIM_FRACTION * peak);
-            Ok((r.diffuse, r.point, offset, (area, peak, light)))
+            let disk = spot_disk_px(0.5 * d * config.px_per_metre);
+            let light = spot_light(&smooth, at, disk, DIM_FRACTION * peak);
+            // calibration: the same sphere with a small one above it whose rim passes through the
+            // spot's peak, so that about half the spot is hidden; the counter's spot fraction of
+            // that image, scaled to exactly half, is the threshold for this class
+            let hv = options.illumination.point.half_vector();
+            let r_o = 0.5 * config.sizes.d_small;
+            let peak_uv = [0.5 * d * hv[0], 0.5 * d * hv[1]];
+            let occluder = Sphere { center: [peak_uv[0] + r_o, peak_uv[1], 0.5 * d + r_o], radius: r_o, id: 1 };
+            let hidden = render(&[sphere, occluder], &camera, &opts)?;
+            let f_true = spot_visible_fraction(&sphere, &camera, &hidden.ids, &options.illumination.point);
+            let hs = smoothed(&hidden.point, config.spot_smoothing_px);
+            let peak_px = [centre + peak_uv[0] * s, centre - peak_uv[1] * s];
+            let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
+            let half = spot_light(&hs, hat, disk, DIM_FRACTION * peak) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_true.max(1e-9);
+            Ok((r.diffuse, r.point, offset, (area, peak, light), half))
         };
-        let (small, point_small, spot_offset_small, spot_small) = one(config.sizes.d_small)?;
-        let (large, point_large, spot_offset_large, spot_large) = one(config.sizes.d_large)?;
+        let (small, point_small, spot_offset_small, spot_small, half_small) = one(config.sizes.d_small)?;
+        let (large, point_large, spot_offset_large, spot_large, half_large) = one(config.sizes.d_large)?;
         Ok(Templates {
             small,
             large,
@@ -242,12 +271,13 @@ impl Templates {
             spot_offset_large,
             spot_small,
             spot_large,
+            half_hidden_fraction: [half_small, half_large],
         })
     }
 }
 
 /// Diffuse image, point-light image, spot offset and spot (area, peak, light) of one template.
-type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64));
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), f64);
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -472,8 +502,15 @@ impl Counter {
             d.spot_fraction = light / (gain * light_t).max(1e-9);
             // a spot too large for a small sphere's and with more light than a whole one: the
             // uncovered edge of a large sphere's spot whose peak is hidden
-            let too_bright = c.spot_size_class && d.class == SizeClass::Small && d.spot_fraction > c.small_spot_light_max;
-            if d.spot_fraction >= c.min_spot_light && !too_bright {
+            let small_spot = c.spot_size_class && d.class == SizeClass::Small;
+            let too_bright = small_spot && d.spot_fraction > c.small_spot_light_max;
+            // a small spot on a patch that looks large: the uncovered edge of a large sphere's
+            // spot again
+            let looks_large = small_spot && d.score_large > d.score_small + c.large_veto_margin;
+            let too_bright = too_bright || looks_large;
+            let half = t.half_hidden_fraction[usize::from(d.class == SizeClass::Large)];
+            let threshold = c.min_spot_light * half / SPOT_VISIBLE_FRACTION;
+            if d.spot_fraction >= threshold && !too_bright {
                 out.push(d);
             }
         }
@@ -618,15 +655,32 @@ fn spot_disk_px(radius_px: f64) -> f64 {
     0.5 * radius_px + 2.0
 }
 
-/// Grey levels above `baseline` summed over the pixels within `radius` of `at` in `smooth`.
+/// Grey levels above `baseline` summed over the pixels of `smooth` within `radius` of `at` that
+/// are connected to `at` through pixels above `baseline` (so that a neighbour's spot beyond a
+/// dark rim does not count).
 fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f64 {
     let (w, h) = smooth.dimensions();
+    let value = |i: i64, j: i64| f64::from(smooth.get_pixel(i as u32, j as u32)[0]) - baseline;
+    let (pi, pj) = ((at[0].floor() as i64).clamp(0, w as i64 - 1), (at[1].floor() as i64).clamp(0, h as i64 - 1));
+    if value(pi, pj) <= 0.0 {
+        return 0.0;
+    }
+    let mut seen = std::collections::HashSet::new();
+    let mut stack = vec![(pi, pj)];
+    seen.insert((pi, pj));
     let mut sum = 0.0;
-    for j in (at[1] - radius).floor().max(0.0) as u32..=((at[1] + radius).ceil() as u32).min(h - 1) {
-        for i in (at[0] - radius).floor().max(0.0) as u32..=((at[0] + radius).ceil() as u32).min(w - 1) {
-            if (i as f64 + 0.5 - at[0]).hypot(j as f64 + 0.5 - at[1]) <= radius {
-                sum += (f64::from(smooth.get_pixel(i, j)[0]) - baseline).max(0.0);
+    while let Some((i, j)) = stack.pop() {
+        sum += value(i, j);
+        for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+            let (qi, qj) = (i + di, j + dj);
+            if qi < 0 || qj < 0 || qi >= w as i64 || qj >= h as i64 || seen.contains(&(qi, qj)) {
+                continue;
             }
+            if (qi as f64 + 0.5 - at[0]).hypot(qj as f64 + 0.5 - at[1]) > radius || value(qi, qj) <= 0.0 {
+                continue;
+            }
+            seen.insert((qi, qj));
+            stack.push((qi, qj));
         }
     }
     sum

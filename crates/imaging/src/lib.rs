@@ -13,7 +13,8 @@
 //!   uneven illumination, [`IdBuffer`];
 //! - [`counter`]: spots → candidates → template correlation → [`Detection`]s, annotated PNG;
 //! - [`validate`]: false positives, misses, misclassifications, count error; n_t, n_b from images
-//!   versus heights; [`validate_state`] does all of it for one state in one call;
+//!   versus heights; [`validate_state`] does all of it for one state in one call. A sphere is
+//!   visible when at least half of its point-light spot shows ([`TruthParticle`]);
 //! - [`packing`]: random deposited packings for tests and demos;
 //! - [`io`]: CSV and PNG formats.
 #![deny(missing_docs)]

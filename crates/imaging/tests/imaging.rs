@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use granseg_imaging::{
     Camera, Container, Counter, Error, HeightRule, ImageValidation, RenderOptions, SizeClass, Sizes,
-    Sphere, View, height_rule_counts, io, packing, render, validate_detections, validate_state,
-    visible_truth,
+    Sphere, View, height_rule_counts, io, packing, render, spot_visible_fraction, validate_detections,
+    validate_state, visible_truth,
 };
 
 const SIZES: Sizes = Sizes::PAPER;
@@ -124,6 +124,43 @@ fn occluded_spheres_are_handled() {
 }
 
 #[test]
+fn visibility_is_decided_by_the_spot_not_the_area() {
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    let light = RenderOptions::clean().illumination.point;
+    let hv = light.half_vector();
+    let (rl, rs) = (0.5 * SIZES.d_large * 1e3, 0.5 * SIZES.d_small * 1e3); // mm
+    // spot peaks (mm) of large spheres centred at (x, 5) and (x, 12)
+    let peak = |x: f64, y: f64| (x + rl * hv[0], y + rl * hv[1]);
+    let (p1x, p1y) = peak(5.0, 5.0);
+    let spheres = vec![
+        // 0: isolated large sphere
+        sphere(5.0, 18.0, 1.2, SizeClass::Large, 0),
+        // 1: large sphere, a small one above it whose rim passes through the spot's peak
+        sphere(5.0, 5.0, 1.2, SizeClass::Large, 1),
+        sphere(p1x + rs, p1y, 3.0, SizeClass::Small, 2),
+        // 3: large sphere whose centre is covered by a small one above: most of its disk shows
+        sphere(15.0, 5.0, 1.2, SizeClass::Large, 3),
+        sphere(15.0, 5.0, 3.0, SizeClass::Small, 4),
+        // 5: large sphere of which only the cap shows inside a ring of eight small ones above
+        sphere(15.0, 15.0, 1.2, SizeClass::Large, 5),
+    ];
+    let mut spheres = spheres;
+    for k in 0..8u32 {
+        let a = f64::from(k) * PI / 4.0;
+        spheres.push(sphere(15.0 + 1.05 * a.cos(), 15.0 + 1.05 * a.sin(), 3.0, SizeClass::Small, 6 + k));
+    }
+    let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
+    let f = |id: usize| spot_visible_fraction(&spheres[id], &cam, &r.ids, &light);
+    let area = |id: usize| r.ids.pixel_count(id as u32) as f64 / (PI * (rl * 1e-3 * cam.px_per_metre).powi(2));
+    assert!((f(0) - 1.0).abs() < 1e-12, "isolated: {}", f(0));
+    assert!((f(1) - 0.5).abs() < 0.1, "rim through the peak: {}", f(1));
+    assert!(f(3) < 0.05 && area(3) > 0.6, "centre covered: spot {}, area {}", f(3), area(3));
+    assert!(f(5) > 0.9 && area(5) < 0.5, "cap only: spot {}, area {}", f(5), area(5));
+    let truth: Vec<u32> = visible_truth(&spheres, &cam, &r.ids, &SIZES, &light).iter().map(|t| t.id).collect();
+    assert!(truth.contains(&0) && truth.contains(&5) && !truth.contains(&3), "{truth:?}");
+}
+
+#[test]
 fn spheres_cut_by_the_image_edge_are_handled() {
     // a window that cuts spheres: centres inside near the edge count, centres outside do not
     let s = scale();
@@ -210,36 +247,37 @@ fn engine_fixtures_are_settled_packings_of_the_typical_sample() {
     }
 }
 
-/// Engine packings, the seeds used while tuning: measured 2.9 % pooled over 2 packings × 2 views
-/// (39 false positives, 14 misses, no misclassification in 1826 visible), large-count error
-/// 0–4.6 % per image.
+/// Engine packings, the seeds used while tuning: measured 2.03 % pooled over 2 packings × 2 views
+/// (23 false positives, 14 misses, no misclassification in 1826 visible), large-count error
+/// 1.3 % pooled, 0–4.6 % per image.
 #[test]
 fn engine_packings_tuning_set_error_rates() {
     let (v, worst) = pooled_views(&engine_set(&ENGINE_TUNING));
     assert!(v.visible() > 1700, "{v}");
     assert_eq!(v.misclassified(), 0, "{v}");
-    assert!(v.error_rate() < 0.035, "{v}");
-    assert!(v.large_count_error() < 0.03, "{v}");
+    assert!(v.error_rate() < 0.025, "{v}");
+    assert!(v.large_count_error() < 0.02, "{v}");
     assert!(worst < 0.06, "worst large count error {worst}");
 }
 
-/// Engine packings not used for tuning: measured 3.5 % pooled (48 false positives, 16 misses, no
-/// misclassification in 1812 visible), large-count error 3–7 % per image.
+/// Engine packings not used for tuning: measured 2.81 % pooled (32 false positives, 19 misses, no
+/// misclassification in 1812 visible), large-count error 1.3 % pooled, 0–3.1 % per image.
 #[test]
 fn engine_packings_held_out_error_rates() {
     let (v, worst) = pooled_views(&engine_set(&ENGINE_HELD_OUT));
     assert!(v.visible() > 1700, "{v}");
     assert!(v.misclassified() <= 2, "{v}");
-    assert!(v.error_rate() < 0.045, "{v}");
-    assert!(v.large_count_error() < 0.06, "{v}");
-    assert!(worst < 0.10, "worst large count error {worst}");
+    assert!(v.error_rate() < 0.035, "{v}");
+    assert!(v.large_count_error() < 0.03, "{v}");
+    assert!(worst < 0.05, "worst large count error {worst}");
 }
 
-/// The target of issue 4: below 2 % on the default noisy rendering of engine packings, every
-/// image, pooled over all four packings. Not met yet (measured 3.2 % pooled, see the two tests
-/// above). Run with `--ignored`.
+/// The target of issue 4: below 2 % on the default noisy rendering of engine packings, pooled
+/// over all four packings, and a large-count error below 2 % in every image. Not met yet:
+/// measured 2.42 % pooled over the 8 images (88 errors in 3638 visible; 2.03 % on the tuning
+/// seeds, 2.81 % held out), large-count error up to 4.6 % in one image. Run with `--ignored`.
 #[test]
-#[ignore = "issue 4 target (< 2 %) not met yet: measured 3.2 % pooled on the engine packings"]
+#[ignore = "issue 4 target (< 2 %) not met yet: measured 2.42 % pooled on the engine packings"]
 fn engine_packings_error_rates_below_two_percent() {
     let all: Vec<_> = ENGINE_TUNING.iter().chain(&ENGINE_HELD_OUT).copied().collect();
     let (v, worst) = pooled_views(&engine_set(&all));
@@ -248,16 +286,18 @@ fn engine_packings_error_rates_below_two_percent() {
 }
 
 /// Deposited packings (no rolling: loose, with holes through which deeper spheres show), a harder
-/// secondary case. Measured 4.7 % pooled over 2 packings × 2 views (was 11 % with the counter of
-/// commit 144de5b); fails if the counter gets worse.
+/// secondary case. Measured 3.32 % pooled over 2 packings × 2 views (14 false positives, 40
+/// misses, no misclassification in 1625 visible; was 11 % with the counter of commit 144de5b
+/// and its visibility rule), large-count error 0.9 % pooled, 0–2.9 % per image; fails if the
+/// counter gets worse.
 #[test]
 fn deposit_packing_error_rates_do_not_regress() {
     let packings: Vec<_> = (0..2).map(|seed| (format!("deposit{seed}"), typical_packing(seed))).collect();
     let (v, worst) = pooled_views(&packings);
     assert!(v.visible() > 1500, "{v}");
-    assert!(v.error_rate() < 0.06, "{v}");
-    assert!(v.large_count_error() < 0.06, "{v}");
-    assert!(worst < 0.12, "worst large count error {worst}");
+    assert!(v.error_rate() < 0.04, "{v}");
+    assert!(v.large_count_error() < 0.03, "{v}");
+    assert!(worst < 0.05, "worst large count error {worst}");
 }
 
 #[test]
