@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use granseg_h5::H5Reader;
 use granseg_imaging::{
-    Camera, Container, Counter, HeightRule, Imperfections, RenderOptions, SizeClass, Sizes, Sphere,
-    annotate, class_counts, io, render as render_view, validate_detections, validate_state, visible_truth,
+    Camera, Container, Counter, HeightRule, Imperfections, RenderOptions, SizeClass, Sizes, Sphere, annotate,
+    class_counts, io, render as render_view, validate_detections, validate_state, visible_truth,
 };
 
 use crate::UsageError;
@@ -166,7 +166,9 @@ fn read_run_file(path: &Path) -> anyhow::Result<Input> {
     let r = H5Reader::open(path).map_err(|e| UsageError(format!("cannot open run file {}: {e}", path.display())))?;
     let shape = r.shape("final_state/position")?;
     if shape.len() != 2 || shape[1] != 3 {
-        return Err(UsageError(format!("{}: final_state/position has shape {shape:?}, expected N×3", path.display())).into());
+        return Err(
+            UsageError(format!("{}: final_state/position has shape {shape:?}, expected N×3", path.display())).into()
+        );
     }
     let position = r.read_vec::<f64>("final_state/position")?;
     let radius = r.read_vec::<f64>("final_state/radius")?;
@@ -323,7 +325,12 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
     let px_per_dl = args.imaging.px_per_dl.unwrap_or(40.0);
     // base z = 0: the plate at rest (docs/hdf5-layout.md)
     let v = validate_state(&input.spheres, container, sizes, 0.0, px_per_dl, &options, &HeightRule::default())?;
-    println!("{}: final state, {} spheres, tube {:.2} mm, {px_per_dl} px per d_L", run.display(), input.spheres.len(), container.lx * 1e3);
+    println!(
+        "{}: final state, {} spheres, tube {:.2} mm, {px_per_dl} px per d_L",
+        run.display(),
+        input.spheres.len(),
+        container.lx * 1e3
+    );
     for (name, iv) in [("top", &v.top), ("bottom", &v.bottom)] {
         println!(
             "{name:<6}  visible {} small + {} large; false positives {}, misses {}, misclassified {} \

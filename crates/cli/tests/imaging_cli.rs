@@ -37,7 +37,12 @@ fn granseg(args: &[&str]) -> Output {
 }
 
 fn ok(o: Output) -> String {
-    assert!(o.status.success(), "stdout {}\nstderr {}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "stdout {}\nstderr {}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8(o.stdout).unwrap()
 }
 
@@ -67,8 +72,20 @@ fn render_and_count_a_run_file() {
     let (point, diffuse, ids, truth, csv) =
         (dir.join("p.png"), dir.join("d.png"), dir.join("ids.png"), dir.join("truth.csv"), dir.join("spheres.csv"));
     let out = ok(granseg(&[
-        "render", s(&run), "--view", "top", "--light", "point", "-o", s(&point), "--ids", s(&ids), "--truth", s(&truth),
-        "--spheres-csv", s(&csv),
+        "render",
+        s(&run),
+        "--view",
+        "top",
+        "--light",
+        "point",
+        "-o",
+        s(&point),
+        "--ids",
+        s(&ids),
+        "--truth",
+        s(&truth),
+        "--spheres-csv",
+        s(&csv),
     ]));
     assert!(out.contains("rendered 576 spheres, 420x420 px"), "{out}");
     ok(granseg(&["render", s(&run), "--view", "top", "--light", "diffuse", "-o", s(&diffuse)]));
@@ -85,7 +102,17 @@ fn render_and_count_a_run_file() {
     assert!(spheres.iter().zip(pos.chunks(3)).all(|(s, p)| (0..3).all(|k| (s.center[k] - p[k]).abs() < 1e-7)));
 
     // counting the pair against its ground truth
-    let out = ok(granseg(&["count", s(&point), s(&diffuse), "--ids", s(&ids), "--truth", s(&truth), "--annotated", s(&dir.join("a.png"))]));
+    let out = ok(granseg(&[
+        "count",
+        s(&point),
+        s(&diffuse),
+        "--ids",
+        s(&ids),
+        "--truth",
+        s(&truth),
+        "--annotated",
+        s(&dir.join("a.png")),
+    ]));
     assert!(out.contains("found ") && out.contains("validation: visible"), "{out}");
     assert!(dir.join("a.png").exists());
 

@@ -4,8 +4,7 @@
 use std::time::Instant;
 
 use granseg_imaging::{
-    Camera, Container, Counter, RenderOptions, Sizes, annotate, io, packing, render,
-    validate_detections, visible_truth,
+    Camera, Container, Counter, RenderOptions, Sizes, annotate, io, packing, render, validate_detections, visible_truth,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -19,8 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let counter = Counter::for_rendering(sizes, s, &options)?;
     let mut pooled = granseg_imaging::ImageValidation::default();
     for seed in 0..n {
-        let spheres =
-            packing::deposit(container, &[sizes.d_large, sizes.d_small], &[128, 1040], 200, seed)?;
+        let spheres = packing::deposit(container, &[sizes.d_large, sizes.d_small], &[128, 1040], 200, seed)?;
         for (name, camera) in [("top", Camera::top(container, s)?), ("bottom", Camera::bottom(container, s)?)] {
             let opts = RenderOptions::noisy(100 + seed);
             let t0 = Instant::now();

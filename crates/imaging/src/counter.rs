@@ -162,11 +162,7 @@ impl CounterConfig {
         non_negative("region_tolerance", self.region_tolerance)?;
         non_negative("rim_margin_px", self.rim_margin_px)?;
         if self.nms_radius_px == 0 {
-            return Err(Error::InvalidParameter {
-                field: "nms_radius_px",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
+            return Err(Error::InvalidParameter { field: "nms_radius_px", value: 0.0, reason: "must be at least 1" });
         }
         Ok(())
     }
@@ -221,10 +217,7 @@ impl Templates {
         debug_assert_eq!(camera.width, 2 * h + 1);
         let opts = RenderOptions {
             illumination: options.illumination,
-            imperfections: Imperfections {
-                blur_sigma_px: options.imperfections.blur_sigma_px,
-                ..Imperfections::NONE
-            },
+            imperfections: Imperfections { blur_sigma_px: options.imperfections.blur_sigma_px, ..Imperfections::NONE },
         };
         let one = |d: f64| -> Result<OneTemplate> {
             let sphere = Sphere { center: [0.0, 0.0, 0.0], radius: 0.5 * d, id: 0 };
@@ -257,7 +250,8 @@ impl Templates {
             let hs = smoothed(&hidden.point, config.spot_smoothing_px);
             let peak_px = [centre + peak_uv[0] * s, centre - peak_uv[1] * s];
             let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
-            let half = spot_light(&hs, hat, disk, DIM_FRACTION * peak) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_true.max(1e-9);
+            let half = spot_light(&hs, hat, disk, DIM_FRACTION * peak) / light.max(1e-9) * SPOT_VISIBLE_FRACTION
+                / f_true.max(1e-9);
             Ok((r.diffuse, r.point, offset, (area, peak, light), half))
         };
         let (small, point_small, spot_offset_small, spot_small, half_small) = one(config.sizes.d_small)?;
@@ -313,12 +307,7 @@ impl Counter {
     pub fn new(config: CounterConfig, templates: Templates) -> Result<Counter> {
         config.check()?;
         let side = 2 * config.template_half_px() + 1;
-        for (field, t) in
-            [
-            ("small template", &templates.small),
-            ("large template", &templates.large),
-        ]
-        {
+        for (field, t) in [("small template", &templates.small), ("large template", &templates.large)] {
             if t.dimensions() != (side, side) {
                 return Err(Error::SizeMismatch {
                     field,
@@ -419,12 +408,7 @@ impl Counter {
                 CorrelationMethod::ZeroMean => zero_mean_ncc(&patch, t, &mask),
                 CorrelationMethod::Gain => gain_ncc(&patch, t, &mask),
                 CorrelationMethod::Imageproc => {
-                    let m = match_template_with_mask(
-                        &patch,
-                        t,
-                        MatchTemplateMethod::CrossCorrelationNormalized,
-                        &mask,
-                    );
+                    let m = match_template_with_mask(&patch, t, MatchTemplateMethod::CrossCorrelationNormalized, &mask);
                     find_extremes(&m).max_value
                 }
             }
@@ -470,15 +454,7 @@ impl Counter {
                     SizeClass::Small => t.spot_small.1,
                     SizeClass::Large => t.spot_large.1,
                 };
-                let d = Detection {
-                    x,
-                    y,
-                    class,
-                    score_small,
-                    score_large,
-                    spot_area_px,
-                    spot_fraction: f64::NAN,
-                };
+                let d = Detection { x, y, class, score_small, score_large, spot_area_px, spot_fraction: f64::NAN };
                 (d, peak / reference.max(1.0), [px, py])
             })
             .collect();
@@ -497,7 +473,8 @@ impl Counter {
                 SizeClass::Small => t.spot_small,
                 SizeClass::Large => t.spot_large,
             };
-            let light = spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), DIM_FRACTION * gain * peak_t);
+            let light =
+                spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), DIM_FRACTION * gain * peak_t);
             let mut d = *d;
             d.spot_fraction = light / (gain * light_t).max(1e-9);
             // a spot too large for a small sphere's and with more light than a whole one: the
@@ -712,10 +689,7 @@ fn bilinear(img: &GrayImage, x: f64, y: f64) -> Option<f64> {
     let (i1, j1) = ((i0 + 1).min(w - 1), (j0 + 1).min(h - 1));
     let (tx, ty) = (fx - f64::from(i0), fy - f64::from(j0));
     let p = |i, j| f64::from(img.get_pixel(i, j)[0]);
-    Some(
-        (1.0 - ty) * ((1.0 - tx) * p(i0, j0) + tx * p(i1, j0))
-            + ty * ((1.0 - tx) * p(i0, j1) + tx * p(i1, j1)),
-    )
+    Some((1.0 - ty) * ((1.0 - tx) * p(i0, j0) + tx * p(i1, j0)) + ty * ((1.0 - tx) * p(i0, j1) + tx * p(i1, j1)))
 }
 
 /// Number of detections of each class, `(small, large)`.

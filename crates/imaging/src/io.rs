@@ -26,11 +26,8 @@ fn img_err(path: &Path) -> impl FnOnce(image::ImageError) -> Error + '_ {
 
 /// Data lines of a CSV text with their 1-based line numbers, and the header's column names.
 fn csv_lines<'a>(text: &'a str, source_name: &str) -> Result<(Vec<&'a str>, Vec<(usize, Vec<&'a str>)>)> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(k, l)| (k + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let mut lines =
+        text.lines().enumerate().map(|(k, l)| (k + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let Some((_, header)) = lines.next() else {
         return Err(Error::Csv { source_name: source_name.into(), line: 0, message: "no header".into() });
     };

@@ -31,11 +31,9 @@ pub use counter::{CorrelationMethod, Counter, CounterConfig, Detection, Template
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};
 pub use render::{
-    DiffuseLight, IdBuffer, Illumination, Imperfections, NO_ID, PointLight, RenderOptions, Rendered,
-    render,
+    DiffuseLight, IdBuffer, Illumination, Imperfections, NO_ID, PointLight, RenderOptions, Rendered, render,
 };
 pub use validate::{
-    HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom, TruthParticle,
-    height_rule_counts, spot_visible_fraction,
-    validate_detections, validate_state, visible_truth,
+    HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom, TruthParticle, height_rule_counts,
+    spot_visible_fraction, validate_detections, validate_state, visible_truth,
 };

@@ -52,9 +52,7 @@ pub fn deposit(
     // sphere can touch lie in its own and the eight neighbouring columns
     let cell = 2.0 * radii.iter().cloned().fold(0.0, f64::max);
     let (nx, ny) = ((container.lx / cell).ceil() as usize, (container.ly / cell).ceil() as usize);
-    let cell_of = |x: f64, y: f64| {
-        (((x / cell) as usize).min(nx - 1), ((y / cell) as usize).min(ny - 1))
-    };
+    let cell_of = |x: f64, y: f64| (((x / cell) as usize).min(nx - 1), ((y / cell) as usize).min(ny - 1));
     let mut columns: Vec<Vec<usize>> = vec![Vec::new(); nx * ny];
     let mut placed: Vec<Sphere> = Vec::with_capacity(radii.len());
     for &k in &order {

@@ -177,8 +177,7 @@ pub struct Imperfections {
 
 impl Imperfections {
     /// No noise, no blur, even illumination.
-    pub const NONE: Imperfections =
-        Imperfections { noise_sigma: 0.0, blur_sigma_px: 0.0, uneven: 0.0, seed: 0 };
+    pub const NONE: Imperfections = Imperfections { noise_sigma: 0.0, blur_sigma_px: 0.0, uneven: 0.0, seed: 0 };
 }
 
 impl Default for Imperfections {
@@ -224,11 +223,7 @@ impl RenderOptions {
         non_negative("blur_sigma_px", im.blur_sigma_px)?;
         non_negative("uneven", im.uneven)?;
         if im.uneven > 1.0 {
-            return Err(Error::InvalidParameter {
-                field: "uneven",
-                value: im.uneven,
-                reason: "must be at most 1",
-            });
+            return Err(Error::InvalidParameter { field: "uneven", value: im.uneven, reason: "must be at most 1" });
         }
         Ok(())
     }
@@ -349,8 +344,7 @@ pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> R
             let nd = (1.0 - nu * nu - nv * nv).max(0.0).sqrt();
             let n_l = (nu * l[0] + nv * l[1] + nd * l[2]).max(0.0);
             let n_h = (nu * hv[0] + nv * hv[1] + nd * hv[2]).max(0.0);
-            point[px] =
-                (p.ambient + p.diffuse_gain * n_l + p.spot_gain * n_h.powf(p.shininess)) as f32;
+            point[px] = (p.ambient + p.diffuse_gain * n_l + p.spot_gain * n_h.powf(p.shininess)) as f32;
             diffuse[px] = (dl.ambient + dl.gain * nd.powf(dl.exponent)) as f32;
         }
     }
@@ -359,12 +353,7 @@ pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> R
     rng_diffuse.jump();
     let point = finish(point, camera, &options.imperfections, &mut rng);
     let diffuse = finish(diffuse, camera, &options.imperfections, &mut rng_diffuse);
-    Ok(Rendered {
-        camera: *camera,
-        point,
-        diffuse,
-        ids: IdBuffer { width: camera.width, height: camera.height, ids },
-    })
+    Ok(Rendered { camera: *camera, point, diffuse, ids: IdBuffer { width: camera.width, height: camera.height, ids } })
 }
 
 fn normalise(a: [f64; 3]) -> [f64; 3] {
@@ -373,15 +362,9 @@ fn normalise(a: [f64; 3]) -> [f64; 3] {
 }
 
 /// Blur, uneven illumination, noise, quantisation.
-fn finish(
-    values: Vec<f32>,
-    camera: &Camera,
-    im: &Imperfections,
-    rng: &mut Xoshiro256PlusPlus,
-) -> GrayImage {
+fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng: &mut Xoshiro256PlusPlus) -> GrayImage {
     let (w, h) = (camera.width, camera.height);
-    let mut img: ImageBuffer<Luma<f32>, Vec<f32>> =
-        ImageBuffer::from_raw(w, h, values).expect("buffer has w*h values");
+    let mut img: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_raw(w, h, values).expect("buffer has w*h values");
     if im.blur_sigma_px > 0.0 {
         img = imageproc::filter::gaussian_blur_f32(&img, im.blur_sigma_px as f32);
     }

@@ -131,8 +131,7 @@ impl ImageValidation {
 
     /// (false positives + misses + misclassifications) / visible spheres.
     pub fn error_rate(&self) -> f64 {
-        (self.false_positives + self.misses() + self.misclassified()) as f64
-            / self.visible().max(1) as f64
+        (self.false_positives + self.misses() + self.misclassified()) as f64 / self.visible().max(1) as f64
     }
 
     /// Errors that touch the large count (large misses, large↔small confusions, false positives
@@ -191,11 +190,7 @@ impl std::fmt::Display for ImageValidation {
 /// Matches detections to the ground truth. A detection matches the sphere the id buffer shows
 /// at its position if that sphere is visible, not yet matched, and its projected centre is less
 /// than half its radius away; otherwise it is a false positive.
-pub fn validate_detections(
-    detections: &[Detection],
-    truth: &[TruthParticle],
-    ids: &IdBuffer,
-) -> ImageValidation {
+pub fn validate_detections(detections: &[Detection], truth: &[TruthParticle], ids: &IdBuffer) -> ImageValidation {
     let mut v = ImageValidation::default();
     let mut by_id: std::collections::HashMap<u32, (usize, bool)> =
         truth.iter().enumerate().map(|(k, t)| (t.id, (k, false))).collect();
@@ -285,11 +280,7 @@ pub fn height_rule_counts(spheres: &[Sphere], sizes: &Sizes, base_z: f64, rule: 
         .filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Small)
         .map(|s| s.center[2])
         .collect();
-    let mean_small = if small.is_empty() {
-        base_z
-    } else {
-        small.iter().sum::<f64>() / small.len() as f64
-    };
+    let mean_small = if small.is_empty() { base_z } else { small.iter().sum::<f64>() / small.len() as f64 };
     let mut tb = TopBottom { n_t: 0, n_b: 0 };
     for s in spheres.iter().filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Large) {
         let z = s.center[2];

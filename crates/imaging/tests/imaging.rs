@@ -5,9 +5,8 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 use granseg_imaging::{
-    Camera, Container, Counter, Error, HeightRule, ImageValidation, RenderOptions, SizeClass, Sizes,
-    Sphere, View, height_rule_counts, io, packing, render, spot_visible_fraction, validate_detections,
-    validate_state, visible_truth,
+    Camera, Container, Counter, Error, HeightRule, ImageValidation, RenderOptions, SizeClass, Sizes, Sphere, View,
+    height_rule_counts, io, packing, render, spot_visible_fraction, validate_detections, validate_state, visible_truth,
 };
 
 const SIZES: Sizes = Sizes::PAPER;
@@ -166,11 +165,11 @@ fn spheres_cut_by_the_image_edge_are_handled() {
     let s = scale();
     let cam = Camera::with_window(View::Top, [0.004, 0.020], [0.004, 0.020], s).unwrap();
     let spheres = vec![
-        sphere(4.6, 10.0, 1.0, SizeClass::Large, 0),  // 0.6 mm inside the left edge: cut
+        sphere(4.6, 10.0, 1.0, SizeClass::Large, 0), // 0.6 mm inside the left edge: cut
         sphere(12.0, 19.7, 1.0, SizeClass::Small, 1), // 0.3 mm inside the top edge: cut
-        sphere(3.7, 15.0, 1.0, SizeClass::Small, 2),  // centre outside
+        sphere(3.7, 15.0, 1.0, SizeClass::Small, 2), // centre outside
         sphere(12.0, 12.0, 1.0, SizeClass::Large, 3), // whole
-        sphere(19.5, 5.0, 1.0, SizeClass::Large, 4),  // centre inside, cut by two edges
+        sphere(19.5, 5.0, 1.0, SizeClass::Large, 4), // centre inside, cut by two edges
     ];
     let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
     let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES, &RenderOptions::clean().illumination.point);
@@ -237,7 +236,13 @@ fn engine_fixtures_are_settled_packings_of_the_typical_sample() {
             let [x, y, z] = a.center;
             // inside the 25 mm tube and above the plate (file precision 0.1 µm)
             let tol = 2e-7;
-            assert!(x >= a.radius - tol && x <= 0.025 - a.radius + tol && y >= a.radius - tol && y <= 0.025 - a.radius + tol, "{name} {i}");
+            assert!(
+                x >= a.radius - tol
+                    && x <= 0.025 - a.radius + tol
+                    && y >= a.radius - tol
+                    && y <= 0.025 - a.radius + tol,
+                "{name} {i}"
+            );
             assert!(z >= a.radius - tol && z < 0.012, "{name} {i}: z {z}");
             for b in &spheres[i + 1..] {
                 let d = ((x - b.center[0]).powi(2) + (y - b.center[1]).powi(2) + (z - b.center[2]).powi(2)).sqrt();
@@ -399,8 +404,9 @@ fn height_rule_counts_by_hand() {
 #[test]
 fn validate_state_in_one_call() {
     let spheres = typical_packing(5);
-    let v = validate_state(&spheres, Container::PAPER, SIZES, 0.0, 40.0, &RenderOptions::noisy(3), &HeightRule::default())
-        .unwrap();
+    let v =
+        validate_state(&spheres, Container::PAPER, SIZES, 0.0, 40.0, &RenderOptions::noisy(3), &HeightRule::default())
+            .unwrap();
     println!("{v}");
     assert_eq!(v.images.n_t, v.top.found_large);
     assert_eq!(v.images.n_b, v.bottom.found_large);
