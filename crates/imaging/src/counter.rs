@@ -26,9 +26,11 @@
 //!    is exactly half hidden (`min_spot_light` = 0.5 is the ground truth's own definition of
 //!    visible, [`crate::SPOT_VISIBLE_FRACTION`]; the measured value of a half-hidden spot is
 //!    calibrated per class on the templates, [`Templates::half_hidden_fraction`]), and, if the
-//!    spot says small, neither brighter than `small_spot_light_max` whole small spots nor on a
-//!    patch whose large score beats its small one by `large_veto_margin`: both mark the
-//!    uncovered edge of a large sphere's hidden spot.
+//!    spot says small, none of: brighter than `small_spot_light_max` whole small spots; a patch
+//!    whose large score beats its small one by `large_veto_margin`; a diffuse dome flatter than
+//!    the geometric mean of the two templates' ([`Detection::curvature`], fitted within R_S).
+//!    All three mark the uncovered edge of a large sphere's hidden spot, which looks like a small
+//!    spot.
 //!
 //! Why the spot decides the class by default. The spot's width scales with the sphere's radius
 //! (half maximum at `0.24 R`) and the spot is, by the definition of visible, at least half
@@ -98,6 +100,10 @@ pub struct CounterConfig {
     /// A candidate whose spot is small but whose large score beats its small score by more than
     /// this is dropped (`f32::INFINITY` disables it).
     pub large_veto_margin: f32,
+    /// Radius of the curvature fit, units of R_S.
+    pub curvature_radius: f64,
+    /// Drop a small-spot candidate whose diffuse curvature is nearer the large template's.
+    pub curvature_veto: bool,
 }
 
 /// How a patch of the diffuse image is compared with a template, inside the mask.
@@ -128,8 +134,9 @@ impl CounterConfig {
     /// stopping at a rise of 10 grey levels on the diffuse image smoothed with σ = 1 px, region
     /// ending 1.5 px inside the seam; class by the spot (large from half the large template's spot
     /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
-    /// 1.1 times a small one's and its large score not above its small one; local illumination from
-    /// the candidates within 4 R_L.
+    /// 1.1 times a small one's, its large score not above its small one and its diffuse curvature
+    /// (fitted within R_S) not nearer the large template's; local illumination from the candidates
+    /// within 4 R_L.
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
         let d_small_px = sizes.d_small * px_per_metre;
         CounterConfig {
@@ -150,6 +157,8 @@ impl CounterConfig {
             min_spot_light: 0.5,
             small_spot_light_max: 1.1,
             large_veto_margin: 0.0,
+            curvature_radius: 1.0,
+            curvature_veto: true,
         }
     }
 
@@ -203,6 +212,8 @@ pub struct Templates {
     /// (small, large): measured on a rendering of each template sphere under a small occluder
     /// whose rim passes through the spot's peak, scaled to a true fraction of one half.
     pub half_hidden_fraction: [f64; 2],
+    /// Relative curvature of the diffuse templates (small, large), see [`Detection::curvature`].
+    pub curvature: [f64; 2],
 }
 
 impl Templates {
@@ -252,10 +263,19 @@ impl Templates {
             let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
             let half = spot_light(&hs, hat, disk, DIM_FRACTION * peak) / light.max(1e-9) * SPOT_VISIBLE_FRACTION
                 / f_true.max(1e-9);
-            Ok((r.diffuse, r.point, offset, (area, peak, light), half))
+            // as in a packing: rays stop at the seam just beyond the rim
+            let rim = [0.5 * d * s + 1.0; RAYS];
+            let curv = relative_curvature(
+                &r.diffuse,
+                centre,
+                centre,
+                config.curvature_radius * config.radius_px(SizeClass::Small),
+                Some((&rim, config.rim_margin_px)),
+            );
+            Ok((r.diffuse, r.point, offset, (area, peak, light), half, curv))
         };
-        let (small, point_small, spot_offset_small, spot_small, half_small) = one(config.sizes.d_small)?;
-        let (large, point_large, spot_offset_large, spot_large, half_large) = one(config.sizes.d_large)?;
+        let (small, point_small, spot_offset_small, spot_small, half_small, curv_small) = one(config.sizes.d_small)?;
+        let (large, point_large, spot_offset_large, spot_large, half_large, curv_large) = one(config.sizes.d_large)?;
         Ok(Templates {
             small,
             large,
@@ -266,12 +286,13 @@ impl Templates {
             spot_small,
             spot_large,
             half_hidden_fraction: [half_small, half_large],
+            curvature: [curv_small, curv_large],
         })
     }
 }
 
 /// Diffuse image, point-light image, spot offset and spot (area, peak, light) of one template.
-type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), f64);
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), f64, f64);
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -293,6 +314,9 @@ pub struct Detection {
     /// whole spot's of the detected class under the local illumination: the counter's estimate of
     /// the visible fraction of the spot that defines the ground truth.
     pub spot_fraction: f64,
+    /// Relative curvature of the diffuse image at the sphere centre the spot implies, fitted
+    /// inside the visible region within `curvature_radius · R_S` (1/px²).
+    pub curvature: f64,
 }
 
 /// The counter: configuration and templates.
@@ -442,6 +466,15 @@ impl Counter {
             .into_iter()
             .map(|[x, y]| {
                 let (score_small, score_large) = self.scores(diffuse, &smooth, x, y);
+                let stops = self.ray_stops(&smooth, x, y);
+                let [ox, oy] = t.spot_offset_small;
+                let curvature = relative_curvature(
+                    diffuse,
+                    x - ox,
+                    y - oy,
+                    c.curvature_radius * c.radius_px(SizeClass::Small),
+                    Some((&stops, c.rim_margin_px)),
+                );
                 let (spot_area_px, peak, [px, py]) =
                     spot_area(&point_smooth, x, y, c.radius_px(SizeClass::Large), DIM_FRACTION);
                 let large = if c.spot_size_class {
@@ -454,7 +487,16 @@ impl Counter {
                     SizeClass::Small => t.spot_small.1,
                     SizeClass::Large => t.spot_large.1,
                 };
-                let d = Detection { x, y, class, score_small, score_large, spot_area_px, spot_fraction: f64::NAN };
+                let d = Detection {
+                    x,
+                    y,
+                    class,
+                    score_small,
+                    score_large,
+                    spot_area_px,
+                    spot_fraction: f64::NAN,
+                    curvature,
+                };
                 (d, peak / reference.max(1.0), [px, py])
             })
             .collect();
@@ -483,7 +525,9 @@ impl Counter {
             let too_bright = small_spot && d.spot_fraction > c.small_spot_light_max;
             // a small spot on a patch that looks large: the uncovered edge of a large sphere's
             // spot again
-            let looks_large = small_spot && d.score_large > d.score_small + c.large_veto_margin;
+            let flat = (t.curvature[0] * t.curvature[1]).sqrt();
+            let looks_large = small_spot
+                && (d.score_large > d.score_small + c.large_veto_margin || (c.curvature_veto && d.curvature < flat));
             let too_bright = too_bright || looks_large;
             let half = t.half_hidden_fraction[usize::from(d.class == SizeClass::Large)];
             let threshold = c.min_spot_light * half / SPOT_VISIBLE_FRACTION;
@@ -670,6 +714,43 @@ const DIM_FRACTION: f64 = 0.17;
 /// `img` smoothed by a Gaussian of σ = `sigma` pixels (a copy if `sigma` is 0).
 fn smoothed(img: &GrayImage, sigma: f64) -> GrayImage {
     if sigma > 0.0 { imageproc::filter::gaussian_blur_f32(img, sigma as f32) } else { img.clone() }
+}
+
+/// Relative curvature `−b / a` of the fit `a + b ρ²` to `img` over the pixels within
+/// `radius` of `(x, y)` and inside `stops` (ray lengths from `(x, y)`, [`RAYS`] of them, shortened
+/// by `margin`), ρ in pixels; `NaN` with fewer than 6 pixels. A dome of radius R under the
+/// default diffuse light has about `0.44 / R²`: four times flatter for a large sphere.
+fn relative_curvature(img: &GrayImage, x: f64, y: f64, radius: f64, stops: Option<(&[f64], f64)>) -> f64 {
+    let (w, h) = img.dimensions();
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for j in (y - radius).floor().max(0.0) as u32..=((y + radius).ceil() as u32).min(h - 1) {
+        for i in (x - radius).floor().max(0.0) as u32..=((x + radius).ceil() as u32).min(w - 1) {
+            let (dx, dy) = (i as f64 + 0.5 - x, j as f64 + 0.5 - y);
+            let rho = dx.hypot(dy);
+            if rho > radius {
+                continue;
+            }
+            if let Some((stops, margin)) = stops {
+                let k = ((dy.atan2(dx) / std::f64::consts::TAU * RAYS as f64).round() as i64).rem_euclid(RAYS as i64);
+                if rho >= stops[k as usize] - margin {
+                    continue;
+                }
+            }
+            let (u, v) = (rho * rho, f64::from(img.get_pixel(i, j)[0]));
+            n += 1.0;
+            sx += u;
+            sy += v;
+            sxx += u * u;
+            sxy += u * v;
+        }
+    }
+    let det = n * sxx - sx * sx;
+    if n < 6.0 || det <= 0.0 {
+        return f64::NAN;
+    }
+    let b = (n * sxy - sx * sy) / det;
+    let a = (sy - b * sx) / n;
+    if a > 0.0 { -b / a } else { f64::NAN }
 }
 
 /// Rays cast per candidate to find its visible region.

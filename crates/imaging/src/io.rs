@@ -24,8 +24,11 @@ fn img_err(path: &Path) -> impl FnOnce(image::ImageError) -> Error + '_ {
     move |source| Error::Image { path: path.display().to_string(), source }
 }
 
+/// A CSV text split into its header's column names and its data rows (1-based line number, fields).
+type CsvLines<'a> = (Vec<&'a str>, Vec<(usize, Vec<&'a str>)>);
+
 /// Data lines of a CSV text with their 1-based line numbers, and the header's column names.
-fn csv_lines<'a>(text: &'a str, source_name: &str) -> Result<(Vec<&'a str>, Vec<(usize, Vec<&'a str>)>)> {
+fn csv_lines<'a>(text: &'a str, source_name: &str) -> Result<CsvLines<'a>> {
     let mut lines =
         text.lines().enumerate().map(|(k, l)| (k + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let Some((_, header)) = lines.next() else {

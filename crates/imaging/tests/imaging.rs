@@ -252,37 +252,38 @@ fn engine_fixtures_are_settled_packings_of_the_typical_sample() {
     }
 }
 
-/// Engine packings, the seeds used while tuning: measured 2.03 % pooled over 2 packings × 2 views
-/// (23 false positives, 14 misses, no misclassification in 1826 visible), large-count error
+/// Engine packings, the seeds used while tuning: measured 1.53 % pooled over 2 packings × 2 views
+/// (13 false positives, 15 misses, no misclassification in 1826 visible), large-count error
 /// 1.3 % pooled, 0–4.6 % per image.
 #[test]
 fn engine_packings_tuning_set_error_rates() {
     let (v, worst) = pooled_views(&engine_set(&ENGINE_TUNING));
     assert!(v.visible() > 1700, "{v}");
     assert_eq!(v.misclassified(), 0, "{v}");
-    assert!(v.error_rate() < 0.025, "{v}");
+    assert!(v.error_rate() < 0.02, "{v}");
     assert!(v.large_count_error() < 0.02, "{v}");
     assert!(worst < 0.06, "worst large count error {worst}");
 }
 
-/// Engine packings not used for tuning: measured 2.81 % pooled (32 false positives, 19 misses, no
+/// Engine packings not used for tuning: measured 2.43 % pooled (24 false positives, 20 misses, no
 /// misclassification in 1812 visible), large-count error 1.3 % pooled, 0–3.1 % per image.
 #[test]
 fn engine_packings_held_out_error_rates() {
     let (v, worst) = pooled_views(&engine_set(&ENGINE_HELD_OUT));
     assert!(v.visible() > 1700, "{v}");
     assert!(v.misclassified() <= 2, "{v}");
-    assert!(v.error_rate() < 0.035, "{v}");
-    assert!(v.large_count_error() < 0.03, "{v}");
+    assert!(v.error_rate() < 0.03, "{v}");
+    assert!(v.large_count_error() < 0.025, "{v}");
     assert!(worst < 0.05, "worst large count error {worst}");
 }
 
 /// The target of issue 4: below 2 % on the default noisy rendering of engine packings, pooled
 /// over all four packings, and a large-count error below 2 % in every image. Not met yet:
-/// measured 2.42 % pooled over the 8 images (88 errors in 3638 visible; 2.03 % on the tuning
-/// seeds, 2.81 % held out), large-count error up to 4.6 % in one image. Run with `--ignored`.
+/// measured 2.20 % pooled over the 8 images (44 false positives, 36 misses in 3638 visible;
+/// noise seeds 1000–1007, so packings 13 and 14 are seen with other noise than in the held-out
+/// test), large-count error up to 4.6 % in one image. Run with `--ignored`.
 #[test]
-#[ignore = "issue 4 target (< 2 %) not met yet: measured 2.42 % pooled on the engine packings"]
+#[ignore = "issue 4 target (< 2 %) not met yet: measured 2.20 % pooled on the engine packings"]
 fn engine_packings_error_rates_below_two_percent() {
     let all: Vec<_> = ENGINE_TUNING.iter().chain(&ENGINE_HELD_OUT).copied().collect();
     let (v, worst) = pooled_views(&engine_set(&all));
@@ -291,7 +292,7 @@ fn engine_packings_error_rates_below_two_percent() {
 }
 
 /// Deposited packings (no rolling: loose, with holes through which deeper spheres show), a harder
-/// secondary case. Measured 3.32 % pooled over 2 packings × 2 views (14 false positives, 40
+/// secondary case. Measured 3.14 % pooled over 2 packings × 2 views (11 false positives, 40
 /// misses, no misclassification in 1625 visible; was 11 % with the counter of commit 144de5b
 /// and its visibility rule), large-count error 0.9 % pooled, 0–2.9 % per image; fails if the
 /// counter gets worse.
