@@ -1,6 +1,7 @@
-//! Project tasks of granseg (`cargo xtask …`): benchmarks now; figures and validation later.
+//! Project tasks of granseg (`cargo xtask …`): benchmarks and validation now; figures later.
 
 mod bench;
+mod validate;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -26,10 +27,23 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
+    /// Physics checks against kinetic theory and the paper (writes docs/validation.md).
+    Validate {
+        /// quick (CI, a few minutes) or full (see docs/validation.md for its cost).
+        #[arg(long, default_value = "quick")]
+        quality: String,
+        /// Run only the groups whose name contains this text.
+        #[arg(long)]
+        only: Option<String>,
+        /// Do not write docs/validation.md.
+        #[arg(long)]
+        no_write: bool,
+    },
 }
 
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Bench { events, repeats, only } => bench::run(events, repeats, only.as_deref()),
+        Command::Validate { quality, only, no_write } => validate::run(&quality, only.as_deref(), !no_write),
     }
 }

@@ -1,0 +1,170 @@
+//! Homogeneous cooling in a periodic box: Haff's law for smooth inelastic spheres, and the steady
+//! ratio of rotational to translational temperature of rough spheres with constant tangential
+//! restitution (Huthmann & Zippelius 1997; Luding et al. 1998).
+//!
+//! Every run starts from an elastic gas equilibrated from the FCC start (so positions are those
+//! of an equilibrium hard-sphere fluid, with the Carnahan–Starling contact value), then switches
+//! the contact law by building a new engine from that state with a changed `Setup` (the engine
+//! is not changed in place). Constant β: μ is made so large (10⁶) that the sticking branch of the
+//! Walton rule is taken in every collision.
+
+use glam::DVec3;
+use granseg_physics::collision::{Surface, Q_SOLID_SPHERE};
+use granseg_physics::{Engine, ParticleInit};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::hard_spheres::{box_config, temperature};
+use super::stats::{linear_fit, mean_and_error};
+use super::theory::{cs_contact, enskog_collision_frequency_reduced, haff_slope_reduced, huthmann_zippelius_ratio};
+use super::{engine_error, engine_from_toml, Check, Criterion, Error, Quality};
+
+/// An elastic gas of `n` spheres at `phi`, equilibrated for `collisions` per particle, rebuilt
+/// with the particle contact `surface` and angular velocities from `spin` (given the particle's
+/// moment of inertia and kT). Returns (engine, σ, m).
+fn quenched(
+    check: &str,
+    n: usize,
+    phi: f64,
+    seed: u64,
+    collisions: f64,
+    surface: Surface,
+    spin: &mut dyn FnMut(f64, f64) -> DVec3,
+) -> Result<(Engine, f64, f64), Error> {
+    let (validated, mut engine) = engine_from_toml(check, &box_config(n, phi, seed))?;
+    let sigma = validated.sample.d_large_m;
+    let mass = validated.sample.mass(sigma);
+    let omega = enskog_collision_frequency_reduced(phi, cs_contact(phi)) * (temperature(&engine) / mass).sqrt() / sigma;
+    engine.run_until(collisions / omega).map_err(engine_error(check))?;
+    let kt = temperature(&engine);
+    let view = engine.view();
+    let particles: Vec<ParticleInit> = (0..view.len())
+        .map(|i| {
+            let inertia = Q_SOLID_SPHERE * view.masses_kg[i] * view.radii_m[i].powi(2);
+            ParticleInit {
+                position_m: view.positions_m[i],
+                velocity_m_s: view.velocities_m_s[i],
+                angular_velocity_rad_s: spin(inertia, kt),
+                radius_m: view.radii_m[i],
+                mass_kg: view.masses_kg[i],
+                species: view.species[i],
+            }
+        })
+        .collect();
+    let mut setup = engine.setup().clone();
+    setup.particle = surface;
+    let quenched = Engine::new(setup, &particles).map_err(engine_error(check))?;
+    Ok((quenched, sigma, mass))
+}
+
+/// Haff's law: the slope of T^{−1/2}(t) against Enskog theory.
+pub fn haff(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
+    // (e, φ); at φ = 0.1 the measured cooling is slower than Enskog (see docs/validation.md).
+    let (n, seeds, cases): (usize, usize, &[(f64, f64)]) = match quality {
+        Quality::Quick => (500, 20, &[(0.9, 0.05)]),
+        Quality::Full => (500, 40, &[(0.9, 0.05), (0.7, 0.05), (0.9, 0.1)]),
+    };
+    let mut checks = Vec::new();
+    for &(e, phi) in cases {
+        let check = format!("haff e={e}");
+        let chi = cs_contact(phi);
+        let expected = haff_slope_reduced(phi, chi, e);
+        let mut slopes = Vec::with_capacity(seeds);
+        for seed in 0..seeds {
+            let surface = Surface { e_normal: e, mu: 0.0, beta: -1.0 };
+            let (mut engine, sigma, mass) = quenched(&check, n, phi, 100 + seed as u64, 30.0, surface, &mut |_, _| DVec3::ZERO)?;
+            let t_0 = temperature(&engine);
+            // Haff's t₀ from theory sets only the sampling grid: 0.1 t₀ … 2 t₀ (T₀ → T₀/9).
+            let t0 = 1.0 / (expected * t_0.sqrt() / (sigma * mass.sqrt()));
+            let (mut ts, mut ys) = (Vec::new(), Vec::new());
+            for k in 1..=100 {
+                let t = 0.02 * k as f64 * t0;
+                engine.run_until(t).map_err(engine_error(&check))?;
+                if t >= 0.1 * t0 {
+                    ts.push(t);
+                    ys.push(temperature(&engine).powf(-0.5));
+                }
+            }
+            let (_, b) = linear_fit(&ts, &ys);
+            slopes.push(b * sigma * mass.sqrt());
+            *events += engine.counts().total();
+        }
+        checks.push(Check {
+            group: "haff",
+            quantity: format!("Haff slope d(T^-1/2)/dt · σ√m, e = {e}, φ = {phi}"),
+            expected,
+            source: format!("Haff 1983 with Enskog ζ, χ_CS = {chi:.4}, Sonine a₂ (van Noije & Ernst 1998)"),
+            measured: mean_and_error(&slopes),
+            error_from: format!("{seeds} seeds, N = {n}"),
+            criterion: Criterion::Within { sigmas: 3.0, extra: 0.0 },
+            note: "fit over 0.1 t₀ … 2 t₀ (T from T₀ to T₀/9)".into(),
+        });
+    }
+    Ok(checks)
+}
+
+/// Rough spheres: the steady T_rot/T_tr in homogeneous cooling.
+pub fn rough(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
+    let (n, phi, seeds): (usize, f64, usize) = match quality {
+        Quality::Quick => (500, 0.05, 8),
+        Quality::Full => (500, 0.05, 16),
+    };
+    let cases: &[(f64, f64)] = match quality {
+        Quality::Quick => &[(0.7, 0.5), (0.9, -0.5)],
+        Quality::Full => &[(0.7, 0.5), (0.9, -0.5), (0.9, 0.0), (0.9, 0.9), (0.7, -0.5)],
+    };
+    let (skip, measure) = (60.0, 40.0);
+    let mut checks = Vec::new();
+    for &(e, beta) in cases {
+        let check = format!("rough e={e} β={beta}");
+        let expected = huthmann_zippelius_ratio(e, beta, Q_SOLID_SPHERE);
+        let mut ratios = Vec::with_capacity(seeds);
+        for seed in 0..seeds {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(7000 + seed as u64);
+            let surface = Surface { e_normal: e, mu: 1e6, beta };
+            // Start at T_rot = T_tr: each component of ω Gaussian with variance kT/I.
+            let (mut engine, sigma, mass) = quenched(&check, n, phi, 200 + seed as u64, 30.0, surface, &mut |inertia, kt| {
+                DVec3::new(gauss(&mut rng), gauss(&mut rng), gauss(&mut rng)) * (kt / inertia).sqrt()
+            })?;
+            let omega_c = |engine: &Engine| {
+                enskog_collision_frequency_reduced(phi, cs_contact(phi)) * (temperature(engine) / mass).sqrt() / sigma
+            };
+            let mut collisions = 0.0;
+            let mut samples = Vec::new();
+            while collisions < skip + measure {
+                let dt = 0.5 / omega_c(&engine);
+                engine.run_until(engine.time() + dt).map_err(engine_error(&check))?;
+                collisions += 0.5;
+                if collisions > skip {
+                    samples.push(rotational_temperature(&mut engine) / temperature(&engine));
+                }
+            }
+            ratios.push(samples.iter().sum::<f64>() / samples.len() as f64);
+            *events += engine.counts().total();
+        }
+        checks.push(Check {
+            group: "rough_cooling",
+            quantity: format!("T_rot/T_tr, e = {e}, β = {beta}, φ = {phi}"),
+            expected,
+            source: "Huthmann & Zippelius 1997; Luding et al. 1998".into(),
+            measured: mean_and_error(&ratios),
+            error_from: format!("{seeds} seeds, N = {n}"),
+            criterion: Criterion::Within { sigmas: 3.0, extra: 0.0 },
+            note: format!("mean over collisions {skip}–{} per particle", skip + measure),
+        });
+    }
+    Ok(checks)
+}
+
+/// T_rot = Σ I ω²/(3N), in J.
+fn rotational_temperature(engine: &mut Engine) -> f64 {
+    2.0 * engine.kinetic_energy().1 / (3.0 * engine.len() as f64)
+}
+
+/// Standard normal deviate (Box–Muller).
+fn gauss(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    use rand::RngExt;
+    let u: f64 = 1.0 - rng.random::<f64>();
+    let v: f64 = rng.random();
+    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+}
