@@ -1,0 +1,367 @@
+//! Plots in the paper's style (axes with units, legend, open/closed symbols, error bars from the
+//! spread over runs), drawn with `plotters` into an in-memory RGB image. No files here.
+//!
+//! Text uses the vendored DejaVu Sans (`assets/DejaVuSans.ttf`, license beside it), registered
+//! once: plotters' bitmap backend has no font of its own.
+
+use std::sync::Once;
+
+use image::RgbImage;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+
+static FONT: Once = Once::new();
+const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+fn register_font() {
+    FONT.call_once(|| {
+        // The bytes are a valid TTF compiled in; a failure would be a broken asset.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+/// Marker shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marker {
+    /// Circle (○ / ●).
+    Circle,
+    /// Square (□ / ■).
+    Square,
+    /// Triangle (△ / ▲).
+    Triangle,
+}
+
+/// One curve: points, optional error bars, a style and a legend label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// x values.
+    pub x: Vec<f64>,
+    /// y values (NaN: no point).
+    pub y: Vec<f64>,
+    /// Half-heights of the error bars (empty, or one per point; NaN: none).
+    pub y_err: Vec<f64>,
+    /// Index into the palette.
+    pub color: usize,
+    /// Marker shape.
+    pub marker: Marker,
+    /// Closed (filled) or open symbol.
+    pub filled: bool,
+    /// Join the points with a line.
+    pub line: bool,
+}
+
+impl Series {
+    /// A series with markers and a thin line.
+    pub fn new(label: &str, x: Vec<f64>, y: Vec<f64>, color: usize, marker: Marker, filled: bool) -> Series {
+        Series { label: label.to_owned(), x, y, y_err: Vec::new(), color, marker, filled, line: true }
+    }
+
+    /// With error bars.
+    pub fn with_err(mut self, y_err: Vec<f64>) -> Series {
+        self.y_err = y_err;
+        self
+    }
+
+    /// Without the joining line.
+    pub fn points_only(mut self) -> Series {
+        self.line = false;
+        self
+    }
+}
+
+/// One set of axes.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Panel {
+    /// Title above the axes.
+    pub title: String,
+    /// x axis label with units.
+    pub x_label: String,
+    /// y axis label with units.
+    pub y_label: String,
+    /// Logarithmic x axis.
+    pub x_log: bool,
+    /// Logarithmic y axis.
+    pub y_log: bool,
+    /// Fixed y range (otherwise from the data).
+    pub y_range: Option<(f64, f64)>,
+    /// Dotted vertical lines at these x.
+    pub v_lines: Vec<f64>,
+    /// Dotted horizontal lines at these y.
+    pub h_lines: Vec<f64>,
+    /// The curves.
+    pub series: Vec<Series>,
+}
+
+/// What a figure's PNG shows.
+#[derive(Debug, Clone)]
+pub enum Plot {
+    /// Panels in a grid of `columns` columns.
+    Panels {
+        /// Figure title.
+        title: String,
+        /// Columns of the grid.
+        columns: usize,
+        /// The panels, row by row.
+        panels: Vec<Panel>,
+    },
+    /// Images side by side, each with a caption.
+    Images {
+        /// Figure title.
+        title: String,
+        /// (caption, image).
+        images: Vec<(String, RgbImage)>,
+    },
+    /// A table of text.
+    Table {
+        /// Figure title.
+        title: String,
+        /// Column headers.
+        header: Vec<String>,
+        /// Rows.
+        rows: Vec<Vec<String>>,
+    },
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(200, 30, 30),
+    RGBColor(30, 80, 200),
+    RGBColor(20, 140, 40),
+    RGBColor(150, 60, 170),
+    RGBColor(220, 130, 0),
+];
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+fn plot_err(figure: &str, e: impl std::fmt::Display) -> Error {
+    Error::Plot { figure: figure.to_owned(), message: e.to_string() }
+}
+
+/// Draw `plot` into an RGB image.
+pub fn render(plot: &Plot, figure: &str) -> Result<RgbImage> {
+    register_font();
+    let (w, h) = size(plot);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(figure, e))?;
+        match plot {
+            Plot::Panels { title, columns, panels } => draw_panels(&root, title, *columns, panels, figure)?,
+            Plot::Images { title, images } => draw_images(&root, title, images, figure)?,
+            Plot::Table { title, header, rows } => draw_table(&root, title, header, rows, figure)?,
+        }
+        root.present().map_err(|e| plot_err(figure, e))?;
+    }
+    RgbImage::from_raw(w, h, buf).ok_or_else(|| plot_err(figure, "buffer size"))
+}
+
+fn size(plot: &Plot) -> (u32, u32) {
+    match plot {
+        Plot::Panels { columns, panels, .. } => {
+            let c = (*columns).max(1) as u32;
+            let r = (panels.len() as u32).div_ceil(c).max(1);
+            (560 * c, 40 + 420 * r)
+        }
+        Plot::Images { images, .. } => {
+            let w: u32 = images.iter().map(|(_, i)| i.width() + 20).sum::<u32>() + 20;
+            let h = images.iter().map(|(_, i)| i.height()).max().unwrap_or(100) + 90;
+            (w.max(300), h)
+        }
+        Plot::Table { header, rows, .. } => (180 * header.len().max(1) as u32 + 40, 90 + 32 * (rows.len() as u32 + 1)),
+    }
+}
+
+fn title_area<'a>(root: &DrawingArea<BitMapBackend<'a>, Shift>, title: &str, figure: &str) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
+    let (_, h) = root.dim_in_pixel();
+    let _ = h;
+    root.titled(title, ("sans-serif", 22)).map_err(|e| plot_err(figure, e))
+}
+
+fn finite_range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite() && (!log || *v > 0.0)) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return if log { (1.0, 10.0) } else { (0.0, 1.0) };
+    }
+    if log {
+        let (a, b) = (lo.log10(), hi.log10());
+        let pad = ((b - a) * 0.05).max(0.1);
+        (10f64.powf(a - pad), 10f64.powf(b + pad))
+    } else {
+        let pad = if hi > lo { (hi - lo) * 0.08 } else { lo.abs().max(1.0) * 0.1 };
+        (lo - pad, hi + pad)
+    }
+}
+
+fn tx(v: f64, log: bool) -> f64 {
+    if log { v.log10() } else { v }
+}
+
+fn draw_panels(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, columns: usize, panels: &[Panel], figure: &str) -> Result<()> {
+    let area = title_area(root, title, figure)?;
+    let c = columns.max(1);
+    let r = panels.len().div_ceil(c).max(1);
+    let cells = area.split_evenly((r, c));
+    for (panel, cell) in panels.iter().zip(cells.iter()) {
+        draw_panel(cell, panel, figure)?;
+    }
+    Ok(())
+}
+
+fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &str) -> Result<()> {
+    let xs = p.series.iter().flat_map(|s| s.x.iter().copied()).chain(p.v_lines.iter().copied());
+    let (x0, x1) = finite_range(xs, p.x_log);
+    let ys = p.series.iter().flat_map(|s| {
+        s.y.iter().enumerate().flat_map(move |(i, y)| {
+            let e = s.y_err.get(i).copied().filter(|e| e.is_finite()).unwrap_or(0.0);
+            [y - e, y + e]
+        })
+    });
+    let (y0, y1) = p.y_range.unwrap_or_else(|| finite_range(ys.chain(p.h_lines.iter().copied()), p.y_log));
+    let (x0, x1, y0, y1) = (tx(x0, p.x_log), tx(x1, p.x_log), tx(y0, p.y_log), tx(y1, p.y_log));
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| plot_err(figure, e))?;
+    let fmt = |log: bool| move |v: &f64| if log { format!("{:.2e}", 10f64.powf(*v)) } else { format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string() };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .x_labels(6)
+        .y_labels(6)
+        .x_label_formatter(&fmt(p.x_log))
+        .y_label_formatter(&fmt(p.y_log))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| plot_err(figure, e))?;
+    let dotted = ShapeStyle { color: RGBColor(120, 120, 120).to_rgba(), filled: false, stroke_width: 1 };
+    for &v in &p.v_lines {
+        let v = tx(v, p.x_log);
+        chart.draw_series(LineSeries::new([(v, y0), (v, y1)], dotted)).map_err(|e| plot_err(figure, e))?;
+    }
+    for &h in &p.h_lines {
+        let h = tx(h, p.y_log);
+        chart.draw_series(LineSeries::new([(x0, h), (x1, h)], dotted)).map_err(|e| plot_err(figure, e))?;
+    }
+    let mut any_label = false;
+    for s in &p.series {
+        let col = color(s.color);
+        let pts: Vec<(f64, f64)> = s
+            .x
+            .iter()
+            .zip(&s.y)
+            .filter(|(x, y)| x.is_finite() && y.is_finite() && (!p.x_log || **x > 0.0) && (!p.y_log || **y > 0.0))
+            .map(|(x, y)| (tx(*x, p.x_log), tx(*y, p.y_log)))
+            .collect();
+        if s.line && pts.len() > 1 {
+            chart.draw_series(LineSeries::new(pts.clone(), col.stroke_width(1))).map_err(|e| plot_err(figure, e))?;
+        }
+        for (i, (x, y)) in s.x.iter().zip(&s.y).enumerate() {
+            let e = s.y_err.get(i).copied().unwrap_or(f64::NAN);
+            if !(x.is_finite() && y.is_finite() && e.is_finite() && e > 0.0) {
+                continue;
+            }
+            let (lo, hi) = (tx((y - e).max(if p.y_log { y * 1e-3 } else { f64::NEG_INFINITY }), p.y_log), tx(y + e, p.y_log));
+            let xv = tx(*x, p.x_log);
+            chart.draw_series(LineSeries::new([(xv, lo), (xv, hi)], col.stroke_width(1))).map_err(|e| plot_err(figure, e))?;
+        }
+        let style = ShapeStyle { color: col.to_rgba(), filled: s.filled, stroke_width: 2 };
+        let marker = s.marker;
+        let drawn = match marker {
+            Marker::Circle => chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, style))),
+            Marker::Square => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], style))),
+            Marker::Triangle => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 5), (-6, 5)], style))),
+        }
+        .map_err(|e| plot_err(figure, e))?;
+        if !s.label.is_empty() {
+            any_label = true;
+            let anno = drawn.label(&s.label);
+            match marker {
+                Marker::Circle => {
+                    anno.legend(move |(x, y)| Circle::new((x + 8, y), 5, style));
+                }
+                Marker::Square => {
+                    anno.legend(move |(x, y)| Rectangle::new([(x + 3, y - 5), (x + 13, y + 5)], style));
+                }
+                Marker::Triangle => {
+                    anno.legend(move |(x, y)| Polygon::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5)], style));
+                }
+            }
+        }
+    }
+    if any_label {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| plot_err(figure, e))?;
+    }
+    Ok(())
+}
+
+fn draw_images(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, images: &[(String, RgbImage)], figure: &str) -> Result<()> {
+    let area = title_area(root, title, figure)?;
+    let mut x = 20i32;
+    for (caption, img) in images {
+        for (px, py, pixel) in img.enumerate_pixels() {
+            let [r, g, b] = pixel.0;
+            area.draw_pixel((x + px as i32, 40 + py as i32), &RGBColor(r, g, b)).map_err(|e| plot_err(figure, e))?;
+        }
+        area.draw_text(caption, &("sans-serif", 16).into_font().color(&BLACK), (x, 12)).map_err(|e| plot_err(figure, e))?;
+        x += img.width() as i32 + 20;
+    }
+    Ok(())
+}
+
+fn draw_table(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, header: &[String], rows: &[Vec<String>], figure: &str) -> Result<()> {
+    let area = title_area(root, title, figure)?;
+    let col_w = 180;
+    let font = ("sans-serif", 15).into_font().color(&BLACK);
+    for (j, h) in header.iter().enumerate() {
+        area.draw_text(h, &font, (20 + col_w * j as i32, 20)).map_err(|e| plot_err(figure, e))?;
+    }
+    let width = 20 + col_w * header.len() as i32;
+    area.draw(&PathElement::new(vec![(15, 44), (width, 44)], BLACK.stroke_width(2))).map_err(|e| plot_err(figure, e))?;
+    for (i, row) in rows.iter().enumerate() {
+        for (j, cell) in row.iter().enumerate() {
+            area.draw_text(cell, &font, (20 + col_w * j as i32, 54 + 32 * i as i32)).map_err(|e| plot_err(figure, e))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panel_renders_with_text_and_is_not_blank() {
+        let panel = Panel {
+            title: "test".into(),
+            x_label: "A / d_L".into(),
+            y_label: "p".into(),
+            series: vec![Series::new("p", vec![1.0, 2.0], vec![0.2, 0.8], 1, Marker::Circle, true).with_err(vec![0.1, f64::NAN])],
+            ..Panel::default()
+        };
+        let img = render(&Plot::Panels { title: "t".into(), columns: 1, panels: vec![panel] }, "test").unwrap();
+        assert!(img.pixels().any(|p| p.0 != [255, 255, 255]));
+    }
+}

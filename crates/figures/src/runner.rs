@@ -1,0 +1,210 @@
+//! `execute`: run one config text and collect everything the figures read from it — the run
+//! output, the observers' datasets, the most expanded state of the measuring stage, and the
+//! counts of the synthetic top and bottom images of the final state (the experiment's method)
+//! beside those of the height rule (the simulation's).
+//!
+//! Pure computation: no files. The caller stores the result (the run cache).
+
+use glam::DVec3;
+use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, validate_state};
+use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
+use granseg_observables::{Dataset, HeightRule, SegregationState, segregation_state};
+use granseg_physics::config::StageKind;
+use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Sampling, Species, StateView, Validated};
+
+use crate::error::{Error, Result};
+use crate::spec::key_of;
+
+/// Pixels per d_L of the synthetic top and bottom views (SPEC §4 default).
+pub const IMAGE_PX_PER_D_LARGE: f64 = 40.0;
+
+/// Samples per cycle of the most-expanded-state search in the `measure` stage.
+const EXPANSION_SAMPLES_PER_CYCLE: u32 = 16;
+
+/// Everything one run produced.
+#[derive(Debug)]
+pub struct RunArtifacts {
+    /// Key of the config text.
+    pub key: String,
+    /// The config as run.
+    pub config: RunConfig,
+    /// Stages, series, final state.
+    pub output: RunOutput,
+    /// Segregation of the final state by the height rule (SPEC §3).
+    pub segregation: SegregationState,
+    /// Observer results, the most expanded state (`expansion/…`) and the image counts
+    /// (`imaging/…`).
+    pub datasets: Vec<Dataset>,
+}
+
+/// Keeps the state of largest mean height seen (the "most expanded" state of Fig. 2).
+#[derive(Debug)]
+struct Expansion {
+    stage: String,
+    interval_s: f64,
+    best_mean_m: f64,
+    time_s: f64,
+    plate_z_m: f64,
+    phase_rad: f64,
+    positions: Vec<DVec3>,
+    radii: Vec<f64>,
+    species: Vec<Species>,
+}
+
+impl Observer for Expansion {
+    fn sampling(&self) -> Sampling {
+        Sampling::Interval { interval_s: self.interval_s }
+    }
+
+    fn observes_stage(&self, stage: &str) -> bool {
+        stage == self.stage
+    }
+
+    fn observe(&mut self, view: &StateView<'_>) {
+        let n = view.len().max(1) as f64;
+        let mean = view.positions_m.iter().map(|p| p.z).sum::<f64>() / n;
+        if mean > self.best_mean_m {
+            self.best_mean_m = mean;
+            self.time_s = view.time_s;
+            self.plate_z_m = view.plate.z_m;
+            self.phase_rad = view.plate.phase_rad;
+            self.positions = view.positions_m.to_vec();
+            self.radii = view.radii_m.to_vec();
+            self.species = view.species.to_vec();
+        }
+    }
+}
+
+impl Expansion {
+    fn datasets(&self) -> Vec<Dataset> {
+        let n = self.positions.len();
+        let xyz = self.positions.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+        vec![
+            Dataset {
+                name: "expansion/position".into(),
+                units: "m".into(),
+                description: "particle centres in the most expanded sampled state of the measuring stage".into(),
+                shape: vec![n, 3],
+                values: xyz,
+            },
+            Dataset::vector("expansion/radius", "m", "particle radii", self.radii.clone()),
+            Dataset::vector(
+                "expansion/species",
+                "1",
+                "0 = large, 1 = small",
+                self.species.iter().map(|s| s.index() as f64).collect(),
+            ),
+            Dataset::scalar("expansion/time", "s", "time of the most expanded state", self.time_s),
+            Dataset::scalar("expansion/plate_z", "m", "plate height at that time", self.plate_z_m),
+            Dataset::scalar("expansion/phase", "rad", "plate phase at that time", self.phase_rad),
+            Dataset::scalar("expansion/mean_height", "m", "mean centre height of all particles", self.best_mean_m),
+        ]
+    }
+}
+
+fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<BuiltObserver>> {
+    let mut built = Vec::new();
+    for (k, table) in config.observers.iter().enumerate() {
+        let spec: ObserverSpec = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::Observer(format!("observer[{k}]: {}", e.to_string().trim())))?;
+        let stages = spec.sampling().stages.clone();
+        let frequency = validated
+            .stages
+            .iter()
+            .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
+            .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
+            .map(|s| s.frequency_hz)
+            .next_back();
+        let ctx = BuildContext {
+            d_large_m: validated.sample.d_large_m,
+            frequency_hz: frequency,
+            container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
+        };
+        built.push(spec.build(&ctx).map_err(|e| Error::Observer(format!("observer[{k}]: {e}")))?);
+    }
+    Ok(built)
+}
+
+/// Image counts of the final state: render the top and bottom views (noisy, seeded by the run's
+/// seed), count with the paper's counter, and compare with the id buffers and the height rule.
+fn imaging_datasets(config: &RunConfig, validated: &Validated, out: &RunOutput) -> Result<Vec<Dataset>> {
+    let s = &out.final_state;
+    let spheres: Vec<Sphere> = s
+        .positions_m
+        .iter()
+        .zip(&s.radii_m)
+        .enumerate()
+        .map(|(i, (p, r))| Sphere { center: [p.x, p.y, p.z], radius: *r, id: i as u32 })
+        .collect();
+    let width = config.container.width_mm * 1e-3;
+    let sizes = Sizes { d_large: validated.sample.d_large_m, d_small: validated.sample.d_small_m };
+    let v = validate_state(
+        &spheres,
+        Container { lx: width, ly: width },
+        sizes,
+        0.0,
+        IMAGE_PX_PER_D_LARGE,
+        &RenderOptions::noisy(config.seed),
+        &granseg_imaging::HeightRule::default(),
+    )?;
+    let sc = |name: &str, units: &str, d: &str, x: f64| Dataset::scalar(&format!("imaging/{name}"), units, d, x);
+    Ok(vec![
+        sc("n_top", "1", "large particles found by the counter in the top view (n_t, experiment's method)", v.images.n_t as f64),
+        sc("n_bottom", "1", "large particles found by the counter in the bottom view (n_b)", v.images.n_b as f64),
+        sc("visible_large_top", "1", "large particles visible in the top view (id buffer)", v.top.visible_large as f64),
+        sc("visible_large_bottom", "1", "large particles visible in the bottom view (id buffer)", v.bottom.visible_large as f64),
+        sc("large_count_error_top", "1", "|found − visible| / visible for large particles, top view", v.top.large_count_error()),
+        sc("large_count_error_bottom", "1", "|found − visible| / visible for large particles, bottom view", v.bottom.large_count_error()),
+        sc("error_rate_top", "1", "counter errors per visible particle, top view", v.top.error_rate()),
+        sc("error_rate_bottom", "1", "counter errors per visible particle, bottom view", v.bottom.error_rate()),
+    ])
+}
+
+/// Run one config text (a [`crate::RunSpec::config_toml`] or a plan line), reporting progress.
+pub fn execute(config_toml: &str, progress: &mut dyn FnMut(&Progress<'_>)) -> Result<RunArtifacts> {
+    let key = key_of(config_toml);
+    let (config, validated) = RunConfig::parse(config_toml)?;
+    let mut observers = build_observers(&config, &validated)?;
+    let measure = validated.stages.iter().find(|s| s.name == "measure" && s.frequency_hz > 0.0);
+    let mut expansion = Expansion {
+        stage: "measure".into(),
+        interval_s: measure.map_or(f64::INFINITY, |s| 1.0 / (s.frequency_hz * f64::from(EXPANSION_SAMPLES_PER_CYCLE))),
+        best_mean_m: f64::NEG_INFINITY,
+        time_s: f64::NAN,
+        plate_z_m: f64::NAN,
+        phase_rad: f64::NAN,
+        positions: Vec::new(),
+        radii: Vec::new(),
+        species: Vec::new(),
+    };
+    let output = {
+        let mut attached: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
+        if measure.is_some() {
+            attached.push(&mut expansion);
+        }
+        granseg_physics::run(&validated, &mut attached, progress).map_err(|source| Error::Run { key: key.clone(), source })?
+    };
+    let s = &output.final_state;
+    let mut owned = granseg_observables::OwnedState::empty(
+        validated.setup.width_m,
+        validated.setup.width_m,
+        validated.setup.height_m,
+        validated.setup.boundary != granseg_physics::Boundary::Walls,
+        config.container.gravity_m_s2,
+        validated.sample.d_large_m,
+        validated.sample.mass(validated.sample.d_large_m),
+    );
+    owned.time_s = s.time_s;
+    for i in 0..s.positions_m.len() {
+        let d = 2.0 * s.radii_m[i];
+        owned.push(s.species[i], s.radii_m[i], validated.sample.mass(d), s.positions_m[i], s.velocities_m_s[i]);
+    }
+    let segregation = segregation_state(&owned.view(), &HeightRule::default());
+    let mut datasets: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
+    if !expansion.positions.is_empty() {
+        datasets.extend(expansion.datasets());
+    }
+    datasets.extend(imaging_datasets(&config, &validated, &output)?);
+    Ok(RunArtifacts { key, config, output, segregation, datasets })
+}

@@ -1,0 +1,299 @@
+//! `RunSpec`: one run a figure needs (sample, boundary, drive, durations, replicate), its full
+//! run config, its key and its seed.
+//!
+//! Every run follows the paper's protocol (§IV A, §IV C): mix at 15 Hz, Γ 4.5; shake at the
+//! chosen drive (`shake`, then `measure`, the last cycles, during which the observers sample);
+//! reduce to Γ 0.5 for 2 cycles; stop. The observers attached depend only on the boundary and on
+//! whether an MSD is asked for, so figures that use the same drive share the run.
+
+use granseg_physics::RunConfig;
+use granseg_physics::config::{Lateral, StageConfig, StageKind};
+
+use crate::error::Result;
+use crate::quality::Preset;
+use crate::samples::SampleId;
+
+/// Changes whenever the runner computes something different from the same config (imaging,
+/// the most-expanded snapshot): part of every key, so a stale cache is never reused.
+pub const RUNNER_VERSION: &str = "granseg-figures-runner/1";
+
+/// How the drive's strength is given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Amplitude {
+    /// Dimensionless acceleration Γ = (2πf)²A/g.
+    Gamma(f64),
+    /// Amplitude A in units of d_L.
+    DLarge(f64),
+}
+
+/// One run a figure needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// The sample.
+    pub sample: SampleId,
+    /// Lateral boundary: walls or periodic.
+    pub lateral: Lateral,
+    /// Frequency of the shake, in Hz.
+    pub frequency_hz: f64,
+    /// Strength of the shake.
+    pub amplitude: Amplitude,
+    /// Mixing time at 15 Hz, Γ 4.5, in s.
+    pub mix_s: f64,
+    /// Shaking cycles, the measuring tail included.
+    pub shake_cycles: u32,
+    /// Measuring cycles at the end of the shake.
+    pub measure_cycles: u32,
+    /// Attach a mean-square-displacement observer.
+    pub msd: bool,
+    /// Stop-stage TC duration and rest threshold (None: the sample's, i.e. the engine's
+    /// defaults). The smoke preset uses a coarser stop to stay fast.
+    pub stop: Option<(f64, f64)>,
+    /// Index of the independent run (0, 1, …); the seed derives from it.
+    pub replicate: u32,
+}
+
+/// FNV-1a, 64 bit: a stable hash (std's hasher may change between Rust versions).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// The key of a config text: 16 hex digits of FNV-1a over the runner version and the text.
+pub fn key_of(config_toml: &str) -> String {
+    format!("{:016x}", fnv1a(format!("{RUNNER_VERSION}\n{config_toml}").as_bytes()))
+}
+
+fn table(pairs: &[(&str, toml::Value)]) -> toml::Table {
+    pairs.iter().map(|(k, v)| ((*k).to_owned(), v.clone())).collect()
+}
+
+fn stages(names: &[&str]) -> toml::Value {
+    toml::Value::Array(names.iter().map(|n| toml::Value::String((*n).to_owned())).collect())
+}
+
+impl RunSpec {
+    /// A run of `sample` at (`frequency_hz`, `amplitude`) with the durations of `preset`.
+    pub fn new(preset: &Preset, sample: SampleId, lateral: Lateral, frequency_hz: f64, amplitude: Amplitude, replicate: u32) -> RunSpec {
+        RunSpec {
+            sample,
+            lateral,
+            frequency_hz,
+            amplitude,
+            mix_s: preset.mix_s,
+            shake_cycles: preset.shake_cycles(frequency_hz),
+            measure_cycles: preset.measure_cycles(frequency_hz),
+            msd: false,
+            stop: (preset.quality == crate::Quality::Smoke).then_some((1e-2, 0.1)),
+            replicate,
+        }
+    }
+
+    /// The same run with an MSD observer.
+    pub fn with_msd(mut self) -> RunSpec {
+        self.msd = true;
+        self
+    }
+
+    /// The amplitude in units of d_L (from Γ with g = 9.81 m/s² and d_L of the sample).
+    pub fn amplitude_d_large(&self) -> f64 {
+        match self.amplitude {
+            Amplitude::DLarge(a) => a,
+            Amplitude::Gamma(gamma) => {
+                let d_large_m = self.sample.config().map(|c| c.sample.d_large_mm * 1e-3).unwrap_or(2.38e-3);
+                let omega = 2.0 * std::f64::consts::PI * self.frequency_hz;
+                gamma * granseg_physics::config::GRAVITY_M_S2 / (omega * omega) / d_large_m
+            }
+        }
+    }
+
+    /// Γ of the drive.
+    pub fn gamma(&self) -> f64 {
+        match self.amplitude {
+            Amplitude::Gamma(g) => g,
+            Amplitude::DLarge(_) => {
+                let d_large_m = self.sample.config().map(|c| c.sample.d_large_mm * 1e-3).unwrap_or(2.38e-3);
+                let omega = 2.0 * std::f64::consts::PI * self.frequency_hz;
+                omega * omega * self.amplitude_d_large() * d_large_m / granseg_physics::config::GRAVITY_M_S2
+            }
+        }
+    }
+
+    fn config_with_seed(&self, seed: u64) -> Result<RunConfig> {
+        let mut c = self.sample.config()?;
+        c.seed = seed;
+        c.container.lateral = self.lateral;
+        let reduce_tc = c.stages.iter().find(|s| s.name == "reduce").and_then(|s| s.tc_s);
+        let mut stop = c
+            .stages
+            .iter()
+            .find(|s| s.kind == StageKind::Stop)
+            .cloned()
+            .unwrap_or_else(|| blank("stop", StageKind::Stop));
+        if let Some((tc, rest)) = self.stop {
+            stop.tc_s = Some(tc);
+            stop.rest_energy = Some(rest);
+        }
+        let shake = |name: &str, cycles: u32| {
+            let mut s = blank(name, StageKind::Shake);
+            s.frequency_hz = Some(self.frequency_hz);
+            match self.amplitude {
+                Amplitude::Gamma(g) => s.gamma = Some(g),
+                Amplitude::DLarge(a) => s.amplitude_dl = Some(a),
+            }
+            s.cycles = Some(f64::from(cycles));
+            s
+        };
+        let mut list = Vec::new();
+        if self.mix_s > 0.0 {
+            let mut mix = blank("mix", StageKind::Shake);
+            mix.frequency_hz = Some(15.0);
+            mix.gamma = Some(4.5);
+            mix.duration_s = Some(self.mix_s);
+            list.push(mix);
+        }
+        list.push(shake("shake", self.shake_cycles.saturating_sub(self.measure_cycles).max(1)));
+        list.push(shake("measure", self.measure_cycles.max(1)));
+        let mut reduce = blank("reduce", StageKind::Shake);
+        reduce.frequency_hz = Some(self.frequency_hz);
+        reduce.gamma = Some(0.5);
+        reduce.cycles = Some(2.0);
+        reduce.tc_s = reduce_tc;
+        list.push(reduce);
+        list.push(stop);
+        c.stages = list;
+
+        let int = |v: u32| toml::Value::Integer(i64::from(v));
+        let every = (self.shake_cycles / 100).max(1);
+        let mut obs = vec![
+            table(&[
+                ("kind", "segregation".into()),
+                ("phase_deg", 0.0.into()),
+                ("every_cycles", int(every)),
+                ("stages", stages(&["shake", "measure"])),
+            ]),
+            table(&[
+                ("kind", "profiles".into()),
+                ("name", "profiles_all".into()),
+                ("samples_per_cycle", int(20)),
+                ("max_height_d_large", 40.0.into()),
+                ("stages", stages(&["measure"])),
+            ]),
+            table(&[
+                ("kind", "profiles".into()),
+                ("name", "profiles_phase".into()),
+                ("phase_deg", 90.0.into()),
+                ("max_height_d_large", 40.0.into()),
+                ("stages", stages(&["measure"])),
+            ]),
+        ];
+        if self.lateral == Lateral::Walls {
+            obs.push(table(&[
+                ("kind", "sidewall_convection".into()),
+                ("samples_per_cycle", int(20)),
+                ("stages", stages(&["measure"])),
+            ]));
+        }
+        if self.msd {
+            obs.push(table(&[
+                ("kind", "msd".into()),
+                ("samples_per_cycle", int(4)),
+                ("stages", stages(&["measure"])),
+            ]));
+        }
+        c.observers = obs;
+        Ok(c)
+    }
+
+    /// The seed: a hash of the config without its seed and of the replicate index, so it depends
+    /// on what is run, never on when or where.
+    pub fn seed(&self) -> Result<u64> {
+        let base = self.config_with_seed(0)?.to_toml();
+        Ok(fnv1a(format!("seed\n{base}\nreplicate {}", self.replicate).as_bytes()) >> 1)
+    }
+
+    /// The complete run config.
+    pub fn config(&self) -> Result<RunConfig> {
+        self.config_with_seed(self.seed()?)
+    }
+
+    /// The run config as TOML text (what is run, hashed and stored).
+    pub fn config_toml(&self) -> Result<String> {
+        Ok(self.config()?.to_toml())
+    }
+
+    /// The key: [`key_of`] the config text.
+    pub fn key(&self) -> Result<String> {
+        Ok(key_of(&self.config_toml()?))
+    }
+
+    /// A short human-readable label, e.g. `typical walls 15 Hz Γ 2.5 #0`.
+    pub fn label(&self) -> String {
+        let lateral = match self.lateral {
+            Lateral::Walls => "walls",
+            Lateral::Periodic => "periodic",
+            Lateral::PeriodicBox => "box",
+        };
+        let amp = match self.amplitude {
+            Amplitude::Gamma(g) => format!("Γ {g}"),
+            Amplitude::DLarge(a) => format!("A {a} d_L"),
+        };
+        let sample = self.sample.file().trim_end_matches(".toml");
+        format!("{sample} {lateral} {} Hz {amp} #{}", self.frequency_hz, self.replicate)
+    }
+}
+
+fn blank(name: &str, kind: StageKind) -> StageConfig {
+    StageConfig {
+        name: name.to_owned(),
+        kind,
+        frequency_hz: None,
+        gamma: None,
+        amplitude_mm: None,
+        amplitude_dl: None,
+        cycles: None,
+        duration_s: None,
+        tc_s: None,
+        rest_energy: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Quality;
+
+    fn spec(replicate: u32) -> RunSpec {
+        RunSpec::new(&Quality::Smoke.preset(), SampleId::Typical, Lateral::Walls, 15.0, Amplitude::Gamma(2.5), replicate)
+    }
+
+    #[test]
+    fn config_is_valid_and_follows_the_protocol() {
+        let c = spec(0).config().unwrap();
+        let v = c.validate().unwrap();
+        let names: Vec<&str> = v.stages.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["mix", "shake", "measure", "reduce", "stop"]);
+        assert_eq!(c.observers.len(), 4);
+    }
+
+    #[test]
+    fn keys_and_seeds_are_stable_and_distinct() {
+        assert_eq!(spec(0).key().unwrap(), spec(0).key().unwrap());
+        assert_ne!(spec(0).key().unwrap(), spec(1).key().unwrap());
+        assert_ne!(spec(0).seed().unwrap(), spec(1).seed().unwrap());
+        // Regression guard: the key is a pure function of the spec (FNV-1a of the config text).
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn gamma_and_amplitude_agree() {
+        // 15 Hz, Γ 7 is the paper's A = 3.25 d_L; 80 Hz, Γ 20 its 0.33 d_L.
+        let a = RunSpec { amplitude: Amplitude::Gamma(7.0), ..spec(0) }.amplitude_d_large();
+        assert!((a - 3.25).abs() < 0.01, "{a}");
+        let b = RunSpec { amplitude: Amplitude::Gamma(20.0), frequency_hz: 80.0, ..spec(0) }.amplitude_d_large();
+        assert!((b - 0.33).abs() < 0.01, "{b}");
+    }
+}
