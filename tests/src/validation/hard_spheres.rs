@@ -2,19 +2,10 @@
 //! the Carnahan–Starling contact value, the equation of state from the collisional virial
 //! against Carnahan–Starling, and the Maxwell distribution (kurtosis of a velocity component).
 //!
-//! # The virial without per-collision data
-//! The engine reports no per-collision impulses. For smooth spheres the impulse J on i is along
-//! the contact normal n = (r_i − r_j)/σ, so r_ij · J = σ |J|; and |J| = m |Δv_i| if i collided
-//! once. The state is therefore sampled every Δt = 1/(s ω) (s samples per mean free time, so a
-//! particle collides in a given interval with probability 1/s): particles whose velocity changed
-//! are paired by Δp_i + Δp_j = 0 (to round-off), and each pair adds σ m|Δv_i| to
-//! W = Σ_coll r_ij · J_ij. Particles that collided more than once in an interval cannot be paired;
-//! W is scaled by (pair collisions counted by the engine)/(pairs found), which assumes their
-//! impulses have the mean size (the fraction unpaired, about 1/s, is reported). Then
-//! (virial theorem) PV = (2/3)K + W/(3t), Z = PV/(N kT), kT = 2K/(3(N − 1)).
-//! With an engine accessor for W (requested in docs/validation.md) the pairing goes away.
+//! # The virial
+//! `Engine::collision_virial` is the running sum W = Σ_coll r_ij · J_ij over pair collisions;
+//! over an interval t, (virial theorem) PV = (2/3)K + ΔW/(3t), Z = PV/(N kT), kT = 2K/(3(N − 1)).
 
-use glam::DVec3;
 use granseg_physics::Engine;
 
 use super::stats::mean_and_error;
@@ -84,46 +75,18 @@ struct Block {
     collision_frequency: f64,
     compressibility: f64,
     kurtosis: f64,
-    unpaired_fraction: f64,
 }
 
 /// Measure one block of `steps` samples `dt` apart.
 fn measure_block(engine: &mut Engine, check: &str, sigma: f64, mass: f64, steps: usize, dt: f64, kurtosis_every: usize) -> Result<Block, Error> {
     let n = engine.len();
-    let mut previous: Vec<DVec3> = engine.view().velocities_m_s.to_vec();
-    let (t0, pairs0) = (engine.time(), engine.counts().pair);
+    let (t0, pairs0, w0) = (engine.time(), engine.counts().pair, engine.collision_virial());
     let kinetic = engine.kinetic_energy().0;
-    let mut changed: Vec<(usize, DVec3)> = Vec::new();
-    let (mut w_paired, mut paired) = (0.0, 0u64);
     let (mut s2, mut s4) = (0.0, 0.0);
     for step in 1..=steps {
         engine.run_until(t0 + step as f64 * dt).map_err(engine_error(check))?;
-        let view = engine.view();
-        changed.clear();
-        for (i, (v, old)) in view.velocities_m_s.iter().zip(previous.iter_mut()).enumerate() {
-            if v != old {
-                changed.push((i, (*v - *old) * mass));
-                *old = *v;
-            }
-        }
-        let mut used = vec![false; changed.len()];
-        for a in 0..changed.len() {
-            if used[a] {
-                continue;
-            }
-            let pa = changed[a].1;
-            for b in a + 1..changed.len() {
-                if !used[b] && (pa + changed[b].1).length() <= 1e-9 * pa.length() {
-                    used[a] = true;
-                    used[b] = true;
-                    w_paired += sigma * pa.length();
-                    paired += 1;
-                    break;
-                }
-            }
-        }
         if step % kurtosis_every == 0 {
-            for v in view.velocities_m_s {
+            for v in engine.view().velocities_m_s {
                 for c in v.to_array() {
                     s2 += c * c;
                     s4 += c.powi(4);
@@ -134,14 +97,12 @@ fn measure_block(engine: &mut Engine, check: &str, sigma: f64, mass: f64, steps:
     let t = engine.time() - t0;
     let pairs = engine.counts().pair - pairs0;
     let kt = 2.0 * kinetic / (3.0 * (n as f64 - 1.0));
-    let w = w_paired * pairs as f64 / paired.max(1) as f64;
-    let pv = 2.0 / 3.0 * kinetic + w / (3.0 * t);
+    let pv = 2.0 / 3.0 * kinetic + (engine.collision_virial() - w0) / (3.0 * t);
     let samples = (3 * n * (steps / kurtosis_every)) as f64;
     Ok(Block {
         collision_frequency: 2.0 * pairs as f64 / (n as f64 * t) * sigma / (kt / mass).sqrt(),
         compressibility: pv / (n as f64 * kt),
         kurtosis: (s4 / samples) / (s2 / samples).powi(2),
-        unpaired_fraction: 1.0 - paired as f64 / pairs.max(1) as f64,
     })
 }
 
@@ -168,7 +129,6 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
         }
         *events += engine.counts().total();
         let col = |f: &dyn Fn(&Block) -> f64| blocks.iter().map(f).collect::<Vec<f64>>();
-        let unpaired = col(&|b| b.unpaired_fraction).iter().sum::<f64>() / p.blocks as f64;
         kurtosis_blocks.extend(col(&|b| b.kurtosis));
         let error_from = format!("{} blocks of {:.0} collisions/particle, N = {}", p.blocks, p.measure / p.blocks as f64, p.n);
         checks.push(Check {
@@ -189,7 +149,7 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
             measured: mean_and_error(&col(&|b| b.compressibility)),
             error_from,
             criterion: Criterion::Within { sigmas: 3.0, extra: 0.0 },
-            note: format!("virial from impulses paired between samples; {:.2} % of collisions unpaired and rescaled", 100.0 * unpaired),
+            note: "virial from Engine::collision_virial".into(),
         });
     }
     let n = p.n;
