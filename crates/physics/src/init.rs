@@ -58,7 +58,10 @@ pub fn place(config: &Validated) -> Result<Vec<ParticleInit>, ConfigError> {
     } else {
         let bottom = setup.max_amplitude_m + 1e-6;
         let top = setup.height_m - setup.max_amplitude_m - 1e-6;
-        (bottom, bottom + solid / (PLACEMENT_PACKING * w * w), top)
+        // At least one largest diameter thick, or a sparse sample's layer would be thinner than
+        // its spheres.
+        let d_max = 2.0 * (0..n).map(radius).fold(0.0, f64::max);
+        (bottom, bottom + (solid / (PLACEMENT_PACKING * w * w)).max(d_max * (1.0 + 1e-6)), top)
     };
     let placed: Vec<Option<DVec3>> = if periodic_box {
         fcc_sites(n, w, &order, 2.0 * radius(0).max(radius(n - 1)))?
@@ -241,5 +244,35 @@ impl Grid {
             }
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+
+    fn placed(text: &str) -> Vec<crate::ParticleInit> {
+        let (_, v) = RunConfig::parse(text).unwrap();
+        super::place(&v).unwrap()
+    }
+
+    #[test]
+    fn a_sparse_sample_is_placed_above_the_plate_without_overlap() {
+        // 60 spheres in a 40 mm tube: the loose fill layer would be thinner than one diameter.
+        let text = "seed = 1\n[sample]\nd_small_mm = 1.19\nn_large = 0\nn_small = 60\n[container]\nwidth_mm = 40\n\
+                    [[stage]]\nname = \"s\"\nfrequency_hz = 15\ngamma = 2\ncycles = 1\n";
+        let p = placed(text);
+        let (_, v) = RunConfig::parse(text).unwrap();
+        let amplitude = v.setup.max_amplitude_m;
+        assert!(p.iter().all(|q| q.position_m.z - q.radius_m >= amplitude));
+        crate::Engine::new(v.setup, &p).unwrap();
+    }
+
+    #[test]
+    fn placement_is_reproducible_from_the_seed() {
+        let text = "seed = 9\n[sample]\nd_small_mm = 1.19\nlayers_large = 0.5\nlayers_small = 0.5\n\
+                    [[stage]]\nname = \"s\"\nfrequency_hz = 15\ngamma = 2\ncycles = 1\n";
+        assert_eq!(placed(text), placed(text));
+        assert_ne!(placed(text), placed(&text.replace("seed = 9", "seed = 10")));
     }
 }
