@@ -7,7 +7,7 @@ use granseg_tests::validation::{self, Quality};
 /// Checks of the quick set that fail for a reason under investigation (quantity → reason).
 const KNOWN_FAILURES: &[(&str, &str)] = &[(
     "weighted horizontal T_L/T_S (Eq. 6), d_L/d_S = 2",
-    "measured ≈ 1.4 against the paper's MD 2.9 ± 0.6 and Barrat–Trizac 2.61; open, see docs/validation.md",
+    "measured ≈ 1.9 (phase-averaged Eq. 6) against the paper's MD 2.9 ± 0.6 and Barrat–Trizac 2.61; open, see docs/validation.md",
 )];
 
 #[test]

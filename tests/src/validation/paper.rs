@@ -72,21 +72,41 @@ pub fn table_ii(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error>
             text += &shake(&format!("block{b}"), f, a_dl, per_block);
         }
         let validated = parse(&check, &text)?;
-        let mut observers: Vec<StageOnly> = (0..blocks)
-            .map(|b| {
-                // 20 phases per cycle: averaged over the whole cycle, as the paper's Table II.
-                let sampling = Sampling::Interval { interval_s: 1.0 / (20.0 * f) };
-                Profiles::with_default_bins(validated.sample.d_large_m, 0.36, sampling)
-                    .map(|inner| StageOnly { stage: format!("block{b}"), inner })
-                    .map_err(|source| Error::Observable { check: check.clone(), source })
-            })
-            .collect::<Result<_, _>>()?;
+        // "Averaged over the whole cycle" (§V D): Eq. 6 is evaluated at each of PHASES plate
+        // phases from phase-resolved profiles, then averaged over the phases (the paper's ± is
+        // the spread over the cycle: "a threefold increase of T_L/T_S during the initial shock
+        // wave"). For comparison, the ratio of the cycle-averaged profiles is reported too.
+        const PHASES: usize = 20;
+        let mut observers: Vec<StageOnly> = Vec::with_capacity(blocks * (PHASES + 1));
+        for b in 0..blocks {
+            for k in 0..=PHASES {
+                let sampling = if k < PHASES {
+                    Sampling::PlatePhase { phase_rad: 2.0 * std::f64::consts::PI * k as f64 / PHASES as f64, every_cycles: 1 }
+                } else {
+                    Sampling::Interval { interval_s: 1.0 / (PHASES as f64 * f) }
+                };
+                let inner = Profiles::with_default_bins(validated.sample.d_large_m, 0.36, sampling)
+                    .map_err(|source| Error::Observable { check: check.clone(), source })?;
+                observers.push(StageOnly { stage: format!("block{b}"), inner });
+            }
+        }
         let mut refs: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
         let out = granseg_physics::run(&validated, &mut refs, &mut |_| {})
             .map_err(|source| Error::Run { check: check.clone(), source })?;
         *events += out.counts.total();
-        let values: Vec<f64> =
-            observers.iter().map(|o| weighted_temperature_ratio(&o.inner.result(), Component::Horizontal).ratio).collect();
+        let ratio_of = |o: &StageOnly| weighted_temperature_ratio(&o.inner.result(), Component::Horizontal).ratio;
+        let mut values = Vec::with_capacity(blocks);
+        let mut cycle_averaged = Vec::with_capacity(blocks);
+        let mut phase_spread = 0.0;
+        for block in observers.chunks(PHASES + 1) {
+            let per_phase: Vec<f64> = block[..PHASES].iter().map(ratio_of).filter(|r| r.is_finite()).collect();
+            let mean = per_phase.iter().sum::<f64>() / per_phase.len() as f64;
+            let var = per_phase.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (per_phase.len() as f64 - 1.0);
+            phase_spread += var.sqrt() / blocks as f64;
+            values.push(mean);
+            cycle_averaged.push(ratio_of(&block[PHASES]));
+        }
+        let profile_ratio = mean_and_error(&cycle_averaged);
         let s = &validated.sample;
         let bt = barrat_trizac_temperature_ratio(&BinaryMixture::same_material(ratio, 0.78, s.n_large as f64, s.n_small as f64))
             .map_err(|source| Error::Observable { check: check.clone(), source })?;
@@ -98,7 +118,10 @@ pub fn table_ii(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error>
             measured: mean_and_error(&values),
             error_from: format!("{blocks} blocks of {per_block} cycles after {warm}"),
             criterion: Criterion::Within { sigmas: 3.0, extra: spread },
-            note: format!("{} L + {} S, periodic, 15 Hz, A = 3.25 d_L, all phases", s.n_large, s.n_small),
+            note: format!(
+                "{} L + {} S, periodic, 15 Hz, A = 3.25 d_L; mean over {PHASES} phases of Eq. 6 (spread over the cycle ± {phase_spread:.2}); Eq. 6 of the cycle-averaged profiles gives {:.2} ± {:.2}",
+                s.n_large, s.n_small, profile_ratio.mean, profile_ratio.sigma
+            ),
         });
     }
     Ok(checks)
