@@ -1,6 +1,7 @@
 //! Project tasks of granseg (`cargo xtask …`): benchmarks and validation now; figures later.
 
 mod bench;
+mod figures;
 mod validate;
 
 use anyhow::Result;
@@ -39,11 +40,14 @@ enum Command {
         #[arg(long)]
         no_write: bool,
     },
+    /// Every figure and table of the paper: runs (cached), then DIR/ID.h5 and DIR/ID.png.
+    Figures(figures::FiguresArgs),
 }
 
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Bench { events, repeats, only } => bench::run(events, repeats, only.as_deref()),
         Command::Validate { quality, only, no_write } => validate::run(&quality, only.as_deref(), !no_write),
+        Command::Figures(args) => figures::run(&args),
     }
 }

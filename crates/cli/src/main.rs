@@ -4,6 +4,7 @@
 mod dump;
 mod imaging_cmd;
 mod run_cmd;
+mod task_cmd;
 mod theory_cmd;
 
 use std::process::ExitCode;
@@ -28,6 +29,8 @@ enum Command {
     Count(imaging_cmd::CountArgs),
     /// Print the kinetic-theory and model predictions (Barrat–Trizac, Brey, Hong, Γ ↔ A).
     Theory(theory_cmd::TheoryArgs),
+    /// Run one run of a figure plan into the figure cache (cluster job arrays, docs/cluster.md).
+    Task(task_cmd::TaskArgs),
 }
 
 /// A failure the user can fix (bad input): exit code 2. Anything else: exit code 1.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Render(args) => imaging_cmd::render(args),
         Command::Count(args) => imaging_cmd::count(args),
         Command::Theory(args) => theory_cmd::theory(args),
+        Command::Task(args) => task_cmd::task(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -45,9 +45,13 @@ pub struct RunSpec {
     pub measure_cycles: u32,
     /// Attach a mean-square-displacement observer.
     pub msd: bool,
-    /// Stop-stage TC duration and rest threshold (None: the sample's, i.e. the engine's
-    /// defaults). The smoke preset uses a coarser stop to stay fast.
-    pub stop: Option<(f64, f64)>,
+    /// Stop stage: TC duration (s), rest threshold (m_S g d_S) and longest duration (s); `None`:
+    /// the sample's, i.e. the engine's defaults. The smoke and quick presets use a coarser,
+    /// bounded stop to stay fast (a stop that hits its longest duration is recorded as
+    /// `came_to_rest = 0`, never hidden).
+    pub stop: Option<(f64, f64, f64)>,
+    /// Run the reduce stage (Γ 0.5 for 2 cycles) before the stop (the smoke preset skips it).
+    pub reduce: bool,
     /// Index of the independent run (0, 1, …); the seed derives from it.
     pub replicate: u32,
 }
@@ -87,7 +91,12 @@ impl RunSpec {
             shake_cycles: preset.shake_cycles(frequency_hz),
             measure_cycles: preset.measure_cycles(frequency_hz),
             msd: false,
-            stop: (preset.quality == crate::Quality::Smoke).then_some((1e-2, 0.1)),
+            stop: match preset.quality {
+                crate::Quality::Smoke => Some((5e-2, 1.0, 0.1)),
+                crate::Quality::Quick => Some((1e-2, 0.1, 0.5)),
+                crate::Quality::Paper => None,
+            },
+            reduce: preset.quality != crate::Quality::Smoke,
             replicate,
         }
     }
@@ -133,9 +142,10 @@ impl RunSpec {
             .find(|s| s.kind == StageKind::Stop)
             .cloned()
             .unwrap_or_else(|| blank("stop", StageKind::Stop));
-        if let Some((tc, rest)) = self.stop {
+        if let Some((tc, rest, longest)) = self.stop {
             stop.tc_s = Some(tc);
             stop.rest_energy = Some(rest);
+            stop.duration_s = Some(longest);
         }
         let shake = |name: &str, cycles: u32| {
             let mut s = blank(name, StageKind::Shake);
@@ -162,7 +172,9 @@ impl RunSpec {
         reduce.gamma = Some(0.5);
         reduce.cycles = Some(2.0);
         reduce.tc_s = reduce_tc;
-        list.push(reduce);
+        if self.reduce {
+            list.push(reduce);
+        }
         list.push(stop);
         c.stages = list;
 
@@ -275,7 +287,10 @@ mod tests {
         let c = spec(0).config().unwrap();
         let v = c.validate().unwrap();
         let names: Vec<&str> = v.stages.iter().map(|s| s.name.as_str()).collect();
-        assert_eq!(names, ["mix", "shake", "measure", "reduce", "stop"]);
+        assert_eq!(names, ["mix", "shake", "measure", "stop"]);
+        let quick = RunSpec::new(&Quality::Quick.preset(), SampleId::Typical, Lateral::Walls, 15.0, Amplitude::Gamma(2.5), 0);
+        let v = quick.config().unwrap().validate().unwrap();
+        assert_eq!(v.stages.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["mix", "shake", "measure", "reduce", "stop"]);
         assert_eq!(c.observers.len(), 4);
     }
 

@@ -1,0 +1,153 @@
+//! `cargo xtask figures`: plan the runs of the selected figures, run the missing ones in
+//! parallel into the cache (`DIR/cache/KEY.h5`, run files written atomically), then assemble
+//! every figure from the cache into `DIR/ID.h5` and `DIR/ID.png`.
+//!
+//! `--plan FILE` only writes the plan (for a cluster: `granseg task --plan FILE --index I`);
+//! `--assemble` only assembles, from a cache filled elsewhere.
+
+mod cache;
+mod write;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use granseg_figures::{Figure, Plan, Quality, RunResult};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+/// Default output directory (relative to the working directory; `/out` is gitignored).
+pub const DEFAULT_OUT: &str = "out/figures";
+
+/// Options of `cargo xtask figures`.
+#[derive(Debug, clap::Args)]
+pub struct FiguresArgs {
+    /// Quality preset: smoke, quick or paper.
+    #[arg(long, default_value = "quick")]
+    pub quality: String,
+    /// Only these items (comma-separated ids, see docs/figures.md).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Output directory (figures in it, the run cache in DIR/cache).
+    #[arg(long, default_value = DEFAULT_OUT)]
+    pub out: PathBuf,
+    /// Parallel runs (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Write the plan (every run: key and config) to this file and stop.
+    #[arg(long)]
+    pub plan: Option<PathBuf>,
+    /// Assemble the figures from the cache only; fail if a run is missing.
+    #[arg(long)]
+    pub assemble: bool,
+    /// No progress bars.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn select(only: &[String]) -> Result<Vec<&'static Figure>> {
+    if only.is_empty() {
+        return Ok(granseg_figures::all().iter().collect());
+    }
+    only.iter().map(|id| granseg_figures::find(id.trim()).map_err(anyhow::Error::from)).collect()
+}
+
+/// Run the command.
+pub fn run(args: &FiguresArgs) -> Result<()> {
+    let quality: Quality = args.quality.parse()?;
+    let figures = select(&args.only)?;
+    let plan = Plan::new(&figures, quality)?;
+    if let Some(path) = &args.plan {
+        std::fs::write(path, plan.to_toml()).with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {} ({} runs for {} items at quality {quality})", path.display(), plan.runs.len(), figures.len());
+        return Ok(());
+    }
+    let cache_dir = args.out.join("cache");
+    std::fs::create_dir_all(&cache_dir).with_context(|| format!("creating {}", cache_dir.display()))?;
+    let started = Instant::now();
+    let missing: Vec<_> = plan.runs.iter().filter(|r| !cache::path(&cache_dir, &r.key).exists()).collect();
+    if args.assemble && !missing.is_empty() {
+        bail!("{} of {} runs are not in {} (first: {} {})", missing.len(), plan.runs.len(), cache_dir.display(), missing[0].key, missing[0].label);
+    }
+    if !missing.is_empty() {
+        run_missing(&missing, &cache_dir, args)?;
+    }
+    let ran = started.elapsed().as_secs_f64();
+    let mut results = BTreeMap::new();
+    for r in &plan.runs {
+        let result = cache::read(&cache::path(&cache_dir, &r.key), &r.key)?;
+        results.insert(r.key.clone(), result);
+    }
+    report_rest(&results);
+    std::fs::create_dir_all(&args.out)?;
+    for f in &figures {
+        let t = Instant::now();
+        let out = granseg_figures::registry::assemble(f, quality, &results).with_context(|| format!("assembling {}", f.id))?;
+        write::figure(&args.out, f.id, &out)?;
+        if !args.quiet {
+            eprintln!("{:<22} {} + .png ({:.1} s)", f.id, args.out.join(format!("{}.h5", f.id)).display(), t.elapsed().as_secs_f64());
+        }
+    }
+    eprintln!(
+        "{} items at quality {quality}: {} runs ({} run now, {:.0} s), figures in {} ({:.0} s in total)",
+        figures.len(),
+        plan.runs.len(),
+        missing.len(),
+        ran,
+        args.out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn report_rest(results: &BTreeMap<String, RunResult>) {
+    let not = results.values().filter(|r| !r.came_to_rest).count();
+    if not > 0 {
+        eprintln!("note: {not} of {} runs did not meet the stop's rest criterion (stage log `came_to_rest` = 0)", results.len());
+    }
+}
+
+fn run_missing(missing: &[&granseg_figures::PlanEntry], cache_dir: &Path, args: &FiguresArgs) -> Result<()> {
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
+    let multi = if args.quiet { MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::hidden()) } else { MultiProgress::new() };
+    let total = multi.add(ProgressBar::new(missing.len() as u64));
+    total.set_style(ProgressStyle::with_template("runs {pos}/{len} [{bar:30}] {elapsed_precise} (eta {eta})")?.progress_chars("=> "));
+    let run_style = ProgressStyle::with_template("  {prefix:<44} [{bar:20}] {msg}")?.progress_chars("=> ");
+    let done = AtomicUsize::new(0);
+    let outcome: Vec<Result<()>> = pool.install(|| {
+        missing
+            .par_iter()
+            .map(|entry| {
+                let bar = multi.insert_before(&total, ProgressBar::new(1000));
+                bar.set_style(run_style.clone());
+                bar.set_prefix(entry.label.clone());
+                let t = Instant::now();
+                let result = cache::run_into(cache_dir, entry, &mut |p| {
+                    bar.set_position((((p.stage as f64 + p.fraction) / p.stages as f64) * 1000.0) as u64);
+                    bar.set_message(format!("{} t = {:.2} s, {:.1e} events", p.stage_name, p.time_s, p.events as f64));
+                });
+                bar.finish_and_clear();
+                multi.remove(&bar);
+                total.inc(1);
+                done.fetch_add(1, Ordering::Relaxed);
+                if args.quiet {
+                    // keep quiet
+                } else if let Err(e) = &result {
+                    let _ = multi.println(format!("run {} failed: {e:#}", entry.label));
+                } else {
+                    let _ = multi.println(format!("  done {} ({:.1} s)", entry.label, t.elapsed().as_secs_f64()));
+                }
+                result
+            })
+            .collect()
+    });
+    total.finish_and_clear();
+    let failures: Vec<String> = outcome.iter().filter_map(|r| r.as_ref().err().map(|e| format!("{e:#}"))).collect();
+    if !failures.is_empty() {
+        bail!("{} of {} runs failed; the others are cached:\n{}", failures.len(), missing.len(), failures.join("\n"));
+    }
+    Ok(())
+}

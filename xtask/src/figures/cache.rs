@@ -1,0 +1,76 @@
+//! The run cache: one run file per run (`granseg-h5`'s run-file layout, docs/hdf5-layout.md)
+//! named by the run's key, written atomically, so "the file exists" means "the run is done".
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use granseg_figures::{PlanEntry, RunResult};
+use granseg_h5::{H5Reader, ObjectKind, Provenance, write_run_file};
+use granseg_observables::Dataset;
+
+/// The cache file of a run.
+pub fn path(cache_dir: &Path, key: &str) -> PathBuf {
+    cache_dir.join(format!("{key}.h5"))
+}
+
+/// Run `entry` and write its cache file (`granseg task` does the same for one plan line).
+pub fn run_into(cache_dir: &Path, entry: &PlanEntry, progress: &mut dyn FnMut(&granseg_physics::Progress<'_>)) -> Result<()> {
+    let a = granseg_figures::runner::execute(&entry.config, progress).with_context(|| format!("run {} ({})", entry.key, entry.label))?;
+    let provenance = Provenance { config_toml: &entry.config, seed: a.config.seed, version: env!("CARGO_PKG_VERSION"), git_revision: "not recorded (figure cache)" };
+    let target = path(cache_dir, &entry.key);
+    write_run_file(&target, &provenance, &a.output, &a.segregation, &a.datasets).with_context(|| format!("writing {}", target.display()))
+}
+
+fn walk(r: &H5Reader, group: &str, prefix: &str, out: &mut BTreeMap<String, Dataset>) -> Result<()> {
+    for m in r.members(group)? {
+        let at = format!("{group}/{m}");
+        let name = if prefix.is_empty() { m.clone() } else { format!("{prefix}/{m}") };
+        match r.kind(&at)? {
+            Some(ObjectKind::Group) => walk(r, &at, &name, out)?,
+            Some(ObjectKind::Dataset) => {
+                let values = r.read_vec::<f64>(&at)?;
+                let d = Dataset { name: name.clone(), units: r.units(&at)?, description: r.description(&at)?.unwrap_or_default(), shape: r.shape(&at)?, values };
+                out.insert(name, d);
+            }
+            None => {}
+        }
+    }
+    Ok(())
+}
+
+/// Read a cache file back into a [`RunResult`].
+pub fn read(file: &Path, key: &str) -> Result<RunResult> {
+    let ctx = || format!("reading {}", file.display());
+    let r = H5Reader::open(file).with_context(ctx)?;
+    let pos = r.read_vec::<f64>("final_state/position").with_context(ctx)?;
+    let mut events = 0;
+    let mut came_to_rest = true;
+    for k in r.members("stages")? {
+        let g = format!("stages/{k}");
+        let names = r.attr_names(&g)?;
+        if names.iter().any(|n| n == "came_to_rest") && r.attr_i64(&g, "came_to_rest")? == 0 {
+            came_to_rest = false;
+        }
+    }
+    for n in r.attr_names("events")? {
+        if n != "stale" {
+            events += r.attr_u64("events", &n)?;
+        }
+    }
+    let mut datasets = BTreeMap::new();
+    if r.kind("observers")?.is_some() {
+        walk(&r, "observers", "", &mut datasets).with_context(ctx)?;
+    }
+    Ok(RunResult {
+        key: key.to_owned(),
+        positions_m: pos.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        radii_m: r.read_vec::<f64>("final_state/radius")?,
+        species: r.read_vec::<u8>("final_state/species")?,
+        n_top: r.attr_u64("final_state", "n_top")?,
+        n_bottom: r.attr_u64("final_state", "n_bottom")?,
+        came_to_rest,
+        events,
+        datasets,
+    })
+}

@@ -1,0 +1,51 @@
+//! Writing one figure: `ID.h5` through granseg-h5 (datasets with units, parameters as
+//! attributes) and `ID.png` (the plot drawn by the figures crate, saved with `image`).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use granseg_figures::{Attr, Data, FigureOutput};
+use granseg_h5::H5Writer;
+
+/// Write `DIR/ID.h5` and `DIR/ID.png`.
+pub fn figure(dir: &Path, id: &str, out: &FigureOutput) -> Result<()> {
+    let h5 = dir.join(format!("{id}.h5"));
+    let w = H5Writer::create(&h5).with_context(|| format!("creating {}", h5.display()))?;
+    let root = w.root();
+    root.attr_str("format", "granseg-figure/1")?;
+    for (name, value) in &out.attrs {
+        match value {
+            Attr::Str(s) => root.attr_str(name, s)?,
+            Attr::F64(x) => root.attr_f64(name, *x)?,
+            Attr::I64(x) => root.attr_i64(name, *x)?,
+            Attr::F64s(x) => root.attr_f64s(name, x)?,
+        };
+    }
+    for a in &out.arrays {
+        let (group, name) = match a.name.rsplit_once('/') {
+            Some((g, n)) => (Some(g), n),
+            None => (None, a.name.as_str()),
+        };
+        let g = match group {
+            Some(g) => w.group(g)?,
+            None => w.root(),
+        };
+        let d = match &a.data {
+            Data::F64(v) => g.dataset_shaped(name, v, &a.shape, &a.units),
+            Data::U8(v) => g.dataset_shaped(name, v, &a.shape, &a.units),
+        }
+        .with_context(|| format!("{}: dataset {}", h5.display(), a.name))?;
+        d.describe(&a.description)?;
+        if let Some(m) = &a.missing {
+            d.attr_str("missing", m)?;
+        }
+    }
+    drop(root);
+    w.finish().with_context(|| format!("writing {}", h5.display()))?;
+    let img = granseg_figures::plot::render(&out.plot, id)?;
+    let png = dir.join(format!("{id}.png"));
+    let tmp = dir.join(format!("{id}.png.{}.tmp", std::process::id()));
+    img.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, &png).with_context(|| format!("renaming onto {}", png.display()))?;
+    Ok(())
+}

@@ -1,0 +1,49 @@
+//! `cargo xtask figures --quality smoke` end to end for every item: the HDF5 files pass the
+//! h5py check (datasets present, units, finite or documented as missing), every PNG decodes
+//! and is not blank, a second call reuses the cache, and `--plan` lists the runs.
+
+use std::path::Path;
+use std::process::Command;
+
+fn xtask() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+}
+
+#[test]
+fn smoke_preset_writes_every_item_readable_by_h5py() {
+    let dir = std::env::temp_dir().join(format!("granseg-figures-smoke-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let started = std::time::Instant::now();
+    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--out"]).arg(&dir).status().unwrap();
+    assert!(status.success(), "xtask figures failed");
+    eprintln!("smoke preset: {:.0} s", started.elapsed().as_secs_f64());
+
+    let ids: Vec<&str> = granseg_figures::all().iter().map(|f| f.id).collect();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/figures/tests/check_figures.py");
+    let out = Command::new("python3").arg(&script).arg(&dir).args(&ids).output().unwrap();
+    assert!(out.status.success(), "h5py check failed:\n{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+
+    for id in &ids {
+        let png = dir.join(format!("{id}.png"));
+        let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display())).to_rgb8();
+        assert!(img.width() > 100 && img.height() > 100, "{id}: {}x{}", img.width(), img.height());
+        let first = *img.get_pixel(0, 0);
+        let differing = img.pixels().filter(|p| **p != first).count();
+        assert!(differing > 500, "{id}: PNG is blank ({differing} pixels differ from the corner)");
+    }
+
+    // A second call finds every run in the cache and recomputes nothing.
+    let again = std::time::Instant::now();
+    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--assemble", "--only", "fig06_amplitude,tab1_mechanisms", "--out"]).arg(&dir).status().unwrap();
+    assert!(status.success());
+    assert!(again.elapsed().as_secs_f64() < 60.0);
+
+    // The plan lists each run once, with its key and config.
+    let plan_file = dir.join("plan.toml");
+    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--plan"]).arg(&plan_file).arg("--out").arg(&dir).status().unwrap();
+    assert!(status.success());
+    let plan = granseg_figures::Plan::from_toml(&std::fs::read_to_string(&plan_file).unwrap()).unwrap();
+    let cached = std::fs::read_dir(dir.join("cache")).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "h5")).count();
+    assert_eq!(plan.runs.len(), cached);
+    let _ = std::fs::remove_dir_all(&dir);
+}
