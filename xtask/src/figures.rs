@@ -6,6 +6,7 @@
 //! `--assemble` only assembles, from a cache filled elsewhere.
 
 mod cache;
+mod headline;
 mod write;
 
 use std::collections::BTreeMap;
@@ -82,6 +83,7 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     }
     report_rest(&results);
     std::fs::create_dir_all(&args.out)?;
+    let mut outputs = BTreeMap::new();
     for f in &figures {
         let t = Instant::now();
         let out = granseg_figures::registry::assemble(f, quality, &results).with_context(|| format!("assembling {}", f.id))?;
@@ -89,6 +91,13 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         if !args.quiet {
             eprintln!("{:<22} {} + .png ({:.1} s)", f.id, args.out.join(format!("{}.h5", f.id)).display(), t.elapsed().as_secs_f64());
         }
+        outputs.insert(f.id, out);
+    }
+    let table = headline::table(&outputs, &results);
+    let headline_file = args.out.join("headline.md");
+    std::fs::write(&headline_file, format!("Headline numbers, quality {quality}, {} runs ({:.0} s of runs in this call)\n\n{table}", plan.runs.len(), ran))?;
+    if !args.quiet {
+        eprintln!("{table}");
     }
     eprintln!(
         "{} items at quality {quality}: {} runs ({} run now, {:.0} s), figures in {} ({:.0} s in total)",

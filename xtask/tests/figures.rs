@@ -38,6 +38,17 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
     assert!(status.success());
     assert!(again.elapsed().as_secs_f64() < 60.0);
 
+    // Same runs with one thread: the same cache bytes (seeds come from the runs, not from
+    // scheduling).
+    let single = dir.join("single");
+    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--jobs", "1", "--only", "fig04_relax", "--out"]).arg(&single).status().unwrap();
+    assert!(status.success());
+    for entry in std::fs::read_dir(single.join("cache")).unwrap() {
+        let path = entry.unwrap().path();
+        let other = dir.join("cache").join(path.file_name().unwrap());
+        assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&other).unwrap(), "{} differs with --jobs 1", path.display());
+    }
+
     // The plan lists each run once, with its key and config.
     let plan_file = dir.join("plan.toml");
     let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--plan"]).arg(&plan_file).arg("--out").arg(&dir).status().unwrap();

@@ -173,7 +173,7 @@ fn size(plot: &Plot) -> (u32, u32) {
             let h = images.iter().map(|(_, i)| i.height()).max().unwrap_or(100) + 90;
             (w.max(300), h)
         }
-        Plot::Table { header, rows, .. } => (180 * header.len().max(1) as u32 + 40, 90 + 32 * (rows.len() as u32 + 1)),
+        Plot::Table { header, rows, .. } => (FIRST_COL + COL * header.len().saturating_sub(1) as u32 + 40, 90 + 32 * (rows.len() as u32 + 1)),
     }
 }
 
@@ -331,18 +331,25 @@ fn draw_images(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, images
     Ok(())
 }
 
+/// Width of a table's first column and of the others, pixels.
+const FIRST_COL: u32 = 300;
+const COL: u32 = 170;
+
+fn col_x(j: usize) -> i32 {
+    if j == 0 { 20 } else { 20 + FIRST_COL as i32 + COL as i32 * (j as i32 - 1) }
+}
+
 fn draw_table(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, header: &[String], rows: &[Vec<String>], figure: &str) -> Result<()> {
     let area = title_area(root, title, figure)?;
-    let col_w = 180;
     let font = ("sans-serif", 15).into_font().color(&BLACK);
     for (j, h) in header.iter().enumerate() {
-        area.draw_text(h, &font, (20 + col_w * j as i32, 20)).map_err(|e| plot_err(figure, e))?;
+        area.draw_text(h, &font, (col_x(j), 20)).map_err(|e| plot_err(figure, e))?;
     }
-    let width = 20 + col_w * header.len() as i32;
+    let width = col_x(header.len());
     area.draw(&PathElement::new(vec![(15, 44), (width, 44)], BLACK.stroke_width(2))).map_err(|e| plot_err(figure, e))?;
     for (i, row) in rows.iter().enumerate() {
         for (j, cell) in row.iter().enumerate() {
-            area.draw_text(cell, &font, (20 + col_w * j as i32, 54 + 32 * i as i32)).map_err(|e| plot_err(figure, e))?;
+            area.draw_text(cell, &font, (col_x(j), 54 + 32 * i as i32)).map_err(|e| plot_err(figure, e))?;
         }
     }
     Ok(())

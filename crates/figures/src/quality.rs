@@ -44,9 +44,9 @@ impl Quality {
             },
             Quality::Quick => Preset {
                 quality: self,
-                mix_s: 3.0,
-                shake_cycles: [120, 480],
-                measure_cycles: [30, 120],
+                mix_s: 2.0,
+                shake_cycles: [60, 240],
+                measure_cycles: [20, 80],
                 runs_per_point: 2,
                 full_sweeps: false,
             },

@@ -72,10 +72,17 @@ pub(crate) fn ratio_drives(q: Quality) -> &'static [(f64, f64)] {
     }
 }
 
+/// The costliest samples (3500 or 7000 small spheres with the TC model): one run per point
+/// below the paper preset.
+pub(crate) fn costly(sample: SampleId) -> bool {
+    matches!(sample, SampleId::TypicalRatio3 | SampleId::IntruderRatio3 | SampleId::Layers4Ratio3)
+}
+
 /// The runs of one point: every replicate of a drive.
 pub(crate) fn point(q: Quality, sample: SampleId, lateral: Lateral, f: f64, amplitude: Amplitude) -> Vec<RunSpec> {
     let preset = q.preset();
-    (0..preset.runs_per_point).map(|r| RunSpec::new(&preset, sample, lateral, f, amplitude, r)).collect()
+    let runs = if costly(sample) && q != Quality::Paper { 1 } else { preset.runs_per_point };
+    (0..runs).map(|r| RunSpec::new(&preset, sample, lateral, f, amplitude, r)).collect()
 }
 
 /// The runs of one point at Γ.

@@ -252,10 +252,16 @@ fn ratio_samples(q: Quality) -> Vec<(f64, Option<SampleId>, Option<SampleId>)> {
     v
 }
 
+/// Below the paper preset the ratio-3 samples run at 15 Hz, Γ 7 only (the drive of Fig. 11 and
+/// Table II).
+fn ratio_samples_at(q: Quality, f: f64, g: f64) -> Vec<(f64, Option<SampleId>, Option<SampleId>)> {
+    ratio_samples(q).into_iter().filter(|(r, _, _)| q == Quality::Paper || *r < 3.0 || (f == 15.0 && g == GAMMA_LARGE_A)).collect()
+}
+
 fn fig10_runs(q: Quality) -> Vec<RunSpec> {
     let mut v = Vec::new();
     for &(f, g) in ratio_drives(q) {
-        for (_, intruder, equal) in ratio_samples(q) {
+        for (_, intruder, equal) in ratio_samples_at(q, f, g) {
             for s in [intruder, equal].into_iter().flatten() {
                 v.extend(point_gamma(q, s, Lateral::Walls, f, g));
             }
@@ -275,9 +281,9 @@ fn fig10(ctx: &Context<'_>) -> Result<FigureOutput> {
     let mut panels = Vec::new();
     let mut arrays = Vec::new();
     for (row, pick) in [("intruder", 0usize), ("equal_volumes", 1)] {
-        let samples: Vec<(f64, SampleId)> = ratio_samples(q).into_iter().filter_map(|(r, i, e)| if pick == 0 { i } else { e }.map(|s| (r, s))).collect();
         let mut s = Vec::new();
         for (k, &(f, g)) in ratio_drives(q).iter().enumerate() {
+            let samples: Vec<(f64, SampleId)> = ratio_samples_at(q, f, g).into_iter().filter_map(|(r, i, e)| if pick == 0 { i } else { e }.map(|s| (r, s))).collect();
             let (x, pts) = ratio_curve(ctx, &samples, Lateral::Walls, f, g)?;
             let a = RunSpec::new(&q.preset(), SampleId::Typical, Lateral::Walls, f, Amplitude::Gamma(g), 0).amplitude_d_large();
             s.push(p_series(&format!("{f} Hz, A {a:.2} d_L images"), &x, &pts, true, k, MARKERS[k % 3], true));
