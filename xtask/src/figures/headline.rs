@@ -79,11 +79,11 @@ pub fn table(outputs: &BTreeMap<&str, FigureOutput>, results: &BTreeMap<String, 
         rows.push([
             format!("counter: large-particle count error, pooled over {views} views of final states"),
             "—".into(),
-            format!("{:.1} % (Σ|found − visible| / Σ visible)", 100.0 * wrong / visible),
+            format!("{:.1} % (Σ abs(found − visible) / Σ visible)", 100.0 * wrong / visible),
             "< 6 % (§IV A)".into(),
         ]);
     }
-    let mut s = String::from("| quantity | height rule | images | paper |\n|---|---|---|---|\n");
+    let mut s = String::from("| quantity | ours: height rule (p) or MD (T_L/T_S) | ours: synthetic images | paper |\n|---|---|---|---|\n");
     for r in rows {
         s.push_str(&format!("| {} | {} | {} | {} |\n", r[0], r[1], r[2], r[3]));
     }
