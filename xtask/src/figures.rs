@@ -43,6 +43,10 @@ pub struct FiguresArgs {
     /// Assemble the figures from the cache only; fail if a run is missing.
     #[arg(long)]
     pub assemble: bool,
+    /// Run only shard I of N (0-based: the plan's runs with index ≡ I mod N), e.g. `--shard 3/8`;
+    /// figures are assembled only once every run is cached.
+    #[arg(long, conflicts_with_all = ["assemble", "plan"])]
+    pub shard: Option<String>,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
@@ -68,7 +72,15 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     let cache_dir = args.out.join("cache");
     std::fs::create_dir_all(&cache_dir).with_context(|| format!("creating {}", cache_dir.display()))?;
     let started = Instant::now();
-    let missing: Vec<_> = plan.runs.iter().filter(|r| !cache::path(&cache_dir, &r.key).exists()).collect();
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let missing: Vec<_> = plan
+        .runs
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k))
+        .map(|(_, r)| r)
+        .filter(|r| !cache::path(&cache_dir, &r.key).exists())
+        .collect();
     if args.assemble && !missing.is_empty() {
         bail!("{} of {} runs are not in {} (first: {} {})", missing.len(), plan.runs.len(), cache_dir.display(), missing[0].key, missing[0].label);
     }
@@ -76,6 +88,13 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         run_missing(&missing, &cache_dir, args)?;
     }
     let ran = started.elapsed().as_secs_f64();
+    if let Some((k, n)) = shard {
+        let left = plan.runs.iter().filter(|r| !cache::path(&cache_dir, &r.key).exists()).count();
+        if left > 0 {
+            eprintln!("shard {k}/{n}: {} runs done ({ran:.0} s); {left} runs of other shards are not cached yet", missing.len());
+            return Ok(());
+        }
+    }
     let mut results = BTreeMap::new();
     for r in &plan.runs {
         let result = cache::read(&cache::path(&cache_dir, &r.key), &r.key)?;
@@ -109,6 +128,16 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// `I/N` with I < N.
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s.split_once('/').with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
+    let (i, n): (usize, usize) = (i.trim().parse()?, n.trim().parse()?);
+    if n == 0 || i >= n {
+        bail!("--shard {s}: need 0 <= I < N");
+    }
+    Ok((i, n))
 }
 
 fn report_rest(results: &BTreeMap<String, RunResult>) {
