@@ -113,7 +113,9 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         outputs.insert(f.id, out);
     }
     let table = headline::table(&outputs, &results);
-    let headline_file = args.out.join("headline.md");
+    // Only a run of every item writes the headline file (an `--only` call would overwrite it
+    // with a part).
+    let headline_file = args.out.join(if args.only.is_empty() { "headline.md" } else { "headline-only.md" });
     std::fs::write(&headline_file, format!("Headline numbers, quality {quality}, {} runs ({:.0} s of runs in this call)\n\n{table}", plan.runs.len(), ran))?;
     if !args.quiet {
         eprintln!("{table}");

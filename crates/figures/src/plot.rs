@@ -285,7 +285,9 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
         let drawn = match marker {
             Marker::Circle => chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, style))),
             Marker::Square => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], style))),
-            Marker::Triangle => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 5), (-6, 5)], style))),
+            Marker::Triangle if s.filled => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 5), (-6, 5)], style))),
+            // plotters fills every polygon: an open triangle is its outline.
+            Marker::Triangle => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + PathElement::new(vec![(0, -6), (6, 5), (-6, 5), (0, -6)], style))),
         }
         .map_err(|e| plot_err(figure, e))?;
         if !s.label.is_empty() {
@@ -298,8 +300,11 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
                 Marker::Square => {
                     anno.legend(move |(x, y)| Rectangle::new([(x + 3, y - 5), (x + 13, y + 5)], style));
                 }
-                Marker::Triangle => {
+                Marker::Triangle if style.filled => {
                     anno.legend(move |(x, y)| Polygon::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5)], style));
+                }
+                Marker::Triangle => {
+                    anno.legend(move |(x, y)| PathElement::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5), (x + 8, y - 6)], style));
                 }
             }
         }

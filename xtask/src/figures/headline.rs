@@ -42,23 +42,23 @@ pub fn table(outputs: &BTreeMap<&str, FigureOutput>, results: &BTreeMap<String, 
             }
         }
     }
-    if let Some(t2) = outputs.get("tab2_temp_ratio") {
-        if let (Some(r), Some(bt), Some(md), Some(sd), Some(paper), Some(err)) = (
+    if let Some(t2) = outputs.get("tab2_temp_ratio")
+        && let (Some(r), Some(bt), Some(md), Some(sd), Some(paper), Some(err)) = (
             values(t2, "diameter_ratio"),
             values(t2, "barrat_trizac"),
             values(t2, "md_horizontal"),
             values(t2, "md_horizontal_std"),
             values(t2, "md_paper"),
             values(t2, "md_paper_err"),
-        ) {
-            for i in 0..r.len() {
-                rows.push([
-                    format!("T_L/T_S, d_L/d_S = {} (Table II; Barrat–Trizac {})", r[i], fmt(bt[i])),
-                    pm(md[i], sd[i]),
-                    "—".into(),
-                    format!("{} ± {}", paper[i], err[i]),
-                ]);
-            }
+        )
+    {
+        for i in 0..r.len() {
+            rows.push([
+                format!("T_L/T_S, d_L/d_S = {} (Table II; Barrat–Trizac {})", r[i], fmt(bt[i])),
+                pm(md[i], sd[i]),
+                "—".into(),
+                format!("{} ± {}", paper[i], err[i]),
+            ]);
         }
     }
     // Pooled over views: Σ |found − visible| / Σ visible (a view with one visible large particle
@@ -66,12 +66,13 @@ pub fn table(outputs: &BTreeMap<&str, FigureOutput>, results: &BTreeMap<String, 
     let (mut wrong, mut visible, mut views) = (0.0, 0.0, 0);
     for r in results.values() {
         for view in ["top", "bottom"] {
-            if let (Ok(e), Ok(v)) = (r.scalar(&format!("imaging/large_count_error_{view}")), r.scalar(&format!("imaging/visible_large_{view}"))) {
-                if e.is_finite() && v > 0.0 {
-                    wrong += e * v;
-                    visible += v;
-                    views += 1;
-                }
+            if let (Ok(e), Ok(v)) = (r.scalar(&format!("imaging/large_count_error_{view}")), r.scalar(&format!("imaging/visible_large_{view}")))
+                && e.is_finite()
+                && v > 0.0
+            {
+                wrong += e * v;
+                visible += v;
+                views += 1;
             }
         }
     }
