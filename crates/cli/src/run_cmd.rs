@@ -7,10 +7,9 @@ use anyhow::{Context, Result};
 use granseg_h5::{Provenance, read_checkpoint, write_checkpoint, write_run_file};
 use granseg_observables::Dataset;
 use granseg_observables::segregation::{HeightRule, segregation_state};
-use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
-use granseg_physics::config::StageKind;
+use granseg_observables::spec::build_all;
 use granseg_physics::run::{RunCheckpoint, build_engine, restore_engine, run_engine};
-use granseg_physics::{Observer, RunConfig, RunError, Sampling, Validated};
+use granseg_physics::{Observer, RunConfig, RunError, Sampling};
 
 use crate::dump::XyzDump;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -70,7 +69,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
 
     let mut observers =
-        build_observers(&config, &validated).map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
+        build_all(&config.observers, &validated).map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
 
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(
@@ -222,45 +221,4 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Interpret the `[[observer]]` tables of a config (SPEC §3 observers, `granseg-observables`).
-fn build_observers(config: &RunConfig, validated: &Validated) -> std::result::Result<Vec<BuiltObserver>, String> {
-    let mut built = Vec::with_capacity(config.observers.len());
-    let mut names = std::collections::HashSet::new();
-    for (k, table) in config.observers.iter().enumerate() {
-        let spec: ObserverSpec = toml::Value::Table(table.clone())
-            .try_into()
-            .map_err(|e| format!("observer[{k}]: {}", e.to_string().trim().replace('\n', " ")))?;
-        let stages = spec.sampling().stages.clone();
-        if let Some(list) = &stages {
-            for name in list {
-                if !validated.stages.iter().any(|s| &s.name == name) {
-                    return Err(format!("observer[{k}].stages: no stage is named {name:?}"));
-                }
-            }
-        }
-        // The drive frequency the observer sees: its first stage's, or the last shaking stage's.
-        let frequency = validated
-            .stages
-            .iter()
-            .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
-            .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
-            .map(|s| s.frequency_hz)
-            .next_back();
-        let ctx = BuildContext {
-            d_large_m: validated.sample.d_large_m,
-            frequency_hz: frequency,
-            container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
-        };
-        let observer = spec.build(&ctx).map_err(|e| format!("observer[{k}]: {e}"))?;
-        if !names.insert(observer.name().to_string()) {
-            return Err(format!(
-                "observer[{k}].name: {:?} is used twice (give each observer a distinct name)",
-                observer.name()
-            ));
-        }
-        built.push(observer);
-    }
-    Ok(built)
 }

@@ -7,9 +7,8 @@
 
 use glam::DVec3;
 use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, validate_state};
-use granseg_observables::spec::{BuildContext, BuiltObserver, ObserverSpec};
+use granseg_observables::spec::BuiltObserver;
 use granseg_observables::{Dataset, HeightRule, SegregationState, segregation_state};
-use granseg_physics::config::StageKind;
 use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Sampling, Species, StateView, Validated};
 
 use crate::error::{Error, Result};
@@ -103,27 +102,7 @@ impl Expansion {
 }
 
 fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<BuiltObserver>> {
-    let mut built = Vec::new();
-    for (k, table) in config.observers.iter().enumerate() {
-        let spec: ObserverSpec = toml::Value::Table(table.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| Error::Observer(format!("observer[{k}]: {}", e.to_string().trim())))?;
-        let stages = spec.sampling().stages.clone();
-        let frequency = validated
-            .stages
-            .iter()
-            .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
-            .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
-            .map(|s| s.frequency_hz)
-            .next_back();
-        let ctx = BuildContext {
-            d_large_m: validated.sample.d_large_m,
-            frequency_hz: frequency,
-            container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
-        };
-        built.push(spec.build(&ctx).map_err(|e| Error::Observer(format!("observer[{k}]: {e}")))?);
-    }
-    Ok(built)
+    granseg_observables::spec::build_all(&config.observers, validated).map_err(|e| Error::Observer(e.to_string()))
 }
 
 /// Image counts of the final state: render the top and bottom views (noisy, seeded by the run's

@@ -17,6 +17,14 @@ pub enum Error {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// One `[[observer]]` table of a run config is invalid; `detail` starts with `.field: ` or `: `.
+    #[error("observer[{index}]{detail}")]
+    Table {
+        /// Position of the table in the config.
+        index: usize,
+        /// What is wrong.
+        detail: String,
+    },
     /// Two fields that exclude each other were both given, or neither of two required ones.
     #[error("{context}: {message}")]
     Conflict {

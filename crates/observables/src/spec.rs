@@ -18,7 +18,8 @@
 //! interval of 1/(k f), k evenly spaced phases per cycle (uniform over phases). Unknown fields
 //! are errors; [`ObserverSpec::build`] validates every value and names field and value.
 
-use granseg_physics::{Observer, Sampling, StateView};
+use granseg_physics::config::StageKind;
+use granseg_physics::{Observer, Sampling, StateView, Validated};
 use serde::Deserialize;
 
 use crate::convection::SidewallConvection;
@@ -308,4 +309,41 @@ impl Datasets for BuiltObserver {
             Inner::Msd(o) => o.datasets(prefix),
         }
     }
+}
+
+/// Build the observers of a run config's `[[observer]]` tables (kept opaque by the physics crate
+/// in `RunConfig::observers`): parse each, check that the stages it names exist and that names are
+/// distinct, and give it the drive frequency of the last shaking stage it observes.
+pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<BuiltObserver>, Error> {
+    let mut built: Vec<BuiltObserver> = Vec::with_capacity(tables.len());
+    for (index, table) in tables.iter().enumerate() {
+        let fail = |detail: String| Error::Table { index, detail };
+        let spec: ObserverSpec = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| fail(format!(": {}", e.to_string().trim().replace('\n', " "))))?;
+        let stages = spec.sampling().stages.clone();
+        for name in stages.iter().flatten() {
+            if !validated.stages.iter().any(|s| &s.name == name) {
+                return Err(fail(format!(".stages: no stage is named {name:?}")));
+            }
+        }
+        let frequency_hz = validated
+            .stages
+            .iter()
+            .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
+            .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
+            .map(|s| s.frequency_hz)
+            .next_back();
+        let ctx = BuildContext {
+            d_large_m: validated.sample.d_large_m,
+            frequency_hz,
+            container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
+        };
+        let observer = spec.build(&ctx).map_err(|e| fail(format!(": {e}")))?;
+        if built.iter().any(|o| o.name() == observer.name()) {
+            return Err(fail(format!(".name: {:?} is used twice (give each observer a distinct name)", observer.name())));
+        }
+        built.push(observer);
+    }
+    Ok(built)
 }
