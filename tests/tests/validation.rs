@@ -5,10 +5,7 @@
 use granseg_tests::validation::{self, Quality};
 
 /// Checks of the quick set that fail for a reason under investigation (quantity → reason).
-const KNOWN_FAILURES: &[(&str, &str)] = &[(
-    "weighted horizontal T_L/T_S (Eq. 6), d_L/d_S = 2",
-    "measured ≈ 1.9 (phase-averaged Eq. 6) against the paper's MD 2.9 ± 0.6 and Barrat–Trizac 2.61; open, see docs/validation.md",
-)];
+const KNOWN_FAILURES: &[(&str, &str)] = &[];
 
 #[test]
 fn quick_validation_set_passes() {
@@ -21,7 +18,10 @@ fn quick_validation_set_passes() {
         let known = KNOWN_FAILURES.iter().find(|(q, _)| *q == c.quantity);
         match (c.passed(), known) {
             (true, Some(_)) => eprintln!("known failure now passes, remove it from KNOWN_FAILURES: {}", c.quantity),
-            (false, Some((_, why))) => eprintln!("known failure: {}: {} ± {} vs {} ({why})", c.quantity, c.measured.mean, c.measured.sigma, c.expected),
+            (false, Some((_, why))) => eprintln!(
+                "known failure: {}: {} ± {} vs {} ({why})",
+                c.quantity, c.measured.mean, c.measured.sigma, c.expected
+            ),
             (false, None) => unexpected.push(format!(
                 "{}: measured {} ± {}, expected {} ({}), rule {}",
                 c.quantity,

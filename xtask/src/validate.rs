@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use granseg_tests::validation::{self, Check, GroupResult, Quality};
 
 /// What the document says about each group beyond the table (methods, references, caveats).
@@ -37,7 +37,12 @@ fn row(c: &Check) -> String {
         c.deviation_sigmas(),
         c.rule(),
         if c.passed() { "pass" } else { "**FAIL**" },
-        [c.error_from.as_str(), c.note.as_str()].iter().filter(|s| !s.is_empty()).cloned().collect::<Vec<_>>().join("; "),
+        [c.error_from.as_str(), c.note.as_str()]
+            .iter()
+            .filter(|s| !s.is_empty())
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("; "),
     )
 }
 
@@ -56,7 +61,13 @@ pub fn run(quality: &str, only: Option<&str>, write_docs: bool) -> Result<()> {
         for c in &g.checks {
             println!("{}", row(c));
         }
-        eprintln!("# group {}: {} checks, {:.1} s, {:.1} M events", g.name, g.checks.len(), g.seconds, g.events as f64 / 1e6);
+        eprintln!(
+            "# group {}: {} checks, {:.1} s, {:.1} M events",
+            g.name,
+            g.checks.len(),
+            g.seconds,
+            g.events as f64 / 1e6
+        );
     })?;
     let total = started.elapsed().as_secs_f64();
     let failed: Vec<&Check> = groups.iter().flat_map(|g| &g.checks).filter(|c| !c.passed()).collect();
@@ -68,7 +79,11 @@ pub fn run(quality: &str, only: Option<&str>, write_docs: bool) -> Result<()> {
         println!("wrote docs/validation.md");
     }
     if !failed.is_empty() {
-        bail!("{} check(s) failed: {}", failed.len(), failed.iter().map(|c| c.quantity.as_str()).collect::<Vec<_>>().join("; "));
+        bail!(
+            "{} check(s) failed: {}",
+            failed.len(),
+            failed.iter().map(|c| c.quantity.as_str()).collect::<Vec<_>>().join("; ")
+        );
     }
     Ok(())
 }
@@ -83,7 +98,8 @@ fn document(q: Quality, groups: &[GroupResult], total: f64) -> String {
          (`tests/src/validation/theory.rs` and the observables crate's `theory`) from the cited \
          reference; each tolerance is a multiple of the *measured* statistical error σ (from \
          independent seeds or block averages), plus, only where stated, the quoted uncertainty \
-         of a literature simulation value. Δ/σ = (measured − expected)/σ.\n",
+         of a literature simulation value. Δ/σ = (measured − expected)/σ (for the rule \
+         \"within k√(σ² + u²)\", σ combined with the literature uncertainty u).\n",
         quality_name(q)
     );
     let _ = writeln!(s, "## Results ({} quality)\n", quality_name(q));
@@ -97,7 +113,8 @@ fn document(q: Quality, groups: &[GroupResult], total: f64) -> String {
     for g in groups {
         let _ = writeln!(s, "| {} | {} | {:.1} | {:.1} |", g.name, g.checks.len(), g.seconds, g.events as f64 / 1e6);
     }
-    let _ = writeln!(s, "| total | | {total:.1} | {:.1} |\n", groups.iter().map(|g| g.events).sum::<u64>() as f64 / 1e6);
+    let _ =
+        writeln!(s, "| total | | {total:.1} | {:.1} |\n", groups.iter().map(|g| g.events).sum::<u64>() as f64 / 1e6);
     s.push_str(METHODS);
     s
 }

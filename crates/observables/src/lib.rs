@@ -21,6 +21,7 @@ pub mod dataset;
 pub mod error;
 pub mod msd;
 pub mod owned;
+pub mod phase;
 pub mod profiles;
 pub mod segregation;
 pub mod spec;
@@ -31,8 +32,7 @@ pub use dataset::{Dataset, Datasets};
 pub use error::Error;
 pub use msd::{Msd, MsdResult};
 pub use owned::OwnedState;
+pub use phase::{PhaseProfiles, PhaseRatio};
 pub use profiles::{Component, ProfileResult, Profiles, WeightedRatio, weighted_temperature_ratio};
-pub use segregation::{
-    HeightRule, SegregationSeries, SegregationState, centres_of_mass_m, segregation_state,
-};
+pub use segregation::{HeightRule, SegregationSeries, SegregationState, centres_of_mass_m, segregation_state};
 pub use spec::{BuildContext, BuiltObserver, ObserverSpec};

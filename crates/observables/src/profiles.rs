@@ -18,7 +18,8 @@
 //! n(z) is the mean number of particles of the species per sample in the bin, divided by the bin
 //! width in units of d_L: particles per d_L of height (units `1/d_L`), so Σ n Δz/d_L is the mean
 //! number of particles in range. Following the paper (Fig. 9), T is reported as missing (NaN)
-//! in bins where n < 1 per d_L, and in units of m_L g d_L.
+//! in bins where n < 1 per d_L (and where the bin holds a single particle-sample, whose spread
+//! about its own mean is zero), and in units of m_L g d_L.
 //!
 //! Phase-resolved or phase-averaged profiles differ only in the [`Sampling`] the observer is
 //! built with: `PlatePhase` for one phase over many cycles, `Interval` with an interval of
@@ -94,11 +95,7 @@ impl Profiles {
     }
 
     /// Profiles with the default bin width d_L/10.
-    pub fn with_default_bins(
-        d_large_m: f64,
-        max_height_m: f64,
-        sampling: Sampling,
-    ) -> Result<Self, Error> {
+    pub fn with_default_bins(d_large_m: f64, max_height_m: f64, sampling: Sampling) -> Result<Self, Error> {
         positive("profiles", "d_large_m", d_large_m)?;
         Self::new(d_large_m / 10.0, max_height_m, sampling)
     }
@@ -121,8 +118,9 @@ impl Profiles {
             for (b, acc) in self.sums[s].iter().enumerate() {
                 let n = acc[0] / samples / width_d;
                 density[s][b] = if self.samples == 0 { f64::NAN } else { n };
-                // Missing below one particle per d_L (NaN-safe: n is finite here).
-                if self.samples == 0 || n < 1.0 {
+                // Missing below one particle per d_L (NaN-safe: n is finite here), and where a
+                // single particle-sample makes the spread about the bin mean degenerate (zero).
+                if self.samples == 0 || n < 1.0 || acc[0] < 2.0 {
                     continue;
                 }
                 let mut t = [0.0; 3];
@@ -201,10 +199,7 @@ pub struct ProfileResult {
 impl ProfileResult {
     /// T(z) of `species`, `component`, in units of m_L g d_L.
     pub fn temperature_scaled(&self, species: Species, component: Component) -> Vec<f64> {
-        self.temperature_j[species.index()][component as usize]
-            .iter()
-            .map(|t| t / self.energy_unit_j)
-            .collect()
+        self.temperature_j[species.index()][component as usize].iter().map(|t| t / self.energy_unit_j).collect()
     }
 
     /// Mean height of `species` above the floor from n(z), in metres (NaN if absent).

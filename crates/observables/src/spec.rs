@@ -10,6 +10,10 @@
 //! [[observer]]
 //! kind = "msd"
 //! interval_s = 0.001        # or samples_per_cycle = 20, or phase_deg = …
+//!
+//! [[observer]]
+//! kind = "phase_profiles"   # profiles in 20 phase bins and the phase-resolved Eq. 6
+//! phases = 20
 //! ```
 //!
 //! `stages = ["shake"]` limits sampling to the named stages (default: every stage).
@@ -26,6 +30,7 @@ use crate::convection::SidewallConvection;
 use crate::dataset::{Dataset, Datasets};
 use crate::error::{Error, non_negative, positive};
 use crate::msd::Msd;
+use crate::phase::PhaseProfiles;
 use crate::profiles::Profiles;
 use crate::segregation::{HeightRule, SegregationSeries};
 
@@ -35,6 +40,8 @@ use crate::segregation::{HeightRule, SegregationSeries};
 pub enum ObserverSpec {
     /// n(z), T(z) per species ([`Profiles`]).
     Profiles(ProfilesSpec),
+    /// Profiles in phase bins of the drive and the phase-resolved Eq. 6 ([`PhaseProfiles`]).
+    PhaseProfiles(PhaseProfilesSpec),
     /// n_t, n_b, p and centres of mass over time ([`SegregationSeries`]).
     Segregation(SegregationSpec),
     /// Mean v_z at the side walls ([`SidewallConvection`]).
@@ -72,6 +79,24 @@ pub struct ProfilesSpec {
     /// Sampling.
     #[serde(flatten)]
     pub sampling: SamplingSpec,
+}
+
+/// Fields of `kind = "phase_profiles"`: `phases` samples per cycle, one per phase bin (the
+/// sampling is fixed; only `stages` may be given).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseProfilesSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// Number of phase bins per cycle (default 20).
+    pub phases: Option<u32>,
+    /// Bin width in d_L (default 1: "a height interval of d_L", Fig. 9 of the paper; each phase
+    /// bin holds only 1/K of the samples, so finer bins leave T(z) noisy).
+    pub bin_width_d_large: Option<f64>,
+    /// Top of the binned range in d_L above the floor (default: the container height).
+    pub max_height_d_large: Option<f64>,
+    /// Names of the stages during which to sample (default: every stage).
+    pub stages: Option<Vec<String>>,
 }
 
 /// Fields of `kind = "segregation"`.
@@ -176,13 +201,22 @@ impl SamplingSpec {
 }
 
 impl ObserverSpec {
-    /// The sampling part of the spec.
-    pub fn sampling(&self) -> &SamplingSpec {
+    /// The sampling part of the spec (`None` for `phase_profiles`, whose sampling is fixed).
+    pub fn sampling(&self) -> Option<&SamplingSpec> {
         match self {
-            ObserverSpec::Profiles(s) => &s.sampling,
-            ObserverSpec::Segregation(s) => &s.sampling,
-            ObserverSpec::SidewallConvection(s) => &s.sampling,
-            ObserverSpec::Msd(s) => &s.sampling,
+            ObserverSpec::Profiles(s) => Some(&s.sampling),
+            ObserverSpec::PhaseProfiles(_) => None,
+            ObserverSpec::Segregation(s) => Some(&s.sampling),
+            ObserverSpec::SidewallConvection(s) => Some(&s.sampling),
+            ObserverSpec::Msd(s) => Some(&s.sampling),
+        }
+    }
+
+    /// The stages the observer samples in (`None`: every stage).
+    pub fn stages(&self) -> Option<&Vec<String>> {
+        match self {
+            ObserverSpec::PhaseProfiles(s) => s.stages.as_ref(),
+            other => other.sampling().and_then(|s| s.stages.as_ref()),
         }
     }
 
@@ -190,6 +224,7 @@ impl ObserverSpec {
     pub fn kind(&self) -> &'static str {
         match self {
             ObserverSpec::Profiles(_) => "profiles",
+            ObserverSpec::PhaseProfiles(_) => "phase_profiles",
             ObserverSpec::Segregation(_) => "segregation",
             ObserverSpec::SidewallConvection(_) => "sidewall_convection",
             ObserverSpec::Msd(_) => "msd",
@@ -211,6 +246,26 @@ impl ObserverSpec {
                 };
                 (&s.name, Inner::Profiles(Profiles::new(width * d, height, sampling)?))
             }
+            ObserverSpec::PhaseProfiles(s) => {
+                let phases = s.phases.unwrap_or(20);
+                let f = match ctx.frequency_hz {
+                    Some(f) if f.is_finite() && f > 0.0 => f,
+                    other => {
+                        return Err(Error::invalid(
+                            kind,
+                            "phases",
+                            format!("{phases} (drive frequency {other:?})"),
+                            "only during stages with a drive of frequency > 0",
+                        ));
+                    }
+                };
+                let width = positive(kind, "bin_width_d_large", s.bin_width_d_large.unwrap_or(1.0))?;
+                let height = match s.max_height_d_large {
+                    Some(h) => positive(kind, "max_height_d_large", h)? * d,
+                    None => positive(kind, "container_height_m", ctx.container_height_m)?,
+                };
+                (&s.name, Inner::Phase(Box::new(PhaseProfiles::new(phases, f, width * d, height)?)))
+            }
             ObserverSpec::Segregation(s) => {
                 let sampling = s.sampling.resolve(kind, ctx)?;
                 let rule = HeightRule {
@@ -226,12 +281,8 @@ impl ObserverSpec {
             }
             ObserverSpec::Msd(s) => {
                 let sampling = s.sampling.resolve(kind, ctx)?;
-                let msd = Msd::new(
-                    s.points_per_level.unwrap_or(16),
-                    s.base.unwrap_or(2),
-                    s.levels.unwrap_or(24),
-                    sampling,
-                )?;
+                let msd =
+                    Msd::new(s.points_per_level.unwrap_or(16), s.base.unwrap_or(2), s.levels.unwrap_or(24), sampling)?;
                 (&s.name, Inner::Msd(Box::new(msd)))
             }
         };
@@ -239,11 +290,17 @@ impl ObserverSpec {
         if name.is_empty() || name.contains('/') {
             return Err(Error::invalid(kind, "name", format!("{name:?}"), "non-empty, without '/'"));
         }
-        let stages = self.sampling().stages.clone();
+        let stages = self.stages().cloned();
         if let Some(list) = &stages
-            && list.is_empty() {
-                return Err(Error::invalid(kind, "stages", "[]", "at least one stage name (or leave it out for every stage)"));
-            }
+            && list.is_empty()
+        {
+            return Err(Error::invalid(
+                kind,
+                "stages",
+                "[]",
+                "at least one stage name (or leave it out for every stage)",
+            ));
+        }
         Ok(BuiltObserver { name, inner: observer, stages })
     }
 }
@@ -251,6 +308,7 @@ impl ObserverSpec {
 #[derive(Debug)]
 enum Inner {
     Profiles(Profiles),
+    Phase(Box<PhaseProfiles>),
     Segregation(SegregationSeries),
     Convection(SidewallConvection),
     Msd(Box<Msd>),
@@ -280,6 +338,7 @@ impl Observer for BuiltObserver {
     fn sampling(&self) -> Sampling {
         match &self.inner {
             Inner::Profiles(o) => o.sampling(),
+            Inner::Phase(o) => o.sampling(),
             Inner::Segregation(o) => o.sampling(),
             Inner::Convection(o) => o.sampling(),
             Inner::Msd(o) => o.sampling(),
@@ -293,6 +352,7 @@ impl Observer for BuiltObserver {
     fn observe(&mut self, view: &StateView<'_>) {
         match &mut self.inner {
             Inner::Profiles(o) => o.observe(view),
+            Inner::Phase(o) => o.observe(view),
             Inner::Segregation(o) => o.observe(view),
             Inner::Convection(o) => o.observe(view),
             Inner::Msd(o) => o.observe(view),
@@ -304,6 +364,7 @@ impl Datasets for BuiltObserver {
     fn datasets(&self, prefix: &str) -> Vec<Dataset> {
         match &self.inner {
             Inner::Profiles(o) => o.datasets(prefix),
+            Inner::Phase(o) => o.datasets(prefix),
             Inner::Segregation(o) => o.datasets(prefix),
             Inner::Convection(o) => o.datasets(prefix),
             Inner::Msd(o) => o.datasets(prefix),
@@ -321,7 +382,7 @@ pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<Bu
         let spec: ObserverSpec = toml::Value::Table(table.clone())
             .try_into()
             .map_err(|e: toml::de::Error| fail(format!(": {}", e.to_string().trim().replace('\n', " "))))?;
-        let stages = spec.sampling().stages.clone();
+        let stages = spec.stages().cloned();
         for name in stages.iter().flatten() {
             if !validated.stages.iter().any(|s| &s.name == name) {
                 return Err(fail(format!(".stages: no stage is named {name:?}")));
@@ -341,7 +402,10 @@ pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<Bu
         };
         let observer = spec.build(&ctx).map_err(|e| fail(format!(": {e}")))?;
         if built.iter().any(|o| o.name() == observer.name()) {
-            return Err(fail(format!(".name: {:?} is used twice (give each observer a distinct name)", observer.name())));
+            return Err(fail(format!(
+                ".name: {:?} is used twice (give each observer a distinct name)",
+                observer.name()
+            )));
         }
         built.push(observer);
     }

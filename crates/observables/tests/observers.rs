@@ -6,8 +6,8 @@ use glam::DVec3;
 use granseg_observables::profiles::Component;
 use granseg_observables::spec::BuildContext;
 use granseg_observables::{
-    Datasets, HeightRule, Msd, ObserverSpec, OwnedState, Profiles, SegregationSeries,
-    SidewallConvection, centres_of_mass_m, segregation_state, weighted_temperature_ratio,
+    Datasets, HeightRule, Msd, ObserverSpec, OwnedState, Profiles, SegregationSeries, SidewallConvection,
+    centres_of_mass_m, segregation_state, weighted_temperature_ratio,
 };
 use granseg_physics::{Observer, Sampling, Species};
 
@@ -30,10 +30,7 @@ fn small(s: &mut OwnedState, r: DVec3, v: DVec3) {
 }
 
 fn close(got: f64, expected: f64, rel: f64, what: &str) {
-    assert!(
-        (got - expected).abs() <= rel * expected.abs().max(1e-300),
-        "{what}: got {got}, expected {expected}"
-    );
+    assert!((got - expected).abs() <= rel * expected.abs().max(1e-300), "{what}: got {got}, expected {expected}");
 }
 
 /// Deterministic uniform numbers in [0, 1) (xorshift64*), so tests need no RNG crate.
@@ -353,9 +350,7 @@ fn ctx() -> BuildContext {
 
 fn check_spec(toml_text: &str, expected: Result<Sampling, &[&str]>) {
     let parsed: Result<Config, _> = toml::from_str(toml_text);
-    let built = parsed
-        .map_err(|e| e.to_string())
-        .and_then(|c| c.observer[0].build(&ctx()).map_err(|e| e.to_string()));
+    let built = parsed.map_err(|e| e.to_string()).and_then(|c| c.observer[0].build(&ctx()).map_err(|e| e.to_string()));
     match (built, expected) {
         (Ok(o), Ok(sampling)) => assert_eq!(o.sampling(), sampling, "{toml_text}"),
         (Err(e), Err(words)) => {
@@ -380,6 +375,12 @@ fn observer_specs_build_or_name_the_bad_field() {
         "[[observer]]\nkind = \"segregation\"\ninterval_s = 1.0\nbottom_within_d_large = 0.7",
         Ok(Sampling::Interval { interval_s: 1.0 }),
     );
+    check_spec(
+        "[[observer]]\nkind = \"phase_profiles\"\nphases = 30",
+        Ok(Sampling::Interval { interval_s: 1.0 / 450.0 }),
+    );
+    check_spec("[[observer]]\nkind = \"phase_profiles\"\nphases = 1", Err(&["phases", "1"]));
+    check_spec("[[observer]]\nkind = \"phase_profiles\"\nphase_deg = 90.0", Err(&["phase_deg"]));
     check_spec("[[observer]]\nkind = \"profiles\"\nphase_deg = 400.0", Err(&["phase_deg", "400"]));
     check_spec(
         "[[observer]]\nkind = \"profiles\"\ninterval_s = 0.1\nbin_width_d_large = -1.0",
@@ -400,7 +401,8 @@ fn built_observers_report_consistent_datasets() {
     let text = "[[observer]]\nkind = \"profiles\"\nname = \"prof\"\ninterval_s = 0.1\n\
                 [[observer]]\nkind = \"segregation\"\ninterval_s = 0.1\n\
                 [[observer]]\nkind = \"sidewall_convection\"\ninterval_s = 0.1\n\
-                [[observer]]\nkind = \"msd\"\ninterval_s = 0.1\n";
+                [[observer]]\nkind = \"msd\"\ninterval_s = 0.1\n\
+                [[observer]]\nkind = \"phase_profiles\"\nphases = 4\n";
     let config: Config = toml::from_str(text).unwrap();
     let mut s = tube();
     large(&mut s, DVec3::new(0.5 * D_L, 5.0 * D_L, 3.0 * D_L), DVec3::new(0.1, 0.0, -0.2));

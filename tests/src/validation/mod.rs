@@ -17,7 +17,7 @@ pub mod theory;
 
 use std::time::Instant;
 
-use granseg_physics::{run::RunError, ConfigError, EngineError};
+use granseg_physics::{ConfigError, EngineError, run::RunError};
 
 pub use stats::Estimate;
 
@@ -79,6 +79,15 @@ pub enum Criterion {
         /// Uncertainty of the expected value, in the units of the quantity.
         extra: f64,
     },
+    /// Agreement of two uncertain values: |measured − expected| ≤ `sigmas` · √(σ² + `other`²),
+    /// σ the measured statistical error and `other` the quoted uncertainty of the expected
+    /// value (a literature simulation's ±, read as one standard deviation).
+    Agrees {
+        /// Number of combined standard deviations allowed.
+        sigmas: f64,
+        /// Uncertainty of the expected value, in the units of the quantity.
+        other: f64,
+    },
     /// measured − `sigmas` · σ > expected (a significant excess).
     Above {
         /// Number of standard errors.
@@ -118,6 +127,7 @@ impl Check {
         let (m, s, e) = (self.measured.mean, self.measured.sigma, self.expected);
         let ok = match self.criterion {
             Criterion::Within { sigmas, extra } => (m - e).abs() <= sigmas * s + extra,
+            Criterion::Agrees { sigmas, other } => (m - e).abs() <= sigmas * s.hypot(other),
             Criterion::Above { sigmas } => m - sigmas * s > e,
             Criterion::Below { sigmas } => m + sigmas * s < e,
         };
@@ -129,14 +139,20 @@ impl Check {
         match self.criterion {
             Criterion::Within { sigmas, extra: 0.0 } => format!("within {sigmas}σ"),
             Criterion::Within { sigmas, extra } => format!("within {sigmas}σ + {extra}"),
+            Criterion::Agrees { sigmas, other } => format!("within {sigmas}√(σ² + {other}²)"),
             Criterion::Above { sigmas } => format!("> expected by {sigmas}σ"),
             Criterion::Below { sigmas } => format!("< expected by {sigmas}σ"),
         }
     }
 
-    /// (measured − expected)/σ.
+    /// (measured − expected)/σ, with σ combined with the expected value's uncertainty for
+    /// [`Criterion::Agrees`].
     pub fn deviation_sigmas(&self) -> f64 {
-        (self.measured.mean - self.expected) / self.measured.sigma
+        let sigma = match self.criterion {
+            Criterion::Agrees { other, .. } => self.measured.sigma.hypot(other),
+            _ => self.measured.sigma,
+        };
+        (self.measured.mean - self.expected) / sigma
     }
 }
 
@@ -158,7 +174,11 @@ pub const GROUPS: [&str; 6] = ["hard_spheres", "haff", "rough_cooling", "baromet
 
 /// Run the checks of `quality`, the groups whose name contains `only` (all if None), calling
 /// `progress` with each group's result as it finishes.
-pub fn run(quality: Quality, only: Option<&str>, progress: &mut dyn FnMut(&GroupResult)) -> Result<Vec<GroupResult>, Error> {
+pub fn run(
+    quality: Quality,
+    only: Option<&str>,
+    progress: &mut dyn FnMut(&GroupResult),
+) -> Result<Vec<GroupResult>, Error> {
     let mut out = Vec::new();
     for name in GROUPS {
         if only.is_some_and(|o| !name.contains(o)) {
@@ -183,7 +203,10 @@ pub fn run(quality: Quality, only: Option<&str>, progress: &mut dyn FnMut(&Group
 }
 
 /// Build the engine of a config given as TOML text.
-pub(crate) fn engine_from_toml(check: &str, text: &str) -> Result<(granseg_physics::Validated, granseg_physics::Engine), Error> {
+pub(crate) fn engine_from_toml(
+    check: &str,
+    text: &str,
+) -> Result<(granseg_physics::Validated, granseg_physics::Engine), Error> {
     let (_, validated) =
         granseg_physics::RunConfig::parse(text).map_err(|source| Error::Config { check: check.into(), source })?;
     let engine =

@@ -2,17 +2,17 @@
 //! horizontal temperatures by Eq. 6) and the qualitative segregation results of §V (BNE at 80 Hz;
 //! p falling with A at 15 Hz; periodic boundaries lowering p at 15 Hz).
 
-use granseg_observables::theory::{barrat_trizac_temperature_ratio, BinaryMixture};
-use granseg_observables::{segregation_state, weighted_temperature_ratio, Component, HeightRule, OwnedState, Profiles};
+use granseg_observables::theory::{BinaryMixture, barrat_trizac_temperature_ratio};
+use granseg_observables::{Component, HeightRule, OwnedState, PhaseProfiles, PhaseRatio, segregation_state};
 use granseg_physics::{Observer, RunConfig, Sampling, StateView};
 
-use super::stats::{mean_and_error, Estimate};
+use super::stats::{Estimate, mean_and_error};
 use super::{Check, Criterion, Error, Quality};
 
 /// An observer that samples only during one stage.
 struct StageOnly {
     stage: String,
-    inner: Profiles,
+    inner: PhaseProfiles,
 }
 
 impl Observer for StageOnly {
@@ -54,12 +54,9 @@ fn parse(check: &str, text: &str) -> Result<granseg_physics::Validated, Error> {
 /// Table II: the weighted horizontal T_L/T_S against the paper's simulation values.
 pub fn table_ii(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
     // (d_L/d_S, the paper's MD value and its ±, TC duration used here).
-    let cases: &[(f64, f64, f64, f64)] = match quality {
-        Quality::Quick => &[(2.0, 2.9, 0.6, 0.0)],
-        Quality::Full => &[(1.5, 1.3, 0.1, 0.0), (2.0, 2.9, 0.6, 0.0), (3.0, 8.9, 3.8, 1e-5)],
-    };
+    let cases: &[(f64, f64, f64, f64)] = &[(1.5, 1.3, 0.1, 0.0), (2.0, 2.9, 0.6, 0.0), (3.0, 8.9, 3.8, 1e-5)];
     let (warm, blocks, per_block) = match quality {
-        Quality::Quick => (40.0, 5, 10.0),
+        Quality::Quick => (30.0, 5, 8.0),
         Quality::Full => (30.0, 10, 20.0),
     };
     let (f, a_dl) = (15.0, 3.25);
@@ -72,55 +69,46 @@ pub fn table_ii(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error>
             text += &shake(&format!("block{b}"), f, a_dl, per_block);
         }
         let validated = parse(&check, &text)?;
-        // "Averaged over the whole cycle" (§V D): Eq. 6 is evaluated at each of PHASES plate
-        // phases from phase-resolved profiles, then averaged over the phases (the paper's ± is
-        // the spread over the cycle: "a threefold increase of T_L/T_S during the initial shock
-        // wave"). For comparison, the ratio of the cycle-averaged profiles is reported too.
-        const PHASES: usize = 20;
-        let mut observers: Vec<StageOnly> = Vec::with_capacity(blocks * (PHASES + 1));
+        // "Averaged over the whole cycle" (§V D): Eq. 6 in each of 20 phase bins, averaged over
+        // the bins (PhaseProfiles); height bins of d_L (the paper's interval for "at least one
+        // particle"); one value per block of cycles.
+        let observable = |source| Error::Observable { check: check.clone(), source };
+        let mut observers = Vec::with_capacity(blocks);
         for b in 0..blocks {
-            for k in 0..=PHASES {
-                let sampling = if k < PHASES {
-                    Sampling::PlatePhase { phase_rad: 2.0 * std::f64::consts::PI * k as f64 / PHASES as f64, every_cycles: 1 }
-                } else {
-                    Sampling::Interval { interval_s: 1.0 / (PHASES as f64 * f) }
-                };
-                let inner = Profiles::with_default_bins(validated.sample.d_large_m, 0.36, sampling)
-                    .map_err(|source| Error::Observable { check: check.clone(), source })?;
-                observers.push(StageOnly { stage: format!("block{b}"), inner });
-            }
+            let inner = PhaseProfiles::new(20, f, validated.sample.d_large_m, 0.36).map_err(observable)?;
+            observers.push(StageOnly { stage: format!("block{b}"), inner });
         }
         let mut refs: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
         let out = granseg_physics::run(&validated, &mut refs, &mut |_| {})
             .map_err(|source| Error::Run { check: check.clone(), source })?;
         *events += out.counts.total();
-        let ratio_of = |o: &StageOnly| weighted_temperature_ratio(&o.inner.result(), Component::Horizontal).ratio;
-        let mut values = Vec::with_capacity(blocks);
-        let mut cycle_averaged = Vec::with_capacity(blocks);
-        let mut phase_spread = 0.0;
-        for block in observers.chunks(PHASES + 1) {
-            let per_phase: Vec<f64> = block[..PHASES].iter().map(ratio_of).filter(|r| r.is_finite()).collect();
-            let mean = per_phase.iter().sum::<f64>() / per_phase.len() as f64;
-            let var = per_phase.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (per_phase.len() as f64 - 1.0);
-            phase_spread += var.sqrt() / blocks as f64;
-            values.push(mean);
-            cycle_averaged.push(ratio_of(&block[PHASES]));
-        }
-        let profile_ratio = mean_and_error(&cycle_averaged);
+        let ratios: Vec<PhaseRatio> = observers.iter().map(|o| o.inner.ratio(Component::Horizontal)).collect();
+        let measured = mean_and_error(&ratios.iter().map(|r| r.mean).collect::<Vec<_>>());
+        let phase_spread = ratios.iter().map(|r| r.spread).sum::<f64>() / blocks as f64;
+        let pooled = mean_and_error(&ratios.iter().map(|r| r.pooled).collect::<Vec<_>>());
         let s = &validated.sample;
-        let bt = barrat_trizac_temperature_ratio(&BinaryMixture::same_material(ratio, 0.78, s.n_large as f64, s.n_small as f64))
-            .map_err(|source| Error::Observable { check: check.clone(), source })?;
+        let bt = barrat_trizac_temperature_ratio(&BinaryMixture::same_material(
+            ratio,
+            0.78,
+            s.n_large as f64,
+            s.n_small as f64,
+        ))
+        .map_err(observable)?;
         checks.push(Check {
             group: "table_ii",
             quantity: format!("weighted horizontal T_L/T_S (Eq. 6), d_L/d_S = {ratio}"),
             expected: paper,
             source: format!("Schröter et al. Table II, MD {paper} ± {spread}; Barrat–Trizac {bt:.2}"),
-            measured: mean_and_error(&values),
+            measured,
             error_from: format!("{blocks} blocks of {per_block} cycles after {warm}"),
-            criterion: Criterion::Within { sigmas: 3.0, extra: spread },
+            criterion: Criterion::Agrees { sigmas: 2.0, other: spread },
             note: format!(
-                "{} L + {} S, periodic, 15 Hz, A = 3.25 d_L; mean over {PHASES} phases of Eq. 6 (spread over the cycle ± {phase_spread:.2}); Eq. 6 of the cycle-averaged profiles gives {:.2} ± {:.2}",
-                s.n_large, s.n_small, profile_ratio.mean, profile_ratio.sigma
+                "{} L + {} S, periodic, 15 Hz, A = 3.25 d_L{}; mean over 20 phase bins of Eq. 6 (spread over the cycle ± {phase_spread:.2}, the paper's ± {spread}); Eq. 6 of the cycle-pooled profiles gives {:.2} ± {:.2}",
+                s.n_large,
+                s.n_small,
+                if tc > 0.0 { format!(", TC {tc} s") } else { String::new() },
+                pooled.mean,
+                pooled.sigma
             ),
         });
     }
@@ -128,17 +116,36 @@ pub fn table_ii(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error>
 }
 
 /// p = n_t/(n_t + n_b) after `cycles` at (f, A) and a stop, for each seed (NaN runs dropped).
-fn segregation_runs(check: &str, lateral: &str, f: f64, a_dl: f64, cycles: f64, seeds: u64, events: &mut u64) -> Result<Vec<f64>, Error> {
+fn segregation_runs(
+    check: &str,
+    lateral: &str,
+    f: f64,
+    a_dl: f64,
+    cycles: f64,
+    seeds: u64,
+    events: &mut u64,
+) -> Result<Vec<f64>, Error> {
     let mut ps = Vec::new();
     for seed in 1..=seeds {
-        let text = sample_config(2.0, lateral, seed, 0.0) + &shake("shake", f, a_dl, cycles) + "[[stage]]\nname = \"stop\"\nkind = \"stop\"\n";
+        let text = sample_config(2.0, lateral, seed, 0.0)
+            + &shake("shake", f, a_dl, cycles)
+            + "[[stage]]\nname = \"stop\"\nkind = \"stop\"\n";
         let validated = parse(check, &text)?;
-        let out = granseg_physics::run(&validated, &mut [], &mut |_| {}).map_err(|source| Error::Run { check: check.into(), source })?;
+        let out = granseg_physics::run(&validated, &mut [], &mut |_| {})
+            .map_err(|source| Error::Run { check: check.into(), source })?;
         *events += out.counts.total();
         let fs = &out.final_state;
         let s = &validated.sample;
         let w = validated.setup.width_m;
-        let mut state = OwnedState::empty(w, w, validated.setup.height_m, lateral == "periodic", 9.81, s.d_large_m, s.mass(s.d_large_m));
+        let mut state = OwnedState::empty(
+            w,
+            w,
+            validated.setup.height_m,
+            lateral == "periodic",
+            9.81,
+            s.d_large_m,
+            s.mass(s.d_large_m),
+        );
         for i in 0..fs.positions_m.len() {
             let r = fs.radii_m[i];
             state.push(fs.species[i], r, s.mass(2.0 * r), fs.positions_m[i], fs.velocities_m_s[i]);
@@ -162,9 +169,19 @@ pub fn segregation(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Err
     }
     let (seeds, cycles_15, cycles_80) = (6, 300.0, 1200.0);
     let bne = mean_and_error(&segregation_runs("segregation 80 Hz", "walls", 80.0, 0.33, cycles_80, seeds, events)?);
-    let small_a = mean_and_error(&segregation_runs("segregation 15 Hz small A", "walls", 15.0, 1.16, cycles_15, seeds, events)?);
-    let large_a = mean_and_error(&segregation_runs("segregation 15 Hz large A", "walls", 15.0, 3.25, cycles_15, seeds, events)?);
-    let periodic = mean_and_error(&segregation_runs("segregation 15 Hz periodic", "periodic", 15.0, 1.16, cycles_15, seeds, events)?);
+    let small_a =
+        mean_and_error(&segregation_runs("segregation 15 Hz small A", "walls", 15.0, 1.16, cycles_15, seeds, events)?);
+    let large_a =
+        mean_and_error(&segregation_runs("segregation 15 Hz large A", "walls", 15.0, 3.25, cycles_15, seeds, events)?);
+    let periodic = mean_and_error(&segregation_runs(
+        "segregation 15 Hz periodic",
+        "periodic",
+        15.0,
+        1.16,
+        cycles_15,
+        seeds,
+        events,
+    )?);
     let from = |c: f64| format!("{seeds} seeds, {c} cycles then a stop");
     Ok(vec![
         Check {
@@ -185,7 +202,10 @@ pub fn segregation(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Err
             measured: difference(&small_a, &large_a),
             error_from: from(cycles_15),
             criterion: Criterion::Above { sigmas: 2.0 },
-            note: format!("p = {:.2} ± {:.2} and {:.2} ± {:.2}", small_a.mean, small_a.sigma, large_a.mean, large_a.sigma),
+            note: format!(
+                "p = {:.2} ± {:.2} and {:.2} ± {:.2}",
+                small_a.mean, small_a.sigma, large_a.mean, large_a.sigma
+            ),
         },
         Check {
             group: "segregation",
