@@ -52,6 +52,11 @@ pub struct RunSpec {
     pub stop: Option<(f64, f64, f64)>,
     /// Run the reduce stage (Γ 0.5 for 2 cycles) before the stop (the smoke preset skips it).
     pub reduce: bool,
+    /// Interrupted shaking (Fig. 4, "the shaker was stopped every 30 s to take images"):
+    /// `(segments, cycles)` replaces shake, measure and reduce by `segments` shakes of `cycles`
+    /// cycles, each followed by a stop; a segregation observer records the bed at the end of
+    /// every stop. `None`: the usual protocol.
+    pub interruptions: Option<(u32, u32)>,
     /// Index of the independent run (0, 1, …); the seed derives from it.
     pub replicate: u32,
 }
@@ -104,8 +109,16 @@ impl RunSpec {
                 crate::Quality::Paper => None,
             },
             reduce: preset.quality != crate::Quality::Smoke,
+            interruptions: None,
             replicate,
         }
+    }
+
+    /// The same run with its shaking interrupted by a stop every `cycles` cycles, `segments`
+    /// times (the last stop ends the run).
+    pub fn interrupted(mut self, segments: u32, cycles: u32) -> RunSpec {
+        self.interruptions = Some((segments.max(1), cycles.max(1)));
+        self
     }
 
     /// The same run with an MSD observer.
@@ -182,8 +195,17 @@ impl RunSpec {
         if self.reduce {
             list.push(reduce);
         }
-        list.push(stop);
+        list.push(stop.clone());
         c.stages = list;
+        if let Some((segments, cycles)) = self.interruptions {
+            c.stages.truncate(usize::from(self.mix_s > 0.0));
+            for k in 0..segments {
+                c.stages.push(shake(&format!("shake_{k:02}"), cycles));
+                c.stages.push(StageConfig { name: format!("stop_{k:02}"), ..stop.clone() });
+            }
+            c.observers = vec![table(&[("kind", "segregation".into()), ("at_stop_ends", true.into())])];
+            return Ok(c);
+        }
 
         let int = |v: u32| toml::Value::Integer(i64::from(v));
         let every = (self.shake_cycles / 100).max(1);
@@ -318,6 +340,18 @@ mod tests {
         let periodic = RunSpec { lateral: Lateral::Periodic, ..spec(0) }.config().unwrap();
         let kinds: Vec<&str> = periodic.observers.iter().map(|t| t["kind"].as_str().unwrap()).collect();
         assert_eq!(kinds, ["segregation", "profiles", "profiles", "phase_profiles"]);
+    }
+
+    #[test]
+    fn interrupted_runs_stop_after_every_segment() {
+        let c = spec(0).interrupted(3, 4).config().unwrap();
+        let v = c.validate().unwrap();
+        let names: Vec<&str> = v.stages.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["mix", "shake_00", "stop_00", "shake_01", "stop_01", "shake_02", "stop_02"]);
+        assert!(v.stages[1].duration_s * 15.0 - 4.0 < 1e-9);
+        assert!(v.stages.iter().filter(|s| s.name.starts_with("stop")).all(|s| s.kind == StageKind::Stop));
+        assert_eq!(c.observers.len(), 1);
+        assert_ne!(spec(0).interrupted(3, 4).key().unwrap(), spec(0).key().unwrap());
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! plate rests, and during shaking this is the surface the particles lie on. Heights in the
 //! results are measured from the floor (lowest plate position), like every height in this crate.
 
+use granseg_physics::config::StageKind;
 use granseg_physics::{Observer, Sampling, Species, StateView};
 
 use crate::dataset::{Dataset, Datasets, join};
@@ -138,6 +139,14 @@ impl SegregationSeries {
 impl Observer for SegregationSeries {
     fn sampling(&self) -> Sampling {
         self.sampling
+    }
+
+    /// With [`Sampling::StageEnds`], one state at the end of every stop stage observed: the bed
+    /// at rest, as the experiment imaged it when it "stopped the shaker every 30 s" (Fig. 4).
+    fn stage_ended(&mut self, _stage: &str, kind: StageKind, view: &StateView<'_>) {
+        if self.sampling == Sampling::StageEnds && kind == StageKind::Stop {
+            self.observe(view);
+        }
     }
 
     fn observe(&mut self, view: &StateView<'_>) {

@@ -16,6 +16,9 @@
 //! phases = 20
 //! ```
 //!
+//! `kind = "segregation"` also takes `at_stop_ends = true`: one state at the end of every stop
+//! stage (the bed at rest), instead of a sampling.
+//!
 //! `stages = ["shake"]` limits sampling to the named stages (default: every stage).
 //! Lengths are in units of d_L (field names say so). Exactly one of `phase_deg`,
 //! `samples_per_cycle`, `interval_s` chooses the sampling; `samples_per_cycle = k` means an
@@ -109,6 +112,9 @@ pub struct SegregationSpec {
     pub bottom_within_d_large: Option<f64>,
     /// "Top" threshold above the small particles' mean height, in d_L (default 0.3).
     pub top_above_small_d_large: Option<f64>,
+    /// Record one state at the end of every stop stage instead of sampling (then none of
+    /// `phase_deg`, `samples_per_cycle`, `interval_s` may be given).
+    pub at_stop_ends: Option<bool>,
     /// Sampling.
     #[serde(flatten)]
     pub sampling: SamplingSpec,
@@ -267,7 +273,18 @@ impl ObserverSpec {
                 (&s.name, Inner::Phase(Box::new(PhaseProfiles::new(phases, f, width * d, height)?)))
             }
             ObserverSpec::Segregation(s) => {
-                let sampling = s.sampling.resolve(kind, ctx)?;
+                let sampling = if s.at_stop_ends == Some(true) {
+                    let t = &s.sampling;
+                    if t.phase_deg.is_some() || t.samples_per_cycle.is_some() || t.interval_s.is_some() || t.every_cycles.is_some() {
+                        return Err(Error::Conflict {
+                            context: kind,
+                            message: "`at_stop_ends = true` takes no `phase_deg`, `every_cycles`, `samples_per_cycle` or `interval_s`".into(),
+                        });
+                    }
+                    Sampling::StageEnds
+                } else {
+                    s.sampling.resolve(kind, ctx)?
+                };
                 let rule = HeightRule {
                     bottom_within_d_large: s.bottom_within_d_large.unwrap_or(0.7),
                     top_above_small_d_large: s.top_above_small_d_large.unwrap_or(0.3),
@@ -347,6 +364,16 @@ impl Observer for BuiltObserver {
 
     fn observes_stage(&self, stage: &str) -> bool {
         self.stages.as_ref().is_none_or(|list| list.iter().any(|s| s == stage))
+    }
+
+    fn stage_ended(&mut self, stage: &str, kind: StageKind, view: &StateView<'_>) {
+        match &mut self.inner {
+            Inner::Profiles(o) => o.stage_ended(stage, kind, view),
+            Inner::Phase(o) => o.stage_ended(stage, kind, view),
+            Inner::Segregation(o) => o.stage_ended(stage, kind, view),
+            Inner::Convection(o) => o.stage_ended(stage, kind, view),
+            Inner::Msd(o) => o.stage_ended(stage, kind, view),
+        }
     }
 
     fn observe(&mut self, view: &StateView<'_>) {

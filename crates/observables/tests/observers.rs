@@ -380,6 +380,8 @@ fn observer_specs_build_or_name_the_bad_field() {
         Ok(Sampling::Interval { interval_s: 1.0 / 450.0 }),
     );
     check_spec("[[observer]]\nkind = \"phase_profiles\"\nphases = 1", Err(&["phases", "1"]));
+    check_spec("[[observer]]\nkind = \"segregation\"\nat_stop_ends = true", Ok(Sampling::StageEnds));
+    check_spec("[[observer]]\nkind = \"segregation\"\nat_stop_ends = true\ninterval_s = 1.0", Err(&["at_stop_ends", "interval_s"]));
     check_spec("[[observer]]\nkind = \"phase_profiles\"\nphase_deg = 90.0", Err(&["phase_deg"]));
     check_spec("[[observer]]\nkind = \"profiles\"\nphase_deg = 400.0", Err(&["phase_deg", "400"]));
     check_spec(
@@ -568,4 +570,56 @@ cycles = 1.0
     assert_eq!((state.n_top, state.n_bottom), (state.n_large, 0), "{state:?}");
     assert_eq!(state.p, 1.0);
     assert!(state.centre_of_mass_large_m > state.centre_of_mass_small_m);
+}
+
+#[test]
+fn segregation_at_stop_ends_records_the_bed_at_the_end_of_every_stop() {
+    // Shake, stop, shake, stop (the experiment's "stopped the shaker every 30 s", Fig. 4): one
+    // state per stop stage, taken at its end, none during shaking or at the end of a shake.
+    let text = r#"
+seed = 3
+[sample]
+d_small_mm = 1.19
+layers_large = 0.25
+layers_small = 0.25
+[[stage]]
+name = "shake_00"
+frequency_hz = 15.0
+gamma = 3.0
+cycles = 3
+[[stage]]
+name = "stop_00"
+kind = "stop"
+[[stage]]
+name = "shake_01"
+frequency_hz = 15.0
+gamma = 3.0
+cycles = 3
+[[stage]]
+name = "stop_01"
+kind = "stop"
+[[observer]]
+kind = "segregation"
+at_stop_ends = true
+"#;
+    let (config, validated) = granseg_physics::RunConfig::parse(text).unwrap();
+    let mut built = granseg_observables::spec::build_all(&config.observers, &validated).unwrap();
+    let out = {
+        let mut refs: Vec<&mut dyn granseg_physics::Observer> = built.iter_mut().map(|o| o as _).collect();
+        granseg_physics::run(&validated, &mut refs, &mut |_| {}).unwrap()
+    };
+    let data = built[0].results();
+    let get = |name: &str| data.iter().find(|d| d.name == format!("segregation/{name}")).unwrap().values.clone();
+    let stop_ends: Vec<f64> = out.stages.iter().filter(|s| s.name.starts_with("stop")).map(|s| s.end_s).collect();
+    assert_eq!(get("time"), stop_ends);
+    let last = segregation_state(&{
+        let f = &out.final_state;
+        let mut s = OwnedState::empty(validated.setup.width_m, validated.setup.width_m, 0.36, false, 9.81, D_L, 1.0);
+        for i in 0..f.positions_m.len() {
+            s.push(f.species[i], f.radii_m[i], 1.0, f.positions_m[i], f.velocities_m_s[i]);
+        }
+        s
+    }.view(), &HeightRule::default());
+    assert_eq!(get("n_top")[1], last.n_top as f64);
+    assert_eq!(get("n_bottom")[1], last.n_bottom as f64);
 }

@@ -106,6 +106,8 @@ pub enum Sampling {
         /// Take one sample every this many cycles (at least 1).
         every_cycles: u32,
     },
+    /// Never during a stage; only [`Observer::stage_ended`] sees the state.
+    StageEnds,
 }
 
 /// A read-only observer of the simulation.
@@ -118,5 +120,10 @@ pub trait Observer {
     fn observes_stage(&self, stage: &str) -> bool {
         let _ = stage;
         true
+    }
+    /// Receive the synchronised state at the end of a stage it observes (a stop stage: the
+    /// bed at rest, as the experiment imaged it). Default: nothing.
+    fn stage_ended(&mut self, stage: &str, kind: crate::config::StageKind, view: &StateView<'_>) {
+        let _ = (stage, kind, view);
     }
 }

@@ -152,6 +152,7 @@ fn next_sample_time(sampling: Sampling, last: f64, now: f64, drive: &Drive) -> f
             let t = drive.origin_s + (k + phase_rad / (2.0 * std::f64::consts::PI)) * period;
             if t <= now { t + period } else { t }
         }
+        Sampling::StageEnds => f64::INFINITY,
     }
 }
 
@@ -321,6 +322,12 @@ pub fn run_engine(
                     series: series.clone(),
                     engine: engine.state(),
                 });
+            }
+        }
+        if active.iter().any(|&on| on) {
+            let view = engine.view();
+            for (o, _) in observers.iter_mut().zip(&active).filter(|(_, on)| **on) {
+                o.stage_ended(&stage.name, stage.kind, &view);
             }
         }
         let (et, er) = engine.kinetic_energy();

@@ -71,35 +71,46 @@ pub(crate) const FIG03: Figure = Figure {
 
 const FIG04_GAMMA: f64 = 2.5;
 
+/// Fig. 4's interruptions: (stops, cycles of shaking before each). The paper stopped every 30 s
+/// (450 cycles at 15 Hz); its longest relaxations took up to 15 min.
+fn fig04_interruptions(q: Quality) -> (u32, u32) {
+    match q {
+        Quality::Smoke => (2, 3),
+        Quality::Quick => (8, 15),
+        Quality::Paper => (20, 450),
+    }
+}
+
 fn fig04_runs(q: Quality) -> Vec<RunSpec> {
-    point_gamma(q, SampleId::Typical, Lateral::Walls, 15.0, FIG04_GAMMA)
+    let (segments, cycles) = fig04_interruptions(q);
+    point_gamma(q, SampleId::Typical, Lateral::Walls, 15.0, FIG04_GAMMA).into_iter().map(|r| r.interrupted(segments, cycles)).collect()
 }
 
 fn fig04(ctx: &Context<'_>) -> Result<FigureOutput> {
     let specs = fig04_runs(ctx.quality);
     let results = ctx.results(&specs)?;
-    let (time, _) = super::vector_stats(&results, "segregation/time")?;
+    let (segments, cycles) = fig04_interruptions(ctx.quality);
     let (nt, nt_s) = super::vector_stats(&results, "segregation/n_top")?;
     let (nb, nb_s) = super::vector_stats(&results, "segregation/n_bottom")?;
-    let mix_end = (specs[0].mix_s * 15.0 - 1e-9).ceil().max(0.0) / 15.0;
-    let t: Vec<f64> = time.iter().map(|t| t - mix_end).collect();
+    let t: Vec<f64> = (1..=segments).map(|k| f64::from(k * cycles) / 15.0).collect();
     let final_stats = SegStats::of(&results)?;
     let series = vec![
-        Series::new("n_t (shaking, heights)", t.clone(), nt.clone(), 0, Marker::Circle, true),
-        Series::new("n_b (shaking, heights)", t.clone(), nb.clone(), 0, Marker::Circle, false),
+        Series::new("n_t (after each stop, heights)", t.clone(), nt.clone(), 0, Marker::Circle, true).with_err(nt_s.clone()),
+        Series::new("n_b (after each stop, heights)", t.clone(), nb.clone(), 0, Marker::Circle, false).with_err(nb_s.clone()),
     ];
-    let panel = Panel { title: format!("typical sample, 15 Hz, Γ {FIG04_GAMMA}"), x_label: "time since the end of mixing (s)".into(), y_label: "large particles at top / bottom".into(), series, ..Panel::default() };
+    let panel = Panel { title: format!("typical sample, 15 Hz, Γ {FIG04_GAMMA}"), x_label: "shaking time since the end of mixing (s)".into(), y_label: "large particles at top / bottom".into(), series, ..Panel::default() };
     let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 4: relaxation into a steady state".into(), columns: 1, panels: vec![panel] });
     out.arrays = vec![
-        Array::vector("time", "s", "time since the end of mixing (samples at plate phase 0 during shaking)", t),
-        Array::vector("n_top", "1", "mean n_t over runs by the height rule, during shaking", nt),
+        Array::vector("time", "s", "shaking time since the end of mixing at each stop (the shaker is stopped, the bed comes to rest, the heights are counted, shaking resumes)", t),
+        Array::vector("n_top", "1", "mean n_t over runs by the height rule, bed at rest after each stop", nt),
         Array::vector("n_top_std", "1", "spread of n_t over runs", nt_s).missing(super::STD_MISSING),
-        Array::vector("n_bottom", "1", "mean n_b over runs by the height rule, during shaking", nb),
+        Array::vector("n_bottom", "1", "mean n_b over runs by the height rule, bed at rest after each stop", nb),
         Array::vector("n_bottom_std", "1", "spread of n_b over runs", nb_s).missing(super::STD_MISSING),
     ];
     out.arrays.extend(sweep_arrays("final", "gamma", "1", "Γ of the shake", &[FIG04_GAMMA], &[final_stats]));
     out.attr_f64("frequency_hz", 15.0);
     out.attr_f64("gamma", FIG04_GAMMA);
+    out.attr_f64("cycles_between_stops", f64::from(cycles));
     Ok(out)
 }
 
@@ -107,7 +118,7 @@ pub(crate) const FIG04: Figure = Figure {
     id: "fig04_relax",
     paper: "Fig. 4",
     label: "fig:relax",
-    content: "n_t, n_b vs time at 15 Hz, typical sample (height rule during shaking; final state by both methods)",
+    content: "n_t, n_b vs shaking time at 15 Hz, typical sample, the shaker stopped every 30 s (height rule at rest; final state by both methods)",
     runs: fig04_runs,
     assemble: fig04,
 };
