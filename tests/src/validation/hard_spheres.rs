@@ -9,7 +9,9 @@
 use granseg_physics::Engine;
 
 use super::stats::mean_and_error;
-use super::theory::{cs_compressibility, cs_contact, enskog_collision_frequency_reduced, microcanonical_kurtosis};
+use super::theory::{
+    cs_compressibility, enskog_collision_frequency_reduced, kolafa_compressibility, kolafa_contact, microcanonical_kurtosis,
+};
 use super::{engine_error, engine_from_toml, Check, Criterion, Error, Quality};
 
 const D_MM: f64 = 2.38;
@@ -116,7 +118,7 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
         let (validated, mut engine) = engine_from_toml(&check, &box_config(p.n, phi, 1 + k as u64))?;
         let sigma = validated.sample.d_large_m;
         let mass = validated.sample.mass(sigma);
-        let chi = cs_contact(phi);
+        let chi = kolafa_contact(phi);
         let omega_reduced = enskog_collision_frequency_reduced(phi, chi);
         let kt = temperature(&engine);
         let omega = omega_reduced * (kt / mass).sqrt() / sigma;
@@ -135,7 +137,7 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
             group: "hard_spheres",
             quantity: format!("collision frequency ωσ/√(kT/m), φ = {phi}"),
             expected: omega_reduced,
-            source: format!("Enskog 4√π nσ²χ√(kT/m), χ_CS = {chi:.4}"),
+            source: format!("Enskog 4√π nσ²χ√(kT/m), χ = {chi:.4} (Kolafa et al. 2004)"),
             measured: mean_and_error(&col(&|b| b.collision_frequency)),
             error_from: error_from.clone(),
             criterion: Criterion::Within { sigmas: 3.0, extra: 0.0 },
@@ -144,8 +146,8 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
         checks.push(Check {
             group: "hard_spheres",
             quantity: format!("equation of state PV/(NkT), φ = {phi}"),
-            expected: cs_compressibility(phi),
-            source: "Carnahan–Starling (1969)".into(),
+            expected: kolafa_compressibility(phi),
+            source: format!("Kolafa, Labík & Malijevský (2004); Carnahan–Starling {:.4}", cs_compressibility(phi)),
             measured: mean_and_error(&col(&|b| b.compressibility)),
             error_from,
             criterion: Criterion::Within { sigmas: 3.0, extra: 0.0 },

@@ -1,4 +1,5 @@
-//! Expected values of the checks, each from its reference: Carnahan–Starling, Enskog, Haff with
+//! Expected values of the checks, each from its reference: Carnahan–Starling and the more
+//! accurate Kolafa–Labík–Malijevský equation of state, Enskog, Haff with
 //! the first Sonine correction, Huthmann–Zippelius, hydrostatics with the Carnahan–Starling
 //! equation of state, and the microcanonical kurtosis.
 
@@ -14,6 +15,20 @@ pub fn cs_contact(phi: f64) -> f64 {
 /// 1 + 4φχ (the contact theorem).
 pub fn cs_compressibility(phi: f64) -> f64 {
     (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3)
+}
+
+/// Compressibility factor of the hard-sphere fluid of Kolafa, Labík & Malijevský (Phys. Chem.
+/// Chem. Phys. 6, 2335 (2004)): Z = (1 + φ + φ² − (2/3)φ³(1 + φ))/(1 − φ)³. It follows the
+/// simulation data to ~1e-4 over the stable fluid, where Carnahan–Starling is low by 0.26 % at
+/// φ = 0.3 and 0.3 % at 0.4 (see the test against the virial series).
+pub fn kolafa_compressibility(phi: f64) -> f64 {
+    (1.0 + phi + phi * phi - 2.0 / 3.0 * phi.powi(3) * (1.0 + phi)) / (1.0 - phi).powi(3)
+}
+
+/// Contact value of the pair correlation from [`kolafa_compressibility`] by the contact theorem,
+/// χ = (Z − 1)/(4φ).
+pub fn kolafa_contact(phi: f64) -> f64 {
+    (kolafa_compressibility(phi) - 1.0) / (4.0 * phi)
 }
 
 /// Enskog collision frequency per particle of elastic hard spheres, ω = 4√π n σ² χ √(kT/m)
@@ -116,6 +131,24 @@ mod tests {
         for phi in [0.1, 0.3, 0.45] {
             assert!((cs_compressibility(phi) - (1.0 + 4.0 * phi * cs_contact(phi))).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn kolafa_equation_of_state_follows_the_virial_series() {
+        // Reduced virial coefficients B_n/v^(n−1), n = 2 … 10 (B2–B4 exact; B5–B10 from Clisby &
+        // McCoy, J. Stat. Phys. 122, 15 (2006)); beyond B10 the Carnahan–Starling tail
+        // (coefficients n² + n − 2). At φ ≤ 0.3 this sum is accurate to ~1e-4.
+        let b = [4.0, 10.0, 18.3648, 28.2245, 39.8151, 53.3444, 68.538, 85.813, 105.78];
+        for phi in [0.1f64, 0.2, 0.3] {
+            let virial: f64 = 1.0 + b.iter().enumerate().map(|(k, b)| b * phi.powi(k as i32 + 1)).sum::<f64>();
+            let cs_head: f64 = 1.0 + (2..=10).map(|n| f64::from(n * n + n - 2) * phi.powi(n - 1)).sum::<f64>();
+            let series = virial + cs_compressibility(phi) - cs_head;
+            assert!((kolafa_compressibility(phi) - series).abs() < 3e-4 * series, "φ {phi}: {} vs {series}", kolafa_compressibility(phi));
+            assert!((kolafa_compressibility(phi) - (1.0 + 4.0 * phi * kolafa_contact(phi))).abs() < 1e-12);
+        }
+        // At φ = 0.3 CS is low by 0.26 %: a difference the full validation resolves (σ ≈ 0.05 %).
+        let low = 1.0 - cs_compressibility(0.3) / kolafa_compressibility(0.3);
+        assert!((low - 0.0026).abs() < 2e-4, "{low}");
     }
 
     #[test]
