@@ -6,6 +6,7 @@
 //! `--assemble` only assembles, from a cache filled elsewhere.
 
 mod cache;
+mod estimate;
 mod headline;
 mod write;
 
@@ -47,6 +48,14 @@ pub struct FiguresArgs {
     /// figures are assembled only once every run is cached.
     #[arg(long, conflicts_with_all = ["assemble", "plan"])]
     pub shard: Option<String>,
+    /// Estimate the plan's cost in events from the runs cached in this directory (any preset's
+    /// `DIR/cache`, e.g. out/figures/cache after a quick run) and stop.
+    #[arg(long, conflicts_with_all = ["assemble", "plan", "shard"])]
+    pub estimate_from: Option<PathBuf>,
+    /// With --estimate-from: events per second per core for the core-hours (measure it with
+    /// `cargo xtask bench`).
+    #[arg(long, default_value_t = 4.7e5)]
+    pub rate: f64,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
@@ -67,6 +76,10 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     if let Some(path) = &args.plan {
         std::fs::write(path, plan.to_toml()).with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {} ({} runs for {} items at quality {quality})", path.display(), plan.runs.len(), figures.len());
+        return Ok(());
+    }
+    if let Some(dir) = &args.estimate_from {
+        estimate::run(&plan, dir, args.rate)?;
         return Ok(());
     }
     let cache_dir = args.out.join("cache");

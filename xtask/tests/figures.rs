@@ -56,5 +56,24 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
     let plan = granseg_figures::Plan::from_toml(&std::fs::read_to_string(&plan_file).unwrap()).unwrap();
     let cached = std::fs::read_dir(dir.join("cache")).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "h5")).count();
     assert_eq!(plan.runs.len(), cached);
+
+    // The cost estimate from the cache prices every run by its own drive and comes close to
+    // the events the runs took (replicates and Fig. 4's interrupted run share a drive).
+    let out = xtask().args(["figures", "--quality", "smoke", "--estimate-from"]).arg(dir.join("cache")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let line = text.lines().find(|l| l.contains("events estimated from")).unwrap_or_else(|| panic!("{text}"));
+    assert!(line.contains(&format!("({} priced by the same drive", plan.runs.len())), "{line}");
+    let estimated: f64 = line.split(": ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    let mut actual = 0.0;
+    for e in std::fs::read_dir(dir.join("cache")).unwrap() {
+        let r = granseg_h5::H5Reader::open(e.unwrap().path()).unwrap();
+        for n in r.attr_names("events").unwrap() {
+            if n != "stale" {
+                actual += r.attr_u64("events", &n).unwrap() as f64;
+            }
+        }
+    }
+    assert!((estimated / actual - 1.0).abs() < 0.25, "estimated {estimated:e} events, the runs took {actual:e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
