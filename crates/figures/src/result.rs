@@ -32,7 +32,8 @@ pub struct RunResult {
 }
 
 impl RunResult {
-    /// The result of an in-process run.
+    /// The result of an in-process run (without image counts: add them with
+    /// [`crate::runner::add_image_counts`]).
     pub fn from_artifacts(a: &RunArtifacts) -> RunResult {
         let s = &a.output.final_state;
         RunResult {

@@ -1,7 +1,8 @@
 //! `execute`: run one config text and collect everything the figures read from it — the run
-//! output, the observers' datasets, the most expanded state of the measuring stage, and the
-//! counts of the synthetic top and bottom images of the final state (the experiment's method)
-//! beside those of the height rule (the simulation's).
+//! output, the observers' datasets and the most expanded state of the measuring stage.
+//! `add_image_counts`: the counts of the synthetic top and bottom images of a final state (the
+//! experiment's method) beside those of the height rule (the simulation's), computed when the
+//! figures are assembled.
 //!
 //! Pure computation: no files. The caller stores the result (the run cache).
 
@@ -12,6 +13,7 @@ use granseg_observables::{Dataset, HeightRule, SegregationState, segregation_sta
 use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Sampling, Species, StateView, Validated};
 
 use crate::error::{Error, Result};
+use crate::result::RunResult;
 use crate::spec::key_of;
 
 /// Pixels per d_L of the synthetic top and bottom views (SPEC §4 default).
@@ -31,8 +33,7 @@ pub struct RunArtifacts {
     pub output: RunOutput,
     /// Segregation of the final state by the height rule (SPEC §3).
     pub segregation: SegregationState,
-    /// Observer results, the most expanded state (`expansion/…`) and the image counts
-    /// (`imaging/…`).
+    /// Observer results and the most expanded state (`expansion/…`).
     pub datasets: Vec<Dataset>,
 }
 
@@ -105,21 +106,33 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<Buil
     granseg_observables::spec::build_all(&config.observers, validated).map_err(|e| Error::Observer(e.to_string()))
 }
 
-/// Image counts of the final state: render the top and bottom views (noisy, seeded by the run's
-/// seed), count with the paper's counter, and compare with the id buffers and the height rule.
-fn imaging_datasets(config: &RunConfig, validated: &Validated, out: &RunOutput) -> Result<Vec<Dataset>> {
-    let s = &out.final_state;
-    let spheres: Vec<Sphere> = s
+/// Add the image counts of a finished run's final state (`imaging/…`) to its datasets.
+///
+/// Computed from the final state at assembly time, not stored with the run: the cache holds
+/// physics only, so a better counter needs no new runs. Deterministic (noise seeded by the run's
+/// seed).
+pub fn add_image_counts(result: &mut RunResult, config_toml: &str) -> Result<()> {
+    let (config, validated) = RunConfig::parse(config_toml)?;
+    let spheres: Vec<Sphere> = result
         .positions_m
         .iter()
-        .zip(&s.radii_m)
+        .zip(&result.radii_m)
         .enumerate()
-        .map(|(i, (p, r))| Sphere { center: [p.x, p.y, p.z], radius: *r, id: i as u32 })
+        .map(|(i, (p, r))| Sphere { center: *p, radius: *r, id: i as u32 })
         .collect();
+    for d in imaging_datasets(&config, &validated, &spheres)? {
+        result.datasets.insert(d.name.clone(), d);
+    }
+    Ok(())
+}
+
+/// Image counts of a final state: render the top and bottom views (noisy, seeded by the run's
+/// seed), count with the paper's counter, and compare with the id buffers and the height rule.
+fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere]) -> Result<Vec<Dataset>> {
     let width = config.container.width_mm * 1e-3;
     let sizes = Sizes { d_large: validated.sample.d_large_m, d_small: validated.sample.d_small_m };
     let v = validate_state(
-        &spheres,
+        spheres,
         Container { lx: width, ly: width },
         sizes,
         0.0,
@@ -184,6 +197,5 @@ pub fn execute(config_toml: &str, progress: &mut dyn FnMut(&Progress<'_>)) -> Re
     if !expansion.positions.is_empty() {
         datasets.extend(expansion.datasets());
     }
-    datasets.extend(imaging_datasets(&config, &validated, &output)?);
     Ok(RunArtifacts { key, config, output, segregation, datasets })
 }

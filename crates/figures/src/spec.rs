@@ -13,8 +13,10 @@ use crate::error::Result;
 use crate::quality::Preset;
 use crate::samples::SampleId;
 
-/// Changes whenever the runner computes something different from the same config (imaging,
-/// the most-expanded snapshot): part of every key, so a stale cache is never reused.
+/// Changes whenever the runner computes something different from the same config (the
+/// most-expanded snapshot, observers outside the config): part of every key, so a stale cache is
+/// never reused. Image counts are not part of a run (they are computed when figures are
+/// assembled), so the counter can change without new runs.
 pub const RUNNER_VERSION: &str = "granseg-figures-runner/1";
 
 /// How the drive's strength is given.

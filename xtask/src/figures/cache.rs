@@ -39,7 +39,9 @@ fn walk(r: &H5Reader, group: &str, prefix: &str, out: &mut BTreeMap<String, Data
     Ok(())
 }
 
-/// Read a cache file back into a [`RunResult`].
+/// Read a cache file back into a [`RunResult`], with the image counts of its final state
+/// (computed now, from the current counter; older cache files may still hold stored ones, which
+/// are replaced).
 pub fn read(file: &Path, key: &str) -> Result<RunResult> {
     let ctx = || format!("reading {}", file.display());
     let r = H5Reader::open(file).with_context(ctx)?;
@@ -62,7 +64,8 @@ pub fn read(file: &Path, key: &str) -> Result<RunResult> {
     if r.kind("observers")?.is_some() {
         walk(&r, "observers", "", &mut datasets).with_context(ctx)?;
     }
-    Ok(RunResult {
+    let config = r.attr_str("/", "config_toml").with_context(ctx)?;
+    let mut result = RunResult {
         key: key.to_owned(),
         positions_m: pos.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
         radii_m: r.read_vec::<f64>("final_state/radius")?,
@@ -72,5 +75,7 @@ pub fn read(file: &Path, key: &str) -> Result<RunResult> {
         came_to_rest,
         events,
         datasets,
-    })
+    };
+    granseg_figures::runner::add_image_counts(&mut result, &config).with_context(ctx)?;
+    Ok(result)
 }
