@@ -5,6 +5,7 @@
 use granseg_observables::theory::{BinaryMixture, barrat_trizac_temperature_ratio};
 use granseg_observables::{Component, HeightRule, OwnedState, PhaseProfiles, PhaseRatio, segregation_state};
 use granseg_physics::{Observer, RunConfig, Sampling, StateView};
+use rayon::prelude::*;
 
 use super::stats::{Estimate, mean_and_error};
 use super::{Check, Criterion, Error, Quality};
@@ -125,32 +126,40 @@ fn segregation_runs(
     seeds: u64,
     events: &mut u64,
 ) -> Result<Vec<f64>, Error> {
+    // Independent runs, in parallel; collected in seed order (the result does not depend on
+    // the thread count).
+    let runs: Vec<Result<(f64, u64), Error>> = (1..=seeds)
+        .into_par_iter()
+        .map(|seed| {
+            let text = sample_config(2.0, lateral, seed, 0.0)
+                + &shake("shake", f, a_dl, cycles)
+                + "[[stage]]\nname = \"stop\"\nkind = \"stop\"\n";
+            let validated = parse(check, &text)?;
+            let out = granseg_physics::run(&validated, &mut [], &mut |_| {})
+                .map_err(|source| Error::Run { check: check.into(), source })?;
+            let fs = &out.final_state;
+            let s = &validated.sample;
+            let w = validated.setup.width_m;
+            let mut state = OwnedState::empty(
+                w,
+                w,
+                validated.setup.height_m,
+                lateral == "periodic",
+                9.81,
+                s.d_large_m,
+                s.mass(s.d_large_m),
+            );
+            for i in 0..fs.positions_m.len() {
+                let r = fs.radii_m[i];
+                state.push(fs.species[i], r, s.mass(2.0 * r), fs.positions_m[i], fs.velocities_m_s[i]);
+            }
+            Ok((segregation_state(&state.view(), &HeightRule::default()).p, out.counts.total()))
+        })
+        .collect();
     let mut ps = Vec::new();
-    for seed in 1..=seeds {
-        let text = sample_config(2.0, lateral, seed, 0.0)
-            + &shake("shake", f, a_dl, cycles)
-            + "[[stage]]\nname = \"stop\"\nkind = \"stop\"\n";
-        let validated = parse(check, &text)?;
-        let out = granseg_physics::run(&validated, &mut [], &mut |_| {})
-            .map_err(|source| Error::Run { check: check.into(), source })?;
-        *events += out.counts.total();
-        let fs = &out.final_state;
-        let s = &validated.sample;
-        let w = validated.setup.width_m;
-        let mut state = OwnedState::empty(
-            w,
-            w,
-            validated.setup.height_m,
-            lateral == "periodic",
-            9.81,
-            s.d_large_m,
-            s.mass(s.d_large_m),
-        );
-        for i in 0..fs.positions_m.len() {
-            let r = fs.radii_m[i];
-            state.push(fs.species[i], r, s.mass(2.0 * r), fs.positions_m[i], fs.velocities_m_s[i]);
-        }
-        let p = segregation_state(&state.view(), &HeightRule::default()).p;
+    for run in runs {
+        let (p, n) = run?;
+        *events += n;
         if p.is_finite() {
             ps.push(p);
         }
