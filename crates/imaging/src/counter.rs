@@ -89,6 +89,12 @@ pub struct CounterConfig {
     /// With `spot_size_class`: a spot of at least this fraction of the large template's spot area
     /// is a visible large sphere's.
     pub large_spot_min: f64,
+    /// With `spot_size_class`: spots of area in `[large_spot_min · A_L, ambiguous_spot_max · A_S)`
+    /// (A_L, A_S the templates' spot areas) are ambiguous and classed by the diffuse dome's
+    /// curvature instead (large if flatter than the geometric mean of the templates'). The band
+    /// is empty unless the diameter ratio is small: at d_L/d_S = 2 a whole small spot has about
+    /// 0.3 A_L, at 1.5 about 0.52 A_L, more than half a large one's.
+    pub ambiguous_spot_max: f64,
     /// A candidate is kept only if its spot's light (summed above the dim level) shows at least
     /// this fraction of a whole spot's of its class under the local illumination, the measured
     /// fraction being calibrated by [`Templates::half_hidden_fraction`] (0 keeps all). The
@@ -154,6 +160,7 @@ impl CounterConfig {
             spot_size_class: true,
             gain_radius: 4.0,
             large_spot_min: 0.5,
+            ambiguous_spot_max: 1.15,
             min_spot_light: 0.5,
             small_spot_light_max: 1.1,
             large_veto_margin: 0.0,
@@ -461,6 +468,8 @@ impl Counter {
         let t = &self.templates;
         // a half-visible large spot against a whole small one
         let large_min = c.large_spot_min * t.spot_large.0;
+        let ambiguous_max = c.ambiguous_spot_max * t.spot_small.0;
+        let flat = (t.curvature[0] * t.curvature[1]).sqrt();
         let all: Vec<(Detection, f64, [f64; 2])> = self
             .candidates(point)
             .into_iter()
@@ -478,7 +487,11 @@ impl Counter {
                 let (spot_area_px, peak, [px, py]) =
                     spot_area(&point_smooth, x, y, c.radius_px(SizeClass::Large), DIM_FRACTION);
                 let large = if c.spot_size_class {
-                    spot_area_px >= large_min
+                    if spot_area_px >= large_min && spot_area_px < ambiguous_max && curvature.is_finite() {
+                        curvature < flat
+                    } else {
+                        spot_area_px >= large_min
+                    }
                 } else {
                     score_large > score_small + c.large_margin
                 };
@@ -525,7 +538,6 @@ impl Counter {
             let too_bright = small_spot && d.spot_fraction > c.small_spot_light_max;
             // a small spot on a patch that looks large: the uncovered edge of a large sphere's
             // spot again
-            let flat = (t.curvature[0] * t.curvature[1]).sqrt();
             let looks_large = small_spot
                 && (d.score_large > d.score_small + c.large_veto_margin || (c.curvature_veto && d.curvature < flat));
             let too_bright = too_bright || looks_large;
@@ -697,7 +709,11 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
             if qi < 0 || qj < 0 || qi >= w as i64 || qj >= h as i64 || seen.contains(&(qi, qj)) {
                 continue;
             }
-            if (qi as f64 + 0.5 - at[0]).hypot(qj as f64 + 0.5 - at[1]) > radius || value(qi, qj) <= 0.0 {
+            let vq = value(qi, qj);
+            if (qi as f64 + 0.5 - at[0]).hypot(qj as f64 + 0.5 - at[1]) > radius
+                || vq <= 0.0
+                || vq > value(i, j) + SPOT_CLIMB_TOLERANCE
+            {
                 continue;
             }
             seen.insert((qi, qj));
@@ -706,6 +722,11 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
     }
     sum
 }
+
+/// The flood that sums a spot's light goes downhill only: a step may rise by at most this many
+/// grey levels (the noise of the smoothed image), so that it does not climb into a neighbour's
+/// spot joined to this one by the blur.
+const SPOT_CLIMB_TOLERANCE: f64 = 4.0;
 
 /// Dim level of the point-light image relative to a spot's peak (ambient and Lambertian parts
 /// against the spot, about 0.16 / 0.96 for the default light).

@@ -1,0 +1,126 @@
+//! Counts the top and bottom views of many sphere lists and prints each image's validation, the
+//! pooled figures per (diameter ratio, boundary), and optionally every detection's features.
+//!
+//! `cargo run -p granseg-imaging --release --example counter_survey -- INDEX [FEATURES.tsv]`
+//!
+//! INDEX lists one state per line: `NAME D_LARGE_MM D_SMALL_MM WIDTH_MM LATERAL`, the sphere CSV
+//! `NAME.csv` beside it (header `x_m,y_m,z_m,radius_m,id`). Noise seeds 1000 + 2k (top) and
+//! 1001 + 2k (bottom) for the k-th line.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use granseg_imaging::{
+    Camera, Container, Counter, CounterConfig, ImageValidation, RenderOptions, SizeClass, Sizes, Templates, io, render,
+    spot_visible_fraction, validate_detections, visible_truth,
+};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let index = std::path::PathBuf::from(args.next().ok_or("usage: counter_survey INDEX [FEATURES.tsv]")?);
+    let mut features = args.next().map(std::fs::File::create).transpose()?.map(std::io::BufWriter::new);
+    if let Some(f) = features.as_mut() {
+        writeln!(
+            f,
+            "name\tview\tratio\ttruth\tclass\tarea_rel\tfraction\tcurv_rel\tscore_small\tscore_large\ttrue_class\ttrue_fraction\tdist_rel"
+        )?;
+    }
+    let dir = index.parent().unwrap_or(std::path::Path::new("."));
+    let mut pooled: BTreeMap<String, (ImageValidation, usize)> = BTreeMap::new();
+    let (mut t_render, mut t_count, mut images) = (Duration::ZERO, Duration::ZERO, 0u32);
+    for (k, line) in std::fs::read_to_string(&index)?.lines().enumerate() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let [name, dl, ds, w, lateral] = f[..] else { continue };
+        let sizes = Sizes { d_large: dl.parse::<f64>()? * 1e-3, d_small: ds.parse::<f64>()? * 1e-3 };
+        let width = w.parse::<f64>()? * 1e-3;
+        let container = Container { lx: width, ly: width };
+        let spheres = io::read_spheres_csv(&dir.join(format!("{name}.csv")))?;
+        let s = sizes.px_per_metre(40.0);
+        let ratio = sizes.d_large / sizes.d_small;
+        let key = format!("ratio {ratio:.1} {lateral}");
+        for (v, camera) in [Camera::top(container, s)?, Camera::bottom(container, s)?].into_iter().enumerate() {
+            let opts = RenderOptions::noisy(1000 + 2 * k as u64 + v as u64);
+            let mut config = CounterConfig::new(sizes, s);
+            if let Ok(v) = std::env::var("MIN_SPOT_LIGHT") {
+                config.min_spot_light = v.parse()?;
+            }
+            let counter = Counter::new(config, Templates::render(&config, &opts)?)?;
+            let t0 = Instant::now();
+            let r = render(&spheres, &camera, &opts)?;
+            t_render += t0.elapsed();
+            let t1 = Instant::now();
+            let det = counter.count(&r.point, &r.diffuse)?;
+            t_count += t1.elapsed();
+            images += 1;
+            let truth = visible_truth(&spheres, &camera, &r.ids, &sizes, &opts.illumination.point);
+            let iv = validate_detections(&det, &truth, &r.ids);
+            let view = ["top", "bottom"][v];
+            println!("{name} {key} {view}: {iv}");
+            if !pooled.contains_key(&key) {
+                let t = counter.templates();
+                println!(
+                    "templates {key}: spot area small {:.1} large {:.1} px (ratio {:.3}), curvature {:?}, half {:?}",
+                    t.spot_small.0,
+                    t.spot_large.0,
+                    t.spot_small.0 / t.spot_large.0,
+                    t.curvature,
+                    t.half_hidden_fraction
+                );
+            }
+            let e = pooled.entry(key.clone()).or_default();
+            e.0.add(&iv);
+            e.1 += 1;
+            if let Some(f) = features.as_mut() {
+                let t = counter.templates();
+                let flat = (t.curvature[0] * t.curvature[1]).sqrt();
+                for d in &det {
+                    let tc = r
+                        .ids
+                        .at(d.x, d.y)
+                        .and_then(|id| truth.iter().find(|t| t.id == id))
+                        .filter(|t| (d.x - t.x).hypot(d.y - t.y) < 0.5 * t.radius_px)
+                        .map_or("fp", |t| t.class.as_str());
+                    // the sphere under the detection, visible or not
+                    let under = r.ids.at(d.x, d.y).and_then(|id| spheres.iter().find(|s| s.id == id));
+                    let (uc, uf, ud) = under.map_or(("none", f64::NAN, f64::NAN), |s| {
+                        let [x, y, _] = camera.project(s.center);
+                        (
+                            sizes.classify_diameter(2.0 * s.radius).as_str(),
+                            spot_visible_fraction(s, &camera, &r.ids, &opts.illumination.point),
+                            (d.x - x).hypot(d.y - y) / (s.radius * camera.px_per_metre),
+                        )
+                    });
+                    writeln!(
+                        f,
+                        "{name}\t{view}\t{ratio:.2}\t{tc}\t{}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{uc}\t{uf:.3}\t{ud:.3}",
+                        d.class.as_str(),
+                        d.spot_area_px / t.spot_large.0,
+                        d.spot_fraction,
+                        d.curvature / flat,
+                        d.score_small,
+                        d.score_large
+                    )?;
+                }
+                let _ = SizeClass::Large;
+            }
+        }
+    }
+    let mut all = ImageValidation::default();
+    for (key, (v, n)) in &pooled {
+        println!(
+            "POOLED {key}: {n} images; large error {:.2}% ({} visible large); count error {:.2}%; {v}",
+            100.0 * v.large_error_rate(),
+            v.visible_large,
+            100.0 * v.large_count_error()
+        );
+        all.add(v);
+    }
+    println!("POOLED all: large error {:.2}%; {all}", 100.0 * all.large_error_rate());
+    println!(
+        "timing: {images} images, render {:.1} ms/image, count {:.1} ms/image",
+        t_render.as_secs_f64() * 1e3 / f64::from(images.max(1)),
+        t_count.as_secs_f64() * 1e3 / f64::from(images.max(1))
+    );
+    Ok(())
+}
