@@ -45,6 +45,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if let Ok(v) = std::env::var("MIN_SPOT_LIGHT") {
                 config.min_spot_light = v.parse()?;
             }
+            if std::env::var("NO_CURV_VETO").is_ok() {
+                config.curvature_veto = false;
+            }
+            if std::env::var("NO_SCORE_VETO").is_ok() {
+                config.large_veto_margin = f32::INFINITY;
+            }
+            if std::env::var("NO_BRIGHT_VETO").is_ok() {
+                config.small_spot_light_max = f64::INFINITY;
+            }
+            let reference = Counter::for_rendering(sizes, s, &opts)?;
+            config.spot_threshold = reference.config().spot_threshold;
             let counter = Counter::new(config, Templates::render(&config, &opts)?)?;
             let t0 = Instant::now();
             let r = render(&spheres, &camera, &opts)?;
@@ -60,10 +71,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if !pooled.contains_key(&key) {
                 let t = counter.templates();
                 println!(
-                    "templates {key}: spot area small {:.1} large {:.1} px (ratio {:.3}), curvature {:?}, half {:?}",
+                    "templates {key}: spot area small {:.1} large {:.1} px (ratio {:.3}), peaks {:.0} {:.0}, curvature {:?}, half {:?}",
                     t.spot_small.0,
                     t.spot_large.0,
                     t.spot_small.0 / t.spot_large.0,
+                    t.spot_small.1,
+                    t.spot_large.1,
                     t.curvature,
                     t.half_hidden_fraction
                 );

@@ -140,7 +140,7 @@ impl CounterConfig {
     /// stopping at a rise of 10 grey levels on the diffuse image smoothed with σ = 1 px, region
     /// ending 1.5 px inside the seam; class by the spot (large from half the large template's spot
     /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
-    /// 1.1 times a small one's, its large score not above its small one and its diffuse curvature
+    /// 1.2 times a small one's, its large score not above its small one and its diffuse curvature
     /// (fitted within R_S) not nearer the large template's; local illumination from the candidates
     /// within 4 R_L.
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
@@ -162,7 +162,7 @@ impl CounterConfig {
             large_spot_min: 0.5,
             ambiguous_spot_max: 1.15,
             min_spot_light: 0.5,
-            small_spot_light_max: 1.1,
+            small_spot_light_max: 1.2,
             large_veto_margin: 0.0,
             curvature_radius: 1.0,
             curvature_veto: true,
@@ -221,6 +221,10 @@ pub struct Templates {
     pub half_hidden_fraction: [f64; 2],
     /// Relative curvature of the diffuse templates (small, large), see [`Detection::curvature`].
     pub curvature: [f64; 2],
+    /// The brightest a sphere's surface gets outside its spot under the point light, grey levels:
+    /// `(ambient + diffuse_gain) · 255`. A spot's light is summed above this level (times the
+    /// local illumination), whatever the spot's own peak.
+    pub dim_level: f64,
 }
 
 impl Templates {
@@ -237,6 +241,7 @@ impl Templates {
             illumination: options.illumination,
             imperfections: Imperfections { blur_sigma_px: options.imperfections.blur_sigma_px, ..Imperfections::NONE },
         };
+        let dim_level = (options.illumination.point.ambient + options.illumination.point.diffuse_gain) * 255.0;
         let one = |d: f64| -> Result<OneTemplate> {
             let sphere = Sphere { center: [0.0, 0.0, 0.0], radius: 0.5 * d, id: 0 };
             let r = render(&[sphere], &camera, &opts)?;
@@ -255,7 +260,7 @@ impl Templates {
                 DIM_FRACTION,
             );
             let disk = spot_disk_px(0.5 * d * config.px_per_metre);
-            let light = spot_light(&smooth, at, disk, DIM_FRACTION * peak);
+            let light = spot_light(&smooth, at, disk, dim_level);
             // calibration: the same sphere with a small one above it whose rim passes through the
             // spot's peak, so that about half the spot is hidden; the counter's spot fraction of
             // that image, scaled to exactly half, is the threshold for this class
@@ -268,8 +273,8 @@ impl Templates {
             let hs = smoothed(&hidden.point, config.spot_smoothing_px);
             let peak_px = [centre + peak_uv[0] * s, centre - peak_uv[1] * s];
             let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
-            let half = spot_light(&hs, hat, disk, DIM_FRACTION * peak) / light.max(1e-9) * SPOT_VISIBLE_FRACTION
-                / f_true.max(1e-9);
+            let half =
+                spot_light(&hs, hat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_true.max(1e-9);
             // as in a packing: rays stop at the seam just beyond the rim
             let rim = [0.5 * d * s + 1.0; RAYS];
             let curv = relative_curvature(
@@ -294,6 +299,7 @@ impl Templates {
             spot_large,
             half_hidden_fraction: [half_small, half_large],
             curvature: [curv_small, curv_large],
+            dim_level,
         })
     }
 }
@@ -354,9 +360,18 @@ impl Counter {
 
     /// The counter for images rendered with `options` at `px_per_metre`: default configuration,
     /// templates rendered with the same lights and blur.
+    ///
+    /// The spot threshold is lowered to [`SMALL_SPOT_THRESHOLD_FRACTION`] of the small template's
+    /// peak where that is below the default: at d_L/d_S = 3 a small sphere's spot, blurred, peaks
+    /// at about 134/255, and the uneven illumination takes up to 30 % of that.
     pub fn for_rendering(sizes: Sizes, px_per_metre: f64, options: &RenderOptions) -> Result<Counter> {
-        let config = CounterConfig::new(sizes, px_per_metre);
-        let templates = Templates::render(&config, options)?;
+        let mut config = CounterConfig::new(sizes, px_per_metre);
+        let mut templates = Templates::render(&config, options)?;
+        let threshold = (SMALL_SPOT_THRESHOLD_FRACTION * templates.spot_small.1).round().clamp(1.0, 255.0) as u8;
+        if threshold < config.spot_threshold {
+            config.spot_threshold = threshold;
+            templates = Templates::render(&config, options)?;
+        }
         Counter::new(config, templates)
     }
 
@@ -524,12 +539,11 @@ impl Counter {
             near.sort_by(f64::total_cmp);
             let gain = near[near.len() / 2];
             // the spot's light against a whole spot of its class under this illumination
-            let (_, peak_t, light_t) = match d.class {
+            let (_, _, light_t) = match d.class {
                 SizeClass::Small => t.spot_small,
                 SizeClass::Large => t.spot_large,
             };
-            let light =
-                spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), DIM_FRACTION * gain * peak_t);
+            let light = spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), gain * t.dim_level);
             let mut d = *d;
             d.spot_fraction = light / (gain * light_t).max(1e-9);
             // a spot too large for a small sphere's and with more light than a whole one: the
@@ -722,6 +736,10 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
     }
     sum
 }
+
+/// [`Counter::for_rendering`] keeps the spot threshold at or below this fraction of the small
+/// template's (smoothed) spot peak.
+pub const SMALL_SPOT_THRESHOLD_FRACTION: f64 = 0.6;
 
 /// The flood that sums a spot's light goes downhill only: a step may rise by at most this many
 /// grey levels (the noise of the smoothed image), so that it does not climb into a neighbour's

@@ -27,7 +27,10 @@ pub mod packing;
 pub mod render;
 pub mod validate;
 
-pub use counter::{CorrelationMethod, Counter, CounterConfig, Detection, Templates, annotate, class_counts};
+pub use counter::{
+    CorrelationMethod, Counter, CounterConfig, Detection, SMALL_SPOT_THRESHOLD_FRACTION, Templates, annotate,
+    class_counts,
+};
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};
 pub use render::{
