@@ -121,8 +121,8 @@ pub struct CountArgs {
     #[arg(num_args = 0..=2, conflicts_with = "validate")]
     pub images: Vec<PathBuf>,
     /// Render the final state of this run file (top and bottom views), count, and print false
-    /// positives, misses, misclassifications, large-count error and n_t, n_b against the height
-    /// rule.
+    /// positives, misses, misclassifications, the error rate over all particles and over large
+    /// ones (docs/imaging.md), large-count error and n_t, n_b against the height rule.
     #[arg(long, value_name = "RUN.h5")]
     pub validate: Option<PathBuf>,
     /// Detections CSV to write (x_px,y_px,class,score_small,score_large).
@@ -334,7 +334,8 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
     for (name, iv) in [("top", &v.top), ("bottom", &v.bottom)] {
         println!(
             "{name:<6}  visible {} small + {} large; false positives {}, misses {}, misclassified {} \
-             (large→small {}, small→large {}); error rate {:.2}%; large count {} vs {} visible, error {:.2}%",
+             (large→small {}, small→large {}); error rate {:.2}%; large error rate {:.2}% \
+             ({} large missed, {} false large); large count {} vs {} visible, error {:.2}%",
             iv.visible_small,
             iv.visible_large,
             iv.false_positives,
@@ -343,6 +344,9 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
             iv.large_as_small,
             iv.small_as_large,
             100.0 * iv.error_rate(),
+            100.0 * iv.large_error_rate(),
+            iv.misses_large,
+            iv.false_positives_large,
             iv.found_large,
             iv.visible_large,
             100.0 * iv.large_count_error(),

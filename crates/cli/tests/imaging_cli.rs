@@ -141,7 +141,7 @@ fn count_validate_prints_image_figures_and_height_rule() {
     let line = |start: &str| out.lines().find(|l| l.starts_with(start)).unwrap_or_else(|| panic!("{start} in {out}"));
     for view in ["top ", "bottom "] {
         let l = line(view);
-        for key in ["false positives", "misses", "misclassified", "large count", "error rate"] {
+        for key in ["false positives", "misses", "misclassified", "large count", "error rate", "large error rate"] {
             assert!(l.contains(key), "{l}");
         }
     }

@@ -107,16 +107,20 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<Buil
 
 /// Image counts of the final state: render the top and bottom views (noisy, seeded by the run's
 /// seed), count with the paper's counter, and compare with the id buffers and the height rule.
+/// With periodic lateral boundaries the positions are wrapped into the window [0, width) first
+/// (the renderer draws no periodic images, so a sphere across the edge shows cut, as at a wall).
 fn imaging_datasets(config: &RunConfig, validated: &Validated, out: &RunOutput) -> Result<Vec<Dataset>> {
     let s = &out.final_state;
+    let width = config.container.width_mm * 1e-3;
+    let periodic = validated.setup.boundary != granseg_physics::Boundary::Walls;
+    let wrap = |x: f64| if periodic { x.rem_euclid(width) } else { x };
     let spheres: Vec<Sphere> = s
         .positions_m
         .iter()
         .zip(&s.radii_m)
         .enumerate()
-        .map(|(i, (p, r))| Sphere { center: [p.x, p.y, p.z], radius: *r, id: i as u32 })
+        .map(|(i, (p, r))| Sphere { center: [wrap(p.x), wrap(p.y), p.z], radius: *r, id: i as u32 })
         .collect();
-    let width = config.container.width_mm * 1e-3;
     let sizes = Sizes { d_large: validated.sample.d_large_m, d_small: validated.sample.d_small_m };
     let v = validate_state(
         &spheres,
@@ -129,14 +133,46 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, out: &RunOutput) 
     )?;
     let sc = |name: &str, units: &str, d: &str, x: f64| Dataset::scalar(&format!("imaging/{name}"), units, d, x);
     Ok(vec![
-        sc("n_top", "1", "large particles found by the counter in the top view (n_t, experiment's method)", v.images.n_t as f64),
+        sc(
+            "n_top",
+            "1",
+            "large particles found by the counter in the top view (n_t, experiment's method)",
+            v.images.n_t as f64,
+        ),
         sc("n_bottom", "1", "large particles found by the counter in the bottom view (n_b)", v.images.n_b as f64),
         sc("visible_large_top", "1", "large particles visible in the top view (id buffer)", v.top.visible_large as f64),
-        sc("visible_large_bottom", "1", "large particles visible in the bottom view (id buffer)", v.bottom.visible_large as f64),
-        sc("large_count_error_top", "1", "|found − visible| / visible for large particles, top view", v.top.large_count_error()),
-        sc("large_count_error_bottom", "1", "|found − visible| / visible for large particles, bottom view", v.bottom.large_count_error()),
+        sc(
+            "visible_large_bottom",
+            "1",
+            "large particles visible in the bottom view (id buffer)",
+            v.bottom.visible_large as f64,
+        ),
+        sc(
+            "large_count_error_top",
+            "1",
+            "|found − visible| / visible for large particles, top view",
+            v.top.large_count_error(),
+        ),
+        sc(
+            "large_count_error_bottom",
+            "1",
+            "|found − visible| / visible for large particles, bottom view",
+            v.bottom.large_count_error(),
+        ),
         sc("error_rate_top", "1", "counter errors per visible particle, top view", v.top.error_rate()),
         sc("error_rate_bottom", "1", "counter errors per visible particle, bottom view", v.bottom.error_rate()),
+        sc(
+            "large_error_rate_top",
+            "1",
+            "(large missed + false large + misclassified) / visible large, top view",
+            v.top.large_error_rate(),
+        ),
+        sc(
+            "large_error_rate_bottom",
+            "1",
+            "(large missed + false large + misclassified) / visible large, bottom view",
+            v.bottom.large_error_rate(),
+        ),
     ])
 }
 
@@ -162,7 +198,8 @@ pub fn execute(config_toml: &str, progress: &mut dyn FnMut(&Progress<'_>)) -> Re
         if measure.is_some() {
             attached.push(&mut expansion);
         }
-        granseg_physics::run(&validated, &mut attached, progress).map_err(|source| Error::Run { key: key.clone(), source })?
+        granseg_physics::run(&validated, &mut attached, progress)
+            .map_err(|source| Error::Run { key: key.clone(), source })?
     };
     let s = &output.final_state;
     let mut owned = granseg_observables::OwnedState::empty(

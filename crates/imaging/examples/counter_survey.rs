@@ -67,18 +67,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let truth = visible_truth(&spheres, &camera, &r.ids, &sizes, &opts.illumination.point);
             let iv = validate_detections(&det, &truth, &r.ids);
             let view = ["top", "bottom"][v];
+            if features.is_some() {
+                for t in truth.iter().filter(|t| t.class == SizeClass::Large) {
+                    let found = det
+                        .iter()
+                        .any(|d| r.ids.at(d.x, d.y) == Some(t.id) && (d.x - t.x).hypot(d.y - t.y) < 0.5 * t.radius_px);
+                    if !found {
+                        let sp = spheres.iter().find(|s| s.id == t.id).expect("truth from spheres");
+                        let f = spot_visible_fraction(sp, &camera, &r.ids, &opts.illumination.point);
+                        println!("MISS {name} {view} x {:.1} y {:.1} true fraction {f:.3}", t.x, t.y);
+                    }
+                }
+            }
             println!("{name} {key} {view}: {iv}");
             if !pooled.contains_key(&key) {
                 let t = counter.templates();
                 println!(
-                    "templates {key}: spot area small {:.1} large {:.1} px (ratio {:.3}), peaks {:.0} {:.0}, curvature {:?}, half {:?}",
+                    "templates {key}: spot area small {:.1} large {:.1} px (ratio {:.3}), peaks {:.0} {:.0}, curvature {:?}, half {:?}, cut {:?}",
                     t.spot_small.0,
                     t.spot_large.0,
                     t.spot_small.0 / t.spot_large.0,
                     t.spot_small.1,
                     t.spot_large.1,
                     t.curvature,
-                    t.half_hidden_fraction
+                    t.half_hidden_fraction,
+                    t.half_cut_fraction
                 );
             }
             let e = pooled.entry(key.clone()).or_default();
@@ -106,16 +119,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     });
                     writeln!(
                         f,
-                        "{name}\t{view}\t{ratio:.2}\t{tc}\t{}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{uc}\t{uf:.3}\t{ud:.3}",
+                        "{name}\t{view}\t{ratio:.2}\t{tc}\t{}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{uc}\t{uf:.3}\t{ud:.3}\t{:.1}\t{:.1}",
                         d.class.as_str(),
                         d.spot_area_px / t.spot_large.0,
                         d.spot_fraction,
                         d.curvature / flat,
+                        d.x,
+                        d.y,
                         d.score_small,
                         d.score_large
                     )?;
                 }
-                let _ = SizeClass::Large;
             }
         }
     }

@@ -219,6 +219,10 @@ pub struct Templates {
     /// (small, large): measured on a rendering of each template sphere under a small occluder
     /// whose rim passes through the spot's peak, scaled to a true fraction of one half.
     pub half_hidden_fraction: [f64; 2],
+    /// The same for a spot cut in half by the image's edge (small, large): the threshold used for
+    /// spots whose peak lies within [`EDGE_PX`] of the edge. With periodic lateral boundaries many
+    /// spheres straddle the window's edge; at walls none does.
+    pub half_cut_fraction: [f64; 2],
     /// Relative curvature of the diffuse templates (small, large), see [`Detection::curvature`].
     pub curvature: [f64; 2],
     /// The brightest a sphere's surface gets outside its spot under the point light, grey levels:
@@ -273,8 +277,17 @@ impl Templates {
             let hs = smoothed(&hidden.point, config.spot_smoothing_px);
             let peak_px = [centre + peak_uv[0] * s, centre - peak_uv[1] * s];
             let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
-            let half =
+            let half_hidden =
                 spot_light(&hs, hat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_true.max(1e-9);
+            // the same at the image's edge: a window whose left edge passes through the spot's peak
+            // (no blur spills across an image edge, so a spot cut by it measures more light)
+            let edge_camera = Camera::with_window(View::Top, [peak_uv[0], half], [-half, half], s)?;
+            let cut = render(&[sphere], &edge_camera, &opts)?;
+            let f_cut = spot_visible_fraction(&sphere, &edge_camera, &cut.ids, &options.illumination.point);
+            let cs = smoothed(&cut.point, config.spot_smoothing_px);
+            let (_, _, cat) = spot_area(&cs, 0.5, (half - peak_uv[1]) * s, 2.0, DIM_FRACTION);
+            let half_cut =
+                spot_light(&cs, cat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_cut.max(1e-9);
             // as in a packing: rays stop at the seam just beyond the rim
             let rim = [0.5 * d * s + 1.0; RAYS];
             let curv = relative_curvature(
@@ -284,7 +297,7 @@ impl Templates {
                 config.curvature_radius * config.radius_px(SizeClass::Small),
                 Some((&rim, config.rim_margin_px)),
             );
-            Ok((r.diffuse, r.point, offset, (area, peak, light), half, curv))
+            Ok((r.diffuse, r.point, offset, (area, peak, light), [half_hidden, half_cut], curv))
         };
         let (small, point_small, spot_offset_small, spot_small, half_small, curv_small) = one(config.sizes.d_small)?;
         let (large, point_large, spot_offset_large, spot_large, half_large, curv_large) = one(config.sizes.d_large)?;
@@ -297,15 +310,17 @@ impl Templates {
             spot_offset_large,
             spot_small,
             spot_large,
-            half_hidden_fraction: [half_small, half_large],
+            half_hidden_fraction: [half_small[0], half_large[0]],
+            half_cut_fraction: [half_small[1], half_large[1]],
             curvature: [curv_small, curv_large],
             dim_level,
         })
     }
 }
 
-/// Diffuse image, point-light image, spot offset and spot (area, peak, light) of one template.
-type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), f64, f64);
+/// Diffuse image, point-light image, spot offset, spot (area, peak, light), the measured fractions
+/// of a half-hidden and a half-cut spot, and the curvature of one template.
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), [f64; 2], f64);
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -555,7 +570,10 @@ impl Counter {
             let looks_large = small_spot
                 && (d.score_large > d.score_small + c.large_veto_margin || (c.curvature_veto && d.curvature < flat));
             let too_bright = too_bright || looks_large;
-            let half = t.half_hidden_fraction[usize::from(d.class == SizeClass::Large)];
+            let k = usize::from(d.class == SizeClass::Large);
+            let (w, h) = (point.width() as f64, point.height() as f64);
+            let at_edge = at[0].min(at[1]).min(w - at[0]).min(h - at[1]) <= EDGE_PX;
+            let half = if at_edge { t.half_cut_fraction[k] } else { t.half_hidden_fraction[k] };
             let threshold = c.min_spot_light * half / SPOT_VISIBLE_FRACTION;
             if d.spot_fraction >= threshold && !too_bright {
                 out.push(d);
@@ -736,6 +754,10 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
     }
     sum
 }
+
+/// A spot whose peak (the brightest pixel of its visible part) lies within this many pixels of
+/// the image's edge is taken to be cut by the edge ([`Templates::half_cut_fraction`]).
+pub const EDGE_PX: f64 = 2.0;
 
 /// [`Counter::for_rendering`] keeps the spot threshold at or below this fraction of the small
 /// template's (smoothed) spot peak.

@@ -129,13 +129,17 @@ impl ImageValidation {
         self.large_as_small + self.small_as_large
     }
 
-    /// (false positives + misses + misclassifications) / visible spheres.
+    /// (false positives + misses + misclassifications) / visible spheres, both classes: small
+    /// spheres dominate it (about 7 per large one in a top view of the typical sample).
     pub fn error_rate(&self) -> f64 {
         (self.false_positives + self.misses() + self.misclassified()) as f64 / self.visible().max(1) as f64
     }
 
-    /// Errors that touch the large count (large misses, large↔small confusions, false positives
-    /// classified large) / visible large spheres.
+    /// The error rate of issue 4 ("errs on fewer than 2 % of large particles"): errors that touch
+    /// the large count — visible large spheres missed, detections classified large that match no
+    /// visible sphere, large spheres classified small and small ones classified large — over the
+    /// visible large spheres. Errors of opposite sign add here (they cancel in
+    /// [`Self::large_count_error`]).
     pub fn large_error_rate(&self) -> f64 {
         (self.misses_large + self.misclassified() + self.false_positives_large) as f64
             / self.visible_large.max(1) as f64
