@@ -81,14 +81,7 @@ fn stages(names: &[&str]) -> toml::Value {
 
 impl RunSpec {
     /// A run of `sample` at (`frequency_hz`, `amplitude`) with the durations of `preset`.
-    pub fn new(
-        preset: &Preset,
-        sample: SampleId,
-        lateral: Lateral,
-        frequency_hz: f64,
-        amplitude: Amplitude,
-        replicate: u32,
-    ) -> RunSpec {
+    pub fn new(preset: &Preset, sample: SampleId, lateral: Lateral, frequency_hz: f64, amplitude: Amplitude, replicate: u32) -> RunSpec {
         RunSpec {
             sample,
             lateral,
@@ -217,7 +210,11 @@ impl RunSpec {
             ]));
         }
         if self.msd {
-            obs.push(table(&[("kind", "msd".into()), ("samples_per_cycle", int(4)), ("stages", stages(&["measure"]))]));
+            obs.push(table(&[
+                ("kind", "msd".into()),
+                ("samples_per_cycle", int(4)),
+                ("stages", stages(&["measure"])),
+            ]));
         }
         c.observers = obs;
         Ok(c)
@@ -282,14 +279,7 @@ mod tests {
     use crate::Quality;
 
     fn spec(replicate: u32) -> RunSpec {
-        RunSpec::new(
-            &Quality::Smoke.preset(),
-            SampleId::Typical,
-            Lateral::Walls,
-            15.0,
-            Amplitude::Gamma(2.5),
-            replicate,
-        )
+        RunSpec::new(&Quality::Smoke.preset(), SampleId::Typical, Lateral::Walls, 15.0, Amplitude::Gamma(2.5), replicate)
     }
 
     #[test]
@@ -298,13 +288,9 @@ mod tests {
         let v = c.validate().unwrap();
         let names: Vec<&str> = v.stages.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(names, ["mix", "shake", "measure", "stop"]);
-        let quick =
-            RunSpec::new(&Quality::Quick.preset(), SampleId::Typical, Lateral::Walls, 15.0, Amplitude::Gamma(2.5), 0);
+        let quick = RunSpec::new(&Quality::Quick.preset(), SampleId::Typical, Lateral::Walls, 15.0, Amplitude::Gamma(2.5), 0);
         let v = quick.config().unwrap().validate().unwrap();
-        assert_eq!(
-            v.stages.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
-            ["mix", "shake", "measure", "reduce", "stop"]
-        );
+        assert_eq!(v.stages.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["mix", "shake", "measure", "reduce", "stop"]);
         assert_eq!(c.observers.len(), 4);
     }
 

@@ -365,21 +365,26 @@ fn held_out_bar(set: &[(&str, &str)], sizes: Sizes, seed_base: u64) -> ImageVali
     v
 }
 
-/// d_L/d_S = 1.5, walls, held out: measured MEASURED15.
+/// d_L/d_S = 1.5, walls, held out: measured 0.39 % of large particles (one large classified small
+/// in 256 visible large; 2 × 2 images), 1.86 % of all particles.
 #[test]
 fn ratio_one_and_a_half_held_out_error_rates() {
     let v = held_out_bar(&RATIO15_HELD_OUT, sizes_with_small(1.59), 2000);
     assert!(v.misclassified() <= 2, "{v}");
 }
 
-/// d_L/d_S = 3, walls, held out: measured MEASURED3.
+/// d_L/d_S = 3, walls, held out: measured 0.64 % of large particles (1 miss in 157 visible
+/// large; 2 × 2 images), 2.32 % of all particles (77 small misses of 4320).
 #[test]
 fn ratio_three_held_out_error_rates() {
     let v = held_out_bar(&RATIO3_HELD_OUT, sizes_with_small(0.79), 3000);
     assert!(v.misclassified() <= 2, "{v}");
 }
 
-/// d_L/d_S = 2, periodic lateral boundaries, held out: measured MEASUREDP.
+/// d_L/d_S = 2, periodic lateral boundaries, held out: measured 1.26 % of large particles (2 false
+/// large, 4 missed in 476 visible large; 4 × 2 images), 3.16 % of all particles. Seeds 21 and 22
+/// alone: 2.07 % (5 in 242), before and after the edge calibration; seeds 23 and 24, made after
+/// it: 0.43 % (1 in 234). See tests/data/README.md.
 #[test]
 fn periodic_held_out_error_rates() {
     let v = held_out_bar(&PERIODIC_HELD_OUT, SIZES, 4000);
@@ -387,7 +392,9 @@ fn periodic_held_out_error_rates() {
 }
 
 /// The figures pipeline's final states the counter was tuned on for d_L/d_S = 1.5 and 3 and the
-/// periodic box (not at rest: the largest speeds are 0.2–0.9 m/s): measured MEASUREDF.
+/// periodic box (not at rest: the largest speeds are 0.2–0.9 m/s): measured 0.71 % of large
+/// particles (1 false large, 2 missed, 1 large classified small in 563 visible large; 5 × 2
+/// images), 2.78 % of all particles.
 #[test]
 fn figures_states_tuning_set_error_rates() {
     let mut pooled = ImageValidation::default();

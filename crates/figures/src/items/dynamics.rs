@@ -37,12 +37,7 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
     for (k, &(sample, name)) in samples.iter().enumerate() {
         for (fi, f) in [15.0, 80.0].into_iter().enumerate() {
             let g = gammas(q, f);
-            let a: Vec<f64> = g
-                .iter()
-                .map(|&gamma| {
-                    RunSpec::new(&q.preset(), sample, Lateral::Walls, f, Amplitude::Gamma(gamma), 0).amplitude_d_large()
-                })
-                .collect();
+            let a: Vec<f64> = g.iter().map(|&gamma| RunSpec::new(&q.preset(), sample, Lateral::Walls, f, Amplitude::Gamma(gamma), 0).amplitude_d_large()).collect();
             let prefix = format!("{name}/f{f}");
             arrays.push(Array::vector(&format!("{prefix}/amplitude"), "d_L", "plate amplitude A", a.clone()));
             arrays.push(Array::vector(&format!("{prefix}/gamma"), "1", "Γ", g.to_vec()));
@@ -51,39 +46,18 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
                 let mut e = Vec::new();
                 for &gamma in g {
                     let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, f, gamma))?;
-                    let (mean, std) =
-                        scalar_stats(&r, &format!("sidewall_convection/mean_vertical_velocity_{species}"))?;
+                    let (mean, std) = scalar_stats(&r, &format!("sidewall_convection/mean_vertical_velocity_{species}"))?;
                     m.push(mean * 1e3);
                     e.push(std * 1e3);
                 }
                 let marker = if marker_size_large { Marker::Triangle } else { Marker::Circle };
-                s.push(
-                    Series::new(
-                        &format!("{name} {f} Hz {species}"),
-                        a.clone(),
-                        m.clone(),
-                        k * 2 + fi,
-                        marker,
-                        marker_size_large,
-                    )
-                    .with_err(e.clone()),
-                );
+                s.push(Series::new(&format!("{name} {f} Hz {species}"), a.clone(), m.clone(), k * 2 + fi, marker, marker_size_large).with_err(e.clone()));
                 arrays.push(Array::vector(&format!("{prefix}/v_{species}"), "mm/s", &format!("mean vertical velocity of {species} particles in the layer at the side walls, over all phases of the measuring cycles"), m).missing(V_MISSING));
-                arrays.push(
-                    Array::vector(&format!("{prefix}/v_{species}_std"), "mm/s", "spread over runs", e)
-                        .missing(V_MISSING),
-                );
+                arrays.push(Array::vector(&format!("{prefix}/v_{species}_std"), "mm/s", "spread over runs", e).missing(V_MISSING));
             }
         }
     }
-    let panel = Panel {
-        title: "layer adjacent to the side walls".into(),
-        x_label: "A / d_L".into(),
-        y_label: "mean vertical velocity (mm/s)".into(),
-        h_lines: vec![0.0],
-        series: s,
-        ..Panel::default()
-    };
+    let panel = Panel { title: "layer adjacent to the side walls".into(), x_label: "A / d_L".into(), y_label: "mean vertical velocity (mm/s)".into(), h_lines: vec![0.0], series: s, ..Panel::default() };
     let mut out = FigureOutput::new(Plot::Panels { title: title.into(), columns: 1, panels: vec![panel] });
     out.arrays = arrays;
     out.attr_f64("layer_width_d_large", 0.5);
@@ -132,21 +106,14 @@ fn fig12_runs(q: Quality) -> Vec<RunSpec> {
 fn fig12(ctx: &Context<'_>) -> Result<FigureOutput> {
     let q = ctx.quality;
     let samples = fig12_samples(q);
-    let mut out = convection(
-        ctx,
-        &samples[..if q == Quality::Paper { samples.len() } else { 1 }],
-        "Fig. 12: side-wall convection for d_L/d_S = 1.5 and 3",
-    )?;
+    let mut out = convection(ctx, &samples[..if q == Quality::Paper { samples.len() } else { 1 }], "Fig. 12: side-wall convection for d_L/d_S = 1.5 and 3")?;
     if q != Quality::Paper {
         for &(sample, name) in &samples[1..] {
             let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, 15.0, super::segregation::GAMMA_LARGE_A))?;
             for species in ["small", "large"] {
                 let (m, sd) = scalar_stats(&r, &format!("sidewall_convection/mean_vertical_velocity_{species}"))?;
                 out.arrays.push(Array::scalar(&format!("{name}/f15/v_{species}_gamma7"), "mm/s", "mean vertical velocity at the side walls at 15 Hz, Γ 7 (the one drive of this ratio at this preset)", m * 1e3).missing(V_MISSING));
-                out.arrays.push(
-                    Array::scalar(&format!("{name}/f15/v_{species}_gamma7_std"), "mm/s", "spread over runs", sd * 1e3)
-                        .missing(V_MISSING),
-                );
+                out.arrays.push(Array::scalar(&format!("{name}/f15/v_{species}_gamma7_std"), "mm/s", "spread over runs", sd * 1e3).missing(V_MISSING));
             }
         }
     }
@@ -167,10 +134,7 @@ pub(crate) const FIG12: Figure = Figure {
 fn fig09_cases() -> [(f64, f64, &'static str, &'static str); 2] {
     // (f, Γ, profiles observer, caption): 80 Hz A 0.33 d_L all phases; 15 Hz A 3.25 d_L at the
     // upper turning point (phase 90°), the paper's "free flight" phase.
-    [
-        (80.0, 20.0, "profiles_all", "80 Hz, A = 0.33 d_L (all phases)"),
-        (15.0, 7.0, "profiles_phase", "15 Hz, A = 3.25 d_L (phase 90°)"),
-    ]
+    [(80.0, 20.0, "profiles_all", "80 Hz, A = 0.33 d_L (all phases)"), (15.0, 7.0, "profiles_phase", "15 Hz, A = 3.25 d_L (phase 90°)")]
 }
 
 fn fig09_runs(q: Quality) -> Vec<RunSpec> {
@@ -188,50 +152,19 @@ fn fig09(ctx: &Context<'_>) -> Result<FigureOutput> {
         let (nl, _) = vector_stats(&r, &format!("{obs}/density_large"))?;
         let (ns, _) = vector_stats(&r, &format!("{obs}/density_small"))?;
         // Crop to the heights where either species is present.
-        let top = height
-            .iter()
-            .zip(nl.iter().zip(&ns))
-            .rposition(|(_, (a, b))| a + b > 1e-3)
-            .map_or(height.len(), |i| (i + 5).min(height.len()));
+        let top = height.iter().zip(nl.iter().zip(&ns)).rposition(|(_, (a, b))| a + b > 1e-3).map_or(height.len(), |i| (i + 5).min(height.len()));
         let h = height[..top].to_vec();
         let com = |n: &[f64]| {
             let t: f64 = n.iter().sum();
             n.iter().zip(&height).map(|(n, z)| n * z).sum::<f64>() / t
         };
         let (com_l, com_s) = (com(&nl), com(&ns));
-        arrays.push(Array::vector(
-            &format!("{prefix}/height"),
-            "d_L",
-            "bin centre heights above the lowest plate position",
-            h.clone(),
-        ));
-        arrays.push(
-            Array::scalar(
-                &format!("{prefix}/centre_of_mass_large"),
-                "d_L",
-                "mean height of the large particles from n(z)",
-                com_l,
-            )
-            .missing("NaN if the profile holds no sample"),
-        );
-        arrays.push(
-            Array::scalar(
-                &format!("{prefix}/centre_of_mass_small"),
-                "d_L",
-                "mean height of the small particles from n(z)",
-                com_s,
-            )
-            .missing("NaN if the profile holds no sample"),
-        );
+        arrays.push(Array::vector(&format!("{prefix}/height"), "d_L", "bin centre heights above the lowest plate position", h.clone()));
+        arrays.push(Array::scalar(&format!("{prefix}/centre_of_mass_large"), "d_L", "mean height of the large particles from n(z)", com_l).missing("NaN if the profile holds no sample"));
+        arrays.push(Array::scalar(&format!("{prefix}/centre_of_mass_small"), "d_L", "mean height of the small particles from n(z)", com_s).missing("NaN if the profile holds no sample"));
         let mut quantity_panels: Vec<Panel> = ["number density (1/d_L)", "T_h (m_L g d_L)", "T_v (m_L g d_L)"]
             .iter()
-            .map(|x| Panel {
-                title: caption.into(),
-                x_label: (*x).into(),
-                y_label: "height (d_L)".into(),
-                h_lines: vec![com_l, com_s],
-                ..Panel::default()
-            })
+            .map(|x| Panel { title: caption.into(), x_label: (*x).into(), y_label: "height (d_L)".into(), h_lines: vec![com_l, com_s], ..Panel::default() })
             .collect();
         for (k, species) in ["large", "small"].into_iter().enumerate() {
             let (n, _) = vector_stats(&r, &format!("{obs}/density_{species}"))?;
@@ -245,26 +178,13 @@ fn fig09(ctx: &Context<'_>) -> Result<FigureOutput> {
             ]) {
                 let v = vals[..top].to_vec();
                 p.series.push(Series::new(species, v.clone(), h.clone(), k + 1, marker, k == 0).points_only());
-                let a = Array::vector(
-                    &format!("{prefix}/{name}_{species}"),
-                    units,
-                    &format!("{desc} of the {species} particles, mean over runs"),
-                    v,
-                );
-                arrays.push(if name == "density" {
-                    a
-                } else {
-                    a.missing("NaN where the species has on average fewer than 1 particle per d_L of height")
-                });
+                let a = Array::vector(&format!("{prefix}/{name}_{species}"), units, &format!("{desc} of the {species} particles, mean over runs"), v);
+                arrays.push(if name == "density" { a } else { a.missing("NaN where the species has on average fewer than 1 particle per d_L of height") });
             }
         }
         panels.extend(quantity_panels);
     }
-    let mut out = FigureOutput::new(Plot::Panels {
-        title: "Fig. 9: density and granular temperature, periodic boundaries (dotted: centres of mass)".into(),
-        columns: 3,
-        panels,
-    });
+    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 9: density and granular temperature, periodic boundaries (dotted: centres of mass)".into(), columns: 3, panels });
     out.arrays = arrays;
     Ok(out)
 }
@@ -281,18 +201,14 @@ pub(crate) const FIG09: Figure = Figure {
 // ---- Table II -----------------------------------------------------------------------------
 
 /// The paper's Table II: d_L/d_S, Barrat–Trizac, MD and its error.
-pub const TABLE2_PAPER: [(f64, f64, f64, f64); 3] =
-    [(1.5, 1.51, 1.3, 0.1), (2.0, 2.62, 2.9, 0.6), (3.0, 9.11, 8.9, 3.8)];
+pub const TABLE2_PAPER: [(f64, f64, f64, f64); 3] = [(1.5, 1.51, 1.3, 0.1), (2.0, 2.62, 2.9, 0.6), (3.0, 9.11, 8.9, 3.8)];
 
 fn tab2_samples() -> [(f64, SampleId); 3] {
     [(1.5, SampleId::TypicalRatio15), (2.0, SampleId::Typical), (3.0, SampleId::TypicalRatio3)]
 }
 
 fn tab2_runs(q: Quality) -> Vec<RunSpec> {
-    tab2_samples()
-        .iter()
-        .flat_map(|&(_, s)| point_gamma(q, s, Lateral::Periodic, 15.0, super::segregation::GAMMA_LARGE_A))
-        .collect()
+    tab2_samples().iter().flat_map(|&(_, s)| point_gamma(q, s, Lateral::Periodic, 15.0, super::segregation::GAMMA_LARGE_A)).collect()
 }
 
 fn tab2(ctx: &Context<'_>) -> Result<FigureOutput> {
@@ -326,37 +242,21 @@ fn tab2(ctx: &Context<'_>) -> Result<FigureOutput> {
         y_log: true,
         series: vec![
             Series::new("Barrat–Trizac (our counts)", x.clone(), bt.clone(), 0, Marker::Square, false),
-            Series::new("MD, horizontal (ours)", x.clone(), h.clone(), 1, Marker::Circle, true)
-                .with_err(h_sd.clone())
-                .points_only(),
-            Series::new("MD, paper", x.clone(), paper_md.clone(), 2, Marker::Triangle, false)
-                .with_err(paper_err.clone())
-                .points_only(),
+            Series::new("MD, horizontal (ours)", x.clone(), h.clone(), 1, Marker::Circle, true).with_err(h_sd.clone()).points_only(),
+            Series::new("MD, paper", x.clone(), paper_md.clone(), 2, Marker::Triangle, false).with_err(paper_err.clone()).points_only(),
         ],
         ..Panel::default()
     };
-    let mut out = FigureOutput::new(Plot::Panels {
-        title: "Table II: temperature ratio, simulation vs Barrat–Trizac".into(),
-        columns: 1,
-        panels: vec![panel],
-    });
+    let mut out = FigureOutput::new(Plot::Panels { title: "Table II: temperature ratio, simulation vs Barrat–Trizac".into(), columns: 1, panels: vec![panel] });
     out.arrays = vec![
         Array::vector("diameter_ratio", "1", "d_L/d_S", x),
         Array::vector("barrat_trizac", "1", "Barrat & Trizac 2002 for our samples' counts, e = 0.78, dilute", bt),
         Array::vector("barrat_trizac_paper", "1", "Barrat & Trizac as printed in Table II", paper_bt),
-        Array::vector(
-            "md_horizontal",
-            "1",
-            "our T_L/T_S (Eq. 6, horizontal temperatures, all phases), mean over runs",
-            h,
-        )
-        .missing(ratio_missing),
+        Array::vector("md_horizontal", "1", "our T_L/T_S (Eq. 6, horizontal temperatures, all phases), mean over runs", h).missing(ratio_missing),
         Array::vector("md_horizontal_std", "1", "spread over runs", h_sd).missing(ratio_missing),
-        Array::vector("md_vertical", "1", "our T_L/T_S from the vertical temperatures, all phases", v)
-            .missing(ratio_missing),
+        Array::vector("md_vertical", "1", "our T_L/T_S from the vertical temperatures, all phases", v).missing(ratio_missing),
         Array::vector("md_vertical_std", "1", "spread over runs", v_sd).missing(ratio_missing),
-        Array::vector("md_horizontal_phase90", "1", "our T_L/T_S, horizontal, at plate phase 90° only", hp)
-            .missing(ratio_missing),
+        Array::vector("md_horizontal_phase90", "1", "our T_L/T_S, horizontal, at plate phase 90° only", hp).missing(ratio_missing),
         Array::vector("md_paper", "1", "the paper's MD values of Table II", paper_md),
         Array::vector("md_paper_err", "1", "the paper's errors of those values", paper_err),
     ];
@@ -385,10 +285,7 @@ fn fig14_amplitudes(q: Quality) -> &'static [f64] {
 }
 
 fn fig14_point(q: Quality, a: f64) -> Vec<RunSpec> {
-    point(q, SampleId::VolumeRatio15, Lateral::Periodic, 80.0, Amplitude::DLarge(a))
-        .into_iter()
-        .map(RunSpec::with_msd)
-        .collect()
+    point(q, SampleId::VolumeRatio15, Lateral::Periodic, 80.0, Amplitude::DLarge(a)).into_iter().map(RunSpec::with_msd).collect()
 }
 
 fn fig14_runs(q: Quality) -> Vec<RunSpec> {
@@ -409,40 +306,12 @@ fn fig14(ctx: &Context<'_>) -> Result<FigureOutput> {
             let (m, _) = vector_stats(&r, &format!("msd/msd_total_{species}"))?;
             let (mh, _) = vector_stats(&r, &format!("msd/msd_horizontal_{species}"))?;
             s.push(Series::new(&format!("A {a} d_L {species}"), lag.clone(), m.clone(), k, marker, filled));
-            arrays.push(
-                Array::vector(
-                    &format!("{prefix}/msd_total_{species}"),
-                    "d_L^2",
-                    &format!("<|Δr|²> of the {species} particles, unwrapped, mean over runs"),
-                    m,
-                )
-                .missing(missing),
-            );
-            arrays.push(
-                Array::vector(
-                    &format!("{prefix}/msd_horizontal_{species}"),
-                    "d_L^2",
-                    &format!("<Δx² + Δy²> of the {species} particles"),
-                    mh,
-                )
-                .missing(missing),
-            );
+            arrays.push(Array::vector(&format!("{prefix}/msd_total_{species}"), "d_L^2", &format!("<|Δr|²> of the {species} particles, unwrapped, mean over runs"), m).missing(missing));
+            arrays.push(Array::vector(&format!("{prefix}/msd_horizontal_{species}"), "d_L^2", &format!("<Δx² + Δy²> of the {species} particles"), mh).missing(missing));
         }
     }
-    let panel = Panel {
-        title: "80 Hz, periodic, d_L/d_S = 2, 2 layers, V_L/V_S = 1.5".into(),
-        x_label: "lag time (s)".into(),
-        y_label: "MSD (d_L²)".into(),
-        x_log: true,
-        y_log: true,
-        series: s,
-        ..Panel::default()
-    };
-    let mut out = FigureOutput::new(Plot::Panels {
-        title: "Fig. 14: mean-square displacement".into(),
-        columns: 1,
-        panels: vec![panel],
-    });
+    let panel = Panel { title: "80 Hz, periodic, d_L/d_S = 2, 2 layers, V_L/V_S = 1.5".into(), x_label: "lag time (s)".into(), y_label: "MSD (d_L²)".into(), x_log: true, y_log: true, series: s, ..Panel::default() };
+    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 14: mean-square displacement".into(), columns: 1, panels: vec![panel] });
     out.arrays = arrays;
     out.attr_f64("frequency_hz", 80.0);
     Ok(out)
