@@ -16,16 +16,21 @@
 //!    both templates inside that region (zero-mean normalized cross-correlation by default, see
 //!    [`CorrelationMethod`]): the scores of [`Detection`];
 //! 5. measure the spot: its area above half its height ([`Detection::spot_area_px`]) and its
-//!    light above the dim level, relative to a whole spot of its class under the local
-//!    illumination ([`Detection::spot_fraction`]; the local illumination is the median peak of
-//!    the candidates within `gain_radius`);
+//!    light above the point light's dim level ([`Templates::dim_level`], summed downhill from the
+//!    peak so that a neighbour's spot joined by the blur is not added), relative to a whole spot
+//!    of its class under the local illumination ([`Detection::spot_fraction`]; the local
+//!    illumination is the median peak of the candidates within `gain_radius`);
 //! 6. decide: with `spot_size_class` (the default) a spot of at least `large_spot_min` of the
-//!    large template's area is a large sphere, any other a small one; without it the larger
-//!    correlation score decides (the paper's rule, `large_margin` in favour of small);
+//!    large template's area is a large sphere, any other a small one, except in the ambiguous
+//!    band up to `ambiguous_spot_max` small spots' area (non-empty only at small diameter
+//!    ratios: at d_L/d_S = 1.5 a whole small spot has 0.51 of a large one's area), where the
+//!    diffuse dome's curvature decides; without `spot_size_class` the larger correlation score
+//!    decides (the paper's rule, `large_margin` in favour of small);
 //! 7. keep the candidate if its spot fraction is at least what the counter measures on a spot that
 //!    is exactly half hidden (`min_spot_light` = 0.5 is the ground truth's own definition of
 //!    visible, [`crate::SPOT_VISIBLE_FRACTION`]; the measured value of a half-hidden spot is
-//!    calibrated per class on the templates, [`Templates::half_hidden_fraction`]), and, if the
+//!    calibrated per class on the templates, [`Templates::half_hidden_fraction`] under an
+//!    occluder and [`Templates::half_cut_fraction`] at the image's edge), and, if the
 //!    spot says small, none of: brighter than `small_spot_light_max` whole small spots; a patch
 //!    whose large score beats its small one by `large_veto_margin`; a diffuse dome flatter than
 //!    the geometric mean of the two templates' ([`Detection::curvature`], fitted within R_S).
