@@ -110,15 +110,20 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<Buil
 ///
 /// Computed from the final state at assembly time, not stored with the run: the cache holds
 /// physics only, so a better counter needs no new runs. Deterministic (noise seeded by the run's
-/// seed).
+/// seed). With periodic lateral boundaries the positions are wrapped into the window [0, width)
+/// first (the renderer draws no periodic images, so a sphere across the edge shows cut, as at a
+/// wall).
 pub fn add_image_counts(result: &mut RunResult, config_toml: &str) -> Result<()> {
     let (config, validated) = RunConfig::parse(config_toml)?;
+    let width = config.container.width_mm * 1e-3;
+    let periodic = validated.setup.boundary != granseg_physics::Boundary::Walls;
+    let wrap = |x: f64| if periodic { x.rem_euclid(width) } else { x };
     let spheres: Vec<Sphere> = result
         .positions_m
         .iter()
         .zip(&result.radii_m)
         .enumerate()
-        .map(|(i, (p, r))| Sphere { center: *p, radius: *r, id: i as u32 })
+        .map(|(i, (p, r))| Sphere { center: [wrap(p[0]), wrap(p[1]), p[2]], radius: *r, id: i as u32 })
         .collect();
     for d in imaging_datasets(&config, &validated, &spheres)? {
         result.datasets.insert(d.name.clone(), d);
@@ -150,6 +155,8 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
         sc("large_count_error_bottom", "1", "|found − visible| / visible for large particles, bottom view", v.bottom.large_count_error()),
         sc("error_rate_top", "1", "counter errors per visible particle, top view", v.top.error_rate()),
         sc("error_rate_bottom", "1", "counter errors per visible particle, bottom view", v.bottom.error_rate()),
+        sc("large_error_rate_top", "1", "(large missed + false large + misclassified) / visible large, top view", v.top.large_error_rate()),
+        sc("large_error_rate_bottom", "1", "(large missed + false large + misclassified) / visible large, bottom view", v.bottom.large_error_rate()),
     ])
 }
 

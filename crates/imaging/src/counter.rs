@@ -16,16 +16,21 @@
 //!    both templates inside that region (zero-mean normalized cross-correlation by default, see
 //!    [`CorrelationMethod`]): the scores of [`Detection`];
 //! 5. measure the spot: its area above half its height ([`Detection::spot_area_px`]) and its
-//!    light above the dim level, relative to a whole spot of its class under the local
-//!    illumination ([`Detection::spot_fraction`]; the local illumination is the median peak of
-//!    the candidates within `gain_radius`);
+//!    light above the point light's dim level ([`Templates::dim_level`], summed downhill from the
+//!    peak so that a neighbour's spot joined by the blur is not added), relative to a whole spot
+//!    of its class under the local illumination ([`Detection::spot_fraction`]; the local
+//!    illumination is the median peak of the candidates within `gain_radius`);
 //! 6. decide: with `spot_size_class` (the default) a spot of at least `large_spot_min` of the
-//!    large template's area is a large sphere, any other a small one; without it the larger
-//!    correlation score decides (the paper's rule, `large_margin` in favour of small);
+//!    large template's area is a large sphere, any other a small one, except in the ambiguous
+//!    band up to `ambiguous_spot_max` small spots' area (non-empty only at small diameter
+//!    ratios: at d_L/d_S = 1.5 a whole small spot has 0.51 of a large one's area), where the
+//!    diffuse dome's curvature decides; without `spot_size_class` the larger correlation score
+//!    decides (the paper's rule, `large_margin` in favour of small);
 //! 7. keep the candidate if its spot fraction is at least what the counter measures on a spot that
 //!    is exactly half hidden (`min_spot_light` = 0.5 is the ground truth's own definition of
 //!    visible, [`crate::SPOT_VISIBLE_FRACTION`]; the measured value of a half-hidden spot is
-//!    calibrated per class on the templates, [`Templates::half_hidden_fraction`]), and, if the
+//!    calibrated per class on the templates, [`Templates::half_hidden_fraction`] under an
+//!    occluder and [`Templates::half_cut_fraction`] at the image's edge), and, if the
 //!    spot says small, none of: brighter than `small_spot_light_max` whole small spots; a patch
 //!    whose large score beats its small one by `large_veto_margin`; a diffuse dome flatter than
 //!    the geometric mean of the two templates' ([`Detection::curvature`], fitted within R_S).
@@ -89,6 +94,12 @@ pub struct CounterConfig {
     /// With `spot_size_class`: a spot of at least this fraction of the large template's spot area
     /// is a visible large sphere's.
     pub large_spot_min: f64,
+    /// With `spot_size_class`: spots of area in `[large_spot_min · A_L, ambiguous_spot_max · A_S)`
+    /// (A_L, A_S the templates' spot areas) are ambiguous and classed by the diffuse dome's
+    /// curvature instead (large if flatter than the geometric mean of the templates'). The band
+    /// is empty unless the diameter ratio is small: at d_L/d_S = 2 a whole small spot has about
+    /// 0.3 A_L, at 1.5 about 0.52 A_L, more than half a large one's.
+    pub ambiguous_spot_max: f64,
     /// A candidate is kept only if its spot's light (summed above the dim level) shows at least
     /// this fraction of a whole spot's of its class under the local illumination, the measured
     /// fraction being calibrated by [`Templates::half_hidden_fraction`] (0 keeps all). The
@@ -134,7 +145,7 @@ impl CounterConfig {
     /// stopping at a rise of 10 grey levels on the diffuse image smoothed with σ = 1 px, region
     /// ending 1.5 px inside the seam; class by the spot (large from half the large template's spot
     /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
-    /// 1.1 times a small one's, its large score not above its small one and its diffuse curvature
+    /// 1.2 times a small one's, its large score not above its small one and its diffuse curvature
     /// (fitted within R_S) not nearer the large template's; local illumination from the candidates
     /// within 4 R_L.
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
@@ -154,8 +165,9 @@ impl CounterConfig {
             spot_size_class: true,
             gain_radius: 4.0,
             large_spot_min: 0.5,
+            ambiguous_spot_max: 1.15,
             min_spot_light: 0.5,
-            small_spot_light_max: 1.1,
+            small_spot_light_max: 1.2,
             large_veto_margin: 0.0,
             curvature_radius: 1.0,
             curvature_veto: true,
@@ -212,8 +224,16 @@ pub struct Templates {
     /// (small, large): measured on a rendering of each template sphere under a small occluder
     /// whose rim passes through the spot's peak, scaled to a true fraction of one half.
     pub half_hidden_fraction: [f64; 2],
+    /// The same for a spot cut in half by the image's edge (small, large): the threshold used for
+    /// spots whose peak lies within [`EDGE_PX`] of the edge. With periodic lateral boundaries many
+    /// spheres straddle the window's edge; at walls none does.
+    pub half_cut_fraction: [f64; 2],
     /// Relative curvature of the diffuse templates (small, large), see [`Detection::curvature`].
     pub curvature: [f64; 2],
+    /// The brightest a sphere's surface gets outside its spot under the point light, grey levels:
+    /// `(ambient + diffuse_gain) · 255`. A spot's light is summed above this level (times the
+    /// local illumination), whatever the spot's own peak.
+    pub dim_level: f64,
 }
 
 impl Templates {
@@ -230,6 +250,7 @@ impl Templates {
             illumination: options.illumination,
             imperfections: Imperfections { blur_sigma_px: options.imperfections.blur_sigma_px, ..Imperfections::NONE },
         };
+        let dim_level = (options.illumination.point.ambient + options.illumination.point.diffuse_gain) * 255.0;
         let one = |d: f64| -> Result<OneTemplate> {
             let sphere = Sphere { center: [0.0, 0.0, 0.0], radius: 0.5 * d, id: 0 };
             let r = render(&[sphere], &camera, &opts)?;
@@ -248,7 +269,7 @@ impl Templates {
                 DIM_FRACTION,
             );
             let disk = spot_disk_px(0.5 * d * config.px_per_metre);
-            let light = spot_light(&smooth, at, disk, DIM_FRACTION * peak);
+            let light = spot_light(&smooth, at, disk, dim_level);
             // calibration: the same sphere with a small one above it whose rim passes through the
             // spot's peak, so that about half the spot is hidden; the counter's spot fraction of
             // that image, scaled to exactly half, is the threshold for this class
@@ -261,8 +282,17 @@ impl Templates {
             let hs = smoothed(&hidden.point, config.spot_smoothing_px);
             let peak_px = [centre + peak_uv[0] * s, centre - peak_uv[1] * s];
             let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
-            let half = spot_light(&hs, hat, disk, DIM_FRACTION * peak) / light.max(1e-9) * SPOT_VISIBLE_FRACTION
-                / f_true.max(1e-9);
+            let half_hidden =
+                spot_light(&hs, hat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_true.max(1e-9);
+            // the same at the image's edge: a window whose left edge passes through the spot's peak
+            // (no blur spills across an image edge, so a spot cut by it measures more light)
+            let edge_camera = Camera::with_window(View::Top, [peak_uv[0], half], [-half, half], s)?;
+            let cut = render(&[sphere], &edge_camera, &opts)?;
+            let f_cut = spot_visible_fraction(&sphere, &edge_camera, &cut.ids, &options.illumination.point);
+            let cs = smoothed(&cut.point, config.spot_smoothing_px);
+            let (_, _, cat) = spot_area(&cs, 0.5, (half - peak_uv[1]) * s, 2.0, DIM_FRACTION);
+            let half_cut =
+                spot_light(&cs, cat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_cut.max(1e-9);
             // as in a packing: rays stop at the seam just beyond the rim
             let rim = [0.5 * d * s + 1.0; RAYS];
             let curv = relative_curvature(
@@ -272,7 +302,7 @@ impl Templates {
                 config.curvature_radius * config.radius_px(SizeClass::Small),
                 Some((&rim, config.rim_margin_px)),
             );
-            Ok((r.diffuse, r.point, offset, (area, peak, light), half, curv))
+            Ok((r.diffuse, r.point, offset, (area, peak, light), [half_hidden, half_cut], curv))
         };
         let (small, point_small, spot_offset_small, spot_small, half_small, curv_small) = one(config.sizes.d_small)?;
         let (large, point_large, spot_offset_large, spot_large, half_large, curv_large) = one(config.sizes.d_large)?;
@@ -285,14 +315,17 @@ impl Templates {
             spot_offset_large,
             spot_small,
             spot_large,
-            half_hidden_fraction: [half_small, half_large],
+            half_hidden_fraction: [half_small[0], half_large[0]],
+            half_cut_fraction: [half_small[1], half_large[1]],
             curvature: [curv_small, curv_large],
+            dim_level,
         })
     }
 }
 
-/// Diffuse image, point-light image, spot offset and spot (area, peak, light) of one template.
-type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), f64, f64);
+/// Diffuse image, point-light image, spot offset, spot (area, peak, light), the measured fractions
+/// of a half-hidden and a half-cut spot, and the curvature of one template.
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), [f64; 2], f64);
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -347,9 +380,18 @@ impl Counter {
 
     /// The counter for images rendered with `options` at `px_per_metre`: default configuration,
     /// templates rendered with the same lights and blur.
+    ///
+    /// The spot threshold is lowered to [`SMALL_SPOT_THRESHOLD_FRACTION`] of the small template's
+    /// peak where that is below the default: at d_L/d_S = 3 a small sphere's spot, blurred, peaks
+    /// at about 134/255, and the uneven illumination takes up to 30 % of that.
     pub fn for_rendering(sizes: Sizes, px_per_metre: f64, options: &RenderOptions) -> Result<Counter> {
-        let config = CounterConfig::new(sizes, px_per_metre);
-        let templates = Templates::render(&config, options)?;
+        let mut config = CounterConfig::new(sizes, px_per_metre);
+        let mut templates = Templates::render(&config, options)?;
+        let threshold = (SMALL_SPOT_THRESHOLD_FRACTION * templates.spot_small.1).round().clamp(1.0, 255.0) as u8;
+        if threshold < config.spot_threshold {
+            config.spot_threshold = threshold;
+            templates = Templates::render(&config, options)?;
+        }
         Counter::new(config, templates)
     }
 
@@ -461,6 +503,8 @@ impl Counter {
         let t = &self.templates;
         // a half-visible large spot against a whole small one
         let large_min = c.large_spot_min * t.spot_large.0;
+        let ambiguous_max = c.ambiguous_spot_max * t.spot_small.0;
+        let flat = (t.curvature[0] * t.curvature[1]).sqrt();
         let all: Vec<(Detection, f64, [f64; 2])> = self
             .candidates(point)
             .into_iter()
@@ -478,7 +522,11 @@ impl Counter {
                 let (spot_area_px, peak, [px, py]) =
                     spot_area(&point_smooth, x, y, c.radius_px(SizeClass::Large), DIM_FRACTION);
                 let large = if c.spot_size_class {
-                    spot_area_px >= large_min
+                    if spot_area_px >= large_min && spot_area_px < ambiguous_max && curvature.is_finite() {
+                        curvature < flat
+                    } else {
+                        spot_area_px >= large_min
+                    }
                 } else {
                     score_large > score_small + c.large_margin
                 };
@@ -511,12 +559,11 @@ impl Counter {
             near.sort_by(f64::total_cmp);
             let gain = near[near.len() / 2];
             // the spot's light against a whole spot of its class under this illumination
-            let (_, peak_t, light_t) = match d.class {
+            let (_, _, light_t) = match d.class {
                 SizeClass::Small => t.spot_small,
                 SizeClass::Large => t.spot_large,
             };
-            let light =
-                spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), DIM_FRACTION * gain * peak_t);
+            let light = spot_light(&point_smooth, *at, spot_disk_px(c.radius_px(d.class)), gain * t.dim_level);
             let mut d = *d;
             d.spot_fraction = light / (gain * light_t).max(1e-9);
             // a spot too large for a small sphere's and with more light than a whole one: the
@@ -525,11 +572,13 @@ impl Counter {
             let too_bright = small_spot && d.spot_fraction > c.small_spot_light_max;
             // a small spot on a patch that looks large: the uncovered edge of a large sphere's
             // spot again
-            let flat = (t.curvature[0] * t.curvature[1]).sqrt();
             let looks_large = small_spot
                 && (d.score_large > d.score_small + c.large_veto_margin || (c.curvature_veto && d.curvature < flat));
             let too_bright = too_bright || looks_large;
-            let half = t.half_hidden_fraction[usize::from(d.class == SizeClass::Large)];
+            let k = usize::from(d.class == SizeClass::Large);
+            let (w, h) = (point.width() as f64, point.height() as f64);
+            let at_edge = at[0].min(at[1]).min(w - at[0]).min(h - at[1]) <= EDGE_PX;
+            let half = if at_edge { t.half_cut_fraction[k] } else { t.half_hidden_fraction[k] };
             let threshold = c.min_spot_light * half / SPOT_VISIBLE_FRACTION;
             if d.spot_fraction >= threshold && !too_bright {
                 out.push(d);
@@ -697,7 +746,11 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
             if qi < 0 || qj < 0 || qi >= w as i64 || qj >= h as i64 || seen.contains(&(qi, qj)) {
                 continue;
             }
-            if (qi as f64 + 0.5 - at[0]).hypot(qj as f64 + 0.5 - at[1]) > radius || value(qi, qj) <= 0.0 {
+            let vq = value(qi, qj);
+            if (qi as f64 + 0.5 - at[0]).hypot(qj as f64 + 0.5 - at[1]) > radius
+                || vq <= 0.0
+                || vq > value(i, j) + SPOT_CLIMB_TOLERANCE
+            {
                 continue;
             }
             seen.insert((qi, qj));
@@ -706,6 +759,19 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
     }
     sum
 }
+
+/// A spot whose peak (the brightest pixel of its visible part) lies within this many pixels of
+/// the image's edge is taken to be cut by the edge ([`Templates::half_cut_fraction`]).
+pub const EDGE_PX: f64 = 2.0;
+
+/// [`Counter::for_rendering`] keeps the spot threshold at or below this fraction of the small
+/// template's (smoothed) spot peak.
+pub const SMALL_SPOT_THRESHOLD_FRACTION: f64 = 0.6;
+
+/// The flood that sums a spot's light goes downhill only: a step may rise by at most this many
+/// grey levels (the noise of the smoothed image), so that it does not climb into a neighbour's
+/// spot joined to this one by the blur.
+const SPOT_CLIMB_TOLERANCE: f64 = 4.0;
 
 /// Dim level of the point-light image relative to a spot's peak (ambient and Lambertian parts
 /// against the spot, about 0.16 / 0.96 for the default light).
