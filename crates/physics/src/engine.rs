@@ -21,12 +21,14 @@ use crate::observer::{ContainerView, PlateView, StateView};
 use crate::queue::EventQueue;
 use crate::species::Species;
 
+mod candidates;
 mod cells;
 mod state;
 
 pub use state::EngineState;
 
-use cells::{cross_ranges, AxisRange, Grid, Region, MAX_REACH, NONE};
+use candidates::Candidates;
+use cells::{cross_ranges, AxisRange, CellSet, Grid, Region, MAX_REACH, NONE};
 
 /// Lateral boundary condition of the container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,19 +149,33 @@ const TOUCH_TOLERANCE: f64 = 1e-12;
 /// Overlap allowed before paranoid mode reports one, relative to the contact distance.
 pub const OVERLAP_TOLERANCE: f64 = 1e-9;
 
+/// Which partners a prediction scans.
+#[derive(Debug, Clone, Copy)]
+enum Rescan {
+    /// All neighbours (after a collision, or when the kept candidates do not serve).
+    Full,
+    /// Right after a crossing of this face: the cells that entered the region, if a kept
+    /// candidate is still valid.
+    Entered(u8),
+    /// After a stale pop: none, if a kept candidate is still valid.
+    Stale,
+}
+
 /// Something shown every candidate partner of a particle by [`Engine::visit`].
 trait Visitor {
     /// Partner `j`, whose image next to the particle is shifted by `shift`.
     fn see(&mut self, engine: &Engine, j: usize, shift: DVec3);
 }
 
-/// The earliest pair collision of a particle with state `k` at time `now`; `PERIODIC` says
+/// The earliest pair collisions of a particle with state `k` at time `now`; `PERIODIC` says
 /// whether image shifts apply (with none, the shift is skipped).
 struct PairSearch<const PERIODIC: bool> {
     k: Kin,
     now: f64,
     g: f64,
-    best: Pending,
+    best: Candidates,
+    /// Partners may be kept already (an incremental scan).
+    again: bool,
 }
 
 impl<const PERIODIC: bool> Visitor for PairSearch<PERIODIC> {
@@ -176,9 +192,8 @@ impl<const PERIODIC: bool> Visitor for PairSearch<PERIODIC> {
         let dr = if PERIODIC { (self.k.r - rj) + shift } else { self.k.r - rj };
         if let Some(tau) = dynamics::pair_time(dr, dv, self.k.radius + kj.radius) {
             let t = self.now + tau;
-            if t < self.best.time {
-                self.best = Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, face: 0 };
-            }
+            let c = Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, face: 0 };
+            if self.again { self.best.offer_again(c) } else { self.best.offer(c) }
         }
     }
 }
@@ -217,9 +232,10 @@ pub struct Engine {
     count: Vec<u32>,
     last_collision: Vec<f64>,
     pending: Vec<Pending>,
-    /// Best collision (pair or side wall, absolute time) of the last scan, kept across cell
-    /// crossings, which scan only the cells that entered the region.
-    coll: Vec<Pending>,
+    /// Earliest collisions (pair or side wall) of the scans since the last full one, kept across
+    /// cell crossings, which scan only the cells that entered the region, and stale pops, which
+    /// need no scan while one is valid.
+    coll: Vec<Candidates>,
     queue: EventQueue,
     /// Grid every particle is tracked in; lists hold the particles not in `coarse`.
     fine: Grid,
@@ -356,7 +372,7 @@ impl Engine {
             count: vec![0; n],
             last_collision: vec![f64::NEG_INFINITY; n],
             pending: vec![NO_EVENT; n],
-            coll: vec![NO_EVENT; n],
+            coll: vec![Candidates::EMPTY; n],
             queue: EventQueue::new(n + 1),
             fine,
             coarse,
@@ -506,7 +522,7 @@ impl Engine {
                 if self.count[j] != ev.partner_count {
                     self.counts.stale += 1;
                     self.advance(i);
-                    self.predict(i);
+                    self.predict_from(i, Rescan::Stale);
                     return Ok(());
                 }
                 self.advance(i);
@@ -527,7 +543,7 @@ impl Engine {
                 self.advance(i);
                 let full = self.cross_cell(i, ev.face);
                 self.counts.cell += 1;
-                self.predict_from(i, if full { None } else { Some(ev.face) });
+                self.predict_from(i, if full { Rescan::Full } else { Rescan::Entered(ev.face) });
             }
             EventKind::None | EventKind::System => {
                 self.advance(i);
@@ -720,14 +736,37 @@ impl Engine {
         best
     }
 
-    /// Walk the lists of the cells at the (shifted) region offsets `offsets` from `c` in
-    /// `grid`, showing every particle but `i` to `v`.
+    /// Walk the lists of the cells of `set` around `c` in `grid`, showing every particle but `i`
+    /// to `v`. Where the x rows neither wrap nor end within reach, each run of cells along x is
+    /// a stretch of `head`; elsewhere the cells go one by one through the row tables.
     #[inline(always)]
-    fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], offsets: &[[u8; 3]], i: usize, v: &mut V) {
+    fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, i: usize, v: &mut V) {
         let (rx, ry, rz) = (grid.rows(c[0], 0), grid.rows(c[1], 1), grid.rows(c[2], 2));
         let (sx, sy, sz) = (grid.shifts(c[0], 0), grid.shifts(c[1], 1), grid.shifts(c[2], 2));
-        for &[ox, oy, oz] in offsets {
-            // A row past a closed end is NONE, which puts the sum past the end of `head`.
+        if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
+            // Offset x of a run is cell c[0] + x − MAX_REACH, at stride 1.
+            let x_base = c[0] as u64 - MAX_REACH as u64;
+            for run in &set.runs {
+                // A row past a closed end is NONE, which puts the sum past the end of `head`.
+                let row = ry[run.y as usize] as u64 + rz[run.z as usize] as u64 + x_base;
+                let Some(heads) = grid.head.get((row + run.x0 as u64) as usize..=(row + run.x1 as u64) as usize) else {
+                    continue;
+                };
+                let shift = DVec3::new(0.0, sy[run.y as usize], sz[run.z as usize]);
+                for &head in heads {
+                    let mut j = head;
+                    while j != NONE {
+                        let ju = j as usize;
+                        if ju != i {
+                            v.see(self, ju, shift);
+                        }
+                        j = grid.next[ju];
+                    }
+                }
+            }
+            return;
+        }
+        for &[ox, oy, oz] in &set.offsets {
             let cell = rx[ox as usize] as u64 + ry[oy as usize] as u64 + rz[oz as usize] as u64;
             let Some(&head) = grid.head.get(cell as usize) else {
                 continue;
@@ -800,12 +839,12 @@ impl Engine {
     /// Predict the earliest event of particle `i` (whose state is at the current time) and
     /// enter it in the queue.
     fn predict(&mut self, i: usize) {
-        self.predict_from(i, None);
+        self.predict_from(i, Rescan::Full);
     }
 
-    /// As [`Engine::predict`]; with `entered` = Some(face) right after a crossing of that face,
-    /// when the kept best collision is still valid and only the new cells need a scan.
-    fn predict_from(&mut self, i: usize, entered: Option<u8>) {
+    /// As [`Engine::predict`], scanning for partners as `rescan` says: the kept candidates serve
+    /// while one is valid (see [`candidates`]); else all neighbours are scanned.
+    fn predict_from(&mut self, i: usize, rescan: Rescan) {
         let now = self.time;
         let k = self.kin[i];
         let g = self.gravity;
@@ -820,43 +859,58 @@ impl Engine {
             }
         }
 
-        // Collisions: the kept one if still valid, else the side walls, then the pairs.
-        let kept = self.coll[i];
-        let (best, entered) = match entered {
-            Some(face) if !(kept.kind == EventKind::Pair && self.count[kept.partner as usize] != kept.partner_count) => {
-                (kept, Some(face))
+        // Collisions: the kept candidates if one is still valid, else the side walls, then the
+        // pairs.
+        let mut kept = self.coll[i];
+        let reuse = match rescan {
+            Rescan::Full => None,
+            Rescan::Entered(_) | Rescan::Stale => {
+                let count = &self.count;
+                kept.earliest_valid(|e| count[e.partner as usize] == e.partner_count)
             }
+        };
+        let (best, entered) = match (reuse, rescan) {
+            (Some(first), Rescan::Stale) => {
+                // No scan at all: every unchanged partner was seen, the kept ones are exact.
+                self.coll[i] = kept;
+                (Some(first), None)
+            }
+            (Some(_), Rescan::Entered(face)) => (None, Some(face)),
             _ => {
-                let mut best = NO_EVENT;
+                kept = Candidates::EMPTY;
                 // Side walls: planar, moving only vertically, so the times are linear in x and y.
                 if self.setup.boundary == Boundary::Walls {
                     let w = self.setup.width_m;
                     for axis in 0..2 {
-                        if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius)
-                            && now + tau < best.time
-                        {
-                            best = Pending {
+                        if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
+                            kept.offer(Pending {
                                 time: now + tau,
                                 kind: EventKind::Wall,
                                 face: (2 * axis + up as usize) as u8,
                                 ..NO_EVENT
-                            };
+                            });
                         }
                     }
                 }
-                (best, None)
+                (None, None)
             }
         };
-        let mut best = if self.any_periodic {
-            let mut search = PairSearch::<true> { k, now, g, best };
-            self.visit(i, entered, &mut search);
-            search.best
-        } else {
-            let mut search = PairSearch::<false> { k, now, g, best };
-            self.visit(i, entered, &mut search);
-            search.best
+        let mut best = match best {
+            Some(first) => first,
+            None => {
+                let cands = if self.any_periodic {
+                    let mut search = PairSearch::<true> { k, now, g, best: kept, again: entered.is_some() };
+                    self.visit(i, entered, &mut search);
+                    search.best
+                } else {
+                    let mut search = PairSearch::<false> { k, now, g, best: kept, again: entered.is_some() };
+                    self.visit(i, entered, &mut search);
+                    search.best
+                };
+                self.coll[i] = cands;
+                cands.list[0]
+            }
         };
-        self.coll[i] = best;
         if now + x_tau <= best.time {
             best = Pending { time: now + x_tau, kind: EventKind::Cell, face: x_face, ..NO_EVENT };
         }

@@ -227,16 +227,56 @@ impl Grid {
     }
 }
 
+/// A run of cells along x at one (y, z) offset: offsets `x0..=x1` (all shifted by
+/// [`MAX_REACH`]), which are neighbours in memory when the row does not wrap or end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Run {
+    /// y offset.
+    pub y: u8,
+    /// z offset.
+    pub z: u8,
+    /// First x offset.
+    pub x0: u8,
+    /// Last x offset (inclusive).
+    pub x1: u8,
+}
+
+/// A set of cell offsets from a particle's own cell, one by one and as runs along x.
+#[derive(Debug, Clone)]
+pub(super) struct CellSet {
+    /// The offsets, each shifted by [`MAX_REACH`] (an index into a [`RowTable`]), z-major.
+    pub offsets: Vec<[u8; 3]>,
+    /// The same cells as runs along x.
+    pub runs: Vec<Run>,
+    /// Largest |x offset| (unshifted).
+    pub reach_x: u32,
+}
+
+impl CellSet {
+    /// From shifted offsets in z, y, x order.
+    fn new(offsets: Vec<[u8; 3]>) -> CellSet {
+        let mut runs: Vec<Run> = Vec::new();
+        for &[x, y, z] in &offsets {
+            match runs.last_mut() {
+                Some(r) if r.y == y && r.z == z && r.x1 + 1 == x => r.x1 = x,
+                _ => runs.push(Run { y, z, x0: x, x1: x }),
+            }
+        }
+        let reach_x = offsets.iter().map(|o| (o[0] as i32 - MAX_REACH).unsigned_abs()).max().unwrap_or(0);
+        CellSet { offsets, runs, reach_x }
+    }
+}
+
 /// The cells a particle scans for partners of contact distance σ, as offsets from its own cell:
 /// every cell whose box comes closer than σ to the own cell's box. Partners in other cells cannot
 /// reach contact before one of the two leaves its cell.
 #[derive(Debug, Clone)]
 pub(super) struct Region {
-    /// All offsets, each shifted by [`MAX_REACH`] (an index into a [`RowTable`]).
-    pub all: Vec<[u8; 3]>,
-    /// After a move through face f (2 × axis + up), the offsets that were not in the region of
-    /// the old cell (shifted as `all`).
-    pub entering: [Vec<[u8; 3]>; 6],
+    /// All cells.
+    pub all: CellSet,
+    /// After a move through face f (2 × axis + up), the cells that were not in the region of
+    /// the old cell.
+    pub entering: [CellSet; 6],
     /// Largest |offset| along each axis.
     pub reach: [i32; 3],
 }
@@ -264,16 +304,18 @@ impl Region {
         let entering = std::array::from_fn(|face| {
             let axis = face / 2;
             let e = if face % 2 == 1 { 1 } else { -1 };
-            all.iter()
-                .filter(|o| {
-                    let mut old = **o;
-                    old[axis] += e;
-                    !inside(old)
-                })
-                .map(shift)
-                .collect()
+            CellSet::new(
+                all.iter()
+                    .filter(|o| {
+                        let mut old = **o;
+                        old[axis] += e;
+                        !inside(old)
+                    })
+                    .map(shift)
+                    .collect(),
+            )
         });
-        let all = all.iter().map(shift).collect();
+        let all = CellSet::new(all.iter().map(shift).collect());
         Region { all, entering, reach }
     }
 }
@@ -332,4 +374,42 @@ pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64;
         }
     }
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn region_of_cells_as_large_as_sigma_is_the_27_cells_in_9_runs() {
+        let r = Region::new([1.0; 3], 1.0);
+        assert_eq!(r.reach, [2, 2, 2]);
+        // Reach 2 along an axis only with 0 along both others would need a gap < σ: the gap of
+        // offset ±2 is one cell, exactly σ, so it is out; the region is the 3×3×3 block.
+        assert_eq!(r.all.offsets.len(), 27);
+        assert_eq!(r.all.runs.len(), 9);
+        assert!(r.all.runs.iter().all(|run| run.x0 == 3 && run.x1 == 5));
+        assert_eq!(r.all.reach_x, 1);
+        // Moving up in x brings in the plane x = +1: 9 runs of one cell.
+        let up_x = &r.entering[1];
+        assert_eq!(up_x.offsets.len(), 9);
+        assert!(up_x.runs.iter().all(|run| run.x0 == 5 && run.x1 == 5));
+        // Moving up in z brings in the plane z = +1: three runs of three.
+        let up_z = &r.entering[5];
+        assert_eq!(up_z.runs, vec![Run { y: 3, z: 5, x0: 3, x1: 5 }, Run { y: 4, z: 5, x0: 3, x1: 5 }, Run { y: 5, z: 5, x0: 3, x1: 5 }]);
+    }
+
+    #[test]
+    fn runs_cover_exactly_the_offsets() {
+        let r = Region::new([1.0, 1.0, 0.8], 1.5);
+        for set in std::iter::once(&r.all).chain(r.entering.iter()) {
+            let mut from_runs: Vec<[u8; 3]> = Vec::new();
+            for run in &set.runs {
+                for x in run.x0..=run.x1 {
+                    from_runs.push([x, run.y, run.z]);
+                }
+            }
+            assert_eq!(from_runs, set.offsets);
+        }
+    }
 }

@@ -54,7 +54,7 @@ impl Engine {
             self.coarse.relink();
         }
         self.pending.fill(NO_EVENT);
-        self.coll.fill(NO_EVENT);
+        self.coll.fill(super::candidates::Candidates::EMPTY);
         for i in 0..self.kin.len() {
             self.predict(i);
         }
