@@ -1,84 +1,237 @@
-//! The future-event set: a complete binary tournament tree over one leaf per particle plus one
-//! leaf for system events (sampling, stage changes).
+//! The future-event set: one entry (a time) per leaf, a leaf per particle plus one for system
+//! events (sampling, stage changes), kept in time bins (a calendar queue in the manner of Paul's
+//! bounded priority queue, J. Comput. Phys. 221, 615 (2007)).
 //!
-//! Each particle holds exactly one pending event (its earliest), so the set never grows: updates
-//! and the minimum are O(log N) on a fixed array, with no allocation after construction.
+//! Each particle holds exactly one pending event (its earliest), so the set never grows. Bins of
+//! equal width cover a window of time from `origin`; each bin is an unsorted doubly linked list of
+//! leaves, and times past the window wait in an overflow list, times at +∞ in a list of their
+//! own. An update unlinks and relinks one leaf, O(1). The minimum is the earliest (time, leaf) of
+//! the first non-empty bin, found by a short scan and cached until an update can change it. When
+//! the window is used up, or a bin has grown long, the window and the bin width are rebuilt from
+//! all finite times (O(N), amortised over many events).
+//!
+//! Which leaf is the minimum never depends on the bins: it is the least (time, leaf) pair of
+//! all entries, ties going to the lower leaf, so a queue refilled after a checkpoint pops in the
+//! same order as the one it replaces. Nothing allocates after construction.
 
-/// A tournament (winner) tree of f64 times keyed by leaf index.
-///
-/// Nodes are stored as (time, leaf) pairs in one array, the root at 1 and leaf `l` at
-/// `width + l`, so replaying a path reads each sibling once and no indirection.
+/// No leaf (end of a list).
+const NIL: u32 = u32::MAX;
+
+/// A calendar queue of f64 times keyed by leaf index. See the module documentation.
 #[derive(Debug, Clone)]
 pub struct EventQueue {
-    /// Number of leaves rounded up to a power of two.
-    width: usize,
-    /// Node k: the earliest (time, leaf) of its subtree; padding leaves hold +∞.
-    nodes: Vec<Node>,
+    /// Time of each leaf.
+    time: Vec<f64>,
+    /// List of each leaf: a bin `0..bins`, [`EventQueue::overflow`] or [`EventQueue::infinite`].
+    list: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    /// First leaf of each list: the bins, then overflow, then +∞.
+    head: Vec<u32>,
+    /// Entries in each list.
+    len: Vec<u32>,
+    bins: usize,
+    /// Start of bin 0, in the units of the times.
+    origin: f64,
+    /// 1 / bin width.
+    inv_width: f64,
+    /// No bin before this one holds an entry.
+    cur: usize,
+    /// The minimum (leaf, time), when known.
+    cached: Option<(u32, f64)>,
+    /// Entries scanned in long bins since the last rebuild.
+    scanned: usize,
+    /// Scratch for rebuilds (capacity: one per leaf).
+    scratch: Vec<f64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Node {
-    time: f64,
-    leaf: u32,
-}
+/// A bin with more entries than this makes a search rebuild the window, once long-bin scans
+/// since the last rebuild have cost as much as a rebuild (N), so that rebuilds are amortised.
+const LONG_BIN: u32 = 32;
 
 impl EventQueue {
     /// A queue of `leaves` leaves, all at +∞.
     pub fn new(leaves: usize) -> Self {
-        let width = leaves.max(2).next_power_of_two();
-        let mut nodes = vec![Node { time: f64::INFINITY, leaf: 0 }; 2 * width];
-        for (l, node) in nodes[width..].iter_mut().enumerate() {
-            node.leaf = l as u32;
+        let leaves = leaves.max(1);
+        let bins = leaves.next_power_of_two();
+        let inf = bins + 1;
+        let mut q = EventQueue {
+            time: vec![f64::INFINITY; leaves],
+            list: vec![inf as u32; leaves],
+            next: vec![NIL; leaves],
+            prev: vec![NIL; leaves],
+            head: vec![NIL; bins + 2],
+            len: vec![0; bins + 2],
+            bins,
+            origin: 0.0,
+            inv_width: 1.0,
+            cur: 0,
+            cached: None,
+            scanned: 0,
+            scratch: Vec::with_capacity(leaves),
+        };
+        for l in (0..leaves).rev() {
+            q.link(l, inf);
         }
-        for k in (1..width).rev() {
-            nodes[k] = Self::winner(nodes[2 * k], nodes[2 * k + 1]);
-        }
-        EventQueue { width, nodes }
+        q
     }
 
-    /// Winner of a left and a right child. Ties go to the left (lower leaf index), which keeps
-    /// the order deterministic.
+    fn overflow(&self) -> usize {
+        self.bins
+    }
+
+    fn infinite(&self) -> usize {
+        self.bins + 1
+    }
+
     #[inline]
-    fn winner(left: Node, right: Node) -> Node {
-        if right.time < left.time { right } else { left }
+    fn link(&mut self, leaf: usize, list: usize) {
+        let h = self.head[list];
+        self.next[leaf] = h;
+        self.prev[leaf] = NIL;
+        if h != NIL {
+            self.prev[h as usize] = leaf as u32;
+        }
+        self.head[list] = leaf as u32;
+        self.list[leaf] = list as u32;
+        self.len[list] += 1;
     }
 
-    /// Set the time of `leaf` and replay its path to the root.
+    #[inline]
+    fn unlink(&mut self, leaf: usize) {
+        let (p, n) = (self.prev[leaf], self.next[leaf]);
+        let list = self.list[leaf] as usize;
+        if p != NIL {
+            self.next[p as usize] = n;
+        } else {
+            self.head[list] = n;
+        }
+        if n != NIL {
+            self.prev[n as usize] = p;
+        }
+        self.len[list] -= 1;
+    }
+
+    /// The list a time goes to: its bin (never one before `cur`), overflow, or +∞.
+    #[inline]
+    fn list_of(&self, time: f64) -> usize {
+        if time == f64::INFINITY {
+            return self.infinite();
+        }
+        // NaN and times before the window give 0 (then `cur`), so they surface at once.
+        let b = ((time - self.origin) * self.inv_width) as usize;
+        if b >= self.bins { self.overflow() } else { b.max(self.cur) }
+    }
+
+    /// Whether (t, leaf) comes before (u, other): earlier time, or the same time and a lower
+    /// leaf; a NaN time comes first.
+    #[inline]
+    fn before(t: f64, leaf: u32, u: f64, other: u32) -> bool {
+        t < u || (t == u && leaf < other) || (t.is_nan() && !u.is_nan())
+    }
+
+    /// Set the time of `leaf`.
     #[inline]
     pub fn update(&mut self, leaf: usize, time: f64) {
-        let nodes = &mut self.nodes[..];
-        let mut pos = leaf + self.width;
-        nodes[pos].time = time;
-        // The winner of the subtree at `pos`, carried up.
-        let mut w = nodes[pos];
-        while pos > 1 {
-            let sib = nodes[pos ^ 1];
-            // As `winner(left, right)`: the right child wins only if strictly earlier.
-            // (`w.time < sib.time` is false for a NaN too, as in the comparison it mirrors.)
-            let sib_wins = if pos & 1 == 1 { w.time.partial_cmp(&sib.time) != Some(std::cmp::Ordering::Less) } else { sib.time < w.time };
-            if sib_wins {
-                w = sib;
+        self.unlink(leaf);
+        self.time[leaf] = time;
+        let list = self.list_of(time);
+        self.link(leaf, list);
+        if let Some((m, t)) = self.cached {
+            if m as usize == leaf {
+                self.cached = None;
+            } else if Self::before(time, leaf as u32, t, m) {
+                self.cached = Some((leaf as u32, time));
             }
-            pos /= 2;
-            // A parent that already holds the winner means nothing above changes.
-            if nodes[pos] == w {
-                break;
-            }
-            nodes[pos] = w;
         }
     }
 
-    /// The leaf with the earliest time and that time.
+    /// The leaf with the earliest time and that time (ties: the lowest leaf).
     #[inline]
-    pub fn min(&self) -> (usize, f64) {
-        let n = self.nodes[1];
-        (n.leaf as usize, n.time)
+    pub fn min(&mut self) -> (usize, f64) {
+        if let Some((m, t)) = self.cached {
+            return (m as usize, t);
+        }
+        let (m, t) = self.search();
+        self.cached = Some((m, t));
+        (m as usize, t)
+    }
+
+    fn search(&mut self) -> (u32, f64) {
+        loop {
+            while self.cur < self.bins && self.head[self.cur] == NIL {
+                self.cur += 1;
+            }
+            if self.cur == self.bins {
+                if self.len[self.overflow()] > 0 {
+                    self.rebuild();
+                    continue;
+                }
+                return self.scan(self.infinite());
+            }
+            let len = self.len[self.cur];
+            if len > LONG_BIN {
+                if self.scanned >= self.time.len() {
+                    self.rebuild();
+                    continue;
+                }
+                self.scanned += len as usize;
+            }
+            return self.scan(self.cur);
+        }
+    }
+
+    /// The least (time, leaf) of a list (the list is not empty: every leaf is in one).
+    fn scan(&self, list: usize) -> (u32, f64) {
+        let mut j = self.head[list];
+        let (mut m, mut t) = (j, self.time[j as usize]);
+        while j != NIL {
+            let tj = self.time[j as usize];
+            if Self::before(tj, j, t, m) {
+                (m, t) = (j, tj);
+            }
+            j = self.next[j as usize];
+        }
+        (m, t)
+    }
+
+    /// Choose the window from all finite times and relink every finite leaf. The origin is the
+    /// earliest time; the width puts about two entries per bin at the front: if q is the gap from
+    /// the origin to the k-th earliest time, the width is 2q/k (k an eighth of the entries).
+    fn rebuild(&mut self) {
+        self.scanned = 0;
+        self.scratch.clear();
+        let mut origin = f64::INFINITY;
+        for &t in &self.time {
+            if t < f64::INFINITY {
+                self.scratch.push(t);
+                origin = origin.min(t);
+            }
+        }
+        if !self.scratch.is_empty() && origin.is_finite() {
+            let k = (self.scratch.len() / 8).max(1).min(self.scratch.len() - 1);
+            let (_, q, _) = self.scratch.select_nth_unstable_by(k, f64::total_cmp);
+            let gap = *q - origin;
+            let width = 2.0 * gap / k as f64;
+            self.origin = origin;
+            if width > 0.0 && width.is_finite() {
+                self.inv_width = 1.0 / width;
+            }
+        }
+        self.cur = 0;
+        for leaf in 0..self.time.len() {
+            if self.list[leaf] as usize != self.infinite() {
+                self.unlink(leaf);
+                let list = self.list_of(self.time[leaf]);
+                self.link(leaf, list);
+            }
+        }
     }
 
     /// Time of a leaf.
     #[inline]
     pub fn time(&self, leaf: usize) -> f64 {
-        self.nodes[leaf + self.width].time
+        self.time[leaf]
     }
 }
 
@@ -101,6 +254,64 @@ mod tests {
         q.update(1, f64::INFINITY);
         q.update(3, f64::INFINITY);
         assert_eq!(q.min(), (4, 9.0));
+        assert_eq!(q.time(4), 9.0);
+    }
+
+    #[test]
+    fn ties_go_to_the_lower_leaf_whatever_the_order_of_updates() {
+        let mut q = EventQueue::new(4);
+        q.update(2, 1.0);
+        q.update(0, 3.0);
+        q.update(3, 1.0);
+        assert_eq!(q.min(), (2, 1.0));
+        q.update(1, 1.0);
+        assert_eq!(q.min(), (1, 1.0));
+        q.update(1, 4.0);
+        q.update(2, 4.0);
+        assert_eq!(q.min(), (3, 1.0));
+        q.update(3, 4.0);
+        assert_eq!(q.min(), (0, 3.0));
+        q.update(0, 4.0);
+        assert_eq!(q.min(), (0, 4.0));
+        // All at +∞: the lowest leaf.
+        for l in 0..4 {
+            q.update(l, f64::INFINITY);
+        }
+        assert_eq!(q.min(), (0, f64::INFINITY));
+    }
+
+    #[test]
+    fn a_nan_time_or_one_before_the_window_surfaces_at_once() {
+        let mut q = EventQueue::new(3);
+        q.update(0, 10.0);
+        q.update(1, 20.0);
+        assert_eq!(q.min(), (0, 10.0));
+        q.update(2, 5.0);
+        assert_eq!(q.min(), (2, 5.0));
+        q.update(2, f64::NAN);
+        let (leaf, t) = q.min();
+        assert_eq!(leaf, 2);
+        assert!(t.is_nan());
+    }
+
+    #[test]
+    fn window_rebuilds_keep_the_order_far_past_the_first_window() {
+        // An engine-like pattern: pop the minimum, give it a later time; times run far past
+        // any first guess of the window.
+        let n = 100;
+        let mut q = EventQueue::new(n);
+        for l in 0..n {
+            q.update(l, 1.0 + l as f64 * 0.01);
+        }
+        let mut last = 0.0;
+        for step in 0..10_000 {
+            let (leaf, t) = q.min();
+            assert!(t >= last);
+            last = t;
+            // Later by a leaf-dependent amount, so the order keeps changing.
+            q.update(leaf, t + 0.37 + (leaf * 7 % 13) as f64 * 0.11 + (step % 3) as f64);
+        }
+        assert!(last > 100.0);
     }
 
     #[test]
@@ -110,15 +321,26 @@ mod tests {
         let n = 1000;
         let mut q = EventQueue::new(n);
         let mut reference = vec![f64::INFINITY; n];
-        for _ in 0..20_000 {
+        for step in 0..40_000 {
             let leaf = rng.random_range(0..n);
-            let t: f64 = rng.random();
+            // Mostly later than the current minimum (as in the engine), sometimes anywhere,
+            // sometimes a repeated time, sometimes +∞.
+            let t: f64 = match step % 7 {
+                0 => rng.random::<f64>() * 100.0,
+                1 => (rng.random_range(0..50) as f64) * 0.5,
+                2 if step % 35 == 2 => f64::INFINITY,
+                _ => q.min().1.min(1e6) + rng.random::<f64>() * 3.0,
+            };
             q.update(leaf, t);
             reference[leaf] = t;
             let (best, t_best) = q.min();
-            let t_ref = reference.iter().cloned().fold(f64::INFINITY, f64::min);
-            assert_eq!(t_best, t_ref);
-            assert_eq!(reference[best], t_ref);
+            let mut r = (0, f64::INFINITY);
+            for (l, &tl) in reference.iter().enumerate() {
+                if tl < r.1 {
+                    r = (l, tl);
+                }
+            }
+            assert_eq!((best, t_best), r, "step {step}");
         }
     }
 }
