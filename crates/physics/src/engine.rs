@@ -721,13 +721,15 @@ impl Engine {
             }
         }
         let (lo, hi) = grid.bounds(c[2], 2);
+        // A centre that rises to the upper face leaves through it before it could fall back to
+        // the lower one.
         if hi.is_finite()
             && let Some(tau) = dynamics::parabola_exit_up(k.r.z, k.v.z, g, hi)
-            && tau < best.0
         {
-            best = (tau, 5);
-        }
-        if lo.is_finite()
+            if tau < best.0 {
+                best = (tau, 5);
+            }
+        } else if lo.is_finite()
             && let Some(tau) = dynamics::parabola_exit_down(k.r.z, k.v.z, g, lo)
             && tau < best.0
         {
@@ -800,19 +802,20 @@ impl Engine {
                 let rx = &self.ranges_fb[0][c[0] as usize];
                 let ry = &self.ranges_fb[1][c[1] as usize];
                 let rz = &self.ranges_fb[2][c[2] as usize];
-                for z in 0..rz.len as usize {
-                    for y in 0..ry.len as usize {
+                let (nx, ny, nz) = (rx.len as usize, ry.len as usize, rz.len as usize);
+                for z in 0..nz {
+                    for y in 0..ny {
                         let gyz = rz.gap2[z] + ry.gap2[y];
                         if gyz >= s2 {
                             continue;
                         }
-                        for x in 0..rx.len as usize {
+                        let row = (ry.rows[y] + rz.rows[z]) as usize;
+                        for x in 0..nx {
                             if gyz + rx.gap2[x] >= s2 {
                                 continue;
                             }
-                            let cell = self.coarse.index([rx.rows[x], ry.rows[y], rz.rows[z]]);
                             let shift = DVec3::new(rx.shift[x], ry.shift[y], rz.shift[z]);
-                            let mut j = self.coarse.head[cell];
+                            let mut j = self.coarse.head[row + rx.rows[x] as usize];
                             while j != NONE {
                                 v.see(self, j as usize, shift);
                                 j = self.coarse.next[j as usize];

@@ -324,7 +324,8 @@ impl Region {
 /// squared gaps.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct AxisRange {
-    /// Coarse rows (wrapped).
+    /// Coarse rows (wrapped), times the coarse grid's stride along the axis, so that a cell
+    /// index is the sum of three entries.
     pub rows: [u32; 5],
     /// Squared gap between the fine row's box and each coarse row's box, in m².
     pub gap2: [f64; 5],
@@ -366,7 +367,8 @@ pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64;
                     return None;
                 }
                 r.shift[r.len as usize] = shift;
-                r.rows[r.len as usize] = row as u32;
+                let stride = [1, coarse.n[0], coarse.n[0] * coarse.n[1]][k];
+                r.rows[r.len as usize] = (row as usize * stride) as u32;
                 r.gap2[r.len as usize] = gap * gap;
                 r.len += 1;
             }
