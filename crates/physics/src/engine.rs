@@ -1,9 +1,10 @@
 //! The event-driven engine: state, cell list, prediction and the event loop.
 //!
 //! Phases of [`Engine::run_until`], in order, for every popped event:
-//! 1. pop the earliest leaf of the tournament tree (one pending event per particle);
+//! 1. pop the earliest leaf of the event queue (one pending event per particle);
 //! 2. re-check it: a pair event whose partner collided since the prediction is stale, and the
-//!    particle is re-predicted instead (lazy invalidation by per-particle collision counters);
+//!    particle is re-predicted instead (lazy invalidation by per-particle collision counters),
+//!    from its kept collision candidates while one is valid (see `engine/candidates.rs`);
 //! 3. advance only the particles involved to the event time (delayed states);
 //! 4. apply the rule (collision, or a cell move);
 //! 5. re-predict only the particles involved against their 27 neighbouring cells, the walls,

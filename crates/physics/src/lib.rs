@@ -2,7 +2,7 @@
 //! sinusoidal plate, in a tube with frictional side walls or periodic lateral boundaries.
 //!
 //! The key design choice is *one pending event per particle* with lazy invalidation: every
-//! particle keeps only its earliest event in a fixed-size tournament tree, a pair event records
+//! particle keeps only its earliest event in a fixed-size calendar queue, a pair event records
 //! its partner's collision counter, and a popped event whose partner has collided since is simply
 //! re-predicted. Together with delayed states (a particle is advanced only when it takes part in
 //! an event) and a cell list with cell-crossing events, the work per event is local and nothing
