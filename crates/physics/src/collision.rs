@@ -41,8 +41,14 @@ pub fn restitution(e_normal: f64, v_normal: f64, v_scale: f64) -> f64 {
     if v_scale <= 0.0 {
         return e_normal;
     }
-    let x = (v_normal / v_scale).powf(0.75);
-    e_normal.max(1.0 - (1.0 - e_normal) * x)
+    let u = v_normal / v_scale;
+    if u >= 1.0 {
+        // (v_n/√(g d))^{3/4} ≥ 1: the maximum is e (saves the root on every fast collision).
+        return e_normal;
+    }
+    // u^{3/4} = √u · ⁴√u, two square roots instead of powf.
+    let r = u.sqrt();
+    e_normal.max(1.0 - (1.0 - e_normal) * r * r.sqrt())
 }
 
 /// The impulse J on body i for a contact with normal `n` (unit, from j into i), contact velocity
@@ -260,5 +266,11 @@ mod tests {
         assert!(close(restitution(0.78, 0.1 / 16.0, 0.1), 0.9725, 1e-14));
         assert_eq!(restitution(0.78, 1.0, 0.1), 0.78);
         assert_eq!(restitution(0.78, 1e-3, 0.0), 0.78);
+        // The two-root form agrees with powf(0.75) to round-off over the whole range.
+        for k in 0..=1000 {
+            let v = 0.1 * f64::from(k) / 1000.0;
+            let reference = 0.78f64.max(1.0 - 0.22 * (v / 0.1).powf(0.75));
+            assert!((restitution(0.78, v, 0.1) - reference).abs() < 1e-15, "v {v}");
+        }
     }
 }
