@@ -135,9 +135,49 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
         ));
     }
     json.push_str("  ]\n}\n");
-    let dir = std::path::Path::new("target/bench");
-    std::fs::create_dir_all(dir)?;
-    std::fs::write(dir.join("engine.json"), json)?;
-    println!("wrote target/bench/engine.json");
+    if only.is_none_or(|o| "render_1e4_spheres".contains(o)) {
+        render_bench(repeats)?;
+    }
+    if !cases.is_empty() {
+        let dir = std::path::Path::new("target/bench");
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(dir.join("engine.json"), json)?;
+        println!("wrote target/bench/engine.json");
+    }
+    Ok(())
+}
+
+/// Time one top view of 10⁴ spheres scattered in a 60 mm × 60 mm × 20 mm box at 40 px per d_L
+/// (1008 × 1008 px, noisy), the renderer's speed requirement of issue 4 ("well under a second on
+/// one core"); prints the median of `repeats`.
+fn render_bench(repeats: usize) -> Result<()> {
+    use granseg_imaging::{Camera, Container, RenderOptions, Sphere, render};
+    let (d_large, d_small) = (2.38e-3, 1.19e-3);
+    let mut x: u64 = 12345;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let spheres: Vec<Sphere> = (0..10_000u32)
+        .map(|id| {
+            let d = if id % 9 == 0 { d_large } else { d_small };
+            Sphere { center: [0.06 * next(), 0.06 * next(), 0.02 * next()], radius: 0.5 * d, id }
+        })
+        .collect();
+    let camera = Camera::top(Container { lx: 0.06, ly: 0.06 }, 40.0 / d_large)?;
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats.max(1) {
+        let started = Instant::now();
+        render(&spheres, &camera, &RenderOptions::noisy(1))?;
+        times.push(started.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    println!(
+        "{:<32} {:>10.3} s per view (median of {}), {}×{} px; target: well under 1 s",
+        "render_1e4_spheres", median, times.len(), camera.width, camera.height
+    );
     Ok(())
 }

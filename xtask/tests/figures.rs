@@ -32,11 +32,12 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
         assert!(differing > 500, "{id}: PNG is blank ({differing} pixels differ from the corner)");
     }
 
-    // A second call finds every run in the cache and recomputes nothing.
-    let again = std::time::Instant::now();
-    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--assemble", "--only", "fig06_amplitude,tab1_mechanisms", "--out"]).arg(&dir).status().unwrap();
-    assert!(status.success());
-    assert!(again.elapsed().as_secs_f64() < 60.0);
+    // A second call finds every run in the cache and recomputes nothing (--assemble fails on a
+    // missing run; the summary line counts the runs made).
+    let out = xtask().args(["figures", "--quality", "smoke", "--quiet", "--only", "fig06_amplitude,tab1_mechanisms", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("(0 run now"), "{stderr}");
 
     // Same runs with one thread: the same cache bytes (seeds come from the runs, not from
     // scheduling).

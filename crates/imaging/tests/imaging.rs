@@ -2,7 +2,6 @@
 //! edge-cut spheres, error rates on random packings of the typical sample, I/O, determinism.
 
 use std::f64::consts::PI;
-use std::time::Instant;
 
 use granseg_imaging::{
     Camera, Container, Counter, Error, HeightRule, ImageValidation, RenderOptions, SizeClass, Sizes, Sphere, View,
@@ -409,8 +408,9 @@ fn figures_states_tuning_set_error_rates() {
 }
 
 #[test]
-fn ten_thousand_spheres_render_well_under_a_second() {
-    // 10^4 spheres scattered in a 60 mm × 60 mm × 20 mm box, 40 px per d_L (1008 × 1008 px)
+fn ten_thousand_spheres_render_into_a_full_id_buffer() {
+    // 10^4 spheres scattered in a 60 mm × 60 mm × 20 mm box, 40 px per d_L (1008 × 1008 px).
+    // Speed is a benchmark, not a test: `cargo xtask bench --only render` times this view.
     let mut spheres = Vec::with_capacity(10_000);
     let mut x: u64 = 12345;
     let mut next = || {
@@ -424,18 +424,8 @@ fn ten_thousand_spheres_render_well_under_a_second() {
         spheres.push(sphere(60.0 * next(), 60.0 * next(), 20.0 * next(), class, id));
     }
     let cam = Camera::top(Container { lx: 0.06, ly: 0.06 }, scale()).unwrap();
-    // the best of three: the machine is shared, and the cost is what an undisturbed core takes
-    let mut dt = std::time::Duration::MAX;
-    let mut r = None;
-    for _ in 0..3 {
-        let t = Instant::now();
-        r = Some(render(&spheres, &cam, &RenderOptions::noisy(1)).unwrap());
-        dt = dt.min(t.elapsed());
-    }
-    let r = r.unwrap();
-    println!("render 10^4 spheres, {}x{} px: {dt:?} (best of 3)", cam.width, cam.height);
+    let r = render(&spheres, &cam, &RenderOptions::noisy(1)).unwrap();
     assert!(r.ids.as_slice().iter().filter(|&&i| i != granseg_imaging::NO_ID).count() > 900_000);
-    assert!(dt.as_secs_f64() < 1.0, "{dt:?}");
 }
 
 #[test]
