@@ -106,7 +106,7 @@ impl RunSpec {
             measure_cycles: preset.measure_cycles(frequency_hz),
             msd: false,
             stop: match preset.quality {
-                crate::Quality::Smoke => Some((5e-2, 1.0, 0.1)),
+                crate::Quality::Smoke => Some((1e-4, 1.0, 0.5)),
                 crate::Quality::Quick => Some((1e-2, 0.1, 0.5)),
                 crate::Quality::Paper => None,
             },
