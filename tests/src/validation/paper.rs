@@ -176,7 +176,7 @@ pub fn segregation(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Err
     if quality == Quality::Quick {
         return Ok(Vec::new());
     }
-    let (seeds, cycles_15, cycles_80) = (6, 300.0, 1200.0);
+    let (seeds, cycles_15, cycles_80) = (6, 1000.0, 1200.0);
     let bne = mean_and_error(&segregation_runs("segregation 80 Hz", "walls", 80.0, 0.33, cycles_80, seeds, events)?);
     let small_a =
         mean_and_error(&segregation_runs("segregation 15 Hz small A", "walls", 15.0, 1.16, cycles_15, seeds, events)?);
