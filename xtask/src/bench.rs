@@ -151,21 +151,9 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
 /// (1008 × 1008 px, noisy), the renderer's speed requirement of issue 4 ("well under a second on
 /// one core"); prints the median of `repeats`.
 fn render_bench(repeats: usize) -> Result<()> {
-    use granseg_imaging::{Camera, Container, RenderOptions, Sphere, render};
+    use granseg_imaging::{Camera, Container, RenderOptions, render};
     let (d_large, d_small) = (2.38e-3, 1.19e-3);
-    let mut x: u64 = 12345;
-    let mut next = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let spheres: Vec<Sphere> = (0..10_000u32)
-        .map(|id| {
-            let d = if id % 9 == 0 { d_large } else { d_small };
-            Sphere { center: [0.06 * next(), 0.06 * next(), 0.02 * next()], radius: 0.5 * d, id }
-        })
-        .collect();
+    let spheres = granseg_imaging::packing::scattered(10_000, [0.06, 0.06, 0.02], [d_large, d_small], 9, 12345);
     let camera = Camera::top(Container { lx: 0.06, ly: 0.06 }, 40.0 / d_large)?;
     let mut times = Vec::with_capacity(repeats);
     for _ in 0..repeats.max(1) {

@@ -8,6 +8,21 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use crate::error::{Error, Result, positive};
 use crate::geometry::{Container, Sphere};
 
+/// `n` spheres scattered uniformly (overlaps allowed) in the box `[0, lx] × [0, ly] × [0, lz]`
+/// metres, every `large_every`-th (ids 0, k, 2k, …) of diameter `d_large`, the others `d_small`;
+/// reproducible from `seed`. A load for timing the renderer (`cargo xtask bench`) and for
+/// id-buffer checks, not a packing.
+pub fn scattered(n: u32, [lx, ly, lz]: [f64; 3], [d_large, d_small]: [f64; 2], large_every: u32, seed: u64) -> Vec<Sphere> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..n)
+        .map(|id| {
+            let d = if id % large_every.max(1) == 0 { d_large } else { d_small };
+            let center = [lx * rng.random::<f64>(), ly * rng.random::<f64>(), lz * rng.random::<f64>()];
+            Sphere { center, radius: 0.5 * d, id }
+        })
+        .collect()
+}
+
 /// Deposits `counts[k]` spheres of diameter `diameters[k]` (metres) in random order on the
 /// floor z = 0 of `container`. Each sphere tries `trials` random horizontal positions inside the
 /// walls, falls vertically at each until it touches the floor or a placed sphere, and stays at

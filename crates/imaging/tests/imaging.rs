@@ -411,18 +411,13 @@ fn figures_states_tuning_set_error_rates() {
 fn ten_thousand_spheres_render_into_a_full_id_buffer() {
     // 10^4 spheres scattered in a 60 mm × 60 mm × 20 mm box, 40 px per d_L (1008 × 1008 px).
     // Speed is a benchmark, not a test: `cargo xtask bench --only render` times this view.
-    let mut spheres = Vec::with_capacity(10_000);
-    let mut x: u64 = 12345;
-    let mut next = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
-    for id in 0..10_000 {
-        let class = if id % 9 == 0 { SizeClass::Large } else { SizeClass::Small };
-        spheres.push(sphere(60.0 * next(), 60.0 * next(), 20.0 * next(), class, id));
-    }
+    let spheres = granseg_imaging::packing::scattered(
+        10_000,
+        [0.06, 0.06, 0.02],
+        [SIZES.diameter(SizeClass::Large), SIZES.diameter(SizeClass::Small)],
+        9,
+        12345,
+    );
     let cam = Camera::top(Container { lx: 0.06, ly: 0.06 }, scale()).unwrap();
     let r = render(&spheres, &cam, &RenderOptions::noisy(1)).unwrap();
     assert!(r.ids.as_slice().iter().filter(|&&i| i != granseg_imaging::NO_ID).count() > 900_000);
