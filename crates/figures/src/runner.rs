@@ -184,21 +184,7 @@ pub fn execute(config_toml: &str, progress: &mut dyn FnMut(&Progress<'_>)) -> Re
         }
         granseg_physics::run(&validated, &mut attached, progress).map_err(|source| Error::Run { key: key.clone(), source })?
     };
-    let s = &output.final_state;
-    let mut owned = granseg_observables::OwnedState::empty(
-        validated.setup.width_m,
-        validated.setup.width_m,
-        validated.setup.height_m,
-        validated.setup.boundary != granseg_physics::Boundary::Walls,
-        config.container.gravity_m_s2,
-        validated.sample.d_large_m,
-        validated.sample.mass(validated.sample.d_large_m),
-    );
-    owned.time_s = s.time_s;
-    for i in 0..s.positions_m.len() {
-        let d = 2.0 * s.radii_m[i];
-        owned.push(s.species[i], s.radii_m[i], validated.sample.mass(d), s.positions_m[i], s.velocities_m_s[i]);
-    }
+    let owned = granseg_observables::OwnedState::from_snapshot(&output.final_state, &validated);
     let segregation = segregation_state(&owned.view(), &HeightRule::default());
     let mut datasets: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
     if !expansion.positions.is_empty() {

@@ -77,6 +77,27 @@ impl OwnedState {
         }
     }
 
+    /// The final state of a run (`RunOutput::final_state`) in the container of `validated`, with
+    /// the masses of its sample.
+    pub fn from_snapshot(snapshot: &granseg_physics::run::Snapshot, validated: &granseg_physics::Validated) -> Self {
+        let (setup, sample) = (&validated.setup, &validated.sample);
+        let mut s = OwnedState::empty(
+            setup.width_m,
+            setup.width_m,
+            setup.height_m,
+            setup.boundary != granseg_physics::Boundary::Walls,
+            setup.gravity_m_s2,
+            sample.d_large_m,
+            sample.mass(sample.d_large_m),
+        );
+        s.time_s = snapshot.time_s;
+        for i in 0..snapshot.positions_m.len() {
+            let r = snapshot.radii_m[i];
+            s.push(snapshot.species[i], r, sample.mass(2.0 * r), snapshot.positions_m[i], snapshot.velocities_m_s[i]);
+        }
+        s
+    }
+
     /// Append one particle (no rotation, no images crossed).
     pub fn push(
         &mut self,

@@ -137,22 +137,7 @@ fn segregation_runs(
             let validated = parse(check, &text)?;
             let out = granseg_physics::run(&validated, &mut [], &mut |_| {})
                 .map_err(|source| Error::Run { check: check.into(), source })?;
-            let fs = &out.final_state;
-            let s = &validated.sample;
-            let w = validated.setup.width_m;
-            let mut state = OwnedState::empty(
-                w,
-                w,
-                validated.setup.height_m,
-                lateral == "periodic",
-                9.81,
-                s.d_large_m,
-                s.mass(s.d_large_m),
-            );
-            for i in 0..fs.positions_m.len() {
-                let r = fs.radii_m[i];
-                state.push(fs.species[i], r, s.mass(2.0 * r), fs.positions_m[i], fs.velocities_m_s[i]);
-            }
+            let state = OwnedState::from_snapshot(&out.final_state, &validated);
             Ok((segregation_state(&state.view(), &HeightRule::default()).p, out.counts.total()))
         })
         .collect();
