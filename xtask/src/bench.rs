@@ -1,5 +1,10 @@
 //! `cargo xtask bench`: events per second of the engine on the three reference cases, with the
 //! ratio to the stated baselines; results also go to `target/bench/engine.json`.
+//!
+//! Events are collisions and cell crossings, the count event-driven codes quote. How many of
+//! them are cell crossings depends on the cell size, so the bench also prints collisions per
+//! second (pair, wall, plate and lid events of the timed stretch): the figure to compare two
+//! engines, or two cell sizes, by.
 
 use std::time::Instant;
 
@@ -98,6 +103,7 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
         }
         engine.run_until(case.warmup_s)?;
         let mut rates = Vec::with_capacity(repeats);
+        let before = engine.counts();
         for _ in 0..repeats {
             let e0 = engine.counts().total();
             let started = Instant::now();
@@ -115,7 +121,12 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
         let ratios: Vec<String> =
             case.baselines.iter().map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3)).collect();
         let c = engine.counts();
+        let collisions = |k: &granseg_physics::EventCounts| k.pair + k.wall + k.plate + k.lid;
+        // Collisions per event of the timed stretch, times the median event rate.
+        let share = (collisions(&c) - collisions(&before)) as f64 / (c.total() - before.total()) as f64;
+        let collision_rate = median * share;
         println!("{:<32} {:>10.0} events/s (median of {repeats})  {}", case.name, median, ratios.join(", "));
+        println!("{:<32} {:>10.0} collisions/s ({:.1} % of the events)", "", collision_rate, 100.0 * share);
         println!(
             "{:<32} mix: pair {:.1}%, cell {:.1}%, wall {:.1}%, plate {:.1}%; stale re-predictions {:.1}% of events",
             "",
@@ -126,9 +137,10 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
             100.0 * c.stale as f64 / c.total() as f64
         );
         json.push_str(&format!(
-            "    {{\"name\": \"{}\", \"events_per_second\": {:.0}, \"runs\": [{}], \"baselines\": {{{}}}}}{}\n",
+            "    {{\"name\": \"{}\", \"events_per_second\": {:.0}, \"collisions_per_second\": {:.0}, \"runs\": [{}], \"baselines\": {{{}}}}}{}\n",
             case.name,
             median,
+            collision_rate,
             rates.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", "),
             case.baselines.iter().map(|(l, b)| format!("\"{l}\": {b}")).collect::<Vec<_>>().join(", "),
             if k + 1 < cases.len() { "," } else { "" }
