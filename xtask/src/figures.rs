@@ -56,6 +56,11 @@ pub struct FiguresArgs {
     /// `cargo xtask bench`).
     #[arg(long, default_value_t = 4.7e5)]
     pub rate: f64,
+    /// With --estimate-from: also write the estimate of every run (plan index, key, label,
+    /// events, hours at --rate) to this tab-separated file, e.g. to set a cluster job's time
+    /// limit per array task.
+    #[arg(long, requires = "estimate_from")]
+    pub estimate_table: Option<PathBuf>,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
@@ -79,7 +84,7 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         return Ok(());
     }
     if let Some(dir) = &args.estimate_from {
-        estimate::run(&plan, dir, args.rate)?;
+        estimate::run(&plan, dir, args.rate, args.estimate_table.as_deref())?;
         return Ok(());
     }
     let cache_dir = args.out.join("cache");

@@ -60,12 +60,32 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
 
     // The cost estimate from the cache prices every run by its own drive and comes close to
     // the events the runs took (replicates and Fig. 4's interrupted run share a drive).
-    let out = xtask().args(["figures", "--quality", "smoke", "--estimate-from"]).arg(dir.join("cache")).output().unwrap();
+    let table = dir.join("estimate.tsv");
+    let out = xtask()
+        .args(["figures", "--quality", "smoke", "--estimate-from"])
+        .arg(dir.join("cache"))
+        .arg("--estimate-table")
+        .arg(&table)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     let line = text.lines().find(|l| l.contains("events estimated from")).unwrap_or_else(|| panic!("{text}"));
     assert!(line.contains(&format!("({} priced by the same drive", plan.runs.len())), "{line}");
     let estimated: f64 = line.split(": ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    // The per-run table lists the plan's runs in order, and its events add up to the total.
+    let rows: Vec<Vec<String>> = std::fs::read_to_string(&table)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split('\t').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(rows.len(), plan.runs.len());
+    for (k, (row, run)) in rows.iter().zip(&plan.runs).enumerate() {
+        assert_eq!((row[0].as_str(), row[1].as_str(), row[2].as_str()), (k.to_string().as_str(), run.key.as_str(), run.label.as_str()));
+    }
+    let sum: f64 = rows.iter().map(|r| r[3].parse::<f64>().unwrap()).sum();
+    assert!((sum / estimated - 1.0).abs() < 1e-3, "table sums to {sum:e}, total {estimated:e}");
     let mut actual = 0.0;
     for e in std::fs::read_dir(dir.join("cache")).unwrap() {
         let r = granseg_h5::H5Reader::open(e.unwrap().path()).unwrap();

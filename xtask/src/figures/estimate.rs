@@ -88,8 +88,9 @@ fn measured(file: &Path) -> Result<(Validated, Rates)> {
     Ok((v, Rates { shake_per_s: per(shake_ev, shake_s), mix_per_s: per(mix_ev, mix_s), stop_events: stop_ev / stops.max(1.0) }))
 }
 
-/// Print the estimated events of `plan` from the cache in `dir` and return the total.
-pub fn run(plan: &Plan, dir: &Path, rate: f64) -> Result<f64> {
+/// Print the estimated events of `plan` from the cache in `dir` and return the total; with
+/// `table`, write each run's estimate there (tab-separated, one line per run in plan order).
+pub fn run(plan: &Plan, dir: &Path, rate: f64, table: Option<&Path>) -> Result<f64> {
     let mut by_key: BTreeMap<String, Vec<Rates>> = BTreeMap::new();
     let mut files = 0;
     for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
@@ -111,7 +112,8 @@ pub fn run(plan: &Plan, dir: &Path, rate: f64) -> Result<f64> {
     };
     let (mut total, mut exact, mut by_level) = (0.0, 0usize, [0usize; 4]);
     let mut by_sample: BTreeMap<String, f64> = BTreeMap::new();
-    for run in &plan.runs {
+    let mut lines = String::from("index\tkey\tlabel\testimated_events\thours_at_rate\n");
+    for (index, run) in plan.runs.iter().enumerate() {
         let (_, v) = RunConfig::parse(&run.config).with_context(|| format!("plan run {}", run.key))?;
         let ks = keys(&v);
         let (level, list) = ks.iter().enumerate().find_map(|(i, k)| by_key.get(k).map(|l| (i, l))).expect("the last key matches every cached run");
@@ -124,6 +126,11 @@ pub fn run(plan: &Plan, dir: &Path, rate: f64) -> Result<f64> {
             + mean(list, |r| r.stop_events) * stops;
         total += events;
         *by_sample.entry(ks[2].clone()).or_default() += events;
+        lines.push_str(&format!("{index}\t{}\t{}\t{events:.4e}\t{:.3}\n", run.key, run.label, events / rate / 3600.0));
+    }
+    if let Some(path) = table {
+        std::fs::write(path, &lines).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote the estimate of each run to {}", path.display());
     }
     println!("| sample | estimated events |\n|---|---|");
     for (sample, events) in &by_sample {
