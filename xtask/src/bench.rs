@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use granseg_physics::{run::build_engine, Drive, RunConfig};
+use granseg_physics::{Drive, RunConfig, run::build_engine};
 
 /// A benchmark case.
 struct Case {
@@ -118,8 +118,11 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
         }
         rates.sort_by(f64::total_cmp);
         let median = rates[rates.len() / 2];
-        let ratios: Vec<String> =
-            case.baselines.iter().map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3)).collect();
+        let ratios: Vec<String> = case
+            .baselines
+            .iter()
+            .map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3))
+            .collect();
         let c = engine.counts();
         let collisions = |k: &granseg_physics::EventCounts| k.pair + k.wall + k.plate + k.lid;
         // Collisions per event of the timed stretch, times the median event rate.
@@ -177,7 +180,11 @@ fn render_bench(repeats: usize) -> Result<()> {
     let median = times[times.len() / 2];
     println!(
         "{:<32} {:>10.3} s per view (median of {}), {}×{} px; target: well under 1 s",
-        "render_1e4_spheres", median, times.len(), camera.width, camera.height
+        "render_1e4_spheres",
+        median,
+        times.len(),
+        camera.width,
+        camera.height
     );
     Ok(())
 }

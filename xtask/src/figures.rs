@@ -80,7 +80,12 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     let plan = Plan::new(&figures, quality)?;
     if let Some(path) = &args.plan {
         std::fs::write(path, plan.to_toml()).with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {} ({} runs for {} items at quality {quality})", path.display(), plan.runs.len(), figures.len());
+        eprintln!(
+            "wrote {} ({} runs for {} items at quality {quality})",
+            path.display(),
+            plan.runs.len(),
+            figures.len()
+        );
         return Ok(());
     }
     if let Some(dir) = &args.estimate_from {
@@ -100,7 +105,14 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         .filter(|r| !cache::path(&cache_dir, &r.key).exists())
         .collect();
     if args.assemble && !missing.is_empty() {
-        bail!("{} of {} runs are not in {} (first: {} {})", missing.len(), plan.runs.len(), cache_dir.display(), missing[0].key, missing[0].label);
+        bail!(
+            "{} of {} runs are not in {} (first: {} {})",
+            missing.len(),
+            plan.runs.len(),
+            cache_dir.display(),
+            missing[0].key,
+            missing[0].label
+        );
     }
     if !missing.is_empty() {
         run_missing(&missing, &cache_dir, args)?;
@@ -109,7 +121,10 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     if let Some((k, n)) = shard {
         let left = plan.runs.iter().filter(|r| !cache::path(&cache_dir, &r.key).exists()).count();
         if left > 0 {
-            eprintln!("shard {k}/{n}: {} runs done ({ran:.0} s); {left} runs of other shards are not cached yet", missing.len());
+            eprintln!(
+                "shard {k}/{n}: {} runs done ({ran:.0} s); {left} runs of other shards are not cached yet",
+                missing.len()
+            );
             return Ok(());
         }
     }
@@ -123,10 +138,16 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     let mut outputs = BTreeMap::new();
     for f in &figures {
         let t = Instant::now();
-        let out = granseg_figures::registry::assemble(f, quality, &results).with_context(|| format!("assembling {}", f.id))?;
+        let out = granseg_figures::registry::assemble(f, quality, &results)
+            .with_context(|| format!("assembling {}", f.id))?;
         write::figure(&args.out, f.id, &out)?;
         if !args.quiet {
-            eprintln!("{:<22} {} + .png ({:.1} s)", f.id, args.out.join(format!("{}.h5", f.id)).display(), t.elapsed().as_secs_f64());
+            eprintln!(
+                "{:<22} {} + .png ({:.1} s)",
+                f.id,
+                args.out.join(format!("{}.h5", f.id)).display(),
+                t.elapsed().as_secs_f64()
+            );
         }
         outputs.insert(f.id, out);
     }
@@ -134,7 +155,14 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     // Only a run of every item writes the headline file (an `--only` call would overwrite it
     // with a part).
     let headline_file = args.out.join(if args.only.is_empty() { "headline.md" } else { "headline-only.md" });
-    std::fs::write(&headline_file, format!("Headline numbers, quality {quality}, {} runs ({:.0} s of runs in this call)\n\n{table}", plan.runs.len(), ran))?;
+    std::fs::write(
+        &headline_file,
+        format!(
+            "Headline numbers, quality {quality}, {} runs ({:.0} s of runs in this call)\n\n{table}",
+            plan.runs.len(),
+            ran
+        ),
+    )?;
     if !args.quiet {
         eprintln!("{table}");
     }
@@ -163,16 +191,26 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 fn report_rest(results: &BTreeMap<String, RunResult>) {
     let not = results.values().filter(|r| !r.came_to_rest).count();
     if not > 0 {
-        eprintln!("note: {not} of {} runs did not meet the stop's rest criterion (stage log `came_to_rest` = 0)", results.len());
+        eprintln!(
+            "note: {not} of {} runs did not meet the stop's rest criterion (stage log `came_to_rest` = 0)",
+            results.len()
+        );
     }
 }
 
 fn run_missing(missing: &[&granseg_figures::PlanEntry], cache_dir: &Path, args: &FiguresArgs) -> Result<()> {
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
-    let multi = if args.quiet { MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::hidden()) } else { MultiProgress::new() };
+    let multi = if args.quiet {
+        MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::hidden())
+    } else {
+        MultiProgress::new()
+    };
     let total = multi.add(ProgressBar::new(missing.len() as u64));
-    total.set_style(ProgressStyle::with_template("runs {pos}/{len} [{bar:30}] {elapsed_precise} (eta {eta})")?.progress_chars("=> "));
+    total.set_style(
+        ProgressStyle::with_template("runs {pos}/{len} [{bar:30}] {elapsed_precise} (eta {eta})")?
+            .progress_chars("=> "),
+    );
     let run_style = ProgressStyle::with_template("  {prefix:<44} [{bar:20}] {msg}")?.progress_chars("=> ");
     let done = AtomicUsize::new(0);
     let outcome: Vec<Result<()>> = pool.install(|| {

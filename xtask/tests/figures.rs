@@ -21,7 +21,12 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
     let ids: Vec<&str> = granseg_figures::all().iter().map(|f| f.id).collect();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/figures/tests/check_figures.py");
     let out = Command::new("python3").arg(&script).arg(&dir).args(&ids).output().unwrap();
-    assert!(out.status.success(), "h5py check failed:\n{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "h5py check failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 
     for id in &ids {
         let png = dir.join(format!("{id}.png"));
@@ -34,7 +39,11 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
 
     // A second call finds every run in the cache and recomputes nothing (--assemble fails on a
     // missing run; the summary line counts the runs made).
-    let out = xtask().args(["figures", "--quality", "smoke", "--quiet", "--only", "fig06_amplitude,tab1_mechanisms", "--out"]).arg(&dir).output().unwrap();
+    let out = xtask()
+        .args(["figures", "--quality", "smoke", "--quiet", "--only", "fig06_amplitude,tab1_mechanisms", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("(0 run now"), "{stderr}");
@@ -42,20 +51,38 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
     // Same runs with one thread: the same cache bytes (seeds come from the runs, not from
     // scheduling).
     let single = dir.join("single");
-    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--jobs", "1", "--only", "fig04_relax", "--out"]).arg(&single).status().unwrap();
+    let status = xtask()
+        .args(["figures", "--quality", "smoke", "--quiet", "--jobs", "1", "--only", "fig04_relax", "--out"])
+        .arg(&single)
+        .status()
+        .unwrap();
     assert!(status.success());
     for entry in std::fs::read_dir(single.join("cache")).unwrap() {
         let path = entry.unwrap().path();
         let other = dir.join("cache").join(path.file_name().unwrap());
-        assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&other).unwrap(), "{} differs with --jobs 1", path.display());
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            std::fs::read(&other).unwrap(),
+            "{} differs with --jobs 1",
+            path.display()
+        );
     }
 
     // The plan lists each run once, with its key and config.
     let plan_file = dir.join("plan.toml");
-    let status = xtask().args(["figures", "--quality", "smoke", "--quiet", "--plan"]).arg(&plan_file).arg("--out").arg(&dir).status().unwrap();
+    let status = xtask()
+        .args(["figures", "--quality", "smoke", "--quiet", "--plan"])
+        .arg(&plan_file)
+        .arg("--out")
+        .arg(&dir)
+        .status()
+        .unwrap();
     assert!(status.success());
     let plan = granseg_figures::Plan::from_toml(&std::fs::read_to_string(&plan_file).unwrap()).unwrap();
-    let cached = std::fs::read_dir(dir.join("cache")).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "h5")).count();
+    let cached = std::fs::read_dir(dir.join("cache"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "h5"))
+        .count();
     assert_eq!(plan.runs.len(), cached);
 
     // The cost estimate from the cache prices every run by its own drive and comes close to
@@ -82,7 +109,10 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
         .collect();
     assert_eq!(rows.len(), plan.runs.len());
     for (k, (row, run)) in rows.iter().zip(&plan.runs).enumerate() {
-        assert_eq!((row[0].as_str(), row[1].as_str(), row[2].as_str()), (k.to_string().as_str(), run.key.as_str(), run.label.as_str()));
+        assert_eq!(
+            (row[0].as_str(), row[1].as_str(), row[2].as_str()),
+            (k.to_string().as_str(), run.key.as_str(), run.label.as_str())
+        );
     }
     let sum: f64 = rows.iter().map(|r| r[3].parse::<f64>().unwrap()).sum();
     assert!((sum / estimated - 1.0).abs() < 1e-3, "table sums to {sum:e}, total {estimated:e}");

@@ -29,12 +29,17 @@ pub struct TaskArgs {
 
 /// Run the command.
 pub fn task(args: &TaskArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&args.plan).map_err(|e| UsageError(format!("cannot read plan {}: {e}", args.plan.display())))?;
+    let text = std::fs::read_to_string(&args.plan)
+        .map_err(|e| UsageError(format!("cannot read plan {}: {e}", args.plan.display())))?;
     let plan = Plan::from_toml(&text).map_err(|e| UsageError(format!("{}: {e}", args.plan.display())))?;
-    let entry = plan
-        .runs
-        .get(args.index)
-        .ok_or_else(|| UsageError(format!("--index {}: the plan has {} runs (0 … {})", args.index, plan.runs.len(), plan.runs.len().saturating_sub(1))))?;
+    let entry = plan.runs.get(args.index).ok_or_else(|| {
+        UsageError(format!(
+            "--index {}: the plan has {} runs (0 … {})",
+            args.index,
+            plan.runs.len(),
+            plan.runs.len().saturating_sub(1)
+        ))
+    })?;
     let cache = match &args.cache {
         Some(c) => c.clone(),
         None => args.plan.parent().map(|p| p.join("cache")).unwrap_or_else(|| PathBuf::from("cache")),
@@ -49,8 +54,21 @@ pub fn task(args: &TaskArgs) -> Result<()> {
     let a = granseg_figures::runner::execute(&entry.config, &mut |_| {})?;
     // The same provenance as `cargo xtask figures` writes, so cache files do not depend on
     // which of the two ran them.
-    let provenance = Provenance { config_toml: &entry.config, seed: a.config.seed, version: env!("CARGO_PKG_VERSION"), git_revision: "not recorded (figure cache)" };
-    write_run_file(&target, &provenance, &a.output, &a.segregation, &a.datasets).with_context(|| format!("writing {}", target.display()))?;
-    eprintln!("{} ({}): {} events in {:.1} s -> {}", entry.key, entry.label, a.output.counts.total(), started.elapsed().as_secs_f64(), target.display());
+    let provenance = Provenance {
+        config_toml: &entry.config,
+        seed: a.config.seed,
+        version: env!("CARGO_PKG_VERSION"),
+        git_revision: "not recorded (figure cache)",
+    };
+    write_run_file(&target, &provenance, &a.output, &a.segregation, &a.datasets)
+        .with_context(|| format!("writing {}", target.display()))?;
+    eprintln!(
+        "{} ({}): {} events in {:.1} s -> {}",
+        entry.key,
+        entry.label,
+        a.output.counts.total(),
+        started.elapsed().as_secs_f64(),
+        target.display()
+    );
     Ok(())
 }

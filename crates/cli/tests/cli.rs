@@ -126,7 +126,10 @@ fn observers_attached_in_the_config_write_their_results_into_the_run_file() {
 #[test]
 fn an_observer_of_an_unknown_stage_or_kind_is_a_usage_error() {
     let dir = scratch("observers-bad");
-    let bad_stage = format!("{SHORT}{}", OBSERVED.replace("stages = [\"shake\"]\n[[observer]]", "stages = [\"shaek\"]\n[[observer]]"));
+    let bad_stage = format!(
+        "{SHORT}{}",
+        OBSERVED.replace("stages = [\"shake\"]\n[[observer]]", "stages = [\"shaek\"]\n[[observer]]")
+    );
     assert_usage_error(&run(&dir, &bad_stage, "x.h5"), "observer[0].stages");
     let bad_kind = format!("{SHORT}[[observer]]\nkind = \"temperature\"\ninterval_s = 1.0\n");
     assert_usage_error(&run(&dir, &bad_kind, "x.h5"), "observer[0]");
@@ -183,7 +186,10 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let script = std::fs::read_to_string(root.join("tests/python/run_example.py")).unwrap();
     let docs = std::fs::read_to_string(root.join("docs/hdf5-layout.md")).unwrap();
-    assert!(docs.contains(&format!("<!-- begin tests/python/run_example.py -->\n```python\n{script}```")), "docs embed the script verbatim");
+    assert!(
+        docs.contains(&format!("<!-- begin tests/python/run_example.py -->\n```python\n{script}```")),
+        "docs embed the script verbatim"
+    );
     if std::env::var("GRANSEG_SKIP_PY").is_ok_and(|v| v == "1") {
         eprintln!("GRANSEG_SKIP_PY=1: skipped the h5py check");
         return;
@@ -191,8 +197,13 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
     let dir = scratch("h5py");
     let o = run(&dir, SHORT, "r.h5");
     assert!(o.status.success());
-    let out = Command::new("python3").arg(root.join("tests/python/run_example.py")).arg(dir.join("r.h5")).output().unwrap();
-    assert!(out.status.success(), "python3 with h5py is needed (pip install h5py): {}", String::from_utf8_lossy(&out.stderr));
+    let out =
+        Command::new("python3").arg(root.join("tests/python/run_example.py")).arg(dir.join("r.h5")).output().unwrap();
+    assert!(
+        out.status.success(),
+        "python3 with h5py is needed (pip install h5py): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let json = String::from_utf8_lossy(&out.stdout);
 
     let r = H5Reader::open(dir.join("r.h5")).unwrap();
@@ -222,7 +233,8 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
 #[test]
 fn a_killed_run_resumed_from_its_checkpoint_gives_the_same_bytes() {
     let dir = scratch("resume");
-    let config = SHORT.replace("[[stage]]\nname = \"shake\"", "[output]\ncheckpoint_interval_s = 0.05\n[[stage]]\nname = \"shake\"");
+    let config = SHORT
+        .replace("[[stage]]\nname = \"shake\"", "[output]\ncheckpoint_interval_s = 0.05\n[[stage]]\nname = \"shake\"");
     let cfg = dir.join("config.toml");
     std::fs::write(&cfg, &config).unwrap();
     let (cfg, full, part, ckpt) =
@@ -244,9 +256,21 @@ fn a_killed_run_resumed_from_its_checkpoint_gives_the_same_bytes() {
     assert!(ckpt.exists(), "a checkpoint was written");
     let _ = std::fs::remove_file(&part);
 
-    let o = granseg(&["run", cfg, "-o", part.to_str().unwrap(), "--quiet", "--checkpoint", ckpt.to_str().unwrap(), "--resume"]);
+    let o = granseg(&[
+        "run",
+        cfg,
+        "-o",
+        part.to_str().unwrap(),
+        "--quiet",
+        "--checkpoint",
+        ckpt.to_str().unwrap(),
+        "--resume",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(std::fs::read(&full).unwrap() == std::fs::read(&part).unwrap(), "resumed run differs from the uninterrupted one");
+    assert!(
+        std::fs::read(&full).unwrap() == std::fs::read(&part).unwrap(),
+        "resumed run differs from the uninterrupted one"
+    );
 
     // A checkpoint of another config is refused.
     std::fs::write(dir.join("other.toml"), config.replace("seed = 7", "seed = 8")).unwrap();

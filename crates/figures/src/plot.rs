@@ -173,11 +173,17 @@ fn size(plot: &Plot) -> (u32, u32) {
             let h = images.iter().map(|(_, i)| i.height()).max().unwrap_or(100) + 90;
             (w.max(300), h)
         }
-        Plot::Table { header, rows, .. } => (FIRST_COL + COL * header.len().saturating_sub(1) as u32 + 40, 90 + 32 * (rows.len() as u32 + 1)),
+        Plot::Table { header, rows, .. } => {
+            (FIRST_COL + COL * header.len().saturating_sub(1) as u32 + 40, 90 + 32 * (rows.len() as u32 + 1))
+        }
     }
 }
 
-fn title_area<'a>(root: &DrawingArea<BitMapBackend<'a>, Shift>, title: &str, figure: &str) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
+fn title_area<'a>(
+    root: &DrawingArea<BitMapBackend<'a>, Shift>,
+    title: &str,
+    figure: &str,
+) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
     let (_, h) = root.dim_in_pixel();
     let _ = h;
     root.titled(title, ("sans-serif", 22)).map_err(|e| plot_err(figure, e))
@@ -206,7 +212,13 @@ fn tx(v: f64, log: bool) -> f64 {
     if log { v.log10() } else { v }
 }
 
-fn draw_panels(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, columns: usize, panels: &[Panel], figure: &str) -> Result<()> {
+fn draw_panels(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    title: &str,
+    columns: usize,
+    panels: &[Panel],
+    figure: &str,
+) -> Result<()> {
     let area = title_area(root, title, figure)?;
     let c = columns.max(1);
     let r = panels.len().div_ceil(c).max(1);
@@ -235,7 +247,15 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
         .y_label_area_size(62)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| plot_err(figure, e))?;
-    let fmt = |log: bool| move |v: &f64| if log { format!("{:.2e}", 10f64.powf(*v)) } else { format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string() };
+    let fmt = |log: bool| {
+        move |v: &f64| {
+            if log {
+                format!("{:.2e}", 10f64.powf(*v))
+            } else {
+                format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string()
+            }
+        }
+    };
     chart
         .configure_mesh()
         .disable_mesh()
@@ -261,13 +281,12 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
     let mut any_label = false;
     for s in &p.series {
         let col = color(s.color);
-        let pts: Vec<(f64, f64)> = s
-            .x
-            .iter()
-            .zip(&s.y)
-            .filter(|(x, y)| x.is_finite() && y.is_finite() && (!p.x_log || **x > 0.0) && (!p.y_log || **y > 0.0))
-            .map(|(x, y)| (tx(*x, p.x_log), tx(*y, p.y_log)))
-            .collect();
+        let pts: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .filter(|(x, y)| x.is_finite() && y.is_finite() && (!p.x_log || **x > 0.0) && (!p.y_log || **y > 0.0))
+                .map(|(x, y)| (tx(*x, p.x_log), tx(*y, p.y_log)))
+                .collect();
         if s.line && pts.len() > 1 {
             chart.draw_series(LineSeries::new(pts.clone(), col.stroke_width(1))).map_err(|e| plot_err(figure, e))?;
         }
@@ -276,18 +295,28 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
             if !(x.is_finite() && y.is_finite() && e.is_finite() && e > 0.0) {
                 continue;
             }
-            let (lo, hi) = (tx((y - e).max(if p.y_log { y * 1e-3 } else { f64::NEG_INFINITY }), p.y_log), tx(y + e, p.y_log));
+            let (lo, hi) =
+                (tx((y - e).max(if p.y_log { y * 1e-3 } else { f64::NEG_INFINITY }), p.y_log), tx(y + e, p.y_log));
             let xv = tx(*x, p.x_log);
-            chart.draw_series(LineSeries::new([(xv, lo), (xv, hi)], col.stroke_width(1))).map_err(|e| plot_err(figure, e))?;
+            chart
+                .draw_series(LineSeries::new([(xv, lo), (xv, hi)], col.stroke_width(1)))
+                .map_err(|e| plot_err(figure, e))?;
         }
         let style = ShapeStyle { color: col.to_rgba(), filled: s.filled, stroke_width: 2 };
         let marker = s.marker;
         let drawn = match marker {
             Marker::Circle => chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, style))),
-            Marker::Square => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], style))),
-            Marker::Triangle if s.filled => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 5), (-6, 5)], style))),
+            Marker::Square => {
+                chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], style)))
+            }
+            Marker::Triangle if s.filled => chart.draw_series(
+                pts.iter().map(|&p| EmptyElement::at(p) + Polygon::new(vec![(0, -6), (6, 5), (-6, 5)], style)),
+            ),
             // plotters fills every polygon: an open triangle is its outline.
-            Marker::Triangle => chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + PathElement::new(vec![(0, -6), (6, 5), (-6, 5), (0, -6)], style))),
+            Marker::Triangle => chart.draw_series(
+                pts.iter()
+                    .map(|&p| EmptyElement::at(p) + PathElement::new(vec![(0, -6), (6, 5), (-6, 5), (0, -6)], style)),
+            ),
         }
         .map_err(|e| plot_err(figure, e))?;
         if !s.label.is_empty() {
@@ -301,10 +330,14 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
                     anno.legend(move |(x, y)| Rectangle::new([(x + 3, y - 5), (x + 13, y + 5)], style));
                 }
                 Marker::Triangle if style.filled => {
-                    anno.legend(move |(x, y)| Polygon::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5)], style));
+                    anno.legend(move |(x, y)| {
+                        Polygon::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5)], style)
+                    });
                 }
                 Marker::Triangle => {
-                    anno.legend(move |(x, y)| PathElement::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5), (x + 8, y - 6)], style));
+                    anno.legend(move |(x, y)| {
+                        PathElement::new(vec![(x + 8, y - 6), (x + 14, y + 5), (x + 2, y + 5), (x + 8, y - 6)], style)
+                    });
                 }
             }
         }
@@ -322,7 +355,12 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
     Ok(())
 }
 
-fn draw_images(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, images: &[(String, RgbImage)], figure: &str) -> Result<()> {
+fn draw_images(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    title: &str,
+    images: &[(String, RgbImage)],
+    figure: &str,
+) -> Result<()> {
     let area = title_area(root, title, figure)?;
     let mut x = 20i32;
     for (caption, img) in images {
@@ -330,7 +368,8 @@ fn draw_images(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, images
             let [r, g, b] = pixel.0;
             area.draw_pixel((x + px as i32, 40 + py as i32), &RGBColor(r, g, b)).map_err(|e| plot_err(figure, e))?;
         }
-        area.draw_text(caption, &("sans-serif", 16).into_font().color(&BLACK), (x, 12)).map_err(|e| plot_err(figure, e))?;
+        area.draw_text(caption, &("sans-serif", 16).into_font().color(&BLACK), (x, 12))
+            .map_err(|e| plot_err(figure, e))?;
         x += img.width() as i32 + 20;
     }
     Ok(())
@@ -344,14 +383,21 @@ fn col_x(j: usize) -> i32 {
     if j == 0 { 20 } else { 20 + FIRST_COL as i32 + COL as i32 * (j as i32 - 1) }
 }
 
-fn draw_table(root: &DrawingArea<BitMapBackend<'_>, Shift>, title: &str, header: &[String], rows: &[Vec<String>], figure: &str) -> Result<()> {
+fn draw_table(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    title: &str,
+    header: &[String],
+    rows: &[Vec<String>],
+    figure: &str,
+) -> Result<()> {
     let area = title_area(root, title, figure)?;
     let font = ("sans-serif", 15).into_font().color(&BLACK);
     for (j, h) in header.iter().enumerate() {
         area.draw_text(h, &font, (col_x(j), 20)).map_err(|e| plot_err(figure, e))?;
     }
     let width = col_x(header.len());
-    area.draw(&PathElement::new(vec![(15, 44), (width, 44)], BLACK.stroke_width(2))).map_err(|e| plot_err(figure, e))?;
+    area.draw(&PathElement::new(vec![(15, 44), (width, 44)], BLACK.stroke_width(2)))
+        .map_err(|e| plot_err(figure, e))?;
     for (i, row) in rows.iter().enumerate() {
         for (j, cell) in row.iter().enumerate() {
             area.draw_text(cell, &font, (col_x(j), 54 + 32 * i as i32)).map_err(|e| plot_err(figure, e))?;
@@ -370,7 +416,9 @@ mod tests {
             title: "test".into(),
             x_label: "A / d_L".into(),
             y_label: "p".into(),
-            series: vec![Series::new("p", vec![1.0, 2.0], vec![0.2, 0.8], 1, Marker::Circle, true).with_err(vec![0.1, f64::NAN])],
+            series: vec![
+                Series::new("p", vec![1.0, 2.0], vec![0.2, 0.8], 1, Marker::Circle, true).with_err(vec![0.1, f64::NAN]),
+            ],
             ..Panel::default()
         };
         let img = render(&Plot::Panels { title: "t".into(), columns: 1, panels: vec![panel] }, "test").unwrap();

@@ -55,7 +55,13 @@ pub fn assemble(figure: &Figure, quality: Quality, results: &BTreeMap<String, Ru
     let ctx = Context { figure, quality, results };
     let mut out = (figure.assemble)(&ctx)?;
     out.attrs.insert(0, ("figure".into(), crate::Attr::Str(figure.id.into())));
-    out.attrs.insert(1, ("paper".into(), crate::Attr::Str(format!("Schröter et al., PRE 74, 011307 (2006), {} ({})", figure.paper, figure.label))));
+    out.attrs.insert(
+        1,
+        (
+            "paper".into(),
+            crate::Attr::Str(format!("Schröter et al., PRE 74, 011307 (2006), {} ({})", figure.paper, figure.label)),
+        ),
+    );
     out.attrs.insert(2, ("quality".into(), crate::Attr::Str(quality.name().into())));
     out.attrs.insert(3, ("runs_per_point".into(), crate::Attr::I64(i64::from(quality.preset().runs_per_point))));
     Ok(out)
@@ -81,9 +87,22 @@ mod tests {
         assert_eq!(
             ids,
             [
-                "fig01_setup", "fig02_high_speed", "fig03_repro", "fig04_relax", "fig05_driving", "fig06_amplitude",
-                "fig07_convection_md", "fig08_conv_walls", "fig09_gran_temp", "fig10_diameter_ratio", "fig11_dr_md",
-                "tab2_temp_ratio", "fig12_dr_conv", "fig13_volume_ratio", "fig14_msd", "fig15_layer_depth",
+                "fig01_setup",
+                "fig02_high_speed",
+                "fig03_repro",
+                "fig04_relax",
+                "fig05_driving",
+                "fig06_amplitude",
+                "fig07_convection_md",
+                "fig08_conv_walls",
+                "fig09_gran_temp",
+                "fig10_diameter_ratio",
+                "fig11_dr_md",
+                "tab2_temp_ratio",
+                "fig12_dr_conv",
+                "fig13_volume_ratio",
+                "fig14_msd",
+                "fig15_layer_depth",
                 "tab1_mechanisms"
             ]
         );

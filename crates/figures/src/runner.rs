@@ -147,16 +147,46 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
     )?;
     let sc = |name: &str, units: &str, d: &str, x: f64| Dataset::scalar(&format!("imaging/{name}"), units, d, x);
     Ok(vec![
-        sc("n_top", "1", "large particles found by the counter in the top view (n_t, experiment's method)", v.images.n_t as f64),
+        sc(
+            "n_top",
+            "1",
+            "large particles found by the counter in the top view (n_t, experiment's method)",
+            v.images.n_t as f64,
+        ),
         sc("n_bottom", "1", "large particles found by the counter in the bottom view (n_b)", v.images.n_b as f64),
         sc("visible_large_top", "1", "large particles visible in the top view (id buffer)", v.top.visible_large as f64),
-        sc("visible_large_bottom", "1", "large particles visible in the bottom view (id buffer)", v.bottom.visible_large as f64),
-        sc("large_count_error_top", "1", "|found − visible| / visible for large particles, top view", v.top.large_count_error()),
-        sc("large_count_error_bottom", "1", "|found − visible| / visible for large particles, bottom view", v.bottom.large_count_error()),
+        sc(
+            "visible_large_bottom",
+            "1",
+            "large particles visible in the bottom view (id buffer)",
+            v.bottom.visible_large as f64,
+        ),
+        sc(
+            "large_count_error_top",
+            "1",
+            "|found − visible| / visible for large particles, top view",
+            v.top.large_count_error(),
+        ),
+        sc(
+            "large_count_error_bottom",
+            "1",
+            "|found − visible| / visible for large particles, bottom view",
+            v.bottom.large_count_error(),
+        ),
         sc("error_rate_top", "1", "counter errors per visible particle, top view", v.top.error_rate()),
         sc("error_rate_bottom", "1", "counter errors per visible particle, bottom view", v.bottom.error_rate()),
-        sc("large_error_rate_top", "1", "(large missed + false large + misclassified) / visible large, top view", v.top.large_error_rate()),
-        sc("large_error_rate_bottom", "1", "(large missed + false large + misclassified) / visible large, bottom view", v.bottom.large_error_rate()),
+        sc(
+            "large_error_rate_top",
+            "1",
+            "(large missed + false large + misclassified) / visible large, top view",
+            v.top.large_error_rate(),
+        ),
+        sc(
+            "large_error_rate_bottom",
+            "1",
+            "(large missed + false large + misclassified) / visible large, bottom view",
+            v.bottom.large_error_rate(),
+        ),
     ])
 }
 
@@ -182,7 +212,8 @@ pub fn execute(config_toml: &str, progress: &mut dyn FnMut(&Progress<'_>)) -> Re
         if measure.is_some() {
             attached.push(&mut expansion);
         }
-        granseg_physics::run(&validated, &mut attached, progress).map_err(|source| Error::Run { key: key.clone(), source })?
+        granseg_physics::run(&validated, &mut attached, progress)
+            .map_err(|source| Error::Run { key: key.clone(), source })?
     };
     let owned = granseg_observables::OwnedState::from_snapshot(&output.final_state, &validated);
     let segregation = segregation_state(&owned.view(), &HeightRule::default());

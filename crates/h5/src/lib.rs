@@ -50,9 +50,9 @@ mod reader;
 mod run_file;
 mod writer;
 
-pub use checkpoint::{read_checkpoint, write_checkpoint, CHECKPOINT_FORMAT};
+pub use checkpoint::{CHECKPOINT_FORMAT, read_checkpoint, write_checkpoint};
 pub use element::Element;
 pub use error::{Error, Result};
 pub use reader::{H5Reader, ObjectKind};
-pub use run_file::{write_run_file, Provenance, RUN_FORMAT};
+pub use run_file::{Provenance, RUN_FORMAT, write_run_file};
 pub use writer::{DatasetWriter, GroupWriter, H5Writer};

@@ -33,11 +33,7 @@ pub(crate) fn components(path: &str) -> Result<Vec<&str>, (String, &'static str)
 
 /// The absolute path of `name` inside the group at absolute path `parent`.
 pub(crate) fn join(parent: &str, name: &str) -> String {
-    if parent == "/" {
-        format!("/{name}")
-    } else {
-        format!("{parent}/{name}")
-    }
+    if parent == "/" { format!("/{name}") } else { format!("{parent}/{name}") }
 }
 
 /// `/path@attr`, the way errors name an attribute.
@@ -47,9 +43,5 @@ pub(crate) fn attr_path(object: &str, attr: &str) -> String {
 
 /// Absolute form of a path given by a caller: `"a/b"` → `"/a/b"`, `""` → `"/"`.
 pub(crate) fn absolute(parts: &[&str]) -> String {
-    if parts.is_empty() {
-        "/".to_owned()
-    } else {
-        format!("/{}", parts.join("/"))
-    }
+    if parts.is_empty() { "/".to_owned() } else { format!("/{}", parts.join("/")) }
 }

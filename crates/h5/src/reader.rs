@@ -48,9 +48,7 @@ pub struct H5Reader {
 
 impl fmt::Debug for H5Reader {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("H5Reader")
-            .field("path", &self.path)
-            .finish()
+        f.debug_struct("H5Reader").field("path", &self.path).finish()
     }
 }
 
@@ -59,15 +57,9 @@ impl H5Reader {
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         // No file locking, for the reason given on `H5Writer`.
-        let file = hdf5::File::with_options()
-            .with_fapl(|p| p.file_locking(false))
-            .open(&path)
-            .map_err(|source| Error::Hdf5 {
-                file: path.clone(),
-                object: "/".to_owned(),
-                action: "open file",
-                source,
-            })?;
+        let file = hdf5::File::with_options().with_fapl(|p| p.file_locking(false)).open(&path).map_err(|source| {
+            Error::Hdf5 { file: path.clone(), object: "/".to_owned(), action: "open file", source }
+        })?;
         let root = file.as_group().map_err(|source| Error::Hdf5 {
             file: path.clone(),
             object: "/".to_owned(),
@@ -91,17 +83,13 @@ impl H5Reader {
                 return Ok(None);
             }
             let at = names::absolute(&parts[..=i]);
-            let kind = group
-                .loc_type_by_name(part)
-                .map_err(|e| self.err(&at, "inspect object", e))?;
+            let kind = group.loc_type_by_name(part).map_err(|e| self.err(&at, "inspect object", e))?;
             let last = i + 1 == parts.len();
             match (kind, last) {
                 (LocationType::Group, true) => return Ok(Some(ObjectKind::Group)),
                 (LocationType::Dataset, true) => return Ok(Some(ObjectKind::Dataset)),
                 (LocationType::Group, false) => {
-                    group = group
-                        .group(part)
-                        .map_err(|e| self.err(&at, "open group", e))?;
+                    group = group.group(part).map_err(|e| self.err(&at, "open group", e))?;
                 }
                 (_, false) => return Ok(None),
                 (_, true) => return Ok(None),
@@ -113,9 +101,7 @@ impl H5Reader {
     /// Names of the members (groups and datasets) of `group`, sorted.
     pub fn members(&self, group: &str) -> Result<Vec<String>> {
         let (g, at) = self.group(group)?;
-        let mut names = g
-            .member_names()
-            .map_err(|e| self.err(&at, "list members", e))?;
+        let mut names = g.member_names().map_err(|e| self.err(&at, "list members", e))?;
         names.sort();
         Ok(names)
     }
@@ -128,13 +114,9 @@ impl H5Reader {
     /// All values of `dataset` with their shape. The stored type must be `T`.
     pub fn read_array<T: Element>(&self, dataset: &str) -> Result<ArrayD<T>> {
         let (ds, at) = self.dataset(dataset)?;
-        let found = ds
-            .dtype()
-            .and_then(|t| t.to_descriptor())
-            .map_err(|e| self.err(&at, "read type", e))?;
+        let found = ds.dtype().and_then(|t| t.to_descriptor()).map_err(|e| self.err(&at, "read type", e))?;
         self.check_type::<T>(&at, &found, T::NAME)?;
-        ds.read_dyn::<T>()
-            .map_err(|e| self.err(&at, "read dataset", e))
+        ds.read_dyn::<T>().map_err(|e| self.err(&at, "read dataset", e))
     }
 
     /// All values of `dataset`, flattened in row-major order; see [`shape`](Self::shape).
@@ -163,10 +145,7 @@ impl H5Reader {
     /// Names of the attributes of `object` (a group or dataset), sorted.
     pub fn attr_names(&self, object: &str) -> Result<Vec<String>> {
         let (obj, at) = self.object(object)?;
-        let mut names = obj
-            .location()
-            .attr_names()
-            .map_err(|e| self.err(&at, "list attributes", e))?;
+        let mut names = obj.location().attr_names().map_err(|e| self.err(&at, "list attributes", e))?;
         names.sort();
         Ok(names)
     }
@@ -195,87 +174,48 @@ impl H5Reader {
     /// A 1-D `float64` array attribute.
     pub fn attr_f64s(&self, object: &str, name: &str) -> Result<Vec<f64>> {
         let (attr, at) = self.attr(object, name)?;
-        let found = attr
-            .dtype()
-            .and_then(|t| t.to_descriptor())
-            .map_err(|e| self.err(&at, "read type", e))?;
+        let found = attr.dtype().and_then(|t| t.to_descriptor()).map_err(|e| self.err(&at, "read type", e))?;
         self.check_type::<f64>(&at, &found, "float64 array")?;
-        let values = attr
-            .read_1d::<f64>()
-            .map_err(|e| self.err(&at, "read attribute", e))?;
+        let values = attr.read_1d::<f64>().map_err(|e| self.err(&at, "read attribute", e))?;
         Ok(values.to_vec())
     }
 
     fn attr_scalar<T: H5Type>(&self, object: &str, name: &str, expected: &str) -> Result<T> {
         let (attr, at) = self.attr(object, name)?;
-        let found = attr
-            .dtype()
-            .and_then(|t| t.to_descriptor())
-            .map_err(|e| self.err(&at, "read type", e))?;
+        let found = attr.dtype().and_then(|t| t.to_descriptor()).map_err(|e| self.err(&at, "read type", e))?;
         self.check_type::<T>(&at, &found, expected)?;
         if !attr.is_scalar() {
-            return Err(self.mismatch(
-                &at,
-                expected,
-                format!("{found} array of shape {:?}", attr.shape()),
-            ));
+            return Err(self.mismatch(&at, expected, format!("{found} array of shape {:?}", attr.shape())));
         }
-        attr.read_scalar::<T>()
-            .map_err(|e| self.err(&at, "read attribute", e))
+        attr.read_scalar::<T>().map_err(|e| self.err(&at, "read attribute", e))
     }
 
     fn attr(&self, object: &str, name: &str) -> Result<(hdf5::Attribute, String)> {
         let (obj, path) = self.object(object)?;
         let at = names::attr_path(&path, name);
         let loc = obj.location();
-        let exists = loc
-            .attr_names()
-            .map_err(|e| self.err(&path, "list attributes", e))?;
+        let exists = loc.attr_names().map_err(|e| self.err(&path, "list attributes", e))?;
         if !exists.iter().any(|n| n == name) {
-            return Err(Error::NotFound {
-                file: self.path.clone(),
-                object: at,
-            });
+            return Err(Error::NotFound { file: self.path.clone(), object: at });
         }
-        let attr = loc
-            .attr(name)
-            .map_err(|e| self.err(&at, "open attribute", e))?;
+        let attr = loc.attr(name).map_err(|e| self.err(&at, "open attribute", e))?;
         Ok((attr, at))
     }
 
-    fn check_type<T: H5Type>(
-        &self,
-        at: &str,
-        found: &TypeDescriptor,
-        expected: &str,
-    ) -> Result<()> {
-        if *found == T::type_descriptor() {
-            Ok(())
-        } else {
-            Err(self.mismatch(at, expected, found.to_string()))
-        }
+    fn check_type<T: H5Type>(&self, at: &str, found: &TypeDescriptor, expected: &str) -> Result<()> {
+        if *found == T::type_descriptor() { Ok(()) } else { Err(self.mismatch(at, expected, found.to_string())) }
     }
 
     fn mismatch(&self, at: &str, expected: &str, found: String) -> Error {
-        Error::TypeMismatch {
-            file: self.path.clone(),
-            object: at.to_owned(),
-            expected: expected.to_owned(),
-            found,
-        }
+        Error::TypeMismatch { file: self.path.clone(), object: at.to_owned(), expected: expected.to_owned(), found }
     }
 
     fn object(&self, object: &str) -> Result<(Object, String)> {
         let at = names::absolute(&self.parts(object)?);
         match self.kind(object)? {
             Some(ObjectKind::Group) => self.group(object).map(|(g, at)| (Object::Group(g), at)),
-            Some(ObjectKind::Dataset) => {
-                self.dataset(object).map(|(d, at)| (Object::Dataset(d), at))
-            }
-            None => Err(Error::NotFound {
-                file: self.path.clone(),
-                object: at,
-            }),
+            Some(ObjectKind::Dataset) => self.dataset(object).map(|(d, at)| (Object::Dataset(d), at)),
+            None => Err(Error::NotFound { file: self.path.clone(), object: at }),
         }
     }
 
@@ -284,17 +224,11 @@ impl H5Reader {
         match self.kind(group)? {
             Some(ObjectKind::Group) if at == "/" => Ok((self.root.clone(), at)),
             Some(ObjectKind::Group) => {
-                let g = self
-                    .file
-                    .group(&at)
-                    .map_err(|e| self.err(&at, "open group", e))?;
+                let g = self.file.group(&at).map_err(|e| self.err(&at, "open group", e))?;
                 Ok((g, at))
             }
             Some(ObjectKind::Dataset) => Err(self.wrong_kind(&at, "group", "dataset")),
-            None => Err(Error::NotFound {
-                file: self.path.clone(),
-                object: at,
-            }),
+            None => Err(Error::NotFound { file: self.path.clone(), object: at }),
         }
     }
 
@@ -302,17 +236,11 @@ impl H5Reader {
         let at = names::absolute(&self.parts(dataset)?);
         match self.kind(dataset)? {
             Some(ObjectKind::Dataset) => {
-                let d = self
-                    .file
-                    .dataset(&at)
-                    .map_err(|e| self.err(&at, "open dataset", e))?;
+                let d = self.file.dataset(&at).map_err(|e| self.err(&at, "open dataset", e))?;
                 Ok((d, at))
             }
             Some(ObjectKind::Group) => Err(self.wrong_kind(&at, "dataset", "group")),
-            None => Err(Error::NotFound {
-                file: self.path.clone(),
-                object: at,
-            }),
+            None => Err(Error::NotFound { file: self.path.clone(), object: at }),
         }
     }
 
@@ -326,20 +254,10 @@ impl H5Reader {
     }
 
     fn wrong_kind(&self, at: &str, expected: &'static str, found: &'static str) -> Error {
-        Error::WrongKind {
-            file: self.path.clone(),
-            object: at.to_owned(),
-            expected,
-            found,
-        }
+        Error::WrongKind { file: self.path.clone(), object: at.to_owned(), expected, found }
     }
 
     fn err(&self, object: &str, action: &'static str, source: hdf5::Error) -> Error {
-        Error::Hdf5 {
-            file: self.path.clone(),
-            object: object.to_owned(),
-            action,
-            source,
-        }
+        Error::Hdf5 { file: self.path.clone(), object: object.to_owned(), action, source }
     }
 }

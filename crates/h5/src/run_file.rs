@@ -2,10 +2,10 @@
 
 use std::path::Path;
 
-use granseg_physics::config::StageKind;
-use granseg_observables::segregation::SegregationState;
 use granseg_observables::Dataset;
+use granseg_observables::segregation::SegregationState;
 use granseg_physics::RunOutput;
+use granseg_physics::config::StageKind;
 
 use crate::{H5Writer, Result};
 
@@ -55,9 +55,11 @@ pub fn write_run_file(
         .attr_u64("n_top", segregation.n_top as u64)?
         .attr_u64("n_bottom", segregation.n_bottom as u64)?
         .attr_f64("p", segregation.p)?;
-    fs.dataset_shaped("position", &xyz(&s.positions_m), &[n, 3], "m")?.describe("particle centres (x, y, z); z = 0 is the plate at rest")?;
+    fs.dataset_shaped("position", &xyz(&s.positions_m), &[n, 3], "m")?
+        .describe("particle centres (x, y, z); z = 0 is the plate at rest")?;
     fs.dataset_shaped("velocity", &xyz(&s.velocities_m_s), &[n, 3], "m/s")?.describe("particle velocities")?;
-    fs.dataset_shaped("angular_velocity", &xyz(&s.angular_velocities_rad_s), &[n, 3], "rad/s")?.describe("particle angular velocities")?;
+    fs.dataset_shaped("angular_velocity", &xyz(&s.angular_velocities_rad_s), &[n, 3], "rad/s")?
+        .describe("particle angular velocities")?;
     let species: Vec<u8> = s.species.iter().map(|&sp| sp as u8).collect();
     fs.dataset("species", &species[..], "1")?.describe("0 = large, 1 = small")?;
     fs.dataset("radius", &s.radii_m[..], "m")?.describe("particle radii")?;
@@ -66,8 +68,10 @@ pub fn write_run_file(
     let series = &out.series;
     let g = w.group("series")?;
     g.dataset("time", &series.time_s[..], "s")?;
-    g.dataset("energy_translational", &series.energy_translational_j[..], "J")?.describe("translational kinetic energy of all particles")?;
-    g.dataset("energy_rotational", &series.energy_rotational_j[..], "J")?.describe("rotational kinetic energy of all particles")?;
+    g.dataset("energy_translational", &series.energy_translational_j[..], "J")?
+        .describe("translational kinetic energy of all particles")?;
+    g.dataset("energy_rotational", &series.energy_rotational_j[..], "J")?
+        .describe("rotational kinetic energy of all particles")?;
     let names: Vec<&str> = out.counts.named().iter().map(|(name, _)| *name).collect();
     let events: Vec<u64> = series.events.iter().flatten().copied().collect();
     g.dataset_shaped("events", &events, &[series.events.len(), names.len()], "1")?
@@ -86,10 +90,13 @@ pub fn write_run_file(
     for (k, st) in out.stages.iter().enumerate() {
         let g = log.group(&format!("{k:02}"))?;
         g.attr_str("name", &st.name)?
-            .attr_str("kind", match st.kind {
-                StageKind::Shake => "shake",
-                StageKind::Stop => "stop",
-            })?
+            .attr_str(
+                "kind",
+                match st.kind {
+                    StageKind::Shake => "shake",
+                    StageKind::Stop => "stop",
+                },
+            )?
             .attr_f64("frequency_hz", st.frequency_hz)?
             .attr_f64("amplitude_m", st.amplitude_m)?
             .attr_f64("start_s", st.start_s)?

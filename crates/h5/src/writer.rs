@@ -44,10 +44,7 @@ pub struct H5Writer {
 
 impl fmt::Debug for H5Writer {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("H5Writer")
-            .field("target", &self.target)
-            .field("tmp", &self.tmp)
-            .finish()
+        f.debug_struct("H5Writer").field("target", &self.target).field("tmp", &self.tmp).finish()
     }
 }
 
@@ -73,10 +70,7 @@ impl H5Writer {
         let tmp = target.with_file_name(format!("{file_name}.{}-{n}.tmp", std::process::id()));
         let file = hdf5::File::with_options()
             .with_fcpl(|p| p.obj_track_times(false))
-            .with_fapl(|p| {
-                p.fclose_degree(hdf5::file::FileCloseDegree::Strong)
-                    .file_locking(false)
-            })
+            .with_fapl(|p| p.fclose_degree(hdf5::file::FileCloseDegree::Strong).file_locking(false))
             .create_excl(&tmp)
             .map_err(|source| Error::Hdf5 {
                 file: target.clone(),
@@ -90,12 +84,7 @@ impl H5Writer {
             action: "open root group",
             source,
         })?;
-        Ok(Self {
-            file: Some(file),
-            root: Some(root),
-            target,
-            tmp,
-        })
+        Ok(Self { file: Some(file), root: Some(root), target, tmp })
     }
 
     /// The path the file will have after [`finish`](Self::finish).
@@ -105,16 +94,8 @@ impl H5Writer {
 
     /// The root group, for attributes of the file itself and top-level datasets.
     pub fn root(&self) -> GroupWriter<'_> {
-        let root = self
-            .root
-            .as_ref()
-            .expect("file is open until finish")
-            .clone();
-        GroupWriter {
-            writer: self,
-            group: root,
-            path: "/".to_owned(),
-        }
+        let root = self.root.as_ref().expect("file is open until finish").clone();
+        GroupWriter { writer: self, group: root, path: "/".to_owned() }
     }
 
     /// The group at `path` (`"a/b"` or `"/a/b"`), created with its parents if missing.
@@ -128,28 +109,15 @@ impl H5Writer {
     pub fn finish(mut self) -> Result<()> {
         drop(self.root.take());
         let file = self.file.take().expect("file is open until finish");
-        file.flush()
-            .map_err(|source| self.hdf5_err("/", "flush", source))?;
-        file.close()
-            .map_err(|source| self.hdf5_err("/", "close", source))?;
-        let io = |action, source| Error::Io {
-            file: self.target.clone(),
-            action,
-            source,
-        };
-        std::fs::File::open(&self.tmp)
-            .and_then(|f| f.sync_all())
-            .map_err(|e| io("sync temporary file", e))?;
-        std::fs::rename(&self.tmp, &self.target)
-            .map_err(|e| io("rename temporary file onto target", e))?;
+        file.flush().map_err(|source| self.hdf5_err("/", "flush", source))?;
+        file.close().map_err(|source| self.hdf5_err("/", "close", source))?;
+        let io = |action, source| Error::Io { file: self.target.clone(), action, source };
+        std::fs::File::open(&self.tmp).and_then(|f| f.sync_all()).map_err(|e| io("sync temporary file", e))?;
+        std::fs::rename(&self.tmp, &self.target).map_err(|e| io("rename temporary file onto target", e))?;
         // Make the rename itself durable; not every file system can sync a directory, and the
         // file is complete either way, so a failure here is not an error.
         if let Some(dir) = self.target.parent() {
-            let dir = if dir.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                dir
-            };
+            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
             let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
         }
         // Nothing left for `drop` to remove.
@@ -157,18 +125,8 @@ impl H5Writer {
         Ok(())
     }
 
-    pub(crate) fn hdf5_err(
-        &self,
-        object: &str,
-        action: &'static str,
-        source: hdf5::Error,
-    ) -> Error {
-        Error::Hdf5 {
-            file: self.target.clone(),
-            object: object.to_owned(),
-            action,
-            source,
-        }
+    pub(crate) fn hdf5_err(&self, object: &str, action: &'static str, source: hdf5::Error) -> Error {
+        Error::Hdf5 { file: self.target.clone(), object: object.to_owned(), action, source }
     }
 }
 
@@ -193,10 +151,7 @@ pub struct GroupWriter<'w> {
 
 impl fmt::Debug for GroupWriter<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("GroupWriter")
-            .field("file", &self.writer.target)
-            .field("path", &self.path)
-            .finish()
+        f.debug_struct("GroupWriter").field("file", &self.writer.target).field("path", &self.path).finish()
     }
 }
 
@@ -208,8 +163,7 @@ impl<'w> GroupWriter<'w> {
 
     /// The subgroup at relative `path` (`"a/b"`), created with its parents if missing.
     pub fn group(&self, path: &str) -> Result<GroupWriter<'w>> {
-        let parts =
-            names::components(path).map_err(|(name, reason)| self.invalid(&name, reason))?;
+        let parts = names::components(path).map_err(|(name, reason)| self.invalid(&name, reason))?;
         let mut group = self.group.clone();
         let mut at = self.path.clone();
         for part in parts {
@@ -228,11 +182,7 @@ impl<'w> GroupWriter<'w> {
             };
             at = child;
         }
-        Ok(GroupWriter {
-            writer: self.writer,
-            group,
-            path: at,
-        })
+        Ok(GroupWriter { writer: self.writer, group, path: at })
     }
 
     /// Writes a dataset of any dimension from an `ndarray` array or view, or a slice (1-D), with
@@ -249,10 +199,7 @@ impl<'w> GroupWriter<'w> {
     {
         let object = self.new_member(name)?;
         if units.is_empty() {
-            return Err(Error::EmptyUnits {
-                file: self.writer.target.clone(),
-                object,
-            });
+            return Err(Error::EmptyUnits { file: self.writer.target.clone(), object });
         }
         let view: ArrayView<'a, T, D> = data.into();
         let standard = view.as_standard_layout();
@@ -263,11 +210,7 @@ impl<'w> GroupWriter<'w> {
             .with_data(&standard)
             .create(name)
             .map_err(|e| self.writer.hdf5_err(&object, "create dataset", e))?;
-        let out = DatasetWriter {
-            writer: self.writer,
-            dataset: ds,
-            path: object,
-        };
+        let out = DatasetWriter { writer: self.writer, dataset: ds, path: object };
         out.attr_str("units", units)?;
         Ok(out)
     }
@@ -280,13 +223,12 @@ impl<'w> GroupWriter<'w> {
         shape: &[usize],
         units: &str,
     ) -> Result<DatasetWriter<'w>> {
-        let view: ArrayViewD<'_, T> =
-            ArrayView::from_shape(IxDyn(shape), data).map_err(|_| Error::ShapeMismatch {
-                file: self.writer.target.clone(),
-                object: names::join(&self.path, name),
-                len: data.len(),
-                shape: shape.to_vec(),
-            })?;
+        let view: ArrayViewD<'_, T> = ArrayView::from_shape(IxDyn(shape), data).map_err(|_| Error::ShapeMismatch {
+            file: self.writer.target.clone(),
+            object: names::join(&self.path, name),
+            len: data.len(),
+            shape: shape.to_vec(),
+        })?;
         self.dataset(name, view, units)
     }
 
@@ -297,10 +239,7 @@ impl<'w> GroupWriter<'w> {
         }
         let object = names::join(&self.path, name);
         if self.group.link_exists(name) {
-            return Err(Error::AlreadyExists {
-                file: self.writer.target.clone(),
-                object,
-            });
+            return Err(Error::AlreadyExists { file: self.writer.target.clone(), object });
         }
         Ok(object)
     }
@@ -315,12 +254,7 @@ impl<'w> GroupWriter<'w> {
     }
 
     fn wrong_kind(&self, object: &str, expected: &'static str, found: &'static str) -> Error {
-        Error::WrongKind {
-            file: self.writer.target.clone(),
-            object: object.to_owned(),
-            expected,
-            found,
-        }
+        Error::WrongKind { file: self.writer.target.clone(), object: object.to_owned(), expected, found }
     }
 
     fn location(&self) -> (&H5Writer, &Location, &str) {
@@ -337,10 +271,7 @@ pub struct DatasetWriter<'w> {
 
 impl fmt::Debug for DatasetWriter<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("DatasetWriter")
-            .field("file", &self.writer.target)
-            .field("path", &self.path)
-            .finish()
+        f.debug_struct("DatasetWriter").field("file", &self.writer.target).field("path", &self.path).finish()
     }
 }
 
@@ -427,31 +358,14 @@ fn new_attr(w: &H5Writer, loc: &Location, path: &str, name: &str) -> Result<Stri
         });
     }
     let object = names::attr_path(path, name);
-    let existing = loc
-        .attr_names()
-        .map_err(|e| w.hdf5_err(path, "list attributes", e))?;
+    let existing = loc.attr_names().map_err(|e| w.hdf5_err(path, "list attributes", e))?;
     if existing.iter().any(|n| n == name) {
-        return Err(Error::AlreadyExists {
-            file: w.target.clone(),
-            object,
-        });
+        return Err(Error::AlreadyExists { file: w.target.clone(), object });
     }
     Ok(object)
 }
 
-fn write_scalar<T: hdf5::H5Type>(
-    w: &H5Writer,
-    loc: &Location,
-    object: &str,
-    name: &str,
-    value: &T,
-) -> Result<()> {
-    let attr = loc
-        .new_attr::<T>()
-        .shape(())
-        .create(name)
-        .map_err(|e| w.hdf5_err(object, "create attribute", e))?;
-    attr.as_writer()
-        .write_scalar(value)
-        .map_err(|e| w.hdf5_err(object, "write attribute", e))
+fn write_scalar<T: hdf5::H5Type>(w: &H5Writer, loc: &Location, object: &str, name: &str, value: &T) -> Result<()> {
+    let attr = loc.new_attr::<T>().shape(()).create(name).map_err(|e| w.hdf5_err(object, "create attribute", e))?;
+    attr.as_writer().write_scalar(value).map_err(|e| w.hdf5_err(object, "write attribute", e))
 }

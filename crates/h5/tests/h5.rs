@@ -9,19 +9,15 @@ use ndarray::{Array2, Array3, arr2};
 
 /// A fresh, empty directory for one test under cargo's scratch directory for integration tests.
 fn scratch(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("granseg-h5")
-        .join(test);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("granseg-h5").join(test);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 fn dir_entries(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
     names
 }
@@ -30,8 +26,7 @@ fn dir_entries(dir: &Path) -> Vec<String> {
 fn write_sample(path: &Path) {
     let w = H5Writer::create(path).unwrap();
     let root = w.root();
-    root.attr_str("title", "Schröter et al. 2006 — µ = 0.3")
-        .unwrap();
+    root.attr_str("title", "Schröter et al. 2006 — µ = 0.3").unwrap();
     root.attr_f64("gamma", 4.5).unwrap();
     root.attr_i64("offset", -7).unwrap();
     root.attr_u64("seed", u64::MAX).unwrap();
@@ -48,20 +43,9 @@ fn write_sample(path: &Path) {
         .unwrap()
         .attr_f64("d_large_mm", 2.38)
         .unwrap();
-    g.dataset_shaped(
-        "cube",
-        &(0..24).map(f64::from).collect::<Vec<_>>(),
-        &[2, 3, 4],
-        "1",
-    )
-    .unwrap();
+    g.dataset_shaped("cube", &(0..24).map(f64::from).collect::<Vec<_>>(), &[2, 3, 4], "1").unwrap();
     g.dataset("ids", &[1u32, 2, 3][..], "1").unwrap();
-    g.dataset(
-        "image",
-        &Array2::<u8>::from_shape_fn((2, 2), |(i, j)| (10 * i + j) as u8),
-        "1",
-    )
-    .unwrap();
+    g.dataset("image", &Array2::<u8>::from_shape_fn((2, 2), |(i, j)| (10 * i + j) as u8), "1").unwrap();
     g.dataset("signed", &[-1i32, 0, i32::MAX][..], "1").unwrap();
     g.dataset("signed64", &[i64::MIN, 0][..], "1").unwrap();
     g.dataset("events", &[0u64, u64::MAX][..], "1").unwrap();
@@ -80,17 +64,11 @@ fn round_trip_every_dataset_and_attribute_type() {
     write_sample(&path);
     let r = H5Reader::open(&path).unwrap();
 
-    assert_eq!(
-        r.attr_str("/", "title").unwrap(),
-        "Schröter et al. 2006 — µ = 0.3"
-    );
+    assert_eq!(r.attr_str("/", "title").unwrap(), "Schröter et al. 2006 — µ = 0.3");
     assert_eq!(r.attr_f64("", "gamma").unwrap(), 4.5);
     assert_eq!(r.attr_i64("/", "offset").unwrap(), -7);
     assert_eq!(r.attr_u64("/", "seed").unwrap(), u64::MAX);
-    assert_eq!(
-        r.attr_f64s("/", "range").unwrap(),
-        vec![0.5, 1.5, f64::INFINITY]
-    );
+    assert_eq!(r.attr_f64s("/", "range").unwrap(), vec![0.5, 1.5, f64::INFINITY]);
     assert_eq!(r.attr_f64s("/", "no_values").unwrap(), Vec::<f64>::new());
     assert!(r.attr_f64("/", "undefined").unwrap().is_nan());
     assert_eq!(r.attr_str("state/large", "species").unwrap(), "L");
@@ -98,67 +76,34 @@ fn round_trip_every_dataset_and_attribute_type() {
     assert_eq!(r.read_vec::<f64>("time").unwrap(), vec![0.0, 0.25, 0.5]);
     let pos = r.read_array::<f64>("/state/large/positions").unwrap();
     assert_eq!(pos.shape(), &[2, 3]);
-    assert_eq!(
-        pos.into_dimensionality::<ndarray::Ix2>().unwrap(),
-        arr2(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
-    );
-    assert_eq!(
-        r.description("state/large/positions").unwrap().as_deref(),
-        Some("particle centres")
-    );
-    assert_eq!(
-        r.attr_f64("state/large/positions", "d_large_mm").unwrap(),
-        2.38
-    );
+    assert_eq!(pos.into_dimensionality::<ndarray::Ix2>().unwrap(), arr2(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]));
+    assert_eq!(r.description("state/large/positions").unwrap().as_deref(), Some("particle centres"));
+    assert_eq!(r.attr_f64("state/large/positions", "d_large_mm").unwrap(), 2.38);
     assert_eq!(r.description("time").unwrap(), None);
 
     let cube = r.read_array::<f64>("state/large/cube").unwrap();
     assert_eq!(cube.shape(), &[2, 3, 4]);
     let expected = Array3::from_shape_fn((2, 3, 4), |(i, j, k)| (12 * i + 4 * j + k) as f64);
-    assert_eq!(
-        cube.into_dimensionality::<ndarray::Ix3>().unwrap(),
-        expected
-    );
+    assert_eq!(cube.into_dimensionality::<ndarray::Ix3>().unwrap(), expected);
 
     assert_eq!(r.read_vec::<u32>("state/large/ids").unwrap(), vec![1, 2, 3]);
     assert_eq!(r.shape("state/large/image").unwrap(), vec![2, 2]);
-    assert_eq!(
-        r.read_vec::<u8>("state/large/image").unwrap(),
-        vec![0, 1, 10, 11]
-    );
-    assert_eq!(
-        r.read_vec::<i32>("state/large/signed").unwrap(),
-        vec![-1, 0, i32::MAX]
-    );
-    assert_eq!(
-        r.read_vec::<i64>("state/large/signed64").unwrap(),
-        vec![i64::MIN, 0]
-    );
-    assert_eq!(
-        r.read_vec::<u64>("state/large/events").unwrap(),
-        vec![0, u64::MAX]
-    );
+    assert_eq!(r.read_vec::<u8>("state/large/image").unwrap(), vec![0, 1, 10, 11]);
+    assert_eq!(r.read_vec::<i32>("state/large/signed").unwrap(), vec![-1, 0, i32::MAX]);
+    assert_eq!(r.read_vec::<i64>("state/large/signed64").unwrap(), vec![i64::MIN, 0]);
+    assert_eq!(r.read_vec::<u64>("state/large/events").unwrap(), vec![0, u64::MAX]);
     assert_eq!(r.shape("state/large/empty").unwrap(), vec![0]);
     assert!(r.read_vec::<f64>("state/large/empty").unwrap().is_empty());
     assert_eq!(r.shape("state/large/transposed").unwrap(), vec![3, 2]);
-    assert_eq!(
-        r.read_vec::<f64>("state/large/transposed").unwrap(),
-        vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]
-    );
+    assert_eq!(r.read_vec::<f64>("state/large/transposed").unwrap(), vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]);
 
     assert_eq!(r.members("/").unwrap(), vec!["state", "time"]);
     assert_eq!(r.members("state").unwrap(), vec!["large"]);
     assert_eq!(r.kind("state").unwrap(), Some(ObjectKind::Group));
-    assert_eq!(
-        r.kind("state/large/ids").unwrap(),
-        Some(ObjectKind::Dataset)
-    );
+    assert_eq!(r.kind("state/large/ids").unwrap(), Some(ObjectKind::Dataset));
     assert_eq!(r.kind("state/small").unwrap(), None);
     assert_eq!(r.kind("time/below_a_dataset").unwrap(), None);
-    assert_eq!(
-        r.attr_names("state/large/positions").unwrap(),
-        vec!["d_large_mm", "description", "units"]
-    );
+    assert_eq!(r.attr_names("state/large/positions").unwrap(), vec!["d_large_mm", "description", "units"]);
 }
 
 /// Every dataset, found by walking the file, carries a non-empty `units` string.
@@ -172,11 +117,7 @@ fn every_dataset_has_units() {
     let mut n = 0;
     while let Some(group) = stack.pop() {
         for m in r.members(&group).unwrap() {
-            let child = if group == "/" {
-                format!("/{m}")
-            } else {
-                format!("{group}/{m}")
-            };
+            let child = if group == "/" { format!("/{m}") } else { format!("{group}/{m}") };
             match r.kind(&child).unwrap() {
                 Some(ObjectKind::Group) => stack.push(child),
                 Some(ObjectKind::Dataset) => {
@@ -197,15 +138,8 @@ fn empty_units_are_refused() {
     let dir = scratch("empty_units");
     let w = H5Writer::create(dir.join("f.h5")).unwrap();
     let err = w.root().dataset("x", &[1.0][..], "").unwrap_err();
-    assert!(
-        matches!(err, Error::EmptyUnits { ref object, .. } if object == "/x"),
-        "{err}"
-    );
-    assert!(
-        err.to_string()
-            .contains("use \"1\" for a dimensionless quantity"),
-        "{err}"
-    );
+    assert!(matches!(err, Error::EmptyUnits { ref object, .. } if object == "/x"), "{err}");
+    assert!(err.to_string().contains("use \"1\" for a dimensionless quantity"), "{err}");
 }
 
 #[test]
@@ -214,16 +148,9 @@ fn dropped_writer_leaves_no_file_and_no_temp_file() {
     let path = dir.join("run.h5");
     {
         let w = H5Writer::create(&path).unwrap();
-        w.group("state")
-            .unwrap()
-            .dataset("x", &[1.0, 2.0][..], "m")
-            .unwrap();
+        w.group("state").unwrap().dataset("x", &[1.0, 2.0][..], "m").unwrap();
         assert!(!path.exists(), "the target must not exist before finish");
-        assert_eq!(
-            dir_entries(&dir).len(),
-            1,
-            "only the temporary file while writing"
-        );
+        assert_eq!(dir_entries(&dir).len(), 1, "only the temporary file while writing");
     }
     assert!(!path.exists());
     assert_eq!(dir_entries(&dir), Vec::<String>::new());
@@ -253,24 +180,12 @@ fn unfinished_writer_keeps_the_old_file_and_finish_replaces_it() {
     let w = H5Writer::create(&path).unwrap();
     w.root().attr_i64("version", 2).unwrap();
     drop(w);
-    assert_eq!(
-        H5Reader::open(&path)
-            .unwrap()
-            .attr_i64("/", "version")
-            .unwrap(),
-        1
-    );
+    assert_eq!(H5Reader::open(&path).unwrap().attr_i64("/", "version").unwrap(), 1);
 
     let w = H5Writer::create(&path).unwrap();
     w.root().attr_i64("version", 3).unwrap();
     w.finish().unwrap();
-    assert_eq!(
-        H5Reader::open(&path)
-            .unwrap()
-            .attr_i64("/", "version")
-            .unwrap(),
-        3
-    );
+    assert_eq!(H5Reader::open(&path).unwrap().attr_i64("/", "version").unwrap(), 3);
     assert_eq!(dir_entries(&dir), vec!["fig.h5"]);
 }
 
@@ -302,91 +217,44 @@ fn errors_name_the_file_and_the_object() {
     let w = H5Writer::create(&path).unwrap();
     let g = w.group("a/b").unwrap();
     assert_eq!(g.path(), "/a/b");
-    g.dataset("x", &[1.0, 2.0][..], "m")
-        .unwrap()
-        .attr_str("note", "n")
-        .unwrap();
+    g.dataset("x", &[1.0, 2.0][..], "m").unwrap().attr_str("note", "n").unwrap();
 
     let e = g.dataset("x", &[1.0][..], "m").unwrap_err();
-    assert!(
-        matches!(e, Error::AlreadyExists { ref object, .. } if object == "/a/b/x"),
-        "{e}"
-    );
+    assert!(matches!(e, Error::AlreadyExists { ref object, .. } if object == "/a/b/x"), "{e}");
     let msg = e.to_string();
     assert!(msg.contains("err.h5") && msg.contains("/a/b/x"), "{msg}");
 
-    let e = g
-        .attr_f64("gamma", 1.0)
-        .and_then(|g| g.attr_f64("gamma", 2.0))
-        .unwrap_err();
-    assert!(
-        matches!(e, Error::AlreadyExists { ref object, .. } if object == "/a/b@gamma"),
-        "{e}"
-    );
+    let e = g.attr_f64("gamma", 1.0).and_then(|g| g.attr_f64("gamma", 2.0)).unwrap_err();
+    assert!(matches!(e, Error::AlreadyExists { ref object, .. } if object == "/a/b@gamma"), "{e}");
 
-    let e = g
-        .dataset_shaped("y", &[1.0, 2.0, 3.0], &[2, 2], "m")
-        .unwrap_err();
+    let e = g.dataset_shaped("y", &[1.0, 2.0, 3.0], &[2, 2], "m").unwrap_err();
     assert!(matches!(e, Error::ShapeMismatch { len: 3, .. }), "{e}");
     assert!(e.to_string().contains("/a/b/y"), "{e}");
 
     let e = g.group("x").unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::WrongKind {
-                expected: "group",
-                found: "dataset",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    assert!(matches!(e, Error::WrongKind { expected: "group", found: "dataset", .. }), "{e}");
     let e = g.dataset("p/q", &[1.0][..], "m").unwrap_err();
     assert!(matches!(e, Error::InvalidName { .. }), "{e}");
     let e = g.attr_str("s", "nul\0inside").unwrap_err();
     assert!(matches!(e, Error::NulInString { position: 3, .. }), "{e}");
     // Reopening an existing group works and sees its members.
-    w.group("/a")
-        .unwrap()
-        .group("b")
-        .unwrap()
-        .dataset("z", &[0u8][..], "1")
-        .unwrap();
+    w.group("/a").unwrap().group("b").unwrap().dataset("z", &[0u8][..], "1").unwrap();
     drop(g);
     w.finish().unwrap();
 
     let r = H5Reader::open(&path).unwrap();
     assert_eq!(r.members("a/b").unwrap(), vec!["x", "z"]);
     let e = r.read_vec::<i32>("a/b/x").unwrap_err();
-    assert!(
-        matches!(e, Error::TypeMismatch { ref object, .. } if object == "/a/b/x"),
-        "{e}"
-    );
+    assert!(matches!(e, Error::TypeMismatch { ref object, .. } if object == "/a/b/x"), "{e}");
     assert!(e.to_string().contains("read as int32"), "{e}");
     let e = r.attr_f64("a/b/x", "note").unwrap_err();
-    assert!(
-        matches!(e, Error::TypeMismatch { ref object, .. } if object == "/a/b/x@note"),
-        "{e}"
-    );
+    assert!(matches!(e, Error::TypeMismatch { ref object, .. } if object == "/a/b/x@note"), "{e}");
     let e = r.attr_str("a/b/x", "missing").unwrap_err();
-    assert!(
-        matches!(e, Error::NotFound { ref object, .. } if object == "/a/b/x@missing"),
-        "{e}"
-    );
+    assert!(matches!(e, Error::NotFound { ref object, .. } if object == "/a/b/x@missing"), "{e}");
     let e = r.read_vec::<f64>("a/nothing").unwrap_err();
     assert!(matches!(e, Error::NotFound { .. }), "{e}");
     let e = r.members("a/b/x").unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::WrongKind {
-                expected: "group",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    assert!(matches!(e, Error::WrongKind { expected: "group", .. }), "{e}");
 
     let e = H5Writer::create(dir.join("no_such_dir").join("f.h5")).unwrap_err();
     assert!(e.to_string().contains("create temporary file"), "{e}");
@@ -403,11 +271,7 @@ fn repo_root() -> PathBuf {
 /// Whether `python3 -c "import h5py"` works; otherwise fails the test with the fix, unless
 /// GRANSEG_SKIP_PY=1 asks to skip.
 fn h5py_available(test: &str) -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import h5py"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
+    let ok = Command::new("python3").args(["-c", "import h5py"]).output().map(|o| o.status.success()).unwrap_or(false);
     if ok {
         return true;
     }
@@ -435,11 +299,7 @@ fn json_f64(x: f64) -> String {
     if x.is_nan() {
         "NaN".into()
     } else if x.is_infinite() {
-        if x > 0.0 {
-            "Infinity".into()
-        } else {
-            "-Infinity".into()
-        }
+        if x > 0.0 { "Infinity".into() } else { "-Infinity".into() }
     } else if x.fract() == 0.0 && x.abs() < 1e15 {
         format!("{x:.1}")
     } else {
@@ -463,71 +323,22 @@ fn h5py_reads_what_we_write() {
 
     let cube: Vec<String> = (0..2)
         .map(|i| {
-            let rows: Vec<String> = (0..3)
-                .map(|k| {
-                    json_f64s(
-                        &(0..4)
-                            .map(|l| f64::from(12 * i + 4 * k + l))
-                            .collect::<Vec<_>>(),
-                    )
-                })
-                .collect();
+            let rows: Vec<String> =
+                (0..3).map(|k| json_f64s(&(0..4).map(|l| f64::from(12 * i + 4 * k + l)).collect::<Vec<_>>())).collect();
             format!("[{}]", rows.join(", "))
         })
         .collect();
     let entries = [
         ("/time", "float64", "[3]", "s", json_f64s(&[0.0, 0.25, 0.5])),
-        (
-            "/state/large/positions",
-            "float64",
-            "[2, 3]",
-            "m",
-            "[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]".into(),
-        ),
-        (
-            "/state/large/cube",
-            "float64",
-            "[2, 3, 4]",
-            "1",
-            format!("[{}]", cube.join(", ")),
-        ),
+        ("/state/large/positions", "float64", "[2, 3]", "m", "[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]".into()),
+        ("/state/large/cube", "float64", "[2, 3, 4]", "1", format!("[{}]", cube.join(", "))),
         ("/state/large/ids", "uint32", "[3]", "1", "[1, 2, 3]".into()),
-        (
-            "/state/large/image",
-            "uint8",
-            "[2, 2]",
-            "1",
-            "[[0, 1], [10, 11]]".into(),
-        ),
-        (
-            "/state/large/signed",
-            "int32",
-            "[3]",
-            "1",
-            format!("[-1, 0, {}]", i32::MAX),
-        ),
-        (
-            "/state/large/signed64",
-            "int64",
-            "[2]",
-            "1",
-            format!("[{}, 0]", i64::MIN),
-        ),
-        (
-            "/state/large/events",
-            "uint64",
-            "[2]",
-            "1",
-            format!("[0, {}]", u64::MAX),
-        ),
+        ("/state/large/image", "uint8", "[2, 2]", "1", "[[0, 1], [10, 11]]".into()),
+        ("/state/large/signed", "int32", "[3]", "1", format!("[-1, 0, {}]", i32::MAX)),
+        ("/state/large/signed64", "int64", "[2]", "1", format!("[{}, 0]", i64::MIN)),
+        ("/state/large/events", "uint64", "[2]", "1", format!("[0, {}]", u64::MAX)),
         ("/state/large/empty", "float64", "[0]", "m", "[]".into()),
-        (
-            "/state/large/transposed",
-            "float64",
-            "[3, 2]",
-            "m",
-            "[[1, 4], [2, 5], [3, 6]]".into(),
-        ),
+        ("/state/large/transposed", "float64", "[3, 2]", "m", "[[1, 4], [2, 5], [3, 6]]".into()),
     ];
     let datasets: Vec<String> = entries
         .iter()
@@ -541,12 +352,8 @@ fn h5py_reads_what_we_write() {
     j.push_str("\n  },\n");
     j.push_str("  \"attributes\": {\n");
     j.push_str("    \"/\": {\"title\": \"Schröter et al. 2006 — µ = 0.3\", \"gamma\": 4.5, \"offset\": -7, ");
-    writeln!(
-        j,
-        "\"seed\": {}, \"range\": [0.5, 1.5, Infinity], \"no_values\": [], \"undefined\": NaN}},",
-        u64::MAX
-    )
-    .unwrap();
+    writeln!(j, "\"seed\": {}, \"range\": [0.5, 1.5, Infinity], \"no_values\": [], \"undefined\": NaN}},", u64::MAX)
+        .unwrap();
     j.push_str("    \"/state/large\": {\"species\": \"L\"},\n");
     j.push_str("    \"/state/large/positions\": {\"description\": \"particle centres\", \"d_large_mm\": 2.38}\n");
     j.push_str("  }\n}\n");
@@ -585,19 +392,9 @@ fn docs_h5py_example_is_the_tested_script() {
     let doc = std::fs::read_to_string(root.join("docs/hdf5-layout.md")).unwrap();
     let begin = "<!-- begin tests/python/read_example.py -->\n```python\n";
     let end = "```\n<!-- end tests/python/read_example.py -->";
-    let start = doc
-        .find(begin)
-        .expect("docs/hdf5-layout.md lacks the example's begin marker")
-        + begin.len();
-    let stop = doc[start..]
-        .find(end)
-        .expect("docs/hdf5-layout.md lacks the example's end marker")
-        + start;
-    assert_eq!(
-        &doc[start..stop],
-        script,
-        "docs/hdf5-layout.md: the h5py example differs from the script"
-    );
+    let start = doc.find(begin).expect("docs/hdf5-layout.md lacks the example's begin marker") + begin.len();
+    let stop = doc[start..].find(end).expect("docs/hdf5-layout.md lacks the example's end marker") + start;
+    assert_eq!(&doc[start..stop], script, "docs/hdf5-layout.md: the h5py example differs from the script");
 
     if !h5py_available("docs_h5py_example_is_the_tested_script") {
         return;
@@ -605,26 +402,15 @@ fn docs_h5py_example_is_the_tested_script() {
     let dir = scratch("docs_example");
     let path = dir.join("sample.h5");
     write_sample(&path);
-    let out = Command::new("python3")
-        .arg(root.join("tests/python/read_example.py"))
-        .arg(&path)
-        .output()
-        .unwrap();
+    let out = Command::new("python3").arg(root.join("tests/python/read_example.py")).arg(&path).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     for line in [
         "@title = 'Schröter et al. 2006 — µ = 0.3'",
         "/state/large/positions: float64 (2, 3) [m]",
         "/state/large/image: uint8 (2, 2) [1]",
         "/time: float64 (3,) [s]",
     ] {
-        assert!(
-            stdout.lines().any(|l| l == line),
-            "missing {line:?} in:\n{stdout}"
-        );
+        assert!(stdout.lines().any(|l| l == line), "missing {line:?} in:\n{stdout}");
     }
 }

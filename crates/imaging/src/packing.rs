@@ -12,7 +12,13 @@ use crate::geometry::{Container, Sphere};
 /// metres, every `large_every`-th (ids 0, k, 2k, …) of diameter `d_large`, the others `d_small`;
 /// reproducible from `seed`. A load for timing the renderer (`cargo xtask bench`) and for
 /// id-buffer checks, not a packing.
-pub fn scattered(n: u32, [lx, ly, lz]: [f64; 3], [d_large, d_small]: [f64; 2], large_every: u32, seed: u64) -> Vec<Sphere> {
+pub fn scattered(
+    n: u32,
+    [lx, ly, lz]: [f64; 3],
+    [d_large, d_small]: [f64; 2],
+    large_every: u32,
+    seed: u64,
+) -> Vec<Sphere> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     (0..n)
         .map(|id| {

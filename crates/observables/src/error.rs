@@ -67,11 +67,7 @@ pub(crate) fn positive(context: &'static str, field: &'static str, value: f64) -
 }
 
 /// Check that `value` is finite and ≥ 0.
-pub(crate) fn non_negative(
-    context: &'static str,
-    field: &'static str,
-    value: f64,
-) -> Result<f64, Error> {
+pub(crate) fn non_negative(context: &'static str, field: &'static str, value: f64) -> Result<f64, Error> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {

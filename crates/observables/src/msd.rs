@@ -61,12 +61,7 @@ pub struct Msd {
 impl Msd {
     /// An MSD with `points_per_level` (≥ 2) lags per level, lag ratio `base` (≥ 2) between levels
     /// and `levels` (≥ 1) levels: the longest lag is `points_per_level · base^(levels−1)` samples.
-    pub fn new(
-        points_per_level: usize,
-        base: u64,
-        levels: usize,
-        sampling: Sampling,
-    ) -> Result<Self, Error> {
+    pub fn new(points_per_level: usize, base: u64, levels: usize, sampling: Sampling) -> Result<Self, Error> {
         const CTX: &str = "msd";
         if !(2..=1024).contains(&points_per_level) {
             return Err(Error::invalid(CTX, "points_per_level", points_per_level, "2 ..= 1024"));

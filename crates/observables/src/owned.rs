@@ -52,21 +52,8 @@ impl OwnedState {
             gravity_m_s2,
             d_large_m,
             m_large_kg,
-            plate: PlateView {
-                z_m: 0.0,
-                velocity_m_s: 0.0,
-                phase_rad: 0.0,
-                amplitude_m: 0.0,
-                frequency_hz: 0.0,
-            },
-            container: ContainerView {
-                lx_m,
-                ly_m,
-                lz_m,
-                periodic_lateral,
-                periodic_z: false,
-                floor_m: 0.0,
-            },
+            plate: PlateView { z_m: 0.0, velocity_m_s: 0.0, phase_rad: 0.0, amplitude_m: 0.0, frequency_hz: 0.0 },
+            container: ContainerView { lx_m, ly_m, lz_m, periodic_lateral, periodic_z: false, floor_m: 0.0 },
             positions_m: Vec::new(),
             velocities_m_s: Vec::new(),
             angular_velocities_rad_s: Vec::new(),
@@ -99,14 +86,7 @@ impl OwnedState {
     }
 
     /// Append one particle (no rotation, no images crossed).
-    pub fn push(
-        &mut self,
-        species: Species,
-        radius_m: f64,
-        mass_kg: f64,
-        position_m: DVec3,
-        velocity_m_s: DVec3,
-    ) {
+    pub fn push(&mut self, species: Species, radius_m: f64, mass_kg: f64, position_m: DVec3, velocity_m_s: DVec3) {
         self.positions_m.push(position_m);
         self.velocities_m_s.push(velocity_m_s);
         self.angular_velocities_rad_s.push(DVec3::ZERO);

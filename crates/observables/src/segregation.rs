@@ -104,11 +104,7 @@ pub fn segregation_state(view: &StateView<'_>, rule: &HeightRule) -> Segregation
         n_top,
         n_bottom,
         n_large,
-        p: if n_top + n_bottom == 0 {
-            f64::NAN
-        } else {
-            n_top as f64 / (n_top + n_bottom) as f64
-        },
+        p: if n_top + n_bottom == 0 { f64::NAN } else { n_top as f64 / (n_top + n_bottom) as f64 },
         centre_of_mass_large_m: com_l,
         centre_of_mass_small_m: com_s,
     }

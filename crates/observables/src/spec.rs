@@ -275,7 +275,11 @@ impl ObserverSpec {
             ObserverSpec::Segregation(s) => {
                 let sampling = if s.at_stop_ends == Some(true) {
                     let t = &s.sampling;
-                    if t.phase_deg.is_some() || t.samples_per_cycle.is_some() || t.interval_s.is_some() || t.every_cycles.is_some() {
+                    if t.phase_deg.is_some()
+                        || t.samples_per_cycle.is_some()
+                        || t.interval_s.is_some()
+                        || t.every_cycles.is_some()
+                    {
                         return Err(Error::Conflict {
                             context: kind,
                             message: "`at_stop_ends = true` takes no `phase_deg`, `every_cycles`, `samples_per_cycle` or `interval_s`".into(),

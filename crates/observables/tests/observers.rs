@@ -381,7 +381,10 @@ fn observer_specs_build_or_name_the_bad_field() {
     );
     check_spec("[[observer]]\nkind = \"phase_profiles\"\nphases = 1", Err(&["phases", "1"]));
     check_spec("[[observer]]\nkind = \"segregation\"\nat_stop_ends = true", Ok(Sampling::StageEnds));
-    check_spec("[[observer]]\nkind = \"segregation\"\nat_stop_ends = true\ninterval_s = 1.0", Err(&["at_stop_ends", "interval_s"]));
+    check_spec(
+        "[[observer]]\nkind = \"segregation\"\nat_stop_ends = true\ninterval_s = 1.0",
+        Err(&["at_stop_ends", "interval_s"]),
+    );
     check_spec("[[observer]]\nkind = \"phase_profiles\"\nphase_deg = 90.0", Err(&["phase_deg"]));
     check_spec("[[observer]]\nkind = \"profiles\"\nphase_deg = 400.0", Err(&["phase_deg", "400"]));
     check_spec(
@@ -612,14 +615,19 @@ at_stop_ends = true
     let get = |name: &str| data.iter().find(|d| d.name == format!("segregation/{name}")).unwrap().values.clone();
     let stop_ends: Vec<f64> = out.stages.iter().filter(|s| s.name.starts_with("stop")).map(|s| s.end_s).collect();
     assert_eq!(get("time"), stop_ends);
-    let last = segregation_state(&{
-        let f = &out.final_state;
-        let mut s = OwnedState::empty(validated.setup.width_m, validated.setup.width_m, 0.36, false, 9.81, D_L, 1.0);
-        for i in 0..f.positions_m.len() {
-            s.push(f.species[i], f.radii_m[i], 1.0, f.positions_m[i], f.velocities_m_s[i]);
+    let last = segregation_state(
+        &{
+            let f = &out.final_state;
+            let mut s =
+                OwnedState::empty(validated.setup.width_m, validated.setup.width_m, 0.36, false, 9.81, D_L, 1.0);
+            for i in 0..f.positions_m.len() {
+                s.push(f.species[i], f.radii_m[i], 1.0, f.positions_m[i], f.velocities_m_s[i]);
+            }
+            s
         }
-        s
-    }.view(), &HeightRule::default());
+        .view(),
+        &HeightRule::default(),
+    );
     assert_eq!(get("n_top")[1], last.n_top as f64);
     assert_eq!(get("n_bottom")[1], last.n_bottom as f64);
 }

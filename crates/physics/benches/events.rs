@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use granseg_physics::{run::build_engine, Drive, RunConfig};
+use granseg_physics::{Drive, RunConfig, run::build_engine};
 
 fn hard_spheres(n_small: u32) -> String {
     let n = 10976.0;

@@ -335,7 +335,12 @@ impl RunConfig {
     pub fn validate(&self) -> Result<Validated, ConfigError> {
         let s = &self.sample;
         range("sample.d_large_mm".into(), s.d_large_mm, s.d_large_mm > 0.0, "must be > 0")?;
-        range("sample.d_small_mm".into(), s.d_small_mm, s.d_small_mm > 0.0 && s.d_small_mm <= s.d_large_mm, "must be > 0 and ≤ sample.d_large_mm")?;
+        range(
+            "sample.d_small_mm".into(),
+            s.d_small_mm,
+            s.d_small_mm > 0.0 && s.d_small_mm <= s.d_large_mm,
+            "must be > 0 and ≤ sample.d_large_mm",
+        )?;
         range("sample.density_g_cm3".into(), s.density_g_cm3, s.density_g_cm3 > 0.0, "must be > 0")?;
         let c = &self.container;
         range("container.width_mm".into(), c.width_mm, c.width_mm > 0.0, "must be > 0")?;
@@ -376,7 +381,12 @@ impl RunConfig {
             density_kg_m3: s.density_g_cm3 * 1e3,
             initial_speed_m_s: s.initial_speed_m_s.unwrap_or(if c.lateral == Lateral::PeriodicBox { 1.0 } else { 0.0 }),
         };
-        range("sample.initial_speed_m_s".into(), sample.initial_speed_m_s, sample.initial_speed_m_s >= 0.0, "must be ≥ 0")?;
+        range(
+            "sample.initial_speed_m_s".into(),
+            sample.initial_speed_m_s,
+            sample.initial_speed_m_s >= 0.0,
+            "must be ≥ 0",
+        )?;
         if sample.n_large + sample.n_small == 0 {
             return Err(ConfigError::Conflict { field: "sample".into(), problem: "no particles".into() });
         }
@@ -393,12 +403,20 @@ impl RunConfig {
         range("collisions.tc_s".into(), k.tc_s, k.tc_s >= 0.0, "must be ≥ 0 (0 is off)")?;
         let e = &self.engine;
         range("engine.rest_speed_m_s".into(), e.rest_speed_m_s, e.rest_speed_m_s > 0.0, "must be > 0")?;
-        range("output.series_interval_s".into(), self.output.series_interval_s, self.output.series_interval_s > 0.0, "must be > 0")?;
+        range(
+            "output.series_interval_s".into(),
+            self.output.series_interval_s,
+            self.output.series_interval_s > 0.0,
+            "must be > 0",
+        )?;
         let cp = self.output.checkpoint_interval_s;
         range("output.checkpoint_interval_s".into(), cp, cp > 0.0, "must be > 0")?;
 
         if self.stages.is_empty() {
-            return Err(ConfigError::Conflict { field: "stage".into(), problem: "at least one [[stage]] is needed".into() });
+            return Err(ConfigError::Conflict {
+                field: "stage".into(),
+                problem: "at least one [[stage]] is needed".into(),
+            });
         }
         let gravity = if c.lateral == Lateral::PeriodicBox { 0.0 } else { c.gravity_m_s2 };
         let mut stages = Vec::with_capacity(self.stages.len());
@@ -408,7 +426,11 @@ impl RunConfig {
         let max_amplitude_m = stages.iter().map(|s| s.amplitude_m).fold(0.0, f64::max);
         if c.lateral != Lateral::PeriodicBox && max_amplitude_m * 2.0 >= c.height_mm * 1e-3 {
             return Err(ConfigError::DoesNotFit {
-                what: format!("the plate amplitude {} mm is too large for a {} mm tube", max_amplitude_m * 1e3, c.height_mm),
+                what: format!(
+                    "the plate amplitude {} mm is too large for a {} mm tube",
+                    max_amplitude_m * 1e3,
+                    c.height_mm
+                ),
             });
         }
         let setup = Setup {
@@ -481,7 +503,10 @@ impl RunConfig {
                     ("cycles", st.cycles),
                 ] {
                     if v.is_some() {
-                        return Err(ConfigError::Conflict { field: field(name), problem: "a stop stage has no drive or cycles".into() });
+                        return Err(ConfigError::Conflict {
+                            field: field(name),
+                            problem: "a stop stage has no drive or cycles".into(),
+                        });
                     }
                 }
                 let duration = st.duration_s.unwrap_or(5.0);
@@ -503,19 +528,34 @@ impl RunConfig {
             }
             StageKind::Shake => {
                 if st.rest_energy.is_some() {
-                    return Err(ConfigError::Conflict { field: field("rest_energy"), problem: "only a stop stage has a rest criterion".into() });
+                    return Err(ConfigError::Conflict {
+                        field: field("rest_energy"),
+                        problem: "only a stop stage has a rest criterion".into(),
+                    });
                 }
                 let tc = st.tc_s.unwrap_or(tc_default);
                 range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0")?;
                 let (frequency, amplitude) = if periodic_box {
-                    for (name, v) in [("frequency_hz", st.frequency_hz), ("gamma", st.gamma), ("amplitude_mm", st.amplitude_mm), ("amplitude_dl", st.amplitude_dl), ("cycles", st.cycles)] {
+                    for (name, v) in [
+                        ("frequency_hz", st.frequency_hz),
+                        ("gamma", st.gamma),
+                        ("amplitude_mm", st.amplitude_mm),
+                        ("amplitude_dl", st.amplitude_dl),
+                        ("cycles", st.cycles),
+                    ] {
                         if v.is_some() {
-                            return Err(ConfigError::Conflict { field: field(name), problem: "a periodic box has no plate; give duration_s only".into() });
+                            return Err(ConfigError::Conflict {
+                                field: field(name),
+                                problem: "a periodic box has no plate; give duration_s only".into(),
+                            });
                         }
                     }
                     (0.0, 0.0)
                 } else {
-                    let f = st.frequency_hz.ok_or_else(|| ConfigError::Conflict { field: field("frequency_hz"), problem: "missing".into() })?;
+                    let f = st.frequency_hz.ok_or_else(|| ConfigError::Conflict {
+                        field: field("frequency_hz"),
+                        problem: "missing".into(),
+                    })?;
                     range(field("frequency_hz"), f, f > 0.0, "must be > 0")?;
                     let omega = 2.0 * std::f64::consts::PI * f;
                     let amplitude = match (st.gamma, st.amplitude_mm, st.amplitude_dl) {
@@ -532,10 +572,16 @@ impl RunConfig {
                             a * sample.d_large_m
                         }
                         (None, None, None) => {
-                            return Err(ConfigError::Conflict { field: field("gamma"), problem: "missing: give gamma, amplitude_mm or amplitude_dl".into() })
+                            return Err(ConfigError::Conflict {
+                                field: field("gamma"),
+                                problem: "missing: give gamma, amplitude_mm or amplitude_dl".into(),
+                            });
                         }
                         _ => {
-                            return Err(ConfigError::Conflict { field: field("gamma"), problem: "give only one of gamma, amplitude_mm, amplitude_dl".into() })
+                            return Err(ConfigError::Conflict {
+                                field: field("gamma"),
+                                problem: "give only one of gamma, amplitude_mm, amplitude_dl".into(),
+                            });
                         }
                     };
                     (f, amplitude)
@@ -550,9 +596,17 @@ impl RunConfig {
                         d
                     }
                     (Some(_), Some(_)) => {
-                        return Err(ConfigError::Conflict { field: field("cycles"), problem: "give either cycles or duration_s, not both".into() })
+                        return Err(ConfigError::Conflict {
+                            field: field("cycles"),
+                            problem: "give either cycles or duration_s, not both".into(),
+                        });
                     }
-                    _ => return Err(ConfigError::Conflict { field: field("duration_s"), problem: "missing: give cycles or duration_s".into() }),
+                    _ => {
+                        return Err(ConfigError::Conflict {
+                            field: field("duration_s"),
+                            problem: "missing: give cycles or duration_s".into(),
+                        });
+                    }
                 };
                 Ok(Stage {
                     name: st.name.clone(),
@@ -613,7 +667,9 @@ cycles = 10
 
     #[test]
     fn paper_64_1540_is_half_and_one_and_a_half_layers() {
-        let text = TYPICAL.replace("layers_large = 1.0", "layers_large = 0.5").replace("layers_small = 1.0", "layers_small = 1.5");
+        let text = TYPICAL
+            .replace("layers_large = 1.0", "layers_large = 0.5")
+            .replace("layers_small = 1.0", "layers_small = 1.5");
         let (_, v) = RunConfig::parse(&text).unwrap();
         // The paper says 1540; 1.5 layers of 1.19 mm spheres are 1536.
         assert_eq!((v.sample.n_large, v.sample.n_small), (64, 1536));

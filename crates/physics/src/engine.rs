@@ -14,7 +14,7 @@
 
 use glam::DVec3;
 
-use crate::collision::{self, Body, Surface, Q_SOLID_SPHERE};
+use crate::collision::{self, Body, Q_SOLID_SPHERE, Surface};
 use crate::dynamics::{self, Gap, SinusoidGap};
 use crate::error::EngineError;
 use crate::event::{EventCounts, EventKind};
@@ -29,7 +29,7 @@ mod state;
 pub use state::EngineState;
 
 use candidates::Candidates;
-use cells::{cross_ranges, AxisRange, CellSet, Grid, Region, MAX_REACH, NONE};
+use cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE, Region, cross_ranges};
 
 /// Lateral boundary condition of the container.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -143,7 +143,8 @@ struct Pending {
     face: u8,
 }
 
-const NO_EVENT: Pending = Pending { time: f64::INFINITY, partner: NONE, partner_count: 0, kind: EventKind::None, face: 0 };
+const NO_EVENT: Pending =
+    Pending { time: f64::INFINITY, partner: NONE, partner_count: 0, kind: EventKind::None, face: 0 };
 
 /// Gap below which a sphere counts as touching the plate or lid, relative to its radius.
 const TOUCH_TOLERANCE: f64 = 1e-12;
@@ -307,7 +308,14 @@ impl Engine {
             };
             let nx = along(w, periodic_xy);
             let nz = along(z_extent, periodic_z);
-            Grid::new([nx, nx, nz], [w / nx as f64, w / nx as f64, z_extent / nz as f64], [0.0, 0.0, z0], periodic, period, n)
+            Grid::new(
+                [nx, nx, nz],
+                [w / nx as f64, w / nx as f64, z_extent / nz as f64],
+                [0.0, 0.0, z0],
+                periodic,
+                period,
+                n,
+            )
         };
         // Two grids when the species differ clearly in size: fine cells for the small spheres,
         // coarse ones (holding only the large) for the large.
@@ -345,12 +353,8 @@ impl Engine {
             }
         };
         let big: Vec<bool> = particles.iter().map(|p| two_grid && p.species == Species::Large).collect();
-        let d_large = particles
-            .iter()
-            .filter(|p| p.species == Species::Large)
-            .map(|p| 2.0 * p.radius_m)
-            .next()
-            .unwrap_or(max_d);
+        let d_large =
+            particles.iter().filter(|p| p.species == Species::Large).map(|p| 2.0 * p.radius_m).next().unwrap_or(max_d);
         let m_large = particles
             .iter()
             .filter(|p| p.species == Species::Large)
@@ -609,11 +613,7 @@ impl Engine {
         if tc_active {
             return 1.0;
         }
-        if self.setup.velocity_dependent {
-            collision::restitution(e, v_n, (self.gravity * d).sqrt())
-        } else {
-            e
-        }
+        if self.setup.velocity_dependent { collision::restitution(e, v_n, (self.gravity * d).sqrt()) } else { e }
     }
 
     fn tc_active(&self, i: usize) -> bool {

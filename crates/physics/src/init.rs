@@ -52,7 +52,9 @@ pub fn place(config: &Validated) -> Result<Vec<ParticleInit>, ConfigError> {
     let periodic_box = setup.boundary == Boundary::PeriodicBox;
     let (z_lo, z_hi, z_max) = if periodic_box {
         if solid > 0.45 * w * w * setup.height_m {
-            return Err(ConfigError::DoesNotFit { what: format!("packing fraction {:.3} is above 0.45", solid / (w * w * setup.height_m)) });
+            return Err(ConfigError::DoesNotFit {
+                what: format!("packing fraction {:.3} is above 0.45", solid / (w * w * setup.height_m)),
+            });
         }
         (0.0, setup.height_m, setup.height_m)
     } else {
@@ -150,7 +152,9 @@ fn fcc_sites(n: usize, side: f64, order: &[usize], sigma: f64) -> Result<Vec<Opt
     let k = ((n as f64 / 4.0).cbrt().ceil() as usize).max(1);
     let a = side / k as f64;
     if a / std::f64::consts::SQRT_2 < sigma * (1.0 + 1e-6) {
-        return Err(ConfigError::DoesNotFit { what: format!("{n} spheres do not fit an FCC lattice in a {side} m cube") });
+        return Err(ConfigError::DoesNotFit {
+            what: format!("{n} spheres do not fit an FCC lattice in a {side} m cube"),
+        });
     }
     let basis = [[0.25, 0.25, 0.25], [0.75, 0.75, 0.25], [0.75, 0.25, 0.75], [0.25, 0.75, 0.75]];
     let mut sites = Vec::with_capacity(4 * k * k * k);

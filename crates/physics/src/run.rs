@@ -146,7 +146,8 @@ fn next_sample_time(sampling: Sampling, last: f64, now: f64, drive: &Drive) -> f
                 return f64::INFINITY;
             }
             let period = 1.0 / drive.frequency_hz;
-            let earliest = if last.is_finite() { (last + (every_cycles.max(1) as f64 - 0.5) * period).max(now) } else { now };
+            let earliest =
+                if last.is_finite() { (last + (every_cycles.max(1) as f64 - 0.5) * period).max(now) } else { now };
             let cycles = (earliest - drive.origin_s) / period - phase_rad / (2.0 * std::f64::consts::PI);
             let k = cycles.ceil();
             let t = drive.origin_s + (k + phase_rad / (2.0 * std::f64::consts::PI)) * period;
@@ -266,7 +267,11 @@ pub fn run_engine(
             .iter()
             .zip(&last_obs)
             .zip(&active)
-            .map(|((o, &l), &on)| if on { next_sample_time(o.sampling(), l, engine.time(), &drive) } else { f64::INFINITY })
+            .map(
+                |((o, &l), &on)| {
+                    if on { next_sample_time(o.sampling(), l, engine.time(), &drive) } else { f64::INFINITY }
+                },
+            )
             .collect();
         loop {
             let t_obs = next_obs.iter().cloned().fold(f64::INFINITY, f64::min);

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 use granseg_physics::collision::Surface;
-use granseg_physics::{run::build_engine, Boundary, Drive, Engine, ParticleInit, RunConfig, Setup, Species};
+use granseg_physics::{Boundary, Drive, Engine, ParticleInit, RunConfig, Setup, Species, run::build_engine};
 
 fn periodic_gas(n: usize, phi: f64, particle: Surface, seed: u64) -> Engine {
     let d: f64 = 2.38;
@@ -138,7 +138,9 @@ fn typical(frequency: f64, gamma: f64) -> Engine {
     let (_, v) = RunConfig::parse(&text).unwrap();
     let mut engine = build_engine(&v).unwrap();
     let omega = 2.0 * std::f64::consts::PI * frequency;
-    engine.set_drive(Drive { amplitude_m: gamma * 9.81 / (omega * omega), frequency_hz: frequency, origin_s: 0.0 }).unwrap();
+    engine
+        .set_drive(Drive { amplitude_m: gamma * 9.81 / (omega * omega), frequency_hz: frequency, origin_s: 0.0 })
+        .unwrap();
     engine
 }
 

@@ -1,7 +1,7 @@
 //! A run resumed from any of its checkpoints ends exactly as the run that never stopped.
 
-use granseg_physics::run::{restore_engine, run_engine, RunCheckpoint};
-use granseg_physics::{run::build_engine, RunConfig};
+use granseg_physics::run::{RunCheckpoint, restore_engine, run_engine};
+use granseg_physics::{RunConfig, run::build_engine};
 
 const CONFIG: &str = r#"
 seed = 4

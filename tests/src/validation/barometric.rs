@@ -11,7 +11,7 @@ use granseg_physics::Engine;
 
 use super::stats::mean_and_error;
 use super::theory::barometric_mean_height;
-use super::{engine_error, engine_from_toml, Check, Criterion, Error, Quality};
+use super::{Check, Criterion, Error, Quality, engine_error, engine_from_toml};
 
 const D_MM: f64 = 2.38;
 const WIDTH_MM: f64 = 30.0;

@@ -9,7 +9,7 @@
 //! Walton rule is taken in every collision.
 
 use glam::DVec3;
-use granseg_physics::collision::{Surface, Q_SOLID_SPHERE};
+use granseg_physics::collision::{Q_SOLID_SPHERE, Surface};
 use granseg_physics::{Engine, ParticleInit};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -17,7 +17,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::hard_spheres::{box_config, temperature};
 use super::stats::{linear_fit, mean_and_error};
 use super::theory::{enskog_collision_frequency_reduced, haff_slope_reduced, huthmann_zippelius_ratio, kolafa_contact};
-use super::{engine_error, engine_from_toml, Check, Criterion, Error, Quality};
+use super::{Check, Criterion, Error, Quality, engine_error, engine_from_toml};
 
 /// An elastic gas of `n` spheres at `phi`, equilibrated for `collisions` per particle, rebuilt
 /// with the particle contact `surface` and angular velocities from `spin` (given the particle's
@@ -34,7 +34,8 @@ fn quenched(
     let (validated, mut engine) = engine_from_toml(check, &box_config(n, phi, seed))?;
     let sigma = validated.sample.d_large_m;
     let mass = validated.sample.mass(sigma);
-    let omega = enskog_collision_frequency_reduced(phi, kolafa_contact(phi)) * (temperature(&engine) / mass).sqrt() / sigma;
+    let omega =
+        enskog_collision_frequency_reduced(phi, kolafa_contact(phi)) * (temperature(&engine) / mass).sqrt() / sigma;
     engine.run_until(collisions / omega).map_err(engine_error(check))?;
     let kt = temperature(&engine);
     let view = engine.view();
@@ -74,7 +75,8 @@ pub fn haff(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
         let mut slopes = Vec::with_capacity(seeds);
         for seed in 0..seeds {
             let surface = Surface { e_normal: e, mu: 0.0, beta: -1.0 };
-            let (mut engine, sigma, mass) = quenched(&check, n, phi, 100 + seed as u64, 30.0, surface, &mut |_, _| DVec3::ZERO)?;
+            let (mut engine, sigma, mass) =
+                quenched(&check, n, phi, 100 + seed as u64, 30.0, surface, &mut |_, _| DVec3::ZERO)?;
             let t_0 = temperature(&engine);
             // Haff's t₀ from theory sets only the sampling grid: 0.1 t₀ … 2 t₀ (T₀ → T₀/9).
             let t0 = 1.0 / (expected * t_0.sqrt() / (sigma * mass.sqrt()));
@@ -138,11 +140,13 @@ pub fn rough(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
             // Start at the predicted ratio, T_rot = R T_tr (each component of ω Gaussian with
             // variance R kT/I): the slow transient from T_rot = T_tr then does not bias the mean,
             // and a drift away from R measures the theory's error.
-            let (mut engine, sigma, mass) = quenched(&check, n, phi, 200 + seed as u64, 30.0, surface, &mut |inertia, kt| {
-                DVec3::new(gauss(&mut rng), gauss(&mut rng), gauss(&mut rng)) * (expected * kt / inertia).sqrt()
-            })?;
+            let (mut engine, sigma, mass) =
+                quenched(&check, n, phi, 200 + seed as u64, 30.0, surface, &mut |inertia, kt| {
+                    DVec3::new(gauss(&mut rng), gauss(&mut rng), gauss(&mut rng)) * (expected * kt / inertia).sqrt()
+                })?;
             let omega_c = |engine: &Engine| {
-                enskog_collision_frequency_reduced(phi, kolafa_contact(phi)) * (temperature(engine) / mass).sqrt() / sigma
+                enskog_collision_frequency_reduced(phi, kolafa_contact(phi)) * (temperature(engine) / mass).sqrt()
+                    / sigma
             };
             let mut collisions = 0.0;
             let mut samples = Vec::new();

@@ -10,9 +10,10 @@ use granseg_physics::Engine;
 
 use super::stats::mean_and_error;
 use super::theory::{
-    cs_compressibility, enskog_collision_frequency_reduced, kolafa_compressibility, kolafa_contact, microcanonical_kurtosis,
+    cs_compressibility, enskog_collision_frequency_reduced, kolafa_compressibility, kolafa_contact,
+    microcanonical_kurtosis,
 };
-use super::{engine_error, engine_from_toml, Check, Criterion, Error, Quality};
+use super::{Check, Criterion, Error, Quality, engine_error, engine_from_toml};
 
 const D_MM: f64 = 2.38;
 
@@ -30,7 +31,14 @@ struct Params {
 
 fn params(q: Quality) -> Params {
     match q {
-        Quality::Quick => Params { n: 2048, phis: &[0.1, 0.2, 0.3, 0.4], equilibrate: 50.0, measure: 400.0, blocks: 10, samples_per_collision: 100.0 },
+        Quality::Quick => Params {
+            n: 2048,
+            phis: &[0.1, 0.2, 0.3, 0.4],
+            equilibrate: 50.0,
+            measure: 400.0,
+            blocks: 10,
+            samples_per_collision: 100.0,
+        },
         Quality::Full => Params {
             n: 6912,
             phis: &[0.05, 0.1, 0.2, 0.3, 0.4, 0.45],
@@ -80,7 +88,15 @@ struct Block {
 }
 
 /// Measure one block of `steps` samples `dt` apart.
-fn measure_block(engine: &mut Engine, check: &str, sigma: f64, mass: f64, steps: usize, dt: f64, kurtosis_every: usize) -> Result<Block, Error> {
+fn measure_block(
+    engine: &mut Engine,
+    check: &str,
+    sigma: f64,
+    mass: f64,
+    steps: usize,
+    dt: f64,
+    kurtosis_every: usize,
+) -> Result<Block, Error> {
     let n = engine.len();
     let (t0, pairs0, w0) = (engine.time(), engine.counts().pair, engine.collision_virial());
     let kinetic = engine.kinetic_energy().0;
@@ -132,7 +148,8 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
         *events += engine.counts().total();
         let col = |f: &dyn Fn(&Block) -> f64| blocks.iter().map(f).collect::<Vec<f64>>();
         kurtosis_blocks.extend(col(&|b| b.kurtosis));
-        let error_from = format!("{} blocks of {:.0} collisions/particle, N = {}", p.blocks, p.measure / p.blocks as f64, p.n);
+        let error_from =
+            format!("{} blocks of {:.0} collisions/particle, N = {}", p.blocks, p.measure / p.blocks as f64, p.n);
         checks.push(Check {
             group: "hard_spheres",
             quantity: format!("collision frequency ωσ/√(kT/m), φ = {phi}"),

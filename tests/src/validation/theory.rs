@@ -143,7 +143,11 @@ mod tests {
             let virial: f64 = 1.0 + b.iter().enumerate().map(|(k, b)| b * phi.powi(k as i32 + 1)).sum::<f64>();
             let cs_head: f64 = 1.0 + (2..=10).map(|n| f64::from(n * n + n - 2) * phi.powi(n - 1)).sum::<f64>();
             let series = virial + cs_compressibility(phi) - cs_head;
-            assert!((kolafa_compressibility(phi) - series).abs() < 3e-4 * series, "φ {phi}: {} vs {series}", kolafa_compressibility(phi));
+            assert!(
+                (kolafa_compressibility(phi) - series).abs() < 3e-4 * series,
+                "φ {phi}: {} vs {series}",
+                kolafa_compressibility(phi)
+            );
             assert!((kolafa_compressibility(phi) - (1.0 + 4.0 * phi * kolafa_contact(phi))).abs() < 1e-12);
         }
         // At φ = 0.3 CS is low by 0.26 %: a difference the full validation resolves (σ ≈ 0.05 %).

@@ -15,11 +15,22 @@ pub fn path(cache_dir: &Path, key: &str) -> PathBuf {
 }
 
 /// Run `entry` and write its cache file (`granseg task` does the same for one plan line).
-pub fn run_into(cache_dir: &Path, entry: &PlanEntry, progress: &mut dyn FnMut(&granseg_physics::Progress<'_>)) -> Result<()> {
-    let a = granseg_figures::runner::execute(&entry.config, progress).with_context(|| format!("run {} ({})", entry.key, entry.label))?;
-    let provenance = Provenance { config_toml: &entry.config, seed: a.config.seed, version: env!("CARGO_PKG_VERSION"), git_revision: "not recorded (figure cache)" };
+pub fn run_into(
+    cache_dir: &Path,
+    entry: &PlanEntry,
+    progress: &mut dyn FnMut(&granseg_physics::Progress<'_>),
+) -> Result<()> {
+    let a = granseg_figures::runner::execute(&entry.config, progress)
+        .with_context(|| format!("run {} ({})", entry.key, entry.label))?;
+    let provenance = Provenance {
+        config_toml: &entry.config,
+        seed: a.config.seed,
+        version: env!("CARGO_PKG_VERSION"),
+        git_revision: "not recorded (figure cache)",
+    };
     let target = path(cache_dir, &entry.key);
-    write_run_file(&target, &provenance, &a.output, &a.segregation, &a.datasets).with_context(|| format!("writing {}", target.display()))
+    write_run_file(&target, &provenance, &a.output, &a.segregation, &a.datasets)
+        .with_context(|| format!("writing {}", target.display()))
 }
 
 fn walk(r: &H5Reader, group: &str, prefix: &str, out: &mut BTreeMap<String, Dataset>) -> Result<()> {
@@ -30,7 +41,13 @@ fn walk(r: &H5Reader, group: &str, prefix: &str, out: &mut BTreeMap<String, Data
             Some(ObjectKind::Group) => walk(r, &at, &name, out)?,
             Some(ObjectKind::Dataset) => {
                 let values = r.read_vec::<f64>(&at)?;
-                let d = Dataset { name: name.clone(), units: r.units(&at)?, description: r.description(&at)?.unwrap_or_default(), shape: r.shape(&at)?, values };
+                let d = Dataset {
+                    name: name.clone(),
+                    units: r.units(&at)?,
+                    description: r.description(&at)?.unwrap_or_default(),
+                    shape: r.shape(&at)?,
+                    values,
+                };
                 out.insert(name, d);
             }
             None => {}

@@ -35,7 +35,12 @@ fn keys(v: &Validated) -> [String; 4] {
     let lateral = format!("{:?}", v.setup.boundary);
     let drive = v.stages.iter().find(|s| s.kind == StageKind::Shake && s.name != "mix" && s.name != "reduce");
     let (f, a) = drive.map_or((0.0, 0.0), |d| (d.frequency_hz, d.amplitude_m));
-    [format!("{sample} {lateral} {f:.3} Hz {:.4} mm", a * 1e3), format!("{sample} {lateral} {f:.3} Hz"), sample, String::new()]
+    [
+        format!("{sample} {lateral} {f:.3} Hz {:.4} mm", a * 1e3),
+        format!("{sample} {lateral} {f:.3} Hz"),
+        sample,
+        String::new(),
+    ]
 }
 
 /// Simulated seconds of shaking (mix and reduce excluded), of mixing, and the number of stops.
@@ -85,7 +90,14 @@ fn measured(file: &Path) -> Result<(Validated, Rates)> {
         }
     }
     let per = |e: f64, s: f64| if s > 0.0 { e / s } else { f64::NAN };
-    Ok((v, Rates { shake_per_s: per(shake_ev, shake_s), mix_per_s: per(mix_ev, mix_s), stop_events: stop_ev / stops.max(1.0) }))
+    Ok((
+        v,
+        Rates {
+            shake_per_s: per(shake_ev, shake_s),
+            mix_per_s: per(mix_ev, mix_s),
+            stop_events: stop_ev / stops.max(1.0),
+        },
+    ))
 }
 
 /// Print the estimated events of `plan` from the cache in `dir` and return the total; with
@@ -116,7 +128,11 @@ pub fn run(plan: &Plan, dir: &Path, rate: f64, table: Option<&Path>) -> Result<f
     for (index, run) in plan.runs.iter().enumerate() {
         let (_, v) = RunConfig::parse(&run.config).with_context(|| format!("plan run {}", run.key))?;
         let ks = keys(&v);
-        let (level, list) = ks.iter().enumerate().find_map(|(i, k)| by_key.get(k).map(|l| (i, l))).expect("the last key matches every cached run");
+        let (level, list) = ks
+            .iter()
+            .enumerate()
+            .find_map(|(i, k)| by_key.get(k).map(|l| (i, l)))
+            .expect("the last key matches every cached run");
         by_level[level] += 1;
         exact += usize::from(level == 0);
         let (shake_s, mix_s, stops) = durations(&v);

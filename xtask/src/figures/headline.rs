@@ -25,7 +25,9 @@ pub fn table(outputs: &BTreeMap<&str, FigureOutput>, results: &BTreeMap<String, 
     let mut rows: Vec<[String; 4]> = Vec::new();
     if let Some(f6) = outputs.get("fig06_amplitude") {
         for (f, label) in [("f80", "80 Hz"), ("f15", "15 Hz")] {
-            let (Some(g), Some(a)) = (values(f6, &format!("{f}/gamma")), values(f6, &format!("{f}/amplitude"))) else { continue };
+            let (Some(g), Some(a)) = (values(f6, &format!("{f}/gamma")), values(f6, &format!("{f}/amplitude"))) else {
+                continue;
+            };
             for (i, (g, a)) in g.iter().zip(a).enumerate() {
                 let get = |n: &str| values(f6, &format!("{f}/{n}")).map_or(f64::NAN, |v| v[i]);
                 rows.push([
@@ -66,8 +68,10 @@ pub fn table(outputs: &BTreeMap<&str, FigureOutput>, results: &BTreeMap<String, 
     let (mut wrong, mut visible, mut views) = (0.0, 0.0, 0);
     for r in results.values() {
         for view in ["top", "bottom"] {
-            if let (Ok(e), Ok(v)) = (r.scalar(&format!("imaging/large_count_error_{view}")), r.scalar(&format!("imaging/visible_large_{view}")))
-                && e.is_finite()
+            if let (Ok(e), Ok(v)) = (
+                r.scalar(&format!("imaging/large_count_error_{view}")),
+                r.scalar(&format!("imaging/visible_large_{view}")),
+            ) && e.is_finite()
                 && v > 0.0
             {
                 wrong += e * v;
@@ -84,7 +88,9 @@ pub fn table(outputs: &BTreeMap<&str, FigureOutput>, results: &BTreeMap<String, 
             "< 6 % (§IV A)".into(),
         ]);
     }
-    let mut s = String::from("| quantity | ours: height rule (p) or MD (T_L/T_S) | ours: synthetic images | paper |\n|---|---|---|---|\n");
+    let mut s = String::from(
+        "| quantity | ours: height rule (p) or MD (T_L/T_S) | ours: synthetic images | paper |\n|---|---|---|---|\n",
+    );
     for r in rows {
         s.push_str(&format!("| {} | {} | {} | {} |\n", r[0], r[1], r[2], r[3]));
     }

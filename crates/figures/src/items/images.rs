@@ -1,7 +1,10 @@
 //! Image figures: the counter's annotated bottom view (Fig. 1 right) and side views at maximum
 //! expansion (Fig. 2), rendered from stored run states with the imaging crate.
 
-use granseg_imaging::{Camera, Container, Counter, RenderOptions, SizeClass, Sizes, Sphere, annotate, render, validate_detections, visible_truth};
+use granseg_imaging::{
+    Camera, Container, Counter, RenderOptions, SizeClass, Sizes, Sphere, annotate, render, validate_detections,
+    visible_truth,
+};
 use granseg_physics::config::Lateral;
 use image::{DynamicImage, RgbImage};
 
@@ -40,24 +43,42 @@ fn fig01(ctx: &Context<'_>) -> Result<FigureOutput> {
     let rendered = render(&spheres(&r.positions_m, &r.radii_m), &camera, &options)?;
     let counter = Counter::for_rendering(sizes, s, &options)?;
     let detections = counter.count(&rendered.point, &rendered.diffuse)?;
-    let truth = visible_truth(&spheres(&r.positions_m, &r.radii_m), &camera, &rendered.ids, &sizes, &options.illumination.point);
+    let truth = visible_truth(
+        &spheres(&r.positions_m, &r.radii_m),
+        &camera,
+        &rendered.ids,
+        &sizes,
+        &options.illumination.point,
+    );
     let v = validate_detections(&detections, &truth, &rendered.ids);
     let annotated = annotate(&rendered.diffuse, &detections, 0.5 * sizes.d_large * s);
     let large: Vec<_> = detections.iter().filter(|d| d.class == SizeClass::Large).collect();
     let point_rgb = DynamicImage::ImageLuma8(rendered.point.clone()).to_rgb8();
     let mut out = FigureOutput::new(Plot::Images {
-        title: format!("Fig. 1 (right): bottom view, {} large particles found (visible: {})", v.found_large, v.visible_large),
-        images: vec![("point light".into(), point_rgb.clone()), ("diffuse light, large particles found circled".into(), annotated.clone())],
+        title: format!(
+            "Fig. 1 (right): bottom view, {} large particles found (visible: {})",
+            v.found_large, v.visible_large
+        ),
+        images: vec![
+            ("point light".into(), point_rgb.clone()),
+            ("diffuse light, large particles found circled".into(), annotated.clone()),
+        ],
     });
     out.arrays = vec![
-        Array::image("annotated", "diffuse-light bottom view with circles on the large particles found (RGB)", &annotated),
+        Array::image(
+            "annotated",
+            "diffuse-light bottom view with circles on the large particles found (RGB)",
+            &annotated,
+        ),
         Array::image("point_light", "point-light bottom view (grey as RGB)", &point_rgb),
         Array::vector("large_x", "px", "column of each large particle found", large.iter().map(|d| d.x).collect()),
         Array::vector("large_y", "px", "row of each large particle found", large.iter().map(|d| d.y).collect()),
         Array::scalar("found_large", "1", "large particles found by the counter", v.found_large as f64),
         Array::scalar("visible_large", "1", "large particles visible (id buffer)", v.visible_large as f64),
-        Array::scalar("large_count_error", "1", "|found − visible| / visible, large particles", v.large_count_error()).missing("NaN if no large particle is visible"),
-        Array::scalar("error_rate", "1", "counter errors per visible particle", v.error_rate()).missing("NaN if no particle is visible"),
+        Array::scalar("large_count_error", "1", "|found − visible| / visible, large particles", v.large_count_error())
+            .missing("NaN if no large particle is visible"),
+        Array::scalar("error_rate", "1", "counter errors per visible particle", v.error_rate())
+            .missing("NaN if no particle is visible"),
     ];
     out.attr_f64("px_per_d_large", IMAGE_PX_PER_D_LARGE);
     out.attr_str("run_key", &r.key);
@@ -83,7 +104,10 @@ const FIG02_DRIVES: [(f64, f64); 4] = [(80.0, 20.0), (15.0, 1.7), (15.0, 2.5), (
 const SIDE_PX_PER_D_LARGE: f64 = 24.0;
 
 fn fig02_runs(q: Quality) -> Vec<RunSpec> {
-    FIG02_DRIVES.iter().flat_map(|&(f, g)| point_gamma(q, SampleId::Typical, Lateral::Walls, f, g).into_iter().take(1)).collect()
+    FIG02_DRIVES
+        .iter()
+        .flat_map(|&(f, g)| point_gamma(q, SampleId::Typical, Lateral::Walls, f, g).into_iter().take(1))
+        .collect()
 }
 
 fn fig02(ctx: &Context<'_>) -> Result<FigureOutput> {
@@ -107,13 +131,25 @@ fn fig02(ctx: &Context<'_>) -> Result<FigureOutput> {
         let rgb: RgbImage = DynamicImage::ImageLuma8(rendered.diffuse).to_rgb8();
         let a = spec.amplitude_d_large();
         let name = format!("f{f}_gamma{g}");
-        arrays.push(Array::image(&format!("{name}/side_view"), "diffuse-light side view of the wall y = 0 in the most expanded sampled state (RGB)", &rgb));
+        arrays.push(Array::image(
+            &format!("{name}/side_view"),
+            "diffuse-light side view of the wall y = 0 in the most expanded sampled state (RGB)",
+            &rgb,
+        ));
         arrays.push(Array::scalar(&format!("{name}/amplitude"), "d_L", "plate amplitude A", a));
         arrays.push(Array::scalar(&format!("{name}/time"), "s", "time of the state", r.scalar("expansion/time")?));
-        arrays.push(Array::scalar(&format!("{name}/mean_height"), "m", "mean centre height of all particles in that state", r.scalar("expansion/mean_height")?));
+        arrays.push(Array::scalar(
+            &format!("{name}/mean_height"),
+            "m",
+            "mean centre height of all particles in that state",
+            r.scalar("expansion/mean_height")?,
+        ));
         images.push((format!("{f} Hz, A = {a:.2} d_L (Γ {g})"), rgb));
     }
-    let mut out = FigureOutput::new(Plot::Images { title: "Fig. 2: side views at maximum expansion (128 L + 1024 S, d_L/d_S = 2)".into(), images });
+    let mut out = FigureOutput::new(Plot::Images {
+        title: "Fig. 2: side views at maximum expansion (128 L + 1024 S, d_L/d_S = 2)".into(),
+        images,
+    });
     out.arrays = arrays;
     out.attr_f64("px_per_d_large", SIDE_PX_PER_D_LARGE);
     Ok(out)

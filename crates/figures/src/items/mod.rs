@@ -134,21 +134,69 @@ impl SegStats {
 }
 
 pub(crate) const STD_MISSING: &str = "NaN where fewer than two runs give a value (no spread)";
-pub(crate) const P_MISSING: &str = "NaN where n_t + n_b = 0 (no large particle at the top or bottom); std: NaN with fewer than two runs";
+pub(crate) const P_MISSING: &str =
+    "NaN where n_t + n_b = 0 (no large particle at the top or bottom); std: NaN with fewer than two runs";
 
 /// The arrays of a sweep: x, and for both methods n_t, n_b, p with spreads, under `prefix`.
-pub(crate) fn sweep_arrays(prefix: &str, x_name: &str, x_units: &str, x_description: &str, x: &[f64], points: &[SegStats]) -> Vec<Array> {
+pub(crate) fn sweep_arrays(
+    prefix: &str,
+    x_name: &str,
+    x_units: &str,
+    x_description: &str,
+    x: &[f64],
+    points: &[SegStats],
+) -> Vec<Array> {
     let name = |n: &str| if prefix.is_empty() { n.to_owned() } else { format!("{prefix}/{n}") };
     let col = |f: &dyn Fn(&SegStats) -> f64| points.iter().map(f).collect::<Vec<f64>>();
     let mut out = vec![Array::vector(&name(x_name), x_units, x_description, x.to_vec())];
-    for (method, images, what) in [("heights", false, "by the height rule (simulation's method)"), ("images", true, "from synthetic top/bottom images (experiment's method)")] {
+    for (method, images, what) in [
+        ("heights", false, "by the height rule (simulation's method)"),
+        ("images", true, "from synthetic top/bottom images (experiment's method)"),
+    ] {
         let o = if images { 2 } else { 0 };
-        out.push(Array::vector(&name(&format!("n_top_{method}")), "1", &format!("mean n_t over runs, {what}"), col(&|s| s.mean(o))));
-        out.push(Array::vector(&name(&format!("n_top_{method}_std")), "1", "spread of n_t over runs", col(&|s| s.std(o))).missing(STD_MISSING));
-        out.push(Array::vector(&name(&format!("n_bottom_{method}")), "1", &format!("mean n_b over runs, {what}"), col(&|s| s.mean(o + 1))));
-        out.push(Array::vector(&name(&format!("n_bottom_{method}_std")), "1", "spread of n_b over runs", col(&|s| s.std(o + 1))).missing(STD_MISSING));
-        out.push(Array::vector(&name(&format!("p_{method}")), "1", &format!("p = n_t/(n_t+n_b) of the mean counts, {what}"), col(&|s| s.p(images))).missing(P_MISSING));
-        out.push(Array::vector(&name(&format!("p_{method}_std")), "1", "spread over runs of the per-run p", col(&|s| s.p_std(images))).missing(P_MISSING));
+        out.push(Array::vector(
+            &name(&format!("n_top_{method}")),
+            "1",
+            &format!("mean n_t over runs, {what}"),
+            col(&|s| s.mean(o)),
+        ));
+        out.push(
+            Array::vector(&name(&format!("n_top_{method}_std")), "1", "spread of n_t over runs", col(&|s| s.std(o)))
+                .missing(STD_MISSING),
+        );
+        out.push(Array::vector(
+            &name(&format!("n_bottom_{method}")),
+            "1",
+            &format!("mean n_b over runs, {what}"),
+            col(&|s| s.mean(o + 1)),
+        ));
+        out.push(
+            Array::vector(
+                &name(&format!("n_bottom_{method}_std")),
+                "1",
+                "spread of n_b over runs",
+                col(&|s| s.std(o + 1)),
+            )
+            .missing(STD_MISSING),
+        );
+        out.push(
+            Array::vector(
+                &name(&format!("p_{method}")),
+                "1",
+                &format!("p = n_t/(n_t+n_b) of the mean counts, {what}"),
+                col(&|s| s.p(images)),
+            )
+            .missing(P_MISSING),
+        );
+        out.push(
+            Array::vector(
+                &name(&format!("p_{method}_std")),
+                "1",
+                "spread over runs of the per-run p",
+                col(&|s| s.p_std(images)),
+            )
+            .missing(P_MISSING),
+        );
     }
     out.push(Array::vector(&name("runs"), "1", "runs averaged per point", col(&|s| s.runs.len() as f64)));
     out

@@ -4,7 +4,7 @@
 
 use granseg_physics::config::Lateral;
 
-use super::{SegStats, gammas, frequencies, point_gamma, ratio_drives, sweep_arrays};
+use super::{SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
 use crate::error::Result;
 use crate::output::{Array, FigureOutput};
 use crate::plot::{Marker, Panel, Plot, Series};
@@ -18,7 +18,14 @@ fn err(v: f64) -> f64 {
     v
 }
 
-fn count_series(label: &str, x: &[f64], points: &[SegStats], images: bool, color: usize, marker: Marker) -> [Series; 2] {
+fn count_series(
+    label: &str,
+    x: &[f64],
+    points: &[SegStats],
+    images: bool,
+    color: usize,
+    marker: Marker,
+) -> [Series; 2] {
     let o = if images { 2 } else { 0 };
     let y = |k: usize| points.iter().map(|s| s.mean(k)).collect::<Vec<_>>();
     let e = |k: usize| points.iter().map(|s| err(s.std(k))).collect::<Vec<_>>();
@@ -28,7 +35,15 @@ fn count_series(label: &str, x: &[f64], points: &[SegStats], images: bool, color
     ]
 }
 
-fn p_series(label: &str, x: &[f64], points: &[SegStats], images: bool, color: usize, marker: Marker, filled: bool) -> Series {
+fn p_series(
+    label: &str,
+    x: &[f64],
+    points: &[SegStats],
+    images: bool,
+    color: usize,
+    marker: Marker,
+    filled: bool,
+) -> Series {
     Series::new(label, x.to_vec(), points.iter().map(|s| s.p(images)).collect(), color, marker, filled)
         .with_err(points.iter().map(|s| s.p_std(images)).collect())
 }
@@ -50,8 +65,18 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         .collect::<Result<_>>()?;
     let mut s = count_series("images", g, &points, true, 2, Marker::Square).to_vec();
     s.extend(count_series("heights", g, &points, false, 1, Marker::Triangle));
-    let panel = Panel { title: "64 L + 1536 S, d_L/d_S = 2, 15 Hz".into(), x_label: "Γ".into(), y_label: "large particles at top / bottom".into(), series: s, ..Panel::default() };
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 3: images (experiment's method) vs height rule (simulation's)".into(), columns: 1, panels: vec![panel] });
+    let panel = Panel {
+        title: "64 L + 1536 S, d_L/d_S = 2, 15 Hz".into(),
+        x_label: "Γ".into(),
+        y_label: "large particles at top / bottom".into(),
+        series: s,
+        ..Panel::default()
+    };
+    let mut out = FigureOutput::new(Plot::Panels {
+        title: "Fig. 3: images (experiment's method) vs height rule (simulation's)".into(),
+        columns: 1,
+        panels: vec![panel],
+    });
     out.arrays = sweep_arrays("", "gamma", "1", "dimensionless acceleration Γ", g, &points);
     out.attr_f64("frequency_hz", 15.0);
     out.attr_str("sample", "repro_64L_1540S.toml");
@@ -83,7 +108,10 @@ fn fig04_interruptions(q: Quality) -> (u32, u32) {
 
 fn fig04_runs(q: Quality) -> Vec<RunSpec> {
     let (segments, cycles) = fig04_interruptions(q);
-    point_gamma(q, SampleId::Typical, Lateral::Walls, 15.0, FIG04_GAMMA).into_iter().map(|r| r.interrupted(segments, cycles)).collect()
+    point_gamma(q, SampleId::Typical, Lateral::Walls, 15.0, FIG04_GAMMA)
+        .into_iter()
+        .map(|r| r.interrupted(segments, cycles))
+        .collect()
 }
 
 fn fig04(ctx: &Context<'_>) -> Result<FigureOutput> {
@@ -95,13 +123,30 @@ fn fig04(ctx: &Context<'_>) -> Result<FigureOutput> {
     let t: Vec<f64> = (1..=segments).map(|k| f64::from(k * cycles) / 15.0).collect();
     let final_stats = SegStats::of(&results)?;
     let series = vec![
-        Series::new("n_t (after each stop, heights)", t.clone(), nt.clone(), 0, Marker::Circle, true).with_err(nt_s.clone()),
-        Series::new("n_b (after each stop, heights)", t.clone(), nb.clone(), 0, Marker::Circle, false).with_err(nb_s.clone()),
+        Series::new("n_t (after each stop, heights)", t.clone(), nt.clone(), 0, Marker::Circle, true)
+            .with_err(nt_s.clone()),
+        Series::new("n_b (after each stop, heights)", t.clone(), nb.clone(), 0, Marker::Circle, false)
+            .with_err(nb_s.clone()),
     ];
-    let panel = Panel { title: format!("typical sample, 15 Hz, Γ {FIG04_GAMMA}"), x_label: "shaking time since the end of mixing (s)".into(), y_label: "large particles at top / bottom".into(), series, ..Panel::default() };
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 4: relaxation into a steady state".into(), columns: 1, panels: vec![panel] });
+    let panel = Panel {
+        title: format!("typical sample, 15 Hz, Γ {FIG04_GAMMA}"),
+        x_label: "shaking time since the end of mixing (s)".into(),
+        y_label: "large particles at top / bottom".into(),
+        series,
+        ..Panel::default()
+    };
+    let mut out = FigureOutput::new(Plot::Panels {
+        title: "Fig. 4: relaxation into a steady state".into(),
+        columns: 1,
+        panels: vec![panel],
+    });
     out.arrays = vec![
-        Array::vector("time", "s", "shaking time since the end of mixing at each stop (the shaker is stopped, the bed comes to rest, the heights are counted, shaking resumes)", t),
+        Array::vector(
+            "time",
+            "s",
+            "shaking time since the end of mixing at each stop (the shaker is stopped, the bed comes to rest, the heights are counted, shaking resumes)",
+            t,
+        ),
         Array::vector("n_top", "1", "mean n_t over runs by the height rule, bed at rest after each stop", nt),
         Array::vector("n_top_std", "1", "spread of n_t over runs", nt_s).missing(super::STD_MISSING),
         Array::vector("n_bottom", "1", "mean n_b over runs by the height rule, bed at rest after each stop", nb),
@@ -145,8 +190,16 @@ fn curves(ctx: &Context<'_>, sample: SampleId, lateral: Lateral, freqs: &[f64]) 
         .iter()
         .map(|&f| {
             let g = gammas(q, f).to_vec();
-            let amplitude = g.iter().map(|&gamma| RunSpec::new(&q.preset(), sample, lateral, f, Amplitude::Gamma(gamma), 0).amplitude_d_large()).collect();
-            let points = g.iter().map(|&gamma| SegStats::of(&ctx.results(&point_gamma(q, sample, lateral, f, gamma))?)).collect::<Result<_>>()?;
+            let amplitude = g
+                .iter()
+                .map(|&gamma| {
+                    RunSpec::new(&q.preset(), sample, lateral, f, Amplitude::Gamma(gamma), 0).amplitude_d_large()
+                })
+                .collect();
+            let points = g
+                .iter()
+                .map(|&gamma| SegStats::of(&ctx.results(&point_gamma(q, sample, lateral, f, gamma))?))
+                .collect::<Result<_>>()?;
             Ok(Curve { frequency_hz: f, gamma: g, amplitude, points })
         })
         .collect()
@@ -161,14 +214,26 @@ fn curve_arrays(prefix: &str, c: &Curve) -> Vec<Array> {
 fn fig05(ctx: &Context<'_>) -> Result<FigureOutput> {
     let cs = curves(ctx, SampleId::Typical, Lateral::Walls, frequencies(ctx.quality))?;
     let mut panels = Vec::new();
-    for (images, name) in [(true, "synthetic images (experiment's method)"), (false, "height rule (simulation's method)")] {
+    for (images, name) in
+        [(true, "synthetic images (experiment's method)"), (false, "height rule (simulation's method)")]
+    {
         let mut s = Vec::new();
         for (k, c) in cs.iter().enumerate() {
             s.extend(count_series(&format!("{} Hz", c.frequency_hz), &c.gamma, &c.points, images, k, MARKERS[k % 3]));
         }
-        panels.push(Panel { title: name.into(), x_label: "Γ".into(), y_label: "large particles at top (closed) / bottom (open)".into(), series: s, ..Panel::default() });
+        panels.push(Panel {
+            title: name.into(),
+            x_label: "Γ".into(),
+            y_label: "large particles at top (closed) / bottom (open)".into(),
+            series: s,
+            ..Panel::default()
+        });
     }
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 5: segregation vs Γ for several f (typical sample)".into(), columns: 2, panels });
+    let mut out = FigureOutput::new(Plot::Panels {
+        title: "Fig. 5: segregation vs Γ for several f (typical sample)".into(),
+        columns: 2,
+        panels,
+    });
     for c in &cs {
         out.arrays.extend(curve_arrays(&format!("f{}", c.frequency_hz), c));
     }
@@ -192,11 +257,39 @@ fn fig06(ctx: &Context<'_>) -> Result<FigureOutput> {
     let cs = curves(ctx, SampleId::Typical, Lateral::Walls, frequencies(ctx.quality))?;
     let mut s = Vec::new();
     for (k, c) in cs.iter().enumerate() {
-        s.push(p_series(&format!("{} Hz images", c.frequency_hz), &c.amplitude, &c.points, true, k, MARKERS[k % 3], true));
-        s.push(p_series(&format!("{} Hz heights", c.frequency_hz), &c.amplitude, &c.points, false, k, MARKERS[k % 3], false));
+        s.push(p_series(
+            &format!("{} Hz images", c.frequency_hz),
+            &c.amplitude,
+            &c.points,
+            true,
+            k,
+            MARKERS[k % 3],
+            true,
+        ));
+        s.push(p_series(
+            &format!("{} Hz heights", c.frequency_hz),
+            &c.amplitude,
+            &c.points,
+            false,
+            k,
+            MARKERS[k % 3],
+            false,
+        ));
     }
-    let panel = Panel { title: "typical sample; dotted: p_mix = 0.523".into(), x_label: "A / d_L".into(), y_label: "p".into(), y_range: Some((0.0, 1.05)), h_lines: vec![P_MIX], series: s, ..Panel::default() };
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 6: p vs shaking amplitude".into(), columns: 1, panels: vec![panel] });
+    let panel = Panel {
+        title: "typical sample; dotted: p_mix = 0.523".into(),
+        x_label: "A / d_L".into(),
+        y_label: "p".into(),
+        y_range: Some((0.0, 1.05)),
+        h_lines: vec![P_MIX],
+        series: s,
+        ..Panel::default()
+    };
+    let mut out = FigureOutput::new(Plot::Panels {
+        title: "Fig. 6: p vs shaking amplitude".into(),
+        columns: 1,
+        panels: vec![panel],
+    });
     for c in &cs {
         out.arrays.extend(curve_arrays(&format!("f{}", c.frequency_hz), c));
     }
@@ -228,14 +321,38 @@ fn fig07_runs(q: Quality) -> Vec<RunSpec> {
 fn fig07(ctx: &Context<'_>) -> Result<FigureOutput> {
     let mut s = Vec::new();
     let mut out_arrays = Vec::new();
-    for (k, (lateral, name, marker)) in [(Lateral::Walls, "walls", Marker::Circle), (Lateral::Periodic, "periodic", Marker::Square)].into_iter().enumerate() {
+    for (k, (lateral, name, marker)) in
+        [(Lateral::Walls, "walls", Marker::Circle), (Lateral::Periodic, "periodic", Marker::Square)]
+            .into_iter()
+            .enumerate()
+    {
         for c in curves(ctx, SampleId::Typical, lateral, &[15.0, 80.0])? {
-            s.push(p_series(&format!("{name} {} Hz", c.frequency_hz), &c.amplitude, &c.points, false, k + 1, marker, false));
+            s.push(p_series(
+                &format!("{name} {} Hz", c.frequency_hz),
+                &c.amplitude,
+                &c.points,
+                false,
+                k + 1,
+                marker,
+                false,
+            ));
             out_arrays.extend(curve_arrays(&format!("{name}/f{}", c.frequency_hz), &c));
         }
     }
-    let panel = Panel { title: "80 Hz left of the dotted line, 15 Hz right (height rule)".into(), x_label: "A / d_L".into(), y_label: "p".into(), y_range: Some((0.0, 1.05)), v_lines: vec![0.6], series: s, ..Panel::default() };
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 7: frictional side walls vs periodic boundaries".into(), columns: 1, panels: vec![panel] });
+    let panel = Panel {
+        title: "80 Hz left of the dotted line, 15 Hz right (height rule)".into(),
+        x_label: "A / d_L".into(),
+        y_label: "p".into(),
+        y_range: Some((0.0, 1.05)),
+        v_lines: vec![0.6],
+        series: s,
+        ..Panel::default()
+    };
+    let mut out = FigureOutput::new(Plot::Panels {
+        title: "Fig. 7: frictional side walls vs periodic boundaries".into(),
+        columns: 1,
+        panels: vec![panel],
+    });
     out.arrays = out_arrays;
     Ok(out)
 }
@@ -266,7 +383,10 @@ fn ratio_samples(q: Quality) -> Vec<(f64, Option<SampleId>, Option<SampleId>)> {
 /// Below the paper preset the ratio-3 samples run at 15 Hz, Γ 7 only (the drive of Fig. 11 and
 /// Table II).
 fn ratio_samples_at(q: Quality, f: f64, g: f64) -> Vec<(f64, Option<SampleId>, Option<SampleId>)> {
-    ratio_samples(q).into_iter().filter(|(r, _, _)| q == Quality::Paper || *r < 3.0 || (f == 15.0 && g == GAMMA_LARGE_A)).collect()
+    ratio_samples(q)
+        .into_iter()
+        .filter(|(r, _, _)| q == Quality::Paper || *r < 3.0 || (f == 15.0 && g == GAMMA_LARGE_A))
+        .collect()
 }
 
 fn fig10_runs(q: Quality) -> Vec<RunSpec> {
@@ -281,9 +401,18 @@ fn fig10_runs(q: Quality) -> Vec<RunSpec> {
     v
 }
 
-fn ratio_curve(ctx: &Context<'_>, samples: &[(f64, SampleId)], lateral: Lateral, f: f64, g: f64) -> Result<(Vec<f64>, Vec<SegStats>)> {
+fn ratio_curve(
+    ctx: &Context<'_>,
+    samples: &[(f64, SampleId)],
+    lateral: Lateral,
+    f: f64,
+    g: f64,
+) -> Result<(Vec<f64>, Vec<SegStats>)> {
     let x = samples.iter().map(|s| s.0).collect();
-    let p = samples.iter().map(|&(_, s)| SegStats::of(&ctx.results(&point_gamma(ctx.quality, s, lateral, f, g))?)).collect::<Result<_>>()?;
+    let p = samples
+        .iter()
+        .map(|&(_, s)| SegStats::of(&ctx.results(&point_gamma(ctx.quality, s, lateral, f, g))?))
+        .collect::<Result<_>>()?;
     Ok((x, p))
 }
 
@@ -294,15 +423,27 @@ fn fig10(ctx: &Context<'_>) -> Result<FigureOutput> {
     for (row, pick) in [("intruder", 0usize), ("equal_volumes", 1)] {
         let mut s = Vec::new();
         for (k, &(f, g)) in ratio_drives(q).iter().enumerate() {
-            let samples: Vec<(f64, SampleId)> = ratio_samples_at(q, f, g).into_iter().filter_map(|(r, i, e)| if pick == 0 { i } else { e }.map(|s| (r, s))).collect();
+            let samples: Vec<(f64, SampleId)> = ratio_samples_at(q, f, g)
+                .into_iter()
+                .filter_map(|(r, i, e)| if pick == 0 { i } else { e }.map(|s| (r, s)))
+                .collect();
             let (x, pts) = ratio_curve(ctx, &samples, Lateral::Walls, f, g)?;
-            let a = RunSpec::new(&q.preset(), SampleId::Typical, Lateral::Walls, f, Amplitude::Gamma(g), 0).amplitude_d_large();
+            let a = RunSpec::new(&q.preset(), SampleId::Typical, Lateral::Walls, f, Amplitude::Gamma(g), 0)
+                .amplitude_d_large();
             s.push(p_series(&format!("{f} Hz, A {a:.2} d_L images"), &x, &pts, true, k, MARKERS[k % 3], true));
             s.push(p_series(&format!("{f} Hz, A {a:.2} d_L heights"), &x, &pts, false, k, MARKERS[k % 3], false));
             arrays.extend(sweep_arrays(&format!("{row}/f{f}_gamma{g}"), "diameter_ratio", "1", "d_L/d_S", &x, &pts));
         }
-        let title = if pick == 0 { "single large intruder in 2 layers of small" } else { "equal volumes, 1 layer each" };
-        panels.push(Panel { title: title.into(), x_label: "d_L / d_S".into(), y_label: "p".into(), y_range: Some((-0.05, 1.05)), series: s, ..Panel::default() });
+        let title =
+            if pick == 0 { "single large intruder in 2 layers of small" } else { "equal volumes, 1 layer each" };
+        panels.push(Panel {
+            title: title.into(),
+            x_label: "d_L / d_S".into(),
+            y_label: "p".into(),
+            y_range: Some((-0.05, 1.05)),
+            series: s,
+            ..Panel::default()
+        });
     }
     let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 10: p vs diameter ratio".into(), columns: 2, panels });
     out.arrays = arrays;
@@ -338,14 +479,29 @@ pub(crate) fn fig11_runs(q: Quality) -> Vec<RunSpec> {
 fn fig11(ctx: &Context<'_>) -> Result<FigureOutput> {
     let mut s = Vec::new();
     let mut arrays = Vec::new();
-    for (k, (lateral, name, marker)) in [(Lateral::Walls, "walls", Marker::Circle), (Lateral::Periodic, "periodic", Marker::Square)].into_iter().enumerate() {
+    for (k, (lateral, name, marker)) in
+        [(Lateral::Walls, "walls", Marker::Circle), (Lateral::Periodic, "periodic", Marker::Square)]
+            .into_iter()
+            .enumerate()
+    {
         let (x, pts) = ratio_curve(ctx, &equal_volume_samples(), lateral, 15.0, GAMMA_LARGE_A)?;
         s.push(p_series(&format!("{name} (heights)"), &x, &pts, false, k + 1, marker, false));
         s.push(p_series(&format!("{name} (images)"), &x, &pts, true, k + 1, marker, true));
         arrays.extend(sweep_arrays(name, "diameter_ratio", "1", "d_L/d_S", &x, &pts));
     }
-    let panel = Panel { title: "15 Hz, A = 3.25 d_L, equal volumes".into(), x_label: "d_L / d_S".into(), y_label: "p".into(), y_range: Some((-0.05, 1.05)), series: s, ..Panel::default() };
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 11: diameter ratio with and without convection".into(), columns: 1, panels: vec![panel] });
+    let panel = Panel {
+        title: "15 Hz, A = 3.25 d_L, equal volumes".into(),
+        x_label: "d_L / d_S".into(),
+        y_label: "p".into(),
+        y_range: Some((-0.05, 1.05)),
+        series: s,
+        ..Panel::default()
+    };
+    let mut out = FigureOutput::new(Plot::Panels {
+        title: "Fig. 11: diameter ratio with and without convection".into(),
+        columns: 1,
+        panels: vec![panel],
+    });
     out.arrays = arrays;
     out.attr_f64("frequency_hz", 15.0);
     out.attr_f64("gamma", GAMMA_LARGE_A);
@@ -368,22 +524,44 @@ fn volume_samples() -> [SampleId; 4] {
 }
 
 fn fig13_runs(q: Quality) -> Vec<RunSpec> {
-    ratio_drives(q).iter().flat_map(|&(f, g)| volume_samples().into_iter().flat_map(move |s| point_gamma(q, s, Lateral::Walls, f, g))).collect()
+    ratio_drives(q)
+        .iter()
+        .flat_map(|&(f, g)| volume_samples().into_iter().flat_map(move |s| point_gamma(q, s, Lateral::Walls, f, g)))
+        .collect()
 }
 
 fn fig13(ctx: &Context<'_>) -> Result<FigureOutput> {
     let q = ctx.quality;
-    let x: Vec<f64> = volume_samples().iter().map(|s| s.composition().map(|c| c.volume_ratio)).collect::<Result<_>>()?;
+    let x: Vec<f64> =
+        volume_samples().iter().map(|s| s.composition().map(|c| c.volume_ratio)).collect::<Result<_>>()?;
     let mut s = Vec::new();
     let mut arrays = Vec::new();
     for (k, &(f, g)) in ratio_drives(q).iter().enumerate() {
-        let pts: Vec<SegStats> = volume_samples().iter().map(|&sm| SegStats::of(&ctx.results(&point_gamma(q, sm, Lateral::Walls, f, g))?)).collect::<Result<_>>()?;
+        let pts: Vec<SegStats> = volume_samples()
+            .iter()
+            .map(|&sm| SegStats::of(&ctx.results(&point_gamma(q, sm, Lateral::Walls, f, g))?))
+            .collect::<Result<_>>()?;
         s.push(p_series(&format!("{f} Hz, Γ {g} images"), &x, &pts, true, k, MARKERS[k % 3], true));
         s.push(p_series(&format!("{f} Hz, Γ {g} heights"), &x, &pts, false, k, MARKERS[k % 3], false));
-        arrays.extend(sweep_arrays(&format!("f{f}_gamma{g}"), "volume_ratio", "1", "V_L/V_S (the left-most point: a single intruder)", &x, &pts));
+        arrays.extend(sweep_arrays(
+            &format!("f{f}_gamma{g}"),
+            "volume_ratio",
+            "1",
+            "V_L/V_S (the left-most point: a single intruder)",
+            &x,
+            &pts,
+        ));
     }
-    let panel = Panel { title: "2 layers total, d_L/d_S = 2".into(), x_label: "V_L / V_S".into(), y_label: "p".into(), y_range: Some((-0.05, 1.05)), series: s, ..Panel::default() };
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 13: p vs volume ratio".into(), columns: 1, panels: vec![panel] });
+    let panel = Panel {
+        title: "2 layers total, d_L/d_S = 2".into(),
+        x_label: "V_L / V_S".into(),
+        y_label: "p".into(),
+        y_range: Some((-0.05, 1.05)),
+        series: s,
+        ..Panel::default()
+    };
+    let mut out =
+        FigureOutput::new(Plot::Panels { title: "Fig. 13: p vs volume ratio".into(), columns: 1, panels: vec![panel] });
     out.arrays = arrays;
     Ok(out)
 }
@@ -431,18 +609,38 @@ fn fig15(ctx: &Context<'_>) -> Result<FigureOutput> {
     let mut arrays = Vec::new();
     let g = depth_gammas(q);
     for (ratio, two, four) in depth_samples(q) {
-        let a: Vec<f64> = g.iter().map(|&gamma| RunSpec::new(&q.preset(), two, Lateral::Walls, 15.0, Amplitude::Gamma(gamma), 0).amplitude_d_large()).collect();
+        let a: Vec<f64> = g
+            .iter()
+            .map(|&gamma| {
+                RunSpec::new(&q.preset(), two, Lateral::Walls, 15.0, Amplitude::Gamma(gamma), 0).amplitude_d_large()
+            })
+            .collect();
         let mut s = Vec::new();
         for (k, (layers, sample)) in [(2, two), (4, four)].into_iter().enumerate() {
-            let pts: Vec<SegStats> = g.iter().map(|&gamma| SegStats::of(&ctx.results(&point_gamma(q, sample, Lateral::Walls, 15.0, gamma))?)).collect::<Result<_>>()?;
+            let pts: Vec<SegStats> = g
+                .iter()
+                .map(|&gamma| SegStats::of(&ctx.results(&point_gamma(q, sample, Lateral::Walls, 15.0, gamma))?))
+                .collect::<Result<_>>()?;
             s.extend(count_series(&format!("{layers} layers"), &a, &pts, true, k + 1, MARKERS[k]));
             let mut arr = sweep_arrays(&format!("ratio{ratio}/layers{layers}"), "gamma", "1", "Γ at 15 Hz", g, &pts);
-            arr.push(Array::vector(&format!("ratio{ratio}/layers{layers}/amplitude"), "d_L", "plate amplitude A", a.clone()));
+            arr.push(Array::vector(
+                &format!("ratio{ratio}/layers{layers}/amplitude"),
+                "d_L",
+                "plate amplitude A",
+                a.clone(),
+            ));
             arrays.extend(arr);
         }
-        panels.push(Panel { title: format!("d_L/d_S = {ratio}, 15 Hz (images)"), x_label: "A / d_L".into(), y_label: "large particles at top (closed) / bottom (open)".into(), series: s, ..Panel::default() });
+        panels.push(Panel {
+            title: format!("d_L/d_S = {ratio}, 15 Hz (images)"),
+            x_label: "A / d_L".into(),
+            y_label: "large particles at top (closed) / bottom (open)".into(),
+            series: s,
+            ..Panel::default()
+        });
     }
-    let mut out = FigureOutput::new(Plot::Panels { title: "Fig. 15: 2 vs 4 layers total".into(), columns: panels.len(), panels });
+    let mut out =
+        FigureOutput::new(Plot::Panels { title: "Fig. 15: 2 vs 4 layers total".into(), columns: panels.len(), panels });
     out.arrays = arrays;
     let _ = mean(&[]);
     Ok(out)

@@ -30,7 +30,8 @@ fn tab1_runs(_: Quality) -> Vec<RunSpec> {
 
 fn tab1(_: &Context<'_>) -> Result<FigureOutput> {
     let theory = |e: granseg_observables::Error| Error::Observer(e.to_string());
-    let (mut ratio, mut volume, mut vf, mut cond, mut pred) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut ratio, mut volume, mut vf, mut cond, mut pred) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut rows = Vec::new();
     for s in SampleId::ALL {
         let c = s.composition()?;
@@ -47,23 +48,47 @@ fn tab1(_: &Context<'_>) -> Result<FigureOutput> {
         vf.push(e_vf);
         cond.push(e_cond);
         pred.push(code);
-        rows.push(vec![s.file().trim_end_matches(".toml").to_owned(), format!("{:.2}", c.diameter_ratio), format!("{:.3}", c.volume_ratio), format!("{e_vf:.2}"), format!("{e_cond:.2}"), word.to_owned()]);
+        rows.push(vec![
+            s.file().trim_end_matches(".toml").to_owned(),
+            format!("{:.2}", c.diameter_ratio),
+            format!("{:.3}", c.volume_ratio),
+            format!("{e_vf:.2}"),
+            format!("{e_cond:.2}"),
+            word.to_owned(),
+        ]);
     }
     rows.push(vec![String::new(); 6]);
-    rows.push(["mechanism", "effect", "incr. d_L/d_S", "incr. V_L/V_S", "incr. h_total", ""].iter().map(|s| (*s).to_owned()).collect());
+    rows.push(
+        ["mechanism", "effect", "incr. d_L/d_S", "incr. V_L/V_S", "incr. h_total", ""]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect(),
+    );
     for m in MECHANISMS {
         let mut r: Vec<String> = m.iter().map(|s| (*s).to_owned()).collect();
         r.push(String::new());
         rows.push(r);
     }
-    let header = ["sample", "d_L/d_S", "V_L/V_S", "ε_vf (Eq. 4)", "ε_cond (Eq. 2)", "Hong et al."].iter().map(|s| (*s).to_owned()).collect();
-    let mut out = FigureOutput::new(Plot::Table { title: "Table I: mechanisms, and the model of Hong et al. for each sample".into(), header, rows });
+    let header = ["sample", "d_L/d_S", "V_L/V_S", "ε_vf (Eq. 4)", "ε_cond (Eq. 2)", "Hong et al."]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+    let mut out = FigureOutput::new(Plot::Table {
+        title: "Table I: mechanisms, and the model of Hong et al. for each sample".into(),
+        header,
+        rows,
+    });
     out.arrays = vec![
         Array::vector("diameter_ratio", "1", "d_L/d_S of each sample (order: attribute `samples`)", ratio),
         Array::vector("volume_ratio", "1", "V_L/V_S of each sample", volume),
         Array::vector("epsilon_vf", "1", "ε_vf = (d_L/d_S)³, Eq. 4", vf),
         Array::vector("epsilon_cond", "1", "ε_cond = (d_L/d_S)³ (ρ_L/ρ_S)(h_L/h_S), Eq. 2, same material", cond),
-        Array::vector("hong_prediction", "1", "1 = BNE (void filling wins), -1 = RBNE (condensation wins), 0 = on the boundary", pred),
+        Array::vector(
+            "hong_prediction",
+            "1",
+            "1 = BNE (void filling wins), -1 = RBNE (condensation wins), 0 = on the boundary",
+            pred,
+        ),
     ];
     out.attr_str("samples", &SampleId::ALL.iter().map(|s| s.file()).collect::<Vec<_>>().join(","));
     out.attr_str("mechanisms", &MECHANISMS.iter().map(|m| m.join(" | ")).collect::<Vec<_>>().join("\n"));

@@ -103,11 +103,7 @@ impl BinaryMixture {
         let m = [self.m_large, self.m_small];
         let x = [self.x_large, 1.0 - self.x_large];
         let e = [[self.e_ll, self.e_ls], [self.e_ls, self.e_ss]];
-        let chi = if self.packing_fraction > 0.0 {
-            contact_values(d, x, self.packing_fraction)
-        } else {
-            [[1.0; 2]; 2]
-        };
+        let chi = if self.packing_fraction > 0.0 { contact_values(d, x, self.packing_fraction) } else { [[1.0; 2]; 2] };
         [0, 1].map(|i| {
             let loss: f64 = (0..2)
                 .map(|j| {

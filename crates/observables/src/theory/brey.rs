@@ -36,12 +36,7 @@ pub struct BreyIntruder {
 
 /// Solve the intruder balance for diameter ratio d_0/d, mass ratio m_0/m, gas–gas restitution
 /// `e_gas` and intruder–gas restitution `e_intruder` (see the module docs).
-pub fn brey_intruder(
-    diameter_ratio: f64,
-    mass_ratio: f64,
-    e_gas: f64,
-    e_intruder: f64,
-) -> Result<BreyIntruder, Error> {
+pub fn brey_intruder(diameter_ratio: f64, mass_ratio: f64, e_gas: f64, e_intruder: f64) -> Result<BreyIntruder, Error> {
     const CTX: &str = "brey";
     positive(CTX, "diameter_ratio", diameter_ratio)?;
     positive(CTX, "mass_ratio", mass_ratio)?;

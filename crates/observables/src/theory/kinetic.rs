@@ -65,9 +65,8 @@ pub fn contact_values(diameters: [f64; 2], fractions: [f64; 2], phi: f64) -> [[f
     for i in 0..2 {
         for j in 0..2 {
             let q = diameters[i] * diameters[j] / (diameters[i] + diameters[j]);
-            chi[i][j] = 1.0 / (1.0 - phi)
-                + 3.0 * xi2 * q / (1.0 - phi).powi(2)
-                + 2.0 * (xi2 * q).powi(2) / (1.0 - phi).powi(3);
+            chi[i][j] =
+                1.0 / (1.0 - phi) + 3.0 * xi2 * q / (1.0 - phi).powi(2) + 2.0 * (xi2 * q).powi(2) / (1.0 - phi).powi(3);
         }
     }
     chi
@@ -82,8 +81,7 @@ mod tests {
         // ζ = (4/3)√π (1−α²) n σ² √(T/m): standard HCS cooling rate, Maxwellian approximation.
         let (n, sigma, alpha, m, t) = (0.3, 1.2, 0.78, 2.0, 0.7);
         let rate = temperature_change_rate(n, sigma, 1.0, alpha, m, t, m, t);
-        let zeta = 4.0 / 3.0 * std::f64::consts::PI.sqrt() * (1.0 - alpha * alpha) * n * sigma * sigma
-            * (t / m).sqrt();
+        let zeta = 4.0 / 3.0 * std::f64::consts::PI.sqrt() * (1.0 - alpha * alpha) * n * sigma * sigma * (t / m).sqrt();
         assert!((rate + zeta * t).abs() < 1e-12 * zeta * t, "{rate} vs {}", -zeta * t);
     }
 

@@ -4,12 +4,7 @@ use crate::error::Error;
 
 /// Root of `f` in [lower, upper] by bisection to full double precision; `f(lower)` and
 /// `f(upper)` must differ in sign.
-pub(crate) fn bisect(
-    context: &'static str,
-    f: impl Fn(f64) -> f64,
-    lower: f64,
-    upper: f64,
-) -> Result<f64, Error> {
+pub(crate) fn bisect(context: &'static str, f: impl Fn(f64) -> f64, lower: f64, upper: f64) -> Result<f64, Error> {
     let (mut a, mut b) = (lower, upper);
     let fa = f(a);
     let fb = f(b);

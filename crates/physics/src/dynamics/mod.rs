@@ -8,4 +8,4 @@ mod roots;
 mod sinusoid;
 
 pub use roots::{linear_exit, pair_time, parabola_exit_down, parabola_exit_up};
-pub use sinusoid::{first_contact, Gap, SinusoidGap};
+pub use sinusoid::{Gap, SinusoidGap, first_contact};

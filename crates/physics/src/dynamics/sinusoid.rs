@@ -125,17 +125,7 @@ mod tests {
     const G: f64 = 9.81;
 
     fn plate(z: f64, vz: f64, amplitude: f64, f: f64, phase: f64) -> SinusoidGap {
-        SinusoidGap {
-            z,
-            vz,
-            g: G,
-            radius: 0.001,
-            offset: 0.0,
-            amplitude,
-            omega: 2.0 * PI * f,
-            phase,
-            above: false,
-        }
+        SinusoidGap { z, vz, g: G, radius: 0.001, offset: 0.0, amplitude, omega: 2.0 * PI * f, phase, above: false }
     }
 
     /// Brute force: scan the gap on a fine grid for the first sign change, then bisect.
@@ -174,7 +164,9 @@ mod tests {
         let omega = 2.0 * PI * 15.0;
         let amplitude = 4.5 * G / (omega * omega);
         // (gap above the plate now, vertical velocity, plate phase now)
-        for (h, vz, phase) in [(0.004, 0.2, 0.3), (0.0005, -0.1, 2.0), (0.02, 0.5, 4.0), (0.001, 0.0, 5.5), (1e-6, 0.3, 1.0)] {
+        for (h, vz, phase) in
+            [(0.004, 0.2, 0.3), (0.0005, -0.1, 2.0), (0.02, 0.5, 4.0), (0.001, 0.0, 5.5), (1e-6, 0.3, 1.0)]
+        {
             let z = amplitude * f64::sin(phase) + 0.001 + h;
             let gap = plate(z, vz, amplitude, 15.0, phase);
             let t = first_contact(&gap, 0.5, 1e-15).unwrap();

@@ -7,7 +7,7 @@
 //! and will be re-predicted again before i–j could happen. So i needs the earliest collision only
 //! among the partners unchanged since its scan, and for those the times found then still hold.
 
-use super::{Pending, NO_EVENT};
+use super::{NO_EVENT, Pending};
 use crate::event::EventKind;
 
 /// How many candidates a particle keeps.

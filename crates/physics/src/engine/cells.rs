@@ -56,7 +56,14 @@ pub(super) fn floor_i(x: f64) -> i64 {
 impl Grid {
     /// A grid of `n` cells of `size` from `origin`, for `particles` particles, none tracked;
     /// `period` is the box length along periodic axes.
-    pub fn new(n: [usize; 3], size: [f64; 3], origin: [f64; 3], periodic: [bool; 3], period: [f64; 3], particles: usize) -> Grid {
+    pub fn new(
+        n: [usize; 3],
+        size: [f64; 3],
+        origin: [f64; 3],
+        periodic: [bool; 3],
+        period: [f64; 3],
+        particles: usize,
+    ) -> Grid {
         Grid {
             n,
             size,
@@ -398,7 +405,10 @@ mod tests {
         assert!(up_x.runs.iter().all(|run| run.x0 == 5 && run.x1 == 5));
         // Moving up in z brings in the plane z = +1: three runs of three.
         let up_z = &r.entering[5];
-        assert_eq!(up_z.runs, vec![Run { y: 3, z: 5, x0: 3, x1: 5 }, Run { y: 4, z: 5, x0: 3, x1: 5 }, Run { y: 5, z: 5, x0: 3, x1: 5 }]);
+        assert_eq!(
+            up_z.runs,
+            vec![Run { y: 3, z: 5, x0: 3, x1: 5 }, Run { y: 4, z: 5, x0: 3, x1: 5 }, Run { y: 5, z: 5, x0: 3, x1: 5 }]
+        );
     }
 
     #[test]

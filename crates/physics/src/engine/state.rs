@@ -10,7 +10,7 @@
 
 use glam::DVec3;
 
-use super::{Drive, Engine, ParticleInit, Setup, NO_EVENT};
+use super::{Drive, Engine, NO_EVENT, ParticleInit, Setup};
 use crate::error::EngineError;
 use crate::event::EventCounts;
 
@@ -99,13 +99,12 @@ impl Engine {
             return Err(EngineError::Setup { what: format!("checkpoint holds {lengths:?} entries for {n} particles") });
         }
         if state.drive.z(state.time_s).abs() > 1e-12 * (1.0 + state.drive.amplitude_m) {
-            return Err(EngineError::Setup { what: format!("checkpoint at t = {} s is not at a plate zero crossing", state.time_s) });
+            return Err(EngineError::Setup {
+                what: format!("checkpoint at t = {} s is not at a plate zero crossing", state.time_s),
+            });
         }
-        let placed: Vec<ParticleInit> = particles
-            .iter()
-            .zip(&state.positions_m)
-            .map(|(p, &r)| ParticleInit { position_m: r, ..*p })
-            .collect();
+        let placed: Vec<ParticleInit> =
+            particles.iter().zip(&state.positions_m).map(|(p, &r)| ParticleInit { position_m: r, ..*p }).collect();
         let mut engine = Engine::new(setup, &placed)?;
         engine.time = state.time_s;
         engine.drive = state.drive;
