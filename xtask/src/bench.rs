@@ -124,9 +124,8 @@ pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
             .map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3))
             .collect();
         let c = engine.counts();
-        let collisions = |k: &granseg_physics::EventCounts| k.pair + k.wall + k.plate + k.lid;
         // Collisions per event of the timed stretch, times the median event rate.
-        let share = (collisions(&c) - collisions(&before)) as f64 / (c.total() - before.total()) as f64;
+        let share = (c.collisions() - before.collisions()) as f64 / (c.total() - before.total()) as f64;
         let collision_rate = median * share;
         println!("{:<32} {:>10.0} events/s (median of {repeats})  {}", case.name, median, ratios.join(", "));
         println!("{:<32} {:>10.0} collisions/s ({:.1} % of the events)", "", collision_rate, 100.0 * share);

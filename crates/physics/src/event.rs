@@ -58,7 +58,12 @@ impl EventCounts {
     /// Collisions and cell crossings: the events that count towards events per second
     /// (stale re-predictions are not events).
     pub fn total(&self) -> u64 {
-        self.pair + self.wall + self.plate + self.lid + self.cell
+        self.collisions() + self.cell
+    }
+
+    /// Collisions of every kind (pair, wall, plate, lid): the events that change velocities.
+    pub fn collisions(&self) -> u64 {
+        self.pair + self.wall + self.plate + self.lid
     }
 
     /// Names and values, in a fixed order, for output.
