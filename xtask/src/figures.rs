@@ -1,22 +1,20 @@
 //! `cargo xtask figures`: plan the runs of the selected figures, run the missing ones in
-//! parallel into the cache (`DIR/cache/KEY.h5`, run files written atomically), then assemble
-//! every figure from the cache into `DIR/ID.h5` and `DIR/ID.png`.
+//! parallel into the cache (`DIR/cache/KEY.h5`, run files written atomically; checkpoints in
+//! `DIR/checkpoints/`, so an interrupted call continues where it stopped), then assemble every
+//! figure from the cache into `DIR/ID.h5` and `DIR/ID.png`. The pipeline is
+//! `granseg-pipeline`'s, the same as `granseg figures …` runs on a cluster.
 //!
-//! `--plan FILE` only writes the plan (for a cluster: `granseg task --plan FILE --index I`);
-//! `--assemble` only assembles, from a cache filled elsewhere.
+//! `--plan FILE` only writes the plan (for a cluster: docs/cluster.md); `--assemble` only
+//! assembles, from a cache filled elsewhere.
 
-mod cache;
-mod estimate;
-mod headline;
-mod write;
-
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use granseg_figures::{Figure, Plan, Quality, RunResult};
+use granseg_figures::{Figure, Plan, Quality};
+use granseg_pipeline::task::{CheckpointPolicy, DEFAULT_CHECKPOINT_EVERY_S};
+use granseg_pipeline::{Layout, cache, estimate};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -79,7 +77,7 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     let figures = select(&args.only)?;
     let plan = Plan::new(&figures, quality)?;
     if let Some(path) = &args.plan {
-        std::fs::write(path, plan.to_toml()).with_context(|| format!("writing {}", path.display()))?;
+        granseg_pipeline::write_plan(path, &plan)?;
         eprintln!(
             "wrote {} ({} runs for {} items at quality {quality})",
             path.display(),
@@ -89,11 +87,16 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         return Ok(());
     }
     if let Some(dir) = &args.estimate_from {
-        estimate::run(&plan, dir, args.rate, args.estimate_table.as_deref())?;
+        let pricing = estimate::price(&plan, Some(dir))?;
+        if let Some(path) = &args.estimate_table {
+            std::fs::write(path, estimate::table(&plan, &pricing, args.rate))?;
+            println!("wrote the estimate of each run to {}", path.display());
+        }
+        print!("{}", estimate::report(&plan, &pricing, args.rate));
         return Ok(());
     }
-    let cache_dir = args.out.join("cache");
-    std::fs::create_dir_all(&cache_dir).with_context(|| format!("creating {}", cache_dir.display()))?;
+    let layout = Layout::in_dir(&args.out);
+    layout.prepare()?;
     let started = Instant::now();
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let missing: Vec<_> = plan
@@ -102,24 +105,24 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         .enumerate()
         .filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k))
         .map(|(_, r)| r)
-        .filter(|r| !cache::path(&cache_dir, &r.key).exists())
+        .filter(|r| cache::check(&layout.cache, r) != cache::Cached::Done)
         .collect();
     if args.assemble && !missing.is_empty() {
         bail!(
             "{} of {} runs are not in {} (first: {} {})",
             missing.len(),
             plan.runs.len(),
-            cache_dir.display(),
+            layout.cache.display(),
             missing[0].key,
             missing[0].label
         );
     }
     if !missing.is_empty() {
-        run_missing(&missing, &cache_dir, args)?;
+        run_missing(&missing, &layout, args)?;
     }
     let ran = started.elapsed().as_secs_f64();
     if let Some((k, n)) = shard {
-        let left = plan.runs.iter().filter(|r| !cache::path(&cache_dir, &r.key).exists()).count();
+        let left = plan.runs.iter().filter(|r| cache::check(&layout.cache, r) != cache::Cached::Done).count();
         if left > 0 {
             eprintln!(
                 "shard {k}/{n}: {} runs done ({ran:.0} s); {left} runs of other shards are not cached yet",
@@ -128,41 +131,16 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
             return Ok(());
         }
     }
-    let mut results = BTreeMap::new();
-    for r in &plan.runs {
-        let result = cache::read(&cache::path(&cache_dir, &r.key), &r.key)?;
-        results.insert(r.key.clone(), result);
-    }
-    report_rest(&results);
-    std::fs::create_dir_all(&args.out)?;
-    let mut outputs = BTreeMap::new();
-    for f in &figures {
-        let t = Instant::now();
-        let out = granseg_figures::registry::assemble(f, quality, &results)
-            .with_context(|| format!("assembling {}", f.id))?;
-        write::figure(&args.out, f.id, &out)?;
-        if !args.quiet {
-            eprintln!(
-                "{:<22} {} + .png ({:.1} s)",
-                f.id,
-                args.out.join(format!("{}.h5", f.id)).display(),
-                t.elapsed().as_secs_f64()
-            );
-        }
-        outputs.insert(f.id, out);
-    }
-    let table = headline::table(&outputs, &results);
     // Only a run of every item writes the headline file (an `--only` call would overwrite it
     // with a part).
-    let headline_file = args.out.join(if args.only.is_empty() { "headline.md" } else { "headline-only.md" });
-    std::fs::write(
-        &headline_file,
-        format!(
-            "Headline numbers, quality {quality}, {} runs ({:.0} s of runs in this call)\n\n{table}",
-            plan.runs.len(),
-            ran
-        ),
-    )?;
+    let headline = if args.only.is_empty() { "headline.md" } else { "headline-only.md" };
+    let note = format!(" ({ran:.0} s of runs in this call)");
+    let quiet = args.quiet;
+    let table = granseg_pipeline::assemble::assemble(&plan, &layout.cache, &args.out, headline, &note, &mut |l| {
+        if !quiet {
+            eprintln!("{l}");
+        }
+    })?;
     if !args.quiet {
         eprintln!("{table}");
     }
@@ -188,17 +166,9 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
     Ok((i, n))
 }
 
-fn report_rest(results: &BTreeMap<String, RunResult>) {
-    let not = results.values().filter(|r| !r.came_to_rest).count();
-    if not > 0 {
-        eprintln!(
-            "note: {not} of {} runs did not meet the stop's rest criterion (stage log `came_to_rest` = 0)",
-            results.len()
-        );
-    }
-}
-
-fn run_missing(missing: &[&granseg_figures::PlanEntry], cache_dir: &Path, args: &FiguresArgs) -> Result<()> {
+fn run_missing(missing: &[&granseg_figures::PlanEntry], layout: &Layout, args: &FiguresArgs) -> Result<()> {
+    let never = AtomicBool::new(false);
+    let policy = CheckpointPolicy { every: Duration::from_secs_f64(DEFAULT_CHECKPOINT_EVERY_S), stop: &never };
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
     let multi = if args.quiet {
@@ -221,10 +191,11 @@ fn run_missing(missing: &[&granseg_figures::PlanEntry], cache_dir: &Path, args: 
                 bar.set_style(run_style.clone());
                 bar.set_prefix(entry.label.clone());
                 let t = Instant::now();
-                let result = cache::run_into(cache_dir, entry, &mut |p| {
+                let result = granseg_pipeline::task::run_entry(entry, layout, policy, &mut |p| {
                     bar.set_position((((p.stage as f64 + p.fraction) / p.stages as f64) * 1000.0) as u64);
                     bar.set_message(format!("{} t = {:.2} s, {:.1e} events", p.stage_name, p.time_s, p.events as f64));
                 });
+                let result = result.map(|_| ());
                 bar.finish_and_clear();
                 multi.remove(&bar);
                 total.inc(1);

@@ -2,9 +2,9 @@
 //! hands everything else to the library crates.
 
 mod dump;
+mod figures_cmd;
 mod imaging_cmd;
 mod run_cmd;
-mod task_cmd;
 mod theory_cmd;
 
 use std::process::ExitCode;
@@ -29,8 +29,9 @@ enum Command {
     Count(imaging_cmd::CountArgs),
     /// Print the kinetic-theory and model predictions (Barrat–Trizac, Brey, Hong, Γ ↔ A).
     Theory(theory_cmd::TheoryArgs),
-    /// Run one run of a figure plan into the figure cache (cluster job arrays, docs/cluster.md).
-    Task(task_cmd::TaskArgs),
+    /// The figure pipeline: plan, run tasks, assemble, estimate, submit to Slurm (docs/cluster.md).
+    #[command(subcommand)]
+    Figures(figures_cmd::FiguresCommand),
 }
 
 /// A failure the user can fix (bad input): exit code 2. Anything else: exit code 1.
@@ -52,13 +53,21 @@ fn main() -> ExitCode {
         Command::Render(args) => imaging_cmd::render(args),
         Command::Count(args) => imaging_cmd::count(args),
         Command::Theory(args) => theory_cmd::theory(args),
-        Command::Task(args) => task_cmd::task(args),
+        Command::Figures(command) => match figures_cmd::figures(command) {
+            Ok(figures_cmd::Finished::Interrupted) => {
+                return ExitCode::from(granseg_pipeline::submit::EXIT_INTERRUPTED);
+            }
+            other => other.map(|_| ()),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.downcast_ref::<UsageError>().is_some() { ExitCode::from(2) } else { ExitCode::from(1) }
+            let input = e.downcast_ref::<UsageError>().is_some()
+                || e.downcast_ref::<granseg_pipeline::InputError>().is_some()
+                || e.chain().any(|c| c.is::<granseg_pipeline::InputError>());
+            if input { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }
 }

@@ -33,7 +33,8 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
-    /// Write a checkpoint to this file at every checkpoint time (`output.checkpoint_interval_s`).
+    /// Write a checkpoint (engine, driver, observers) to this file at every checkpoint time
+    /// (`output.checkpoint_interval_s`).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Continue from the checkpoint file (if it exists) instead of starting over.
@@ -113,9 +114,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
                     UsageError(format!("checkpoint {} belongs to another config (or seed)", path.display())).into()
                 );
             }
-            if !attached.is_empty() {
+            if args.dump.is_some() {
                 return Err(UsageError(
-                    "--resume cannot continue [[observer]]s or --dump: their state is not in the checkpoint".into(),
+                    "--resume cannot continue --dump (the XYZ file is written as the run goes); resume without it"
+                        .into(),
                 )
                 .into());
             }

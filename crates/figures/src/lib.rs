@@ -32,7 +32,7 @@ pub mod stats;
 
 pub use error::{Error, Result};
 pub use output::{Array, Attr, Data, FigureOutput};
-pub use plan::{Plan, PlanEntry};
+pub use plan::{Plan, PlanEntry, PlanTask};
 pub use quality::{Preset, Quality};
 pub use registry::{Figure, all, find};
 pub use result::RunResult;

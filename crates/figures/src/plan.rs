@@ -1,6 +1,8 @@
 //! `Plan`: the de-duplicated set of runs a selection of figures needs, each with its key and
-//! config text, in a stable order (sorted by key). Written as a plan file for a cluster
-//! (TOML: `[[run]]` tables of `key` and `config`).
+//! config text, in a stable order (sorted by key), and optionally how they are packed into batch
+//! tasks. Written as a plan file for a cluster (TOML: `quality`, `items`, `[[run]]` tables of
+//! `key`, `label` and `config`, `[[task]]` tables of `runs` and `estimated_s`): a node needs only
+//! the `granseg` binary and this file.
 
 use std::collections::BTreeMap;
 
@@ -22,14 +24,29 @@ pub struct PlanEntry {
     pub config: String,
 }
 
+/// One batch task: runs of the plan that one process runs one after the other.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanTask {
+    /// Indices into [`Plan::runs`].
+    pub runs: Vec<usize>,
+    /// Estimated wall time of all its runs on one core, in s.
+    pub estimated_s: f64,
+}
+
 /// The runs of a selection of figures.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Plan {
     /// Quality preset the plan was made for.
     pub quality: String,
+    /// Ids of the items (figures and tables) the plan is for.
+    pub items: Vec<String>,
     /// Runs, sorted by key, each once.
     #[serde(rename = "run")]
     pub runs: Vec<PlanEntry>,
+    /// The runs packed into batch tasks (empty until a submission packs them).
+    #[serde(rename = "task", default, skip_serializing_if = "Vec::is_empty")]
+    pub tasks: Vec<PlanTask>,
 }
 
 impl Plan {
@@ -42,7 +59,12 @@ impl Plan {
                 runs.entry(entry.key.clone()).or_insert(entry);
             }
         }
-        Ok(Plan { quality: quality.name().to_owned(), runs: runs.into_values().collect() })
+        Ok(Plan {
+            quality: quality.name().to_owned(),
+            items: figures.iter().map(|f| f.id.to_owned()).collect(),
+            runs: runs.into_values().collect(),
+            tasks: Vec::new(),
+        })
     }
 
     /// The plan as TOML text.
@@ -56,6 +78,20 @@ impl Plan {
         for r in &plan.runs {
             if key_of(&r.config) != r.key {
                 return Err(Error::Plan(format!("run {}: the key does not match its config", r.key)));
+            }
+        }
+        let mut seen = vec![false; plan.runs.len()];
+        for (k, t) in plan.tasks.iter().enumerate() {
+            for &i in &t.runs {
+                if i >= plan.runs.len() {
+                    return Err(Error::Plan(format!(
+                        "task {k}: run index {i} is out of range (the plan has {} runs)",
+                        plan.runs.len()
+                    )));
+                }
+                if std::mem::replace(&mut seen[i], true) {
+                    return Err(Error::Plan(format!("task {k}: run {i} is in more than one task")));
+                }
             }
         }
         Ok(plan)

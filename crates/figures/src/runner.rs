@@ -6,11 +6,13 @@
 //!
 //! Pure computation: no files. The caller stores the result (the run cache).
 
-use glam::DVec3;
 use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, validate_state};
+use granseg_observables::dataset::Datasets;
+use granseg_observables::expansion::MostExpanded;
 use granseg_observables::spec::BuiltObserver;
 use granseg_observables::{Dataset, HeightRule, SegregationState, segregation_state};
-use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Sampling, Species, StateView, Validated};
+use granseg_physics::run::{CheckpointSink, NoCheckpoints, RunCheckpoint, build_engine, restore_engine, run_engine};
+use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Validated};
 
 use crate::error::{Error, Result};
 use crate::result::RunResult;
@@ -35,71 +37,6 @@ pub struct RunArtifacts {
     pub segregation: SegregationState,
     /// Observer results and the most expanded state (`expansion/…`).
     pub datasets: Vec<Dataset>,
-}
-
-/// Keeps the state of largest mean height seen (the "most expanded" state of Fig. 2).
-#[derive(Debug)]
-struct Expansion {
-    stage: String,
-    interval_s: f64,
-    best_mean_m: f64,
-    time_s: f64,
-    plate_z_m: f64,
-    phase_rad: f64,
-    positions: Vec<DVec3>,
-    radii: Vec<f64>,
-    species: Vec<Species>,
-}
-
-impl Observer for Expansion {
-    fn sampling(&self) -> Sampling {
-        Sampling::Interval { interval_s: self.interval_s }
-    }
-
-    fn observes_stage(&self, stage: &str) -> bool {
-        stage == self.stage
-    }
-
-    fn observe(&mut self, view: &StateView<'_>) {
-        let n = view.len().max(1) as f64;
-        let mean = view.positions_m.iter().map(|p| p.z).sum::<f64>() / n;
-        if mean > self.best_mean_m {
-            self.best_mean_m = mean;
-            self.time_s = view.time_s;
-            self.plate_z_m = view.plate.z_m;
-            self.phase_rad = view.plate.phase_rad;
-            self.positions = view.positions_m.to_vec();
-            self.radii = view.radii_m.to_vec();
-            self.species = view.species.to_vec();
-        }
-    }
-}
-
-impl Expansion {
-    fn datasets(&self) -> Vec<Dataset> {
-        let n = self.positions.len();
-        let xyz = self.positions.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-        vec![
-            Dataset {
-                name: "expansion/position".into(),
-                units: "m".into(),
-                description: "particle centres in the most expanded sampled state of the measuring stage".into(),
-                shape: vec![n, 3],
-                values: xyz,
-            },
-            Dataset::vector("expansion/radius", "m", "particle radii", self.radii.clone()),
-            Dataset::vector(
-                "expansion/species",
-                "1",
-                "0 = large, 1 = small",
-                self.species.iter().map(|s| s.index() as f64).collect(),
-            ),
-            Dataset::scalar("expansion/time", "s", "time of the most expanded state", self.time_s),
-            Dataset::scalar("expansion/plate_z", "m", "plate height at that time", self.plate_z_m),
-            Dataset::scalar("expansion/phase", "rad", "plate phase at that time", self.phase_rad),
-            Dataset::scalar("expansion/mean_height", "m", "mean centre height of all particles", self.best_mean_m),
-        ]
-    }
 }
 
 fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<BuiltObserver>> {
@@ -192,34 +129,45 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
 
 /// Run one config text (a [`crate::RunSpec::config_toml`] or a plan line), reporting progress.
 pub fn execute(config_toml: &str, progress: &mut dyn FnMut(&Progress<'_>)) -> Result<RunArtifacts> {
+    execute_resumable(config_toml, progress, None, &mut NoCheckpoints)
+}
+
+/// [`execute`], continuing from `resume` (a checkpoint of this config text, observers included)
+/// and offering `checkpoints` every rebuild point. The artifacts are bitwise those of an
+/// uninterrupted [`execute`], whatever checkpoints were taken or resumed from. A sink that stops
+/// the run makes this return [`Error::Run`] with [`granseg_physics::RunError::Interrupted`].
+pub fn execute_resumable(
+    config_toml: &str,
+    progress: &mut dyn FnMut(&Progress<'_>),
+    resume: Option<&RunCheckpoint>,
+    checkpoints: &mut dyn CheckpointSink,
+) -> Result<RunArtifacts> {
     let key = key_of(config_toml);
     let (config, validated) = RunConfig::parse(config_toml)?;
     let mut observers = build_observers(&config, &validated)?;
     let measure = validated.stages.iter().find(|s| s.name == "measure" && s.frequency_hz > 0.0);
-    let mut expansion = Expansion {
-        stage: "measure".into(),
-        interval_s: measure.map_or(f64::INFINITY, |s| 1.0 / (s.frequency_hz * f64::from(EXPANSION_SAMPLES_PER_CYCLE))),
-        best_mean_m: f64::NEG_INFINITY,
-        time_s: f64::NAN,
-        plate_z_m: f64::NAN,
-        phase_rad: f64::NAN,
-        positions: Vec::new(),
-        radii: Vec::new(),
-        species: Vec::new(),
-    };
+    let mut expansion = MostExpanded::new(
+        "measure",
+        measure.map_or(f64::INFINITY, |s| 1.0 / (s.frequency_hz * f64::from(EXPANSION_SAMPLES_PER_CYCLE))),
+    );
+    let run_error = |source| Error::Run { key: key.clone(), source };
+    let mut engine = match resume {
+        Some(cp) => restore_engine(&validated, cp),
+        None => build_engine(&validated),
+    }
+    .map_err(run_error)?;
     let output = {
         let mut attached: Vec<&mut dyn Observer> = observers.iter_mut().map(|o| o as &mut dyn Observer).collect();
         if measure.is_some() {
             attached.push(&mut expansion);
         }
-        granseg_physics::run(&validated, &mut attached, progress)
-            .map_err(|source| Error::Run { key: key.clone(), source })?
+        run_engine(&mut engine, &validated, &mut attached, progress, resume, checkpoints).map_err(run_error)?
     };
     let owned = granseg_observables::OwnedState::from_snapshot(&output.final_state, &validated);
     let segregation = segregation_state(&owned.view(), &HeightRule::default());
     let mut datasets: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
-    if !expansion.positions.is_empty() {
-        datasets.extend(expansion.datasets());
+    if !expansion.is_empty() {
+        datasets.extend(expansion.datasets("expansion"));
     }
     Ok(RunArtifacts { key, config, output, segregation, datasets })
 }

@@ -6,13 +6,13 @@ use std::path::Path;
 use glam::DVec3;
 use granseg_physics::config::StageKind;
 use granseg_physics::engine::EngineState;
-use granseg_physics::run::{RunCheckpoint, Series, StageRecord};
+use granseg_physics::run::{ObserverCheckpoint, RunCheckpoint, Series, StageRecord};
 use granseg_physics::{Drive, EventCounts};
 
 use crate::{Error, H5Reader, H5Writer, Result};
 
 /// Identifies the layout version of a checkpoint file (root attribute `format`).
-pub const CHECKPOINT_FORMAT: &str = "granseg-checkpoint/1";
+pub const CHECKPOINT_FORMAT: &str = "granseg-checkpoint/2";
 
 fn xyz(v: &[DVec3]) -> Vec<f64> {
     v.iter().flat_map(|p| [p.x, p.y, p.z]).collect()
@@ -88,6 +88,19 @@ pub fn write_checkpoint(path: impl AsRef<Path>, config_toml: &str, cp: &RunCheck
         s.dataset("events", &counts_vec(&r.events)[..], "1")?;
     }
     drop(g);
+
+    let g = w.group("observers")?;
+    g.attr_u64("count", cp.observers.len() as u64)?;
+    for (k, o) in cp.observers.iter().enumerate() {
+        let s = g.group(&format!("{k:02}"))?;
+        s.attr_f64("last_sample_s", o.last_sample_s)?
+            .attr_f64("next_sample_s", o.next_sample_s)?
+            .attr_i64("has_state", o.state.is_some() as i64)?;
+        if let Some(state) = o.state.as_ref().filter(|s| !s.is_empty()) {
+            s.dataset("state", &state[..], "1")?.describe("the observer's own state (opaque bytes)")?;
+        }
+    }
+    drop(g);
     w.finish()
 }
 
@@ -147,6 +160,24 @@ pub fn read_checkpoint(path: impl AsRef<Path>) -> Result<(String, RunCheckpoint)
             final_energy_per_particle_j: r.attr_f64(&g, "final_energy_per_particle_j")?,
         });
     }
+    let mut observers = Vec::new();
+    for k in 0..r.attr_u64("observers", "count")? as usize {
+        let g = format!("observers/{k:02}");
+        let state = if r.attr_i64(&g, "has_state")? == 1 {
+            Some(if r.kind(&format!("{g}/state"))?.is_some() {
+                r.read_vec::<u8>(&format!("{g}/state"))?
+            } else {
+                Vec::new()
+            })
+        } else {
+            None
+        };
+        observers.push(ObserverCheckpoint {
+            state,
+            last_sample_s: r.attr_f64(&g, "last_sample_s")?,
+            next_sample_s: r.attr_f64(&g, "next_sample_s")?,
+        });
+    }
     let cp = RunCheckpoint {
         stage: r.attr_u64("/", "stage")? as usize,
         stage_start_s: r.attr_f64("/", "stage_start_s")?,
@@ -156,6 +187,7 @@ pub fn read_checkpoint(path: impl AsRef<Path>) -> Result<(String, RunCheckpoint)
         records,
         series,
         engine,
+        observers,
     };
     Ok((r.attr_str("/", "config_toml")?, cp))
 }

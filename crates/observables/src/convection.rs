@@ -15,7 +15,7 @@ use crate::error::{Error, non_negative};
 use crate::profiles::SPECIES_NAMES;
 
 /// Streaming mean of v_z near the side walls, per species.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SidewallConvection {
     sampling: Sampling,
     layer_width_m: f64,
@@ -77,6 +77,14 @@ impl Observer for SidewallConvection {
                 self.count[s] += 1;
             }
         }
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        crate::state::restore(self, state)
     }
 }
 

@@ -19,12 +19,14 @@
 pub mod convection;
 pub mod dataset;
 pub mod error;
+pub mod expansion;
 pub mod msd;
 pub mod owned;
 pub mod phase;
 pub mod profiles;
 pub mod segregation;
 pub mod spec;
+mod state;
 pub mod theory;
 
 pub use convection::SidewallConvection;

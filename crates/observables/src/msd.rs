@@ -23,7 +23,7 @@ use crate::dataset::{Dataset, Datasets, join};
 use crate::error::Error;
 use crate::profiles::SPECIES_NAMES;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Level {
     /// Snapshot slots, each N positions, m slots in a ring.
     positions: Vec<DVec3>,
@@ -32,7 +32,7 @@ struct Level {
     filled: usize,
 }
 
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 struct LagBin {
     lag_samples: u64,
     pairs: u64,
@@ -43,7 +43,7 @@ struct LagBin {
 }
 
 /// Streaming multi-level MSD accumulator.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Msd {
     sampling: Sampling,
     m: usize,
@@ -190,6 +190,14 @@ impl Observer for Msd {
             step *= self.base;
         }
         self.sample_index += 1;
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        crate::state::restore(self, state)
     }
 }
 

@@ -21,7 +21,7 @@ use crate::error::{Error, positive};
 use crate::profiles::{Component, Profiles, weighted_temperature_ratio};
 
 /// Profiles in K phase bins of the drive, for the phase-resolved Eq. 6.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PhaseProfiles {
     interval_s: f64,
     bins: Vec<Profiles>,
@@ -107,6 +107,14 @@ impl Observer for PhaseProfiles {
         let b = ((view.plate.phase_rad / TAU * k as f64).round() as usize) % k;
         self.bins[b].observe(view);
         self.pooled.observe(view);
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        crate::state::restore(self, state)
     }
 }
 

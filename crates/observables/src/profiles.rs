@@ -58,7 +58,7 @@ impl Component {
 pub(crate) const SPECIES_NAMES: [&str; 2] = ["large", "small"];
 
 /// Streaming accumulator of n(z) and T(z) per species.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Profiles {
     sampling: Sampling,
     bin_width_m: f64,
@@ -172,6 +172,14 @@ impl Observer for Profiles {
                 acc[5 + k] += m * v[k] * v[k];
             }
         }
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        crate::state::restore(self, state)
     }
 }
 

@@ -14,7 +14,7 @@ use crate::dataset::{Dataset, Datasets, join};
 use crate::error::{Error, non_negative};
 
 /// The thresholds of the height rule, in units of d_L.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeightRule {
     /// A large particle is "bottom" if its centre is less than this many d_L above the base.
     pub bottom_within_d_large: f64,
@@ -40,7 +40,7 @@ impl HeightRule {
 }
 
 /// Segregation state of one configuration.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SegregationState {
     /// Time of the view, in seconds.
     pub time_s: f64,
@@ -111,7 +111,7 @@ pub fn segregation_state(view: &StateView<'_>, rule: &HeightRule) -> Segregation
 }
 
 /// Time series of [`SegregationState`]s, one per sample.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SegregationSeries {
     sampling: Sampling,
     rule: HeightRule,
@@ -148,6 +148,14 @@ impl Observer for SegregationSeries {
     fn observe(&mut self, view: &StateView<'_>) {
         self.d_large_m = view.d_large_m;
         self.states.push(segregation_state(view, &self.rule));
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        crate::state::restore(self, state)
     }
 }
 

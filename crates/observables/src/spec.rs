@@ -326,7 +326,7 @@ impl ObserverSpec {
     }
 }
 
-#[derive(Debug)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 enum Inner {
     Profiles(Profiles),
     Phase(Box<PhaseProfiles>),
@@ -388,6 +388,21 @@ impl Observer for BuiltObserver {
             Inner::Convection(o) => o.observe(view),
             Inner::Msd(o) => o.observe(view),
         }
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(&self.inner)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        let before = std::mem::discriminant(&self.inner);
+        let mut inner = self.inner.clone();
+        crate::state::restore(&mut inner, state)?;
+        if std::mem::discriminant(&inner) != before {
+            return Err(format!("the saved state of {:?} is of another observer kind", self.name));
+        }
+        self.inner = inner;
+        Ok(())
     }
 }
 

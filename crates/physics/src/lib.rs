@@ -30,5 +30,5 @@ pub use engine::{Boundary, Drive, Engine, ParticleInit, Setup};
 pub use error::{ConfigError, EngineError};
 pub use event::{EventCounts, EventKind};
 pub use observer::{ContainerView, Observer, PlateView, Sampling, StateView};
-pub use run::{Progress, RunError, RunOutput, run};
+pub use run::{CheckpointSink, NoCheckpoints, Progress, RunCheckpoint, RunError, RunOutput, run};
 pub use species::Species;

@@ -92,7 +92,7 @@ impl StateView<'_> {
 }
 
 /// When an observer wants to see the state.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Sampling {
     /// Every `interval_s` seconds of simulated time.
     Interval {
@@ -125,5 +125,16 @@ pub trait Observer {
     /// bed at rest, as the experiment imaged it). Default: nothing.
     fn stage_ended(&mut self, stage: &str, kind: crate::config::StageKind, view: &StateView<'_>) {
         let _ = (stage, kind, view);
+    }
+    /// Everything the observer has accumulated, as opaque bytes for a checkpoint, such that
+    /// [`Observer::restore_state`] on an observer built from the same config continues exactly.
+    /// Default: `None`, the observer cannot be checkpointed (a run with it cannot be resumed).
+    fn save_state(&self) -> Option<Vec<u8>> {
+        None
+    }
+    /// Continue from bytes of [`Observer::save_state`]; an error names what does not fit.
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        let _ = state;
+        Err("this observer cannot be restored from a checkpoint".into())
     }
 }

@@ -6,6 +6,8 @@
 //! the TC model on and ends when the kinetic energy per particle falls below its threshold (or,
 //! failing that, at its longest duration — recorded in the stage log, never silently).
 
+use std::ops::ControlFlow;
+
 use glam::DVec3;
 
 use crate::config::{StageKind, Validated};
@@ -32,6 +34,17 @@ pub enum RunError {
         stage: String,
         /// The engine error.
         source: EngineError,
+    },
+    /// A checkpoint does not fit the run it is to continue (another config, stage or observer
+    /// set); nothing was run.
+    #[error("cannot resume: {0}")]
+    Resume(String),
+    /// The checkpoint sink asked the run to stop after storing a checkpoint at `time_s` (e.g. at
+    /// the end of a batch job's time); the run continues from that checkpoint when resumed.
+    #[error("interrupted after a checkpoint at t = {time_s} s")]
+    Interrupted {
+        /// Time of the checkpoint, in s.
+        time_s: f64,
     },
 }
 
@@ -177,6 +190,99 @@ pub struct RunCheckpoint {
     pub series: Series,
     /// The engine.
     pub engine: EngineState,
+    /// One entry per observer, in the order the run was given them.
+    pub observers: Vec<ObserverCheckpoint>,
+}
+
+/// Where one observer stands at a checkpoint: its own state and the driver's schedule for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObserverCheckpoint {
+    /// [`Observer::save_state`] (`None`: the observer cannot be checkpointed, and a run with it
+    /// cannot be resumed).
+    pub state: Option<Vec<u8>>,
+    /// Time of its last sample, in s (−∞ before the first).
+    pub last_sample_s: f64,
+    /// Time of its next sample in the current stage, in s (∞ when it does not sample there).
+    pub next_sample_s: f64,
+}
+
+/// Where checkpoints go. The driver rebuilds the engine at every checkpoint time of the config
+/// (`output.checkpoint_interval_s`, at upward zero crossings) whether or not a checkpoint is
+/// taken there, so a run's trajectory does not depend on when, or whether, checkpoints were
+/// stored; the sink only decides which of these rebuild points to keep.
+pub trait CheckpointSink {
+    /// Whether to take a checkpoint at the rebuild point at `time_s`.
+    fn due(&mut self, time_s: f64) -> bool;
+    /// Store a checkpoint taken because [`CheckpointSink::due`] said so. `ControlFlow::Break`
+    /// ends the run here with [`RunError::Interrupted`].
+    fn store(&mut self, checkpoint: &RunCheckpoint) -> ControlFlow<()>;
+}
+
+/// Takes no checkpoints.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoCheckpoints;
+
+impl CheckpointSink for NoCheckpoints {
+    fn due(&mut self, _time_s: f64) -> bool {
+        false
+    }
+    fn store(&mut self, _checkpoint: &RunCheckpoint) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+/// A closure receives a checkpoint at every rebuild point and never stops the run.
+impl<F: FnMut(&RunCheckpoint)> CheckpointSink for F {
+    fn due(&mut self, _time_s: f64) -> bool {
+        true
+    }
+    fn store(&mut self, checkpoint: &RunCheckpoint) -> ControlFlow<()> {
+        self(checkpoint);
+        ControlFlow::Continue(())
+    }
+}
+
+impl RunCheckpoint {
+    /// Check that this checkpoint can continue `config` with `observers` observers: a stage that
+    /// exists, the records of every stage before it, one entry per observer, each with a state.
+    pub fn check_fits(&self, config: &Validated, observers: usize) -> Result<(), RunError> {
+        let stages = config.stages.len();
+        if self.stage >= stages {
+            return Err(RunError::Resume(format!("stage index {} of a run with {stages} stages", self.stage)));
+        }
+        if self.records.len() != self.stage {
+            return Err(RunError::Resume(format!(
+                "{} stage records at stage index {} (expected {})",
+                self.records.len(),
+                self.stage,
+                self.stage
+            )));
+        }
+        for (k, (r, s)) in self.records.iter().zip(&config.stages).enumerate() {
+            if r.name != s.name {
+                return Err(RunError::Resume(format!(
+                    "stage {k} is {:?} in the checkpoint, {:?} in the config",
+                    r.name, s.name
+                )));
+            }
+        }
+        if self.observers.len() != observers {
+            return Err(RunError::Resume(format!(
+                "{} observer states for a run with {observers} observers",
+                self.observers.len()
+            )));
+        }
+        if let Some(k) = self.observers.iter().position(|o| o.state.is_none()) {
+            return Err(RunError::Resume(format!("observer {k} has no saved state (it cannot be checkpointed)")));
+        }
+        if self.series.time_s.len() != self.series.events.len()
+            || self.series.time_s.len() != self.series.energy_translational_j.len()
+            || self.series.time_s.len() != self.series.energy_rotational_j.len()
+        {
+            return Err(RunError::Resume("the time series' columns differ in length".into()));
+        }
+        Ok(())
+    }
 }
 
 /// Build the engine of a validated config at its initial placement.
@@ -200,7 +306,7 @@ pub fn run(
     progress: &mut dyn FnMut(&Progress<'_>),
 ) -> Result<RunOutput, RunError> {
     let mut engine = build_engine(config)?;
-    run_engine(&mut engine, config, observers, progress, None, &mut |_| {})
+    run_engine(&mut engine, config, observers, progress, None, &mut NoCheckpoints)
 }
 
 /// First upward zero crossing of `drive` at or after `t` (any time for a plate at rest).
@@ -212,17 +318,32 @@ fn next_zero_crossing(drive: &Drive, t: f64) -> f64 {
     drive.origin_s + ((t - drive.origin_s) / period - 1e-9).ceil() * period
 }
 
-/// Run the stages of `config` on an engine built for it (or restored from `resume`), calling
-/// `checkpoint` at every checkpoint time (every `checkpoint_interval_s`, at zero crossings).
+/// Run the stages of `config` on an engine built for it (or restored from `resume`, with the
+/// observers' states), offering `checkpoints` every rebuild point (every
+/// `checkpoint_interval_s`, at zero crossings).
 pub fn run_engine(
     engine: &mut Engine,
     config: &Validated,
     observers: &mut [&mut dyn Observer],
     progress: &mut dyn FnMut(&Progress<'_>),
     resume: Option<&RunCheckpoint>,
-    checkpoint: &mut dyn FnMut(&RunCheckpoint),
+    checkpoints: &mut dyn CheckpointSink,
 ) -> Result<RunOutput, RunError> {
     let n = engine.len() as f64;
+    if let Some(cp) = resume {
+        cp.check_fits(config, observers.len())?;
+        if cp.engine.time_s != engine.time() {
+            return Err(RunError::Resume(format!(
+                "the engine is at t = {} s, the checkpoint at {} s",
+                engine.time(),
+                cp.engine.time_s
+            )));
+        }
+        for (k, (o, saved)) in observers.iter_mut().zip(&cp.observers).enumerate() {
+            let state = saved.state.as_deref().unwrap_or_default();
+            o.restore_state(state).map_err(|e| RunError::Resume(format!("observer {k}: {e}")))?;
+        }
+    }
     let (mut series, mut records, mut next_series, first_stage) = match resume {
         Some(cp) => (cp.series.clone(), cp.records.clone(), cp.next_series_s, cp.stage),
         None => {
@@ -231,7 +352,10 @@ pub fn run_engine(
             (series, Vec::with_capacity(config.stages.len()), engine.time() + config.series_interval_s, 0)
         }
     };
-    let mut last_obs = vec![f64::NEG_INFINITY; observers.len()];
+    let mut last_obs: Vec<f64> = match resume {
+        Some(cp) => cp.observers.iter().map(|o| o.last_sample_s).collect(),
+        None => vec![f64::NEG_INFINITY; observers.len()],
+    };
 
     for (index, stage) in config.stages.iter().enumerate().skip(first_stage) {
         let wrap = |source| RunError::Engine { stage: stage.name.clone(), source };
@@ -263,16 +387,19 @@ pub fn run_engine(
         let mut next_checkpoint = next_zero_crossing(&drive, engine.time() + config.checkpoint_interval_s);
         let mut came_to_rest = None;
         let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
-        let mut next_obs: Vec<f64> = observers
-            .iter()
-            .zip(&last_obs)
-            .zip(&active)
-            .map(
-                |((o, &l), &on)| {
-                    if on { next_sample_time(o.sampling(), l, engine.time(), &drive) } else { f64::INFINITY }
-                },
-            )
-            .collect();
+        let mut next_obs: Vec<f64> = match resumed {
+            Some(cp) => cp.observers.iter().map(|o| o.next_sample_s).collect(),
+            None => observers
+                .iter()
+                .zip(&last_obs)
+                .zip(&active)
+                .map(
+                    |((o, &l), &on)| {
+                        if on { next_sample_time(o.sampling(), l, engine.time(), &drive) } else { f64::INFINITY }
+                    },
+                )
+                .collect(),
+        };
         loop {
             let t_obs = next_obs.iter().cloned().fold(f64::INFINITY, f64::min);
             let t_next = end.min(next_series).min(t_obs).min(next_stop_check).min(next_checkpoint);
@@ -317,16 +444,30 @@ pub fn run_engine(
             if now >= next_checkpoint {
                 engine.rebuild();
                 next_checkpoint = next_zero_crossing(&drive, now + config.checkpoint_interval_s);
-                checkpoint(&RunCheckpoint {
-                    stage: index,
-                    stage_start_s: start,
-                    stage_counts_before: counts_before,
-                    next_series_s: next_series,
-                    next_stop_check_s: next_stop_check,
-                    records: records.clone(),
-                    series: series.clone(),
-                    engine: engine.state(),
-                });
+                if checkpoints.due(now) {
+                    let cp = RunCheckpoint {
+                        stage: index,
+                        stage_start_s: start,
+                        stage_counts_before: counts_before,
+                        next_series_s: next_series,
+                        next_stop_check_s: next_stop_check,
+                        records: records.clone(),
+                        series: series.clone(),
+                        engine: engine.state(),
+                        observers: observers
+                            .iter()
+                            .zip(last_obs.iter().zip(&next_obs))
+                            .map(|(o, (&last, &next))| ObserverCheckpoint {
+                                state: o.save_state(),
+                                last_sample_s: last,
+                                next_sample_s: next,
+                            })
+                            .collect(),
+                    };
+                    if checkpoints.store(&cp).is_break() {
+                        return Err(RunError::Interrupted { time_s: now });
+                    }
+                }
             }
         }
         if active.iter().any(|&on| on) {

@@ -1,5 +1,6 @@
 //! The run cache: one run file per run (`granseg-h5`'s run-file layout, docs/hdf5-layout.md)
-//! named by the run's key, written atomically, so "the file exists" means "the run is done".
+//! named by the run's key, written atomically, so a complete file under the final name means
+//! "the run is done"; [`check`] tells a damaged file from a finished one.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -14,14 +15,42 @@ pub fn path(cache_dir: &Path, key: &str) -> PathBuf {
     cache_dir.join(format!("{key}.h5"))
 }
 
-/// Run `entry` and write its cache file (`granseg task` does the same for one plan line).
-pub fn run_into(
-    cache_dir: &Path,
-    entry: &PlanEntry,
-    progress: &mut dyn FnMut(&granseg_physics::Progress<'_>),
-) -> Result<()> {
-    let a = granseg_figures::runner::execute(&entry.config, progress)
-        .with_context(|| format!("run {} ({})", entry.key, entry.label))?;
+/// What the cache holds for a run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Cached {
+    /// A complete run file of this run's config.
+    Done,
+    /// No file.
+    Missing,
+    /// A file that is not a complete run file of this config (truncated, foreign, of another
+    /// config); the reason.
+    Damaged(String),
+}
+
+/// Check the cache file of `entry` without reading its datasets: it opens, holds this run's
+/// config and a final state.
+pub fn check(cache_dir: &Path, entry: &PlanEntry) -> Cached {
+    let file = path(cache_dir, &entry.key);
+    if !file.exists() {
+        return Cached::Missing;
+    }
+    let verdict = (|| -> Result<(), String> {
+        let r = H5Reader::open(&file).map_err(|e| e.to_string())?;
+        let config = r.attr_str("/", "config_toml").map_err(|e| e.to_string())?;
+        if config != entry.config {
+            return Err("it holds the run of another config".into());
+        }
+        r.shape("final_state/position").map_err(|e| e.to_string())?;
+        Ok(())
+    })();
+    match verdict {
+        Ok(()) => Cached::Done,
+        Err(reason) => Cached::Damaged(reason),
+    }
+}
+
+/// Write the cache file of a finished run.
+pub fn store(cache_dir: &Path, entry: &PlanEntry, a: &granseg_figures::runner::RunArtifacts) -> Result<()> {
     let provenance = Provenance {
         config_toml: &entry.config,
         seed: a.config.seed,

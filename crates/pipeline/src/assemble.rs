@@ -1,0 +1,114 @@
+//! Every figure of a plan from the run cache: `DIR/ID.h5`, `DIR/ID.png` and the headline numbers.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use granseg_figures::{Figure, FigureOutput, Plan, Quality, RunResult};
+
+use crate::cache::{self, Cached};
+use crate::{headline, input_error, write};
+
+/// The figures a plan is for, and its quality; an input error if the plan is not the one this
+/// version of granseg would write for them (written by another version: its runs would not be
+/// the ones the figures read).
+pub fn figures_of(plan: &Plan) -> Result<(Vec<&'static Figure>, Quality)> {
+    let quality: Quality = plan.quality.parse().map_err(|e| input_error(format!("plan: {e}")))?;
+    let figures = plan
+        .items
+        .iter()
+        .map(|id| granseg_figures::find(id).map_err(|e| input_error(format!("plan: {e}"))))
+        .collect::<Result<Vec<_>>>()?;
+    let current = Plan::new(&figures, quality)?;
+    let theirs: Vec<&str> = plan.runs.iter().map(|r| r.key.as_str()).collect();
+    let ours: Vec<&str> = current.runs.iter().map(|r| r.key.as_str()).collect();
+    if theirs != ours {
+        let differ = theirs.iter().filter(|k| !ours.contains(k)).count();
+        return Err(input_error(format!(
+            "the plan was written by another version of granseg: {differ} of its {} runs are not the runs this version plans for its items ({} runs); write a new plan",
+            theirs.len(),
+            ours.len()
+        )));
+    }
+    Ok((figures, quality))
+}
+
+/// Read every run of `plan` from `cache_dir`; an input error names the missing or damaged runs.
+pub fn read_results(plan: &Plan, cache_dir: &Path) -> Result<BTreeMap<String, RunResult>> {
+    let mut missing = Vec::new();
+    let mut damaged = Vec::new();
+    for (i, r) in plan.runs.iter().enumerate() {
+        match cache::check(cache_dir, r) {
+            Cached::Done => {}
+            Cached::Missing => missing.push((i, r)),
+            Cached::Damaged(why) => damaged.push((i, r, why)),
+        }
+    }
+    if let Some((i, r, why)) = damaged.first() {
+        return Err(input_error(format!(
+            "{} of {} cache files in {} are damaged, first {} (index {i}, {}): {why}; run its task again (it is rerun) or delete the file",
+            damaged.len(),
+            plan.runs.len(),
+            cache_dir.display(),
+            r.key,
+            r.label
+        )));
+    }
+    if let Some((i, r)) = missing.first() {
+        return Err(input_error(format!(
+            "{} of {} runs are not in {} (first: index {i}, {} {})",
+            missing.len(),
+            plan.runs.len(),
+            cache_dir.display(),
+            r.key,
+            r.label
+        )));
+    }
+    let mut results = BTreeMap::new();
+    for r in &plan.runs {
+        results.insert(r.key.clone(), cache::read(&cache::path(cache_dir, &r.key), &r.key)?);
+    }
+    Ok(results)
+}
+
+/// Assemble the figures of `plan` from `cache_dir` into `out`; `headline_name` is the file of
+/// the headline table (`headline.md` for a run of every item). Returns the table.
+pub fn assemble(
+    plan: &Plan,
+    cache_dir: &Path,
+    out: &Path,
+    headline_name: &str,
+    note: &str,
+    log: &mut dyn FnMut(&str),
+) -> Result<String> {
+    let (figures, quality) = figures_of(plan)?;
+    let results = read_results(plan, cache_dir)?;
+    let not = results.values().filter(|r| !r.came_to_rest).count();
+    if not > 0 {
+        log(&format!(
+            "note: {not} of {} runs did not meet the stop's rest criterion (stage log `came_to_rest` = 0)",
+            results.len()
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| input_error(format!("cannot create {}: {e}", out.display())))?;
+    let mut outputs: BTreeMap<&str, FigureOutput> = BTreeMap::new();
+    for f in &figures {
+        let t = Instant::now();
+        let o = granseg_figures::registry::assemble(f, quality, &results)
+            .with_context(|| format!("assembling {}", f.id))?;
+        write::figure(out, f.id, &o)?;
+        log(&format!(
+            "{:<22} {} + .png ({:.1} s)",
+            f.id,
+            out.join(format!("{}.h5", f.id)).display(),
+            t.elapsed().as_secs_f64()
+        ));
+        outputs.insert(f.id, o);
+    }
+    let table = headline::table(&outputs, &results);
+    let text = format!("Headline numbers, quality {quality}, {} runs{note}\n\n{table}", plan.runs.len());
+    std::fs::write(out.join(headline_name), text)
+        .with_context(|| format!("writing {}", out.join(headline_name).display()))?;
+    Ok(table)
+}
