@@ -24,9 +24,10 @@ pub fn figures_of(plan: &Plan) -> Result<(Vec<&'static Figure>, Quality)> {
     let theirs: Vec<&str> = plan.runs.iter().map(|r| r.key.as_str()).collect();
     let ours: Vec<&str> = current.runs.iter().map(|r| r.key.as_str()).collect();
     if theirs != ours {
-        let differ = theirs.iter().filter(|k| !ours.contains(k)).count();
+        let unknown = theirs.iter().filter(|k| !ours.contains(k)).count();
+        let absent = ours.iter().filter(|k| !theirs.contains(k)).count();
         return Err(input_error(format!(
-            "the plan was written by another version of granseg: {differ} of its {} runs are not the runs this version plans for its items ({} runs); write a new plan",
+            "the plan was written by another version of granseg: {unknown} of its {} runs are not planned by this version for its items, {absent} of the {} runs this version plans are not in it; write a new plan",
             theirs.len(),
             ours.len()
         )));
