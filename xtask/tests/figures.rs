@@ -98,7 +98,7 @@ fn smoke_preset_writes_every_item_readable_by_h5py() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     let line = text.lines().find(|l| l.contains("events estimated from")).unwrap_or_else(|| panic!("{text}"));
-    assert!(line.contains(&format!("({} priced by the same drive", plan.runs.len())), "{line}");
+    assert!(line.contains(&format!("({} by same drive)", plan.runs.len())), "{line}");
     let estimated: f64 = line.split(": ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
     // The per-run table lists the plan's runs in order, and its events add up to the total.
     let rows: Vec<Vec<String>> = std::fs::read_to_string(&table)

@@ -6,8 +6,8 @@
 //! lists [`RunSpec`]s for a [`Quality`] preset and reduces the results of those runs
 //! ([`RunResult`]s, plain arrays) to a [`FigureOutput`]: arrays with units, parameters as
 //! attributes, and a [`plot::Plot`] rendered into an in-memory image. Files — the run cache,
-//! `ID.h5`, `ID.png` — are written by the caller (`cargo xtask figures`, `granseg task`), which
-//! is the only code that knows paths and HDF5.
+//! `ID.h5`, `ID.png` — are written by `granseg-pipeline` (for `cargo xtask figures` and
+//! `granseg figures`), the only code that knows paths and HDF5.
 //!
 //! **A run is a function of its config text.** A [`RunSpec`] becomes a complete run config
 //! (TOML, observers included); its key is a hash of that text ([`RunSpec::key`]), and the seed

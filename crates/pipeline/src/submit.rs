@@ -166,10 +166,13 @@ child=$!
 # pass it on; granseg writes a checkpoint at its next rebuild point and exits with {interrupted}.
 trap 'kill -USR1 "$child" 2>/dev/null' USR1
 trap 'kill -TERM "$child" 2>/dev/null' TERM
-status=0
 while :; do
   wait "$child"; status=$?
-  kill -0 "$child" 2>/dev/null || break   # a trapped signal ended the wait, not the child
+  [ "$status" -le 128 ] && break
+  kill -0 "$child" 2>/dev/null && continue   # a trapped signal ended the wait, not the child
+  wait "$child" 2>/dev/null; again=$?        # the child ended meanwhile: its own status
+  [ "$again" -ne 127 ] && status=$again
+  break
 done
 echo "task $task: granseg exited with $status, $(date -u +%FT%TZ)"
 if [ "$status" -eq {interrupted} ] || {{ [ "$status" -eq 137 ] && [ "$restarts" -lt {max_restarts} ]; }}; then
