@@ -41,6 +41,7 @@ impl Quality {
                 measure_cycles: [3, 12],
                 runs_per_point: 1,
                 full_sweeps: false,
+                rebuild_interval_s: 0.1,
             },
             Quality::Quick => Preset {
                 quality: self,
@@ -49,6 +50,7 @@ impl Quality {
                 measure_cycles: [20, 80],
                 runs_per_point: 2,
                 full_sweeps: false,
+                rebuild_interval_s: 0.5,
             },
             Quality::Paper => Preset {
                 quality: self,
@@ -57,6 +59,7 @@ impl Quality {
                 measure_cycles: [434, 1200],
                 runs_per_point: 10,
                 full_sweeps: true,
+                rebuild_interval_s: 0.5,
             },
         }
     }
@@ -91,6 +94,13 @@ pub struct Preset {
     pub runs_per_point: u32,
     /// Use the paper's full sweeps of Γ and A (otherwise fewer points).
     pub full_sweeps: bool,
+    /// The rebuild points of every run (where a checkpoint may be taken), in s of simulated time,
+    /// rounded up to the plate's next upward zero crossing; fixed by the config, so trajectories
+    /// do not depend on when checkpoints were written. A rebuild costs about one event per
+    /// particle (callgrind: +1.1 % instructions per event at 0.1 s for the typical sample at 80 Hz,
+    /// Γ 20): 0.5 s (a few seconds of work) for the long presets, 0.1 s for the smoke preset,
+    /// whose stages are 0.2 s long.
+    pub rebuild_interval_s: f64,
 }
 
 fn interpolate(values: [u32; 2], frequency_hz: f64) -> u32 {

@@ -61,6 +61,8 @@ pub struct RunSpec {
     pub interruptions: Option<(u32, u32)>,
     /// Index of the independent run (0, 1, …); the seed derives from it.
     pub replicate: u32,
+    /// Rebuild points, in s of simulated time ([`Preset::rebuild_interval_s`]).
+    pub rebuild_interval_s: f64,
 }
 
 /// FNV-1a, 64 bit: a stable hash (std's hasher may change between Rust versions).
@@ -113,6 +115,7 @@ impl RunSpec {
             reduce: preset.quality != crate::Quality::Smoke,
             interruptions: None,
             replicate,
+            rebuild_interval_s: preset.rebuild_interval_s,
         }
     }
 
@@ -156,7 +159,7 @@ impl RunSpec {
     fn config_with_seed(&self, seed: u64) -> Result<RunConfig> {
         let mut c = self.sample.config()?;
         c.seed = seed;
-        c.output.checkpoint_interval_s = REBUILD_INTERVAL_S;
+        c.output.checkpoint_interval_s = self.rebuild_interval_s;
         c.container.lateral = self.lateral;
         let reduce_tc = c.stages.iter().find(|s| s.name == "reduce").and_then(|s| s.tc_s);
         let mut stop = c
@@ -294,13 +297,6 @@ impl RunSpec {
         format!("{sample} {lateral} {} Hz {amp} #{}", self.frequency_hz, self.replicate)
     }
 }
-
-/// The rebuild points of every figure run, in s of simulated time (rounded up to the plate's next
-/// upward zero crossing): where a checkpoint may be taken. Frequent enough that a task loses at
-/// most a few seconds of work when killed (every 2 cycles at 15 Hz, 8 at 80 Hz; a rebuild costs
-/// one prediction per particle), and fixed, so trajectories do not depend on when checkpoints
-/// were written.
-pub const REBUILD_INTERVAL_S: f64 = 0.1;
 
 fn blank(name: &str, kind: StageKind) -> StageConfig {
     StageConfig {
