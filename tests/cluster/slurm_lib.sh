@@ -39,15 +39,17 @@ slurm_ensure_installed() {
 
 # a TCP port nobody listens on (the test cluster must not meet a real one on 6817/6818)
 _slurm_free_port() {
-  local p i
-  for i in $(seq 1 200); do
+  local p
+  for _ in $(seq 1 200); do
     p=$((20000 + RANDOM % 40000))
     [[ " ${_SLURM_PORTS_TAKEN:-} " == *" $p "* ]] && continue
-    if ! ss -Htln "sport = :$p" 2>/dev/null | grep -q .; then
-      _SLURM_PORTS_TAKEN="${_SLURM_PORTS_TAKEN:-} $p"
-      echo "$p"
-      return 0
+    if command -v ss >/dev/null 2>&1; then
+      ss -Htln "sport = :$p" 2>/dev/null | grep -q . && continue
+    else
+      (exec 3<>"/dev/tcp/127.0.0.1/$p") 2>/dev/null && continue
     fi
+    echo "$p"
+    return 0
   done
   return 1
 }
@@ -107,7 +109,12 @@ slurm_up() {
   # --- the config
   local node ctld_port slurmd_port mem
   node=$(hostname -s)
-  ctld_port=$(_slurm_free_port) && slurmd_port=$(_slurm_free_port) || { _slurm_log "no free port"; return 1; }
+  _SLURM_PORTS_TAKEN=''
+  ctld_port=$(_slurm_free_port) && _SLURM_PORTS_TAKEN=$ctld_port
+  if [[ -z $ctld_port ]] || ! slurmd_port=$(_slurm_free_port); then
+    _slurm_log "no free TCP port found"
+    return 1
+  fi
   mem=$(awk '/^MemTotal:/ { m = int($2 / 1024 * 0.8); print (m > 500 ? m : 500) }' /proc/meminfo)
   sed -e "s|@NODENAME@|$node|g" -e "s|@CTLD_PORT@|$ctld_port|g" -e "s|@SLURMD_PORT@|$slurmd_port|g" \
     -e "s|@MUNGE_SOCKET@|$m/munge.socket|g" -e "s|@STATE_DIR@|$dir/state|g" \
@@ -152,24 +159,31 @@ _slurm_job_pids() {
   for d in /proc/[0-9]*; do
     p=${d#/proc/}
     [[ $p == "$self" || $p == "$BASHPID" || $p == "${SLURM_SLURMD_PID:-}" || $p == "${SLURM_CTLD_PID:-}" || $p == "${SLURM_MUNGED_PID:-}" ]] && continue
-    if ls -l "$d/fd" 2>/dev/null | grep -qF -- "-> $log"; then
-      echo "$p"
-    elif tr '\0' '\n' <"$d/environ" 2>/dev/null | grep -qxF "SLURM_CONF=$SLURM_CONF" &&
-      tr '\0' '\n' <"$d/environ" 2>/dev/null | grep -q '^SLURM_JOB_ID='; then
+    if grep -qzxF "SLURM_CONF=$SLURM_CONF" "$d/environ" 2>/dev/null; then
+      grep -qz '^SLURM_JOB_ID=' "$d/environ" 2>/dev/null && echo "$p"
+    elif [[ $(readlink "$d/exe" 2>/dev/null) == */slurmstepd ]] && _slurm_has_open "$p" "$log"; then
       echo "$p"
     fi
   done
 }
 
+_slurm_has_open() { # PID FILE: the process has FILE open
+  local fd
+  for fd in /proc/"$1"/fd/*; do
+    [[ $(readlink "$fd" 2>/dev/null) == "$2" ]] && return 0
+  done
+  return 1
+}
+
 _slurm_ours() { # PID: alive, and its command line names our dir (no PID reuse)
-  _slurm_pid_alive "$1" && tr '\0' ' ' <"/proc/$1/cmdline" 2>/dev/null | grep -qF -- "$SLURM_TEST_DIR"
+  _slurm_pid_alive "$1" && grep -qaF -- "$SLURM_TEST_DIR" "/proc/$1/cmdline" 2>/dev/null
 }
 
 _slurm_stop_pid() { # NAME PID: SIGTERM, up to 10 s, then SIGKILL
-  local name=$1 pid=$2 i
+  local name=$1 pid=$2 _i
   _slurm_ours "$pid" || return 0
   kill -TERM "$pid" 2>/dev/null
-  for i in $(seq 1 50); do
+  for _i in $(seq 1 50); do
     _slurm_pid_alive "$pid" || break
     sleep 0.2
   done
@@ -203,14 +217,14 @@ slurm_down() {
   fi
   pids=$(_slurm_job_pids)
   if [[ -n $pids ]]; then
-    _slurm_log "SIGKILL to leftover job processes: $(echo $pids)"
+    _slurm_log "SIGKILL to leftover job processes: ${pids//$'\n'/ }"
     # shellcheck disable=SC2086
     kill -KILL $pids 2>/dev/null || true
   fi
   _slurm_stop_pid slurmd "${SLURM_SLURMD_PID:-}"
   _slurm_stop_pid slurmctld "${SLURM_CTLD_PID:-}"
   _slurm_stop_pid munged "${SLURM_MUNGED_PID:-}"
-  SLURM_SLURMD_PID= SLURM_CTLD_PID= SLURM_MUNGED_PID=
+  SLURM_SLURMD_PID='' SLURM_CTLD_PID='' SLURM_MUNGED_PID=''
 }
 
 # --- helpers for tests

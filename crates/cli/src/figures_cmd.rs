@@ -134,7 +134,7 @@ pub struct SubmitArgs {
     #[arg(long, default_value_t = 4.7e5)]
     rate: f64,
     /// Longest packed task, in minutes of estimated wall time (longer runs are tasks of their own).
-    #[arg(long, default_value_t = 240.0)]
+    #[arg(long, default_value_t = 60.0)]
     max_task_minutes: f64,
     /// Each array's time limit is its longest task's estimate times this.
     #[arg(long, default_value_t = 2.0)]

@@ -12,7 +12,8 @@
 //!   `--open-mode=append` (one log across restarts) and `--signal=B:USR1@120`: the job script
 //!   passes the signal to `granseg figures task`, which writes a checkpoint at its next rebuild
 //!   point and exits with [`EXIT_INTERRUPTED`]; the script then requeues its own task, which
-//!   continues from the checkpoint. A `granseg` killed outright (exit 137: out of memory, `kill
+//!   continues from the checkpoint. On a requeue, preemption or cancel Slurm sends TERM to every
+//!   process of the job: granseg checkpoints the same way, and Slurm decides what runs again. A `granseg` killed outright (exit 137: out of memory, `kill
 //!   -9`) is requeued the same way, up to `max_restarts` times; it loses the work since its last
 //!   checkpoint. A task whose runs are all cached exits at once.
 //! - **Assembly.** One job with `--dependency=afterok:ARRAY…` and `--kill-on-invalid-dep=yes`:
@@ -162,9 +163,12 @@ restarts=${{SLURM_RESTART_COUNT:-0}}
 echo "task $task: job $SLURM_JOB_ID, start $restarts, $(hostname), $(date -u +%FT%TZ)"
 {granseg} figures task --plan {plan} --task "$task" --checkpoint-every-s {every} &
 child=$!
-# Slurm signals this shell (B:USR1) before the time limit and on a requeue or cancel (TERM):
-# pass it on; granseg writes a checkpoint at its next rebuild point and exits with {interrupted}.
-trap 'kill -USR1 "$child" 2>/dev/null' USR1
+# Slurm signals only this shell (B:USR1) before the time limit: pass it on; granseg writes a
+# checkpoint at its next rebuild point and exits with {interrupted}. On a requeue, preemption,
+# cancel or the limit itself, Slurm sends TERM to every process of the job, granseg included
+# (it checkpoints the same way), and decides itself whether the task runs again.
+time_is_up=0
+trap 'time_is_up=1; kill -USR1 "$child" 2>/dev/null' USR1
 trap 'kill -TERM "$child" 2>/dev/null' TERM
 while :; do
   wait "$child"; status=$?
@@ -175,10 +179,12 @@ while :; do
   break
 done
 echo "task $task: granseg exited with $status, $(date -u +%FT%TZ)"
-if [ "$status" -eq {interrupted} ] || {{ [ "$status" -eq 137 ] && [ "$restarts" -lt {max_restarts} ]; }}; then
-  # Interrupted after a checkpoint, or killed outright: run this task again (it continues
-  # from its checkpoint).
-  scontrol requeue "$SLURM_JOB_ID" || true
+if {{ [ "$status" -eq {interrupted} ] && [ "$time_is_up" -eq 1 ]; }} || {{ [ "$status" -eq 137 ] && [ "$restarts" -lt {max_restarts} ]; }}; then
+  # Stopped after a checkpoint before the time limit, or killed outright (out of memory,
+  # kill -9): run this task again; it continues from its checkpoint. Name the task as
+  # ARRAY_TASK: for one task of each array $SLURM_JOB_ID is the array's own id, and requeueing
+  # that would requeue every task of the array.
+  scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}" || true
 fi
 exit "$status"
 "#,
@@ -386,11 +392,11 @@ mod tests {
             "#SBATCH --signal=B:USR1@120",
             "task=$(( 7 + SLURM_ARRAY_TASK_ID ))",
             "'/opt/granseg' figures task --plan '/scratch/it'\\''s/plan.toml' --task \"$task\" --checkpoint-every-s 300 &",
-            "trap 'kill -USR1 \"$child\" 2>/dev/null' USR1",
-            "scontrol requeue \"$SLURM_JOB_ID\" || true",
+            "trap 'time_is_up=1; kill -USR1 \"$child\" 2>/dev/null' USR1",
+            "scontrol requeue \"${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}\" || true",
         ] {
             assert!(s.lines().any(|l| l.trim() == line), "missing {line:?} in\n{s}");
         }
-        assert!(s.contains(&format!("[ \"$status\" -eq {EXIT_INTERRUPTED} ]")));
+        assert!(s.contains(&format!("[ \"$status\" -eq {EXIT_INTERRUPTED} ] && [ \"$time_is_up\" -eq 1 ]")));
     }
 }
