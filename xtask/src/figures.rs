@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use granseg_figures::{Figure, Plan, Quality};
+use granseg_figures::{Plan, Quality};
 use granseg_pipeline::task::{CheckpointPolicy, DEFAULT_CHECKPOINT_EVERY_S};
 use granseg_pipeline::{Layout, cache, estimate};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -64,17 +64,10 @@ pub struct FiguresArgs {
     pub quiet: bool,
 }
 
-fn select(only: &[String]) -> Result<Vec<&'static Figure>> {
-    if only.is_empty() {
-        return Ok(granseg_figures::all().iter().collect());
-    }
-    only.iter().map(|id| granseg_figures::find(id.trim()).map_err(anyhow::Error::from)).collect()
-}
-
 /// Run the command.
 pub fn run(args: &FiguresArgs) -> Result<()> {
     let quality: Quality = args.quality.parse()?;
-    let figures = select(&args.only)?;
+    let figures = granseg_figures::select(&args.only)?;
     let plan = Plan::new(&figures, quality)?;
     if let Some(path) = &args.plan {
         granseg_pipeline::write_plan(path, &plan)?;

@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use granseg_figures::{Figure, Plan, Quality};
+use granseg_figures::{Plan, Quality};
 use granseg_pipeline::task::{CheckpointPolicy, DEFAULT_CHECKPOINT_EVERY_S, Outcome};
 use granseg_pipeline::{Layout, estimate, input_error, submit};
 
@@ -42,14 +42,7 @@ pub struct Selection {
 impl Selection {
     fn plan(&self) -> Result<Plan> {
         let quality: Quality = self.quality.parse().map_err(|e| input_error(format!("--quality: {e}")))?;
-        let figures: Vec<&Figure> = if self.only.is_empty() {
-            granseg_figures::all().iter().collect()
-        } else {
-            self.only
-                .iter()
-                .map(|id| granseg_figures::find(id.trim()).map_err(|e| input_error(format!("--only: {e}"))))
-                .collect::<Result<_>>()?
-        };
+        let figures = granseg_figures::select(&self.only).map_err(|e| input_error(format!("--only: {e}")))?;
         Ok(Plan::new(&figures, quality)?)
     }
 }

@@ -34,6 +34,6 @@ pub use error::{Error, Result};
 pub use output::{Array, Attr, Data, FigureOutput};
 pub use plan::{Plan, PlanEntry, PlanTask};
 pub use quality::{Preset, Quality};
-pub use registry::{Figure, all, find};
+pub use registry::{Figure, all, find, select};
 pub use result::RunResult;
 pub use spec::{Amplitude, RunSpec};

@@ -77,6 +77,14 @@ pub fn find(id: &str) -> Result<&'static Figure> {
     all().iter().find(|f| f.id == id).ok_or_else(|| Error::UnknownFigure(id.to_owned()))
 }
 
+/// The figures with these ids (surrounding spaces ignored), or every figure for none.
+pub fn select(ids: &[String]) -> Result<Vec<&'static Figure>> {
+    if ids.is_empty() {
+        return Ok(all().iter().collect());
+    }
+    ids.iter().map(|id| find(id.trim())).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

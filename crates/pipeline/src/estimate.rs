@@ -227,5 +227,21 @@ pub fn report(plan: &Plan, pricing: &Pricing, rate: f64) -> String {
         how.join(", ")
     ));
     out.push_str(&format!("at {rate:.3e} events/s per core: {:.1} core-hours\n", total / rate / 3600.0));
+    let mut unpriced: Vec<&str> = plan
+        .runs
+        .iter()
+        .zip(&pricing.runs)
+        .filter(|(_, p)| p.level >= 3)
+        .map(|(r, _)| r.label.split(' ').next().unwrap_or(""))
+        .collect();
+    unpriced.dedup();
+    unpriced.sort_unstable();
+    unpriced.dedup();
+    if !unpriced.is_empty() {
+        out.push_str(&format!(
+            "warning: no cached run of the samples {} — their runs are priced by other samples' rates or the prior, which can be off by an order of magnitude (a deep ratio-3 bed takes ten times the events per particle of the typical sample); cache one run of each first\n",
+            unpriced.join(", ")
+        ));
+    }
     out
 }
