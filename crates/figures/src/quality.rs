@@ -50,7 +50,7 @@ impl Quality {
                 measure_cycles: [20, 80],
                 runs_per_point: 2,
                 full_sweeps: false,
-                rebuild_interval_s: 0.5,
+                rebuild_interval_s: 0.2,
             },
             Quality::Paper => Preset {
                 quality: self,
@@ -59,7 +59,7 @@ impl Quality {
                 measure_cycles: [434, 1200],
                 runs_per_point: 10,
                 full_sweeps: true,
-                rebuild_interval_s: 0.5,
+                rebuild_interval_s: 0.2,
             },
         }
     }
@@ -98,8 +98,9 @@ pub struct Preset {
     /// rounded up to the plate's next upward zero crossing; fixed by the config, so trajectories
     /// do not depend on when checkpoints were written. A rebuild costs about one event per
     /// particle (callgrind: +1.1 % instructions per event at 0.1 s for the typical sample at 80 Hz,
-    /// Γ 20): 0.5 s (a few seconds of work) for the long presets, 0.1 s for the smoke preset,
-    /// whose stages are 0.2 s long.
+    /// Γ 20): 0.2 s for the long presets (seconds of work for most samples, under two minutes
+    /// for the densest, the four-layer ratio-3 bed at 2.4 × 10⁸ events per simulated second), 0.1 s
+    /// for the smoke preset, whose stages are 0.2 s long.
     pub rebuild_interval_s: f64,
 }
 

@@ -9,7 +9,7 @@
 //!   array's `--time` is its longest task's estimate times `margin` (at least `min_time_s`), so a
 //!   cheap task does not wait in the queue for a long run's limit.
 //! - **Surviving the batch system.** Every array has `--requeue` (preemption, node failure),
-//!   `--open-mode=append` (one log across restarts) and `--signal=B:USR1@120`: the job script
+//!   `--open-mode=append` (one log across restarts) and `--signal=B:USR1@300`: the job script
 //!   passes the signal to `granseg figures task`, which writes a checkpoint at its next rebuild
 //!   point and exits with [`EXIT_INTERRUPTED`]; the script then requeues its own task, which
 //!   continues from the checkpoint. On a requeue, preemption or cancel Slurm sends TERM to every
@@ -38,7 +38,7 @@ pub const EXIT_INTERRUPTED: u8 = 75;
 pub const DEFAULT_MAX_ARRAY_SIZE: usize = 1001;
 
 /// Seconds before the time limit at which Slurm signals a task to checkpoint and stop.
-pub const SIGNAL_BEFORE_END_S: u32 = 120;
+pub const SIGNAL_BEFORE_END_S: u32 = 300;
 
 /// How to pack and submit.
 #[derive(Debug, Clone, PartialEq)]
@@ -389,7 +389,7 @@ mod tests {
             "#SBATCH --time=0-01:00:00",
             "#SBATCH --requeue",
             "#SBATCH --open-mode=append",
-            "#SBATCH --signal=B:USR1@120",
+            "#SBATCH --signal=B:USR1@300",
             "task=$(( 7 + SLURM_ARRAY_TASK_ID ))",
             "'/opt/granseg' figures task --plan '/scratch/it'\\''s/plan.toml' --task \"$task\" --checkpoint-every-s 300 &",
             "trap 'time_is_up=1; kill -USR1 \"$child\" 2>/dev/null' USR1",
