@@ -6,15 +6,19 @@
 //! `diffuse`) of one view, optionally the id buffer, the visible ground truth and the sphere list
 //! as CSV. `count POINT.png DIFFUSE.png` finds and classifies the particles of an image pair;
 //! `count --validate RUN.h5` renders the final state's top and bottom views, counts them and prints
-//! the validation against the id buffers and the height rule.
+//! the validation against the id buffers and the height rule; `count --calibrate RUN.h5 …` does
+//! that for many run files and calibrates the height rule's cutoffs against the image counts
+//! (`granseg_imaging::calibrate`), optionally writing the result as HDF5 (`-o`).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use granseg_h5::H5Reader;
+use granseg_h5::H5Writer;
 use granseg_imaging::{
-    Camera, Container, Counter, HeightRule, Imperfections, RenderOptions, SizeClass, Sizes, Sphere, annotate,
-    class_counts, io, render as render_view, validate_detections, validate_state, visible_truth,
+    Calibration, CalibrationState, Camera, Container, Counter, CutoffGrid, HeightRule, Imperfections, RenderOptions,
+    SizeClass, Sizes, Sphere, annotate, calibrate as calibrate_cutoffs, class_counts, io, render as render_view,
+    validate_detections, validate_state, visible_truth,
 };
 
 use crate::UsageError;
@@ -118,8 +122,29 @@ pub struct RenderArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct CountArgs {
     /// The point-light PNG and the diffuse PNG of one view.
-    #[arg(num_args = 0..=2, conflicts_with = "validate")]
+    #[arg(num_args = 0..=2, conflicts_with_all = ["validate", "calibrate"])]
     pub images: Vec<PathBuf>,
+    /// Calibrate the height rule's cutoffs against the image counts (the paper's §III C) over
+    /// the final states of these run files (at least two, one diameter ratio): render each
+    /// state's top and bottom views (noise seeded by the run's seed, as the figures do), count
+    /// them, and find the bottom and top cutoffs (d_L) whose height counts match the image
+    /// counts best (docs/imaging.md).
+    #[arg(long, value_name = "RUN.h5", num_args = 1.., conflicts_with = "validate")]
+    pub calibrate: Vec<PathBuf>,
+    /// `--calibrate`: write the mismatch over the cutoff grid, the optimum and its bootstrap,
+    /// and the counts to this HDF5 file.
+    #[arg(short = 'o', long, value_name = "CAL.h5")]
+    pub output: Option<PathBuf>,
+    /// `--calibrate`: bootstrap resamples of the runs for the optimum's uncertainty.
+    #[arg(long, default_value_t = 1000)]
+    pub bootstrap: usize,
+    /// Render with the idealised camera: everything in focus, no shadows, no fall-off.
+    #[arg(long)]
+    pub ideal_camera: bool,
+    /// Numerical aperture of the lens (depth of field; 0 = all in focus) [default: the
+    /// camera's, docs/imaging.md].
+    #[arg(long, value_name = "NA")]
+    pub aperture: Option<f64>,
     /// Render the final state of this run file (top and bottom views), count, and print false
     /// positives, misses, misclassifications, the error rate over all particles and over large
     /// ones (docs/imaging.md), large-count error and n_t, n_b against the height rule.
@@ -164,6 +189,11 @@ fn is_run_file(path: &Path) -> bool {
 /// Reads the final state of a run file (docs/hdf5-layout.md, "Run files").
 fn read_run_file(path: &Path) -> anyhow::Result<Input> {
     let r = H5Reader::open(path).map_err(|e| UsageError(format!("cannot open run file {}: {e}", path.display())))?;
+    for name in ["final_state/position", "final_state/radius", "final_state/species"] {
+        if r.kind(name).ok().flatten().is_none() {
+            return Err(UsageError(format!("{}: no final state ({name} is missing)", path.display())).into());
+        }
+    }
     let shape = r.shape("final_state/position")?;
     if shape.len() != 2 || shape[1] != 3 {
         return Err(
@@ -286,6 +316,12 @@ pub fn count(args: &CountArgs) -> anyhow::Result<()> {
     if let Some(run) = &args.validate {
         return validate(args, run);
     }
+    if !args.calibrate.is_empty() {
+        return calibrate(args);
+    }
+    if args.output.is_some() {
+        return Err(UsageError("-o/--output is for --calibrate".into()).into());
+    }
     let [point, diffuse] = args.images.as_slice() else {
         return Err(UsageError("count needs POINT.png DIFFUSE.png, or --validate RUN.h5".into()).into());
     };
@@ -321,7 +357,13 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
     let input = read_run_file(run)?;
     let sizes = args.imaging.sizes(input.diameters)?;
     let container = container(args.width_mm, &input);
-    let options = args.noise.options(args.imaging.blur);
+    let mut options = args.noise.options(args.imaging.blur);
+    if args.ideal_camera {
+        options = options.with_ideal_optics();
+    }
+    if let Some(na) = args.aperture {
+        options.optics.aperture_na = na;
+    }
     let px_per_dl = args.imaging.px_per_dl.unwrap_or(40.0);
     // base z = 0: the plate at rest (docs/hdf5-layout.md)
     let v = validate_state(&input.spheres, container, sizes, 0.0, px_per_dl, &options, &HeightRule::default())?;
@@ -360,5 +402,236 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
         v.heights.n_b,
         p(&v.heights)
     );
+    Ok(())
+}
+
+/// One run file read for `--calibrate`: its spheres (periodic positions wrapped into the
+/// window, as the figures do), sizes, tube, seed and drive.
+struct CalibrationRun {
+    path: PathBuf,
+    spheres: Vec<Sphere>,
+    sizes: Sizes,
+    container: Container,
+    seed: u64,
+    drive: String,
+}
+
+fn read_calibration_run(path: &Path, args: &CountArgs) -> anyhow::Result<CalibrationRun> {
+    if !is_run_file(path) {
+        return Err(UsageError(format!("--calibrate expects run files (.h5), got {}", path.display())).into());
+    }
+    let mut input = read_run_file(path)?;
+    let text = H5Reader::open(path)
+        .and_then(|r| r.attr_str("/", "config_toml"))
+        .map_err(|e| UsageError(format!("{}: no run config (root attribute config_toml): {e}", path.display())))?;
+    let (config, validated) = granseg_physics::RunConfig::parse(&text)
+        .map_err(|e| UsageError(format!("{}: its config_toml does not parse: {e}", path.display())))?;
+    let sizes = args.imaging.sizes(input.diameters)?;
+    let container = container(args.width_mm, &input);
+    if validated.setup.boundary != granseg_physics::Boundary::Walls {
+        for s in &mut input.spheres {
+            s.center[0] = s.center[0].rem_euclid(container.lx);
+            s.center[1] = s.center[1].rem_euclid(container.ly);
+        }
+    }
+    let g = config.container.gravity_m_s2;
+    let drive = validated
+        .stages
+        .iter()
+        .filter(|s| s.frequency_hz > 0.0)
+        .find(|s| s.name == "measure")
+        .or_else(|| validated.stages.iter().rfind(|s| s.frequency_hz > 0.0))
+        .map_or("no drive".to_string(), |s| {
+            let gamma = (std::f64::consts::TAU * s.frequency_hz).powi(2) * s.amplitude_m / g;
+            format!("{:.0} Hz, Γ {gamma:.1}", s.frequency_hz)
+        });
+    Ok(CalibrationRun { path: path.to_path_buf(), spheres: input.spheres, sizes, container, seed: config.seed, drive })
+}
+
+/// `count --calibrate RUN.h5 …`.
+fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
+    if args.calibrate.len() < 2 {
+        return Err(UsageError(format!(
+            "--calibrate needs at least two run files (the uncertainty is a bootstrap over runs), got {}",
+            args.calibrate.first().map_or("none".into(), |p| p.display().to_string())
+        ))
+        .into());
+    }
+    let px_per_dl = args.imaging.px_per_dl.unwrap_or(40.0);
+    let mut states = Vec::new();
+    let mut ratio: Option<(f64, PathBuf)> = None;
+    for path in &args.calibrate {
+        let run = read_calibration_run(path, args)?;
+        let r = run.sizes.d_large / run.sizes.d_small;
+        match &ratio {
+            Some((r0, p0)) if (r / r0 - 1.0).abs() > 0.01 => {
+                return Err(UsageError(format!(
+                    "{}: diameter ratio {r:.3}, but {} has {r0:.3}; calibrate one diameter ratio at a time",
+                    path.display(),
+                    p0.display()
+                ))
+                .into());
+            }
+            None => ratio = Some((r, path.clone())),
+            _ => {}
+        }
+        let mut options = if args.noise.clean {
+            RenderOptions { imperfections: Imperfections::NONE, ..RenderOptions::default() }
+        } else {
+            RenderOptions {
+                imperfections: Imperfections {
+                    noise_sigma: args.noise.noise,
+                    blur_sigma_px: args.imaging.blur,
+                    uneven: args.noise.uneven,
+                    seed: run.seed,
+                },
+                ..RenderOptions::default()
+            }
+        };
+        if args.ideal_camera {
+            options = options.with_ideal_optics();
+        }
+        if let Some(na) = args.aperture {
+            options.optics.aperture_na = na;
+        }
+        let v =
+            validate_state(&run.spheres, run.container, run.sizes, 0.0, px_per_dl, &options, &HeightRule::default())
+                .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+        for (view, iv) in [("top", &v.top), ("bottom", &v.bottom)] {
+            if iv.found_small + iv.found_large == 0 {
+                return Err(UsageError(format!(
+                    "{}: nothing visible in the {view} view (the counter found no particle)",
+                    path.display()
+                ))
+                .into());
+            }
+        }
+        println!(
+            "{}: {}; images n_t = {}, n_b = {}; id buffer: {} + {} large visible, large count error {:.1}% / {:.1}%",
+            run.path.display(),
+            run.drive,
+            v.images.n_t,
+            v.images.n_b,
+            v.top.visible_large,
+            v.bottom.visible_large,
+            100.0 * v.top.large_count_error(),
+            100.0 * v.bottom.large_count_error()
+        );
+        states.push(CalibrationState::from_spheres(
+            &path.display().to_string(),
+            &run.drive,
+            &run.spheres,
+            &run.sizes,
+            0.0,
+            v.images,
+        ));
+    }
+    if states.iter().all(|s| s.images.n_t + s.images.n_b == 0) {
+        return Err(UsageError(format!(
+            "no large particle visible in any view of the {} run files (first: {})",
+            states.len(),
+            args.calibrate[0].display()
+        ))
+        .into());
+    }
+    let cal =
+        calibrate_cutoffs(&states, &CutoffGrid::default(), args.bootstrap, 1).map_err(|e| UsageError(e.to_string()))?;
+    let f = |p: f64| if p.is_finite() { format!("{p:.3}") } else { "n/a".into() };
+    println!("drive            runs  p_images  p_paper  p_calibrated  |Δp| paper  |Δp| calibrated");
+    for g in &cal.groups {
+        println!(
+            "{:<16} {:>4}  {:>8}  {:>7}  {:>12}  {:>10}  {:>15}",
+            g.group,
+            g.states,
+            f(g.p_images),
+            f(g.p_paper),
+            f(g.p_calibrated),
+            f((g.p_images - g.p_paper).abs()),
+            f((g.p_images - g.p_calibrated).abs())
+        );
+    }
+    println!(
+        "mismatch (rms count difference per run, both views): {:.2} calibrated, {:.2} paper cutoffs; \
+         bootstrap ({} resamples) σ: bottom {:.3} d_L, top {:.3} d_L; max |Δp| {} calibrated, {} paper",
+        cal.mismatch_optimum,
+        cal.mismatch_paper,
+        cal.bootstrap.len(),
+        cal.optimum_std[0],
+        cal.optimum_std[1],
+        f(cal.max_abs_dp(false)),
+        f(cal.max_abs_dp(true))
+    );
+    if let Some(out) = &args.output {
+        write_calibration(out, &cal, &states, px_per_dl, args.ideal_camera)
+            .with_context(|| format!("writing {}", out.display()))?;
+        println!("wrote {}", out.display());
+    }
+    println!(
+        "calibrated cutoffs: bottom {:.2} d_L, top {:.2} d_L; mean |p_images - p_heights| {} (paper cutoffs: {})",
+        cal.optimum.bottom_within,
+        cal.optimum.top_above_small_mean,
+        f(cal.mean_abs_dp(false)),
+        f(cal.mean_abs_dp(true))
+    );
+    Ok(())
+}
+
+/// Writes a calibration (layout in docs/imaging.md, "The cutoff calibration").
+fn write_calibration(
+    path: &Path,
+    cal: &Calibration,
+    states: &[CalibrationState],
+    px_per_dl: f64,
+    ideal_camera: bool,
+) -> anyhow::Result<()> {
+    let w = H5Writer::create(path)?;
+    let root = w.root();
+    root.attr_str("description", "calibration of the height rule's cutoffs against image counts (paper §III C)")?;
+    root.attr_f64("px_per_d_large", px_per_dl)?;
+    root.attr_str("camera", if ideal_camera { "ideal" } else { "default" })?;
+    root.attr_f64s("paper_cutoffs_d_large", &[0.7, 0.3])?;
+    let (nb, nt) = (cal.grid.bottom.len(), cal.grid.top.len());
+    root.dataset("cutoff_bottom", &cal.grid.bottom[..], "d_L")?
+        .describe("bottom cutoffs tried: a large particle is at the bottom if its centre is below this height")?;
+    root.dataset("cutoff_top", &cal.grid.top[..], "d_L")?
+        .describe("top cutoffs tried: at the top if its centre is this far above the small particles' mean height")?;
+    root.dataset_shaped("mismatch", &cal.mismatch, &[nb, nt], "1")?.describe(
+        "rms over runs of the count differences, sqrt(mean[(n_b - n_b_img)^2 + (n_t - n_t_img)^2]), \
+         rows: cutoff_bottom, columns: cutoff_top (particles)",
+    )?;
+    root.dataset("optimum", &[cal.optimum.bottom_within, cal.optimum.top_above_small_mean][..], "d_L")?
+        .describe("calibrated cutoffs (bottom, top): midpoint of the grid interval of least mismatch")?;
+    root.dataset("optimum_std", &cal.optimum_std[..], "d_L")?
+        .describe("standard deviation of the optimum (bottom, top) over bootstrap resamples of the runs")?;
+    let boot: Vec<f64> = cal.bootstrap.iter().flatten().copied().collect();
+    root.dataset_shaped("bootstrap_optima", &boot, &[cal.bootstrap.len(), 2], "d_L")?
+        .describe("optimum (bottom, top) of every bootstrap resample")?;
+    root.dataset("mismatch_optimum", &[cal.mismatch_optimum][..], "1")?.describe("mismatch at the optimum")?;
+    root.dataset("mismatch_paper", &[cal.mismatch_paper][..], "1")?
+        .describe("mismatch at the paper's cutoffs (0.7, 0.3)")?;
+    let counts = root.group("counts")?;
+    for (k, name, what) in [
+        (0, "images", "found by the counter in the top (n_t) and bottom (n_b) views"),
+        (1, "paper", "by the height rule with the paper's cutoffs (0.7, 0.3)"),
+        (2, "calibrated", "by the height rule with the calibrated cutoffs"),
+    ] {
+        let v: Vec<f64> = cal.counts.iter().flat_map(|c| [c[k].n_t as f64, c[k].n_b as f64]).collect();
+        counts.dataset_shaped(name, &v, &[cal.counts.len(), 2], "1")?.describe(&format!("n_t, n_b per run, {what}"))?;
+    }
+    let names: Vec<String> = states.iter().map(|s| s.name.clone()).collect();
+    counts.attr_str("runs", &names.join("\n"))?;
+    let groups = root.group("drives")?;
+    let col = |f: &dyn Fn(&granseg_imaging::GroupComparison) -> f64| cal.groups.iter().map(f).collect::<Vec<f64>>();
+    groups.dataset("p_images", &col(&|g| g.p_images)[..], "1")?.describe("p of the mean image counts per drive")?;
+    groups
+        .dataset("p_paper", &col(&|g| g.p_paper)[..], "1")?
+        .describe("p of the mean height counts per drive, paper's cutoffs")?;
+    groups
+        .dataset("p_calibrated", &col(&|g| g.p_calibrated)[..], "1")?
+        .describe("p of the mean height counts per drive, calibrated cutoffs")?;
+    groups.dataset("runs", &col(&|g| g.states as f64)[..], "1")?.describe("runs per drive")?;
+    let labels: Vec<&str> = cal.groups.iter().map(|g| g.group.as_str()).collect();
+    groups.attr_str("drives", &labels.join("\n"))?;
+    w.finish()?;
     Ok(())
 }

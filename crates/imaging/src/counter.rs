@@ -28,9 +28,10 @@
 //!    decides (the paper's rule, `large_margin` in favour of small);
 //! 7. keep the candidate if its spot fraction is at least what the counter measures on a spot that
 //!    is exactly half hidden (`min_spot_light` = 0.5 is the ground truth's own definition of
-//!    visible, [`crate::SPOT_VISIBLE_FRACTION`]; the measured value of a half-hidden spot is
-//!    calibrated per class on the templates, [`Templates::half_hidden_fraction`] under an
-//!    occluder and [`Templates::half_cut_fraction`] at the image's edge), and, if the
+//!    visible; the measured value of a half-hidden spot is calibrated per class on the counter's
+//!    own renderings, [`Templates::half_hidden_fraction`] under an occluder and
+//!    [`Templates::half_cut_fraction`] at the image's edge, the hidden half measured on those
+//!    images, never with the validator's visibility rule), and, if the
 //!    spot says small, none of: brighter than `small_spot_light_max` whole small spots; a patch
 //!    whose large score beats its small one by `large_veto_margin`; a diffuse dome flatter than
 //!    the geometric mean of the two templates' ([`Detection::curvature`], fitted within R_S).
@@ -55,8 +56,7 @@ use imageproc::template_matching::{MatchTemplateMethod, find_extremes, match_tem
 
 use crate::error::{Error, Result, non_negative, positive};
 use crate::geometry::{Camera, SizeClass, Sizes, Sphere, View};
-use crate::render::{Imperfections, RenderOptions, render};
-use crate::validate::{SPOT_VISIBLE_FRACTION, spot_visible_fraction};
+use crate::render::{Imperfections, Optics, RenderOptions, render};
 
 /// Parameters of the counter. [`CounterConfig::new`] derives them from the sizes and the scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,7 +103,7 @@ pub struct CounterConfig {
     /// A candidate is kept only if its spot's light (summed above the dim level) shows at least
     /// this fraction of a whole spot's of its class under the local illumination, the measured
     /// fraction being calibrated by [`Templates::half_hidden_fraction`] (0 keeps all). The
-    /// default, 0.5, is the ground truth's definition of visible ([`crate::SPOT_VISIBLE_FRACTION`]).
+    /// default, 0.5, is the fraction the ground truth's definition of visible uses too.
     pub min_spot_light: f64,
     /// A candidate classified small whose spot is brighter than this multiple of a whole small
     /// spot is the uncovered edge of a large sphere's spot, and is dropped.
@@ -248,6 +248,7 @@ impl Templates {
         debug_assert_eq!(camera.width, 2 * h + 1);
         let opts = RenderOptions {
             illumination: options.illumination,
+            optics: options.optics,
             imperfections: Imperfections { blur_sigma_px: options.imperfections.blur_sigma_px, ..Imperfections::NONE },
         };
         let dim_level = (options.illumination.point.ambient + options.illumination.point.diffuse_gain) * 255.0;
@@ -272,27 +273,37 @@ impl Templates {
             let light = spot_light(&smooth, at, disk, dim_level);
             // calibration: the same sphere with a small one above it whose rim passes through the
             // spot's peak, so that about half the spot is hidden; the counter's spot fraction of
-            // that image, scaled to exactly half, is the threshold for this class
+            // that image, scaled to exactly half, is the threshold for this class. The scenes are
+            // rendered with the idealised optics (the occluder would otherwise cast its shadow
+            // and take the focus), and the true fraction is measured on the images themselves
+            // ([`shown_spot_fraction`]), not with the validator's rule.
+            let ideal = RenderOptions { optics: Optics::IDEAL, ..opts };
+            let bare = RenderOptions { imperfections: Imperfections::NONE, ..ideal };
             let hv = options.illumination.point.half_vector();
             let r_o = 0.5 * config.sizes.d_small;
             let peak_uv = [0.5 * d * hv[0], 0.5 * d * hv[1]];
             let occluder = Sphere { center: [peak_uv[0] + r_o, peak_uv[1], 0.5 * d + r_o], radius: r_o, id: 1 };
-            let hidden = render(&[sphere, occluder], &camera, &opts)?;
-            let f_true = spot_visible_fraction(&sphere, &camera, &hidden.ids, &options.illumination.point);
+            let alone = render(&[sphere], &camera, &bare)?.point;
+            let alone_blurred = smoothed(&render(&[sphere], &camera, &ideal)?.point, config.spot_smoothing_px);
+            let ideal_light = spot_light(&alone_blurred, at, disk, dim_level);
+            let f_true = shown_spot_fraction(&alone, &render(&[sphere, occluder], &camera, &bare)?.point, dim_level);
+            let hidden = render(&[sphere, occluder], &camera, &ideal)?;
             let hs = smoothed(&hidden.point, config.spot_smoothing_px);
             let peak_px = [centre + peak_uv[0] * s, centre - peak_uv[1] * s];
             let (_, _, hat) = spot_area(&hs, peak_px[0] - 1.0, peak_px[1], 2.0, DIM_FRACTION);
             let half_hidden =
-                spot_light(&hs, hat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_true.max(1e-9);
+                spot_light(&hs, hat, disk, dim_level) / ideal_light.max(1e-9) * HALF_VISIBLE / f_true.max(1e-9);
             // the same at the image's edge: a window whose left edge passes through the spot's peak
-            // (no blur spills across an image edge, so a spot cut by it measures more light)
+            // (no blur spills across an image edge, so a spot cut by it measures more light); the
+            // true fraction is the cut image's light against the whole one's
             let edge_camera = Camera::with_window(View::Top, [peak_uv[0], half], [-half, half], s)?;
-            let cut = render(&[sphere], &edge_camera, &opts)?;
-            let f_cut = spot_visible_fraction(&sphere, &edge_camera, &cut.ids, &options.illumination.point);
+            let cut = render(&[sphere], &edge_camera, &ideal)?;
+            let f_cut = spot_light_above(&render(&[sphere], &edge_camera, &bare)?.point, dim_level)
+                / spot_light_above(&alone, dim_level).max(1e-9);
             let cs = smoothed(&cut.point, config.spot_smoothing_px);
             let (_, _, cat) = spot_area(&cs, 0.5, (half - peak_uv[1]) * s, 2.0, DIM_FRACTION);
             let half_cut =
-                spot_light(&cs, cat, disk, dim_level) / light.max(1e-9) * SPOT_VISIBLE_FRACTION / f_cut.max(1e-9);
+                spot_light(&cs, cat, disk, dim_level) / ideal_light.max(1e-9) * HALF_VISIBLE / f_cut.max(1e-9);
             // as in a packing: rays stop at the seam just beyond the rim
             let rim = [0.5 * d * s + 1.0; RAYS];
             let curv = relative_curvature(
@@ -579,7 +590,7 @@ impl Counter {
             let (w, h) = (point.width() as f64, point.height() as f64);
             let at_edge = at[0].min(at[1]).min(w - at[0]).min(h - at[1]) <= EDGE_PX;
             let half = if at_edge { t.half_cut_fraction[k] } else { t.half_hidden_fraction[k] };
-            let threshold = c.min_spot_light * half / SPOT_VISIBLE_FRACTION;
+            let threshold = c.min_spot_light * half / HALF_VISIBLE;
             if d.spot_fraction >= threshold && !too_bright {
                 out.push(d);
             }
@@ -758,6 +769,31 @@ fn spot_light(smooth: &GrayImage, at: [f64; 2], radius: f64, baseline: f64) -> f
         }
     }
     sum
+}
+
+/// The fraction of a spot's light that the calibration scenes show (half), against which
+/// [`Templates::half_hidden_fraction`] and [`Templates::half_cut_fraction`] are scaled.
+const HALF_VISIBLE: f64 = 0.5;
+
+/// Grey levels above `dim_level` summed over all pixels of a clean point-light image.
+fn spot_light_above(img: &GrayImage, dim_level: f64) -> f64 {
+    img.pixels().map(|p| (f64::from(p[0]) - dim_level).max(0.0)).sum()
+}
+
+/// Fraction of the spot light (grey levels above `dim_level`) of the clean image `alone` that
+/// `occluded` still shows: a pixel is shown where the two images agree (the occluder changes
+/// the pixels it covers). The counter's own measure of how much of a spot an occluder hides,
+/// from its calibration images alone.
+fn shown_spot_fraction(alone: &GrayImage, occluded: &GrayImage, dim_level: f64) -> f64 {
+    let (mut total, mut shown) = (0.0, 0.0);
+    for (a, b) in alone.pixels().zip(occluded.pixels()) {
+        let v = (f64::from(a[0]) - dim_level).max(0.0);
+        total += v;
+        if a[0] == b[0] {
+            shown += v;
+        }
+    }
+    if total > 0.0 { shown / total } else { 0.0 }
 }
 
 /// A spot whose peak (the brightest pixel of its visible part) lies within this many pixels of

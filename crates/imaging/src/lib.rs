@@ -15,10 +15,13 @@
 //! - [`validate`]: false positives, misses, misclassifications, count error; n_t, n_b from images
 //!   versus heights; [`validate_state`] does all of it for one state in one call. A sphere is
 //!   visible when at least half of its point-light spot shows ([`TruthParticle`]);
+//! - [`calibrate`](mod@calibrate): the paper's calibration of the height rule's cutoffs against the
+//!   image counts (mismatch over a grid of cutoffs, optimum, bootstrap over runs);
 //! - [`packing`]: random deposited packings for tests and demos;
 //! - [`io`]: CSV and PNG formats.
 #![deny(missing_docs)]
 
+pub mod calibrate;
 pub mod counter;
 pub mod error;
 pub mod geometry;
@@ -27,6 +30,7 @@ pub mod packing;
 pub mod render;
 pub mod validate;
 
+pub use calibrate::{Calibration, CalibrationState, CutoffGrid, GroupComparison, calibrate};
 pub use counter::{
     CorrelationMethod, Counter, CounterConfig, Detection, SMALL_SPOT_THRESHOLD_FRACTION, Templates, annotate,
     class_counts,
@@ -34,7 +38,8 @@ pub use counter::{
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};
 pub use render::{
-    DiffuseLight, IdBuffer, Illumination, Imperfections, NO_ID, PointLight, RenderOptions, Rendered, render,
+    DiffuseLight, FOCUS_NEAREST_FRACTION, IdBuffer, Illumination, Imperfections, NO_ID, Optics, PointLight,
+    RenderOptions, Rendered, render,
 };
 pub use validate::{
     HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom, TruthParticle, height_rule_counts,

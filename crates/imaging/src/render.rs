@@ -4,7 +4,10 @@
 //! Rasterisation loops over the spheres and, for each, over the pixels of its bounding box, so the
 //! cost is the total disk area (times the overdraw), never pixels × spheres. A pixel whose centre
 //! lies inside a sphere's projected disk sees the sphere's surface at depth `d_c + √(R² − ρ²)`;
-//! the nearest surface wins. Shading is a second pass that reads the winning sphere's normal.
+//! the nearest surface wins. Shading is a second pass that reads the winning sphere's normal and,
+//! with [`Optics`], traces the lights' directions through the depth buffer (shadows of the
+//! neighbours), applies the inverse-square fall-off and, last, the depth of field (each pixel's
+//! light spread over its circle of confusion).
 
 use image::{GrayImage, ImageBuffer, Luma};
 use rand::{RngExt, SeedableRng};
@@ -17,22 +20,39 @@ use crate::geometry::{Camera, Sphere};
 pub const NO_ID: u32 = u32::MAX;
 
 /// Which sphere every pixel shows (the ground truth of an image), row-major.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct IdBuffer {
     width: u32,
     height: u32,
     ids: Vec<u32>,
+    /// Per pixel, the fraction of the point light's full light that reaches the surface shown
+    /// ([`Optics`]: shadowing by the neighbours and the fall-off with distance from the glass);
+    /// 1 for buffers built from ids alone.
+    light: Vec<f32>,
 }
 
 impl IdBuffer {
     /// An id buffer of the given size showing only background.
     pub fn new(width: u32, height: u32) -> IdBuffer {
-        IdBuffer { width, height, ids: vec![NO_ID; width as usize * height as usize] }
+        let n = width as usize * height as usize;
+        IdBuffer { width, height, ids: vec![NO_ID; n], light: vec![1.0; n] }
     }
 
-    /// Builds an id buffer from row-major ids; `None` if the length does not match.
+    /// Builds an id buffer from row-major ids (every pixel fully lit); `None` if the length does
+    /// not match.
     pub fn from_vec(width: u32, height: u32, ids: Vec<u32>) -> Option<IdBuffer> {
-        (ids.len() == width as usize * height as usize).then_some(IdBuffer { width, height, ids })
+        let n = ids.len();
+        (n == width as usize * height as usize).then(|| IdBuffer { width, height, ids, light: vec![1.0; n] })
+    }
+
+    /// Fraction of the point light's full light that reaches the surface shown at pixel
+    /// `(col, row)`: 1 for a surface in full light at the glass, less in a neighbour's shadow or
+    /// farther from the glass ([`Optics`]); 1 outside the image.
+    pub fn point_light(&self, col: u32, row: u32) -> f64 {
+        if col >= self.width || row >= self.height {
+            return 1.0;
+        }
+        f64::from(self.light[row as usize * self.width as usize + col as usize])
     }
 
     /// Width in pixels.
@@ -159,6 +179,78 @@ pub struct Illumination {
     pub diffuse: DiffuseLight,
 }
 
+/// The camera's lens and the geometry of the lights: what makes a sphere behind the first layer
+/// look different from one lying on the glass (docs/imaging.md gives the reason for each
+/// default).
+///
+/// Both lights and the camera are on the far side of the glass: below the sapphire plate for
+/// the bottom view (via the mirror), above the acrylic lid for the top view. The lens is focused
+/// on the nearest surface the view shows ([`FOCUS_NEAREST_FRACTION`]): in the bottom view the
+/// glass, on which the lowest spheres rest; in the top view the caps of the top layer. A surface
+/// point at distance `h` behind that plane (along the view axis)
+///
+/// - is blurred by a **depth of field**: its light is spread uniformly over a disk (circle of
+///   confusion) of radius `aperture_na · h`, the lens's numerical aperture being the sine of
+///   the half-angle of the cone of rays it accepts from a point (thin lens, small angles);
+/// - receives light only along the directions that its neighbours leave open: the **diffuse
+///   light** comes from a cone of half-angle `diffuse_cone_rad` about the view axis (a diffuser
+///   in front of the glass), the **point light** from a lamp of angular radius
+///   `lamp_radius_rad` in its direction; each direction (17 for the cone, 5 for the lamp) is
+///   traced through the depth buffer from the surface point to the focus plane and is blocked by
+///   any other sphere's surface in front of it (a sphere's own shading, `n·l`, stays in the
+///   shading law), each weighted by `max(n·d, 0)`;
+/// - gets less light by the **inverse-square law** of lights `light_distance_m` from the glass:
+///   a factor `(L / (L + h))²`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Optics {
+    /// Numerical aperture of the lens (sine of the half-angle of its cone of accepted rays);
+    /// 0 is a pinhole, everything in focus.
+    pub aperture_na: f64,
+    /// Half-angle of the cone about the view axis from which the diffuse light comes, radians;
+    /// 0 turns the diffuse light's shadowing off.
+    pub diffuse_cone_rad: f64,
+    /// Angular radius of the point light's lamp seen from the sample, radians (its directions
+    /// are traced when `lamp_shadows` is set).
+    pub lamp_radius_rad: f64,
+    /// Distance of both lights from the glass, metres (inverse-square fall-off); infinity turns
+    /// it off.
+    pub light_distance_m: f64,
+    /// Trace the neighbours' shadows under the diffuse light.
+    pub diffuse_shadows: bool,
+    /// Trace the neighbours' shadows of the point light's lamp.
+    pub lamp_shadows: bool,
+}
+
+impl Optics {
+    /// The idealised camera: everything in focus, no shadows, no fall-off (every visible surface
+    /// lit as if it lay on the glass).
+    pub const IDEAL: Optics = Optics {
+        aperture_na: 0.0,
+        diffuse_cone_rad: 0.0,
+        lamp_radius_rad: 0.0,
+        light_distance_m: f64::INFINITY,
+        diffuse_shadows: false,
+        lamp_shadows: false,
+    };
+}
+
+impl Default for Optics {
+    /// The experiment-like camera (docs/imaging.md gives the reasons): numerical aperture
+    /// 0.005, diffuse light from a cone of 20° half-angle with the neighbours' shadows traced,
+    /// the lamp 1.5° in angular radius and its shadows not traced, both lights 0.25 m from the
+    /// glass.
+    fn default() -> Self {
+        Optics {
+            aperture_na: 0.005,
+            diffuse_cone_rad: 20f64.to_radians(),
+            lamp_radius_rad: 1.5f64.to_radians(),
+            light_distance_m: 0.25,
+            diffuse_shadows: true,
+            lamp_shadows: false,
+        }
+    }
+}
+
 /// Imperfections applied after shading, in this order: Gaussian blur, uneven illumination
 /// (a multiplicative field), camera noise (additive Gaussian), quantisation to 8 bits.
 /// All random parts come from one seeded xoshiro256++ stream, so equal seeds give equal bytes.
@@ -193,22 +285,26 @@ impl Default for Imperfections {
 pub struct RenderOptions {
     /// Light sources.
     pub illumination: Illumination,
+    /// Lens and light geometry: depth of field, shadows, fall-off.
+    pub optics: Optics,
     /// Blur, uneven illumination, noise and their seed.
     pub imperfections: Imperfections,
 }
 
 impl RenderOptions {
-    /// Default lights, no imperfections.
+    /// Default lights and optics, no imperfections.
     pub fn clean() -> RenderOptions {
-        RenderOptions { illumination: Illumination::default(), imperfections: Imperfections::NONE }
+        RenderOptions { imperfections: Imperfections::NONE, ..RenderOptions::default() }
     }
 
     /// Default (noisy) options with the given seed.
     pub fn noisy(seed: u64) -> RenderOptions {
-        RenderOptions {
-            illumination: Illumination::default(),
-            imperfections: Imperfections { seed, ..Imperfections::default() },
-        }
+        RenderOptions { imperfections: Imperfections { seed, ..Imperfections::default() }, ..RenderOptions::default() }
+    }
+
+    /// The same options with the idealised camera ([`Optics::IDEAL`]).
+    pub fn with_ideal_optics(self) -> RenderOptions {
+        RenderOptions { optics: Optics::IDEAL, ..self }
     }
 
     fn check(&self) -> Result<()> {
@@ -222,6 +318,22 @@ impl RenderOptions {
         non_negative("noise_sigma", im.noise_sigma)?;
         non_negative("blur_sigma_px", im.blur_sigma_px)?;
         non_negative("uneven", im.uneven)?;
+        let o = &self.optics;
+        non_negative("aperture_na", o.aperture_na)?;
+        non_negative("diffuse_cone_rad", o.diffuse_cone_rad)?;
+        non_negative("lamp_radius_rad", o.lamp_radius_rad)?;
+        if o.light_distance_m.is_nan() || o.light_distance_m <= 0.0 {
+            return Err(Error::InvalidParameter {
+                field: "light_distance_m",
+                value: o.light_distance_m,
+                reason: "must be > 0 (infinity turns the fall-off off)",
+            });
+        }
+        for (field, value) in [("aperture_na", o.aperture_na), ("diffuse_cone_rad", o.diffuse_cone_rad)] {
+            if value >= 1.0 {
+                return Err(Error::InvalidParameter { field, value, reason: "must be below 1" });
+            }
+        }
         if im.uneven > 1.0 {
             return Err(Error::InvalidParameter { field: "uneven", value: im.uneven, reason: "must be at most 1" });
         }
@@ -250,9 +362,11 @@ struct Disk {
     radius_px: f64,
 }
 
-/// Result of the geometric pass: for every pixel the index of the visible sphere.
+/// Result of the geometric pass: for every pixel the index of the visible sphere and the depth
+/// of its surface (metres, towards the camera; −∞ for background).
 struct Raster {
     index: Vec<u32>,
+    depth: Vec<f64>,
     disks: Vec<Disk>,
 }
 
@@ -312,7 +426,157 @@ fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
             }
         }
     }
-    Raster { index, disks }
+    Raster { index, depth, disks }
+}
+
+/// The focus plane's depth: the depth that [`FOCUS_NEAREST_FRACTION`] of the pixels showing a
+/// sphere reach or exceed (−∞ for an empty image).
+fn focus_depth(depth: &[f64]) -> f64 {
+    let mut d: Vec<f64> = depth.iter().copied().filter(|z| z.is_finite()).collect();
+    if d.is_empty() {
+        return f64::NEG_INFINITY;
+    }
+    let k = ((1.0 - FOCUS_NEAREST_FRACTION) * (d.len() - 1) as f64).round() as usize;
+    let (_, z, _) = d.select_nth_unstable_by(k, f64::total_cmp);
+    *z
+}
+
+/// The lens is focused on the depth that this fraction of the surface shown reaches: the
+/// nearest 5 % of the pixels that show a sphere. In the bottom view that is the glass (the caps
+/// of the spheres resting on it); in the top view the caps of the top layer, whatever a few
+/// spheres still in the air show; for an isolated sphere its cap (within 0.025 R of the apex).
+pub const FOCUS_NEAREST_FRACTION: f64 = 0.05;
+
+/// Directions (view coordinates, unit, depth component > 0) and weights sampling a cone of
+/// half-angle `half_angle` about `axis`: the axis itself and rings at equal-area angles.
+fn cone_directions(axis: [f64; 3], half_angle: f64, rings: usize, per_ring: usize) -> Vec<[f64; 3]> {
+    let a = normalise(axis);
+    // an orthonormal pair perpendicular to the axis
+    let helper = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let e1 = normalise(cross(a, helper));
+    let e2 = cross(a, e1);
+    let mut out = vec![a];
+    if half_angle <= 0.0 {
+        return out;
+    }
+    for k in 0..rings {
+        let theta = half_angle * ((k as f64 + 0.5) / rings as f64).sqrt();
+        let (st, ct) = theta.sin_cos();
+        for m in 0..per_ring {
+            // rings staggered by half a step so that no azimuth repeats
+            let phi = std::f64::consts::TAU * (m as f64 + 0.5 * (k % 2) as f64) / per_ring as f64;
+            let (sp, cp) = phi.sin_cos();
+            out.push(normalise([
+                ct * a[0] + st * (cp * e1[0] + sp * e2[0]),
+                ct * a[1] + st * (cp * e1[1] + sp * e2[1]),
+                ct * a[2] + st * (cp * e1[2] + sp * e2[2]),
+            ]));
+        }
+    }
+    out
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// Whether the ray from the surface of pixel `(i, j)` (depth `z`, sphere `own`) in direction `d`
+/// (view coordinates) reaches the focus plane `z_ref` without passing behind another sphere's
+/// surface in the depth buffer. Marched in steps of one pixel sideways; a ray that leaves the
+/// image is free.
+fn ray_is_free(
+    raster: &Raster,
+    w: usize,
+    h: usize,
+    s: f64,
+    (i, j): (usize, usize),
+    z: f64,
+    z_ref: f64,
+    d: [f64; 3],
+) -> bool {
+    let lateral = d[0].hypot(d[1]);
+    if lateral < 1e-12 || d[2] <= 0.0 {
+        return true;
+    }
+    // per pixel of sideways travel: depth gained (metres) and the step in columns and rows
+    let dz = d[2] / (lateral * s);
+    let (di, dj) = (d[0] / lateral, -d[1] / lateral);
+    let own = raster.index[j * w + i];
+    let (x0, y0) = (i as f64 + 0.5, j as f64 + 0.5);
+    let mut k = 1.0;
+    loop {
+        let zr = z + k * dz;
+        if zr >= z_ref {
+            return true;
+        }
+        let (x, y) = (x0 + k * di, y0 + k * dj);
+        if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+            return true;
+        }
+        let q = y as usize * w + x as usize;
+        if raster.index[q] != own && raster.depth[q] > zr {
+            return false;
+        }
+        k += 1.0;
+    }
+}
+
+/// Fraction of the weights `max(n·d, 0)` of `dirs` whose rays are free (1 if no direction
+/// faces the surface).
+fn lit_fraction(
+    raster: &Raster,
+    (w, h, s): (usize, usize, f64),
+    px: (usize, usize),
+    (z, z_ref): (f64, f64),
+    n: [f64; 3],
+    dirs: &[[f64; 3]],
+) -> f64 {
+    let (mut total, mut free) = (0.0, 0.0);
+    for d in dirs {
+        let wgt = (n[0] * d[0] + n[1] * d[1] + n[2] * d[2]).max(0.0) + 1e-6;
+        total += wgt;
+        if ray_is_free(raster, w, h, s, px, z, z_ref, *d) {
+            free += wgt;
+        }
+    }
+    if total > 0.0 { free / total } else { 1.0 }
+}
+
+/// Depth of field: every pixel's value spread uniformly over its circle of confusion (radius
+/// `radius_px[k]`, at least the pixel itself), normalised by the weights received.
+fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let mut sum = vec![0.0f32; w * h];
+    let mut weight = vec![0.0f32; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            let k = j * w + i;
+            let r = radius_px[k];
+            if r < 0.5 {
+                sum[k] += values[k];
+                weight[k] += 1.0;
+                continue;
+            }
+            let ri = r.ceil() as i64;
+            let r2 = r * r;
+            let a = 1.0 / (std::f32::consts::PI * r2).max(1.0);
+            let v = values[k] * a;
+            for dj in -ri..=ri {
+                let y = j as i64 + dj;
+                if y < 0 || y >= h as i64 {
+                    continue;
+                }
+                for di in -ri..=ri {
+                    let x = i as i64 + di;
+                    if x >= 0 && x < w as i64 && (di * di + dj * dj) as f32 <= r2 {
+                        let q = y as usize * w + x as usize;
+                        sum[q] += v;
+                        weight[q] += a;
+                    }
+                }
+            }
+        }
+    }
+    sum.iter().zip(&weight).map(|(s, w)| if *w > 0.0 { s / w } else { 0.0 }).collect()
 }
 
 /// Renders the point-light image, the diffuse image and the id buffer of `spheres` seen by
@@ -327,9 +591,16 @@ pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> R
     // light direction in view coordinates (u right, v up, depth towards the camera)
     let l = p.direction();
     let hv = p.half_vector();
+    let o = &options.optics;
+    let s = camera.px_per_metre;
+    let z_ref = focus_depth(&raster.depth);
+    let diffuse_dirs = cone_directions([0.0, 0.0, 1.0], o.diffuse_cone_rad, 2, 8);
+    let lamp_dirs = cone_directions(l, o.lamp_radius_rad, 1, 4);
     let mut point = vec![p.background as f32; w * h];
     let mut diffuse = vec![dl.background as f32; w * h];
     let mut ids = vec![NO_ID; w * h];
+    let mut light = vec![1.0f32; w * h];
+    let mut coc = vec![0.0f32; w * h];
     for j in 0..h {
         for i in 0..w {
             let px = j * w + i;
@@ -344,16 +615,42 @@ pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> R
             let nd = (1.0 - nu * nu - nv * nv).max(0.0).sqrt();
             let n_l = (nu * l[0] + nv * l[1] + nd * l[2]).max(0.0);
             let n_h = (nu * hv[0] + nv * hv[1] + nd * hv[2]).max(0.0);
-            point[px] = (p.ambient + p.diffuse_gain * n_l + p.spot_gain * n_h.powf(p.shininess)) as f32;
-            diffuse[px] = (dl.ambient + dl.gain * nd.powf(dl.exponent)) as f32;
+            let z = raster.depth[px];
+            let behind = (z_ref - z).max(0.0);
+            let falloff = if o.light_distance_m.is_finite() {
+                (o.light_distance_m / (o.light_distance_m + behind)).powi(2)
+            } else {
+                1.0
+            };
+            let n = [nu, nv, nd];
+            let geo = (w, h, s);
+            let traced = |on: bool, dirs: &[[f64; 3]]| {
+                if on && behind > 0.0 { lit_fraction(&raster, geo, (i, j), (z, z_ref), n, dirs) } else { 1.0 }
+            };
+            let lit_point = traced(o.lamp_shadows, &lamp_dirs);
+            let lit_diffuse = traced(o.diffuse_shadows, &diffuse_dirs);
+            let gp = falloff * lit_point;
+            light[px] = gp as f32;
+            point[px] = (gp * (p.ambient + p.diffuse_gain * n_l + p.spot_gain * n_h.powf(p.shininess))) as f32;
+            diffuse[px] = (falloff * lit_diffuse * (dl.ambient + dl.gain * nd.powf(dl.exponent))) as f32;
+            coc[px] = (o.aperture_na * behind * s) as f32;
         }
+    }
+    if o.aperture_na > 0.0 {
+        point = defocus(&point, &coc, w, h);
+        diffuse = defocus(&diffuse, &coc, w, h);
     }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.imperfections.seed);
     let mut rng_diffuse = rng.clone();
     rng_diffuse.jump();
     let point = finish(point, camera, &options.imperfections, &mut rng);
     let diffuse = finish(diffuse, camera, &options.imperfections, &mut rng_diffuse);
-    Ok(Rendered { camera: *camera, point, diffuse, ids: IdBuffer { width: camera.width, height: camera.height, ids } })
+    Ok(Rendered {
+        camera: *camera,
+        point,
+        diffuse,
+        ids: IdBuffer { width: camera.width, height: camera.height, ids, light },
+    })
 }
 
 fn normalise(a: [f64; 3]) -> [f64; 3] {

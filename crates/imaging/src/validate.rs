@@ -14,7 +14,10 @@ use crate::render::{IdBuffer, PointLight, RenderOptions, render};
 /// see: a sphere is visible when the id buffer shows it on pixels that carry at least
 /// [`SPOT_VISIBLE_FRACTION`] (half) of its point-light spot's weight `max(n·h, 0)^shininess` (the
 /// Blinn–Phong term of [`crate::PointLight`], evaluated on the sphere's own disk whether hidden or
-/// not). A sphere cut by the image edge counts with the part of its spot inside the image, against
+/// not), each shown pixel weighted by the fraction of the point light that reaches it
+/// ([`IdBuffer::point_light`]: a spot in a neighbour's shadow, or far behind the glass, sends
+/// less light to the camera). The reference is the same sphere unhidden and in full light at the
+/// glass. A sphere cut by the image edge counts with the part of its spot inside the image, against
 /// the spot's full weight. This is sharper than a fraction of the disk: a large sphere with only
 /// its cap showing between small ones is visible (its spot is), a sphere whose spot is more than
 /// half hidden behind a neighbour's rim is not, whatever area of it shows.
@@ -54,7 +57,7 @@ pub fn spot_visible_fraction(sphere: &Sphere, camera: &Camera, ids: &IdBuffer, l
             let w = (nu * hv[0] + nv * hv[1] + q.sqrt() * hv[2]).max(0.0).powf(light.shininess);
             total += w;
             if camera.contains(px, py) && ids.get(i as u32, j as u32) == Some(sphere.id) {
-                shown += w;
+                shown += w * ids.point_light(i as u32, j as u32);
             }
         }
     }

@@ -152,7 +152,8 @@ fn visibility_is_decided_by_the_spot_not_the_area() {
         let a = f64::from(k) * PI / 4.0;
         spheres.push(sphere(15.0 + 1.05 * a.cos(), 15.0 + 1.05 * a.sin(), 3.0, SizeClass::Small, 6 + k));
     }
-    let r = render(&spheres, &cam, &RenderOptions::clean()).unwrap();
+    // the geometric definition: the idealised camera lights every shown pixel fully
+    let r = render(&spheres, &cam, &RenderOptions::clean().with_ideal_optics()).unwrap();
     let f = |id: usize| spot_visible_fraction(&spheres[id], &cam, &r.ids, &light);
     let area = |id: usize| r.ids.pixel_count(id as u32) as f64 / (PI * (rl * 1e-3 * cam.px_per_metre).powi(2));
     assert!((f(0) - 1.0).abs() < 1e-12, "isolated: {}", f(0));
@@ -212,17 +213,22 @@ fn pooled_views(packings: &[(String, Vec<Sphere>)]) -> (ImageValidation, f64) {
     pooled_views_sized(packings, SIZES, 1000)
 }
 
-/// [`pooled_views`] for a sample of the given sizes in the 25 mm tube, noise seeds from
-/// `seed_base`: `seed_base + 2k` (top) and `seed_base + 2k + 1` (bottom) for the k-th packing.
-fn pooled_views_sized(packings: &[(String, Vec<Sphere>)], sizes: Sizes, seed_base: u64) -> (ImageValidation, f64) {
+/// [`pooled_views_sized`] with the given options (noise seeds set per view).
+fn pooled_views_with(
+    packings: &[(String, Vec<Sphere>)],
+    sizes: Sizes,
+    seed_base: u64,
+    options: RenderOptions,
+) -> (ImageValidation, f64) {
     let c = Container::PAPER;
     let s = sizes.px_per_metre(40.0);
     let mut pooled = ImageValidation::default();
     let mut worst_count_error = 0.0f64;
     for (k, (name, spheres)) in packings.iter().enumerate() {
         for (v, cam) in [Camera::top(c, s).unwrap(), Camera::bottom(c, s).unwrap()].iter().enumerate() {
-            let seed = seed_base + 2 * k as u64 + v as u64;
-            let iv = check_view_sized(spheres, cam, &RenderOptions::noisy(seed), sizes);
+            let mut o = options;
+            o.imperfections.seed = seed_base + 2 * k as u64 + v as u64;
+            let iv = check_view_sized(spheres, cam, &o, sizes);
             println!("{name} {}: {iv}", ["top", "bottom"][v]);
             worst_count_error = worst_count_error.max(iv.large_count_error());
             pooled.add(&iv);
@@ -230,6 +236,30 @@ fn pooled_views_sized(packings: &[(String, Vec<Sphere>)], sizes: Sizes, seed_bas
     }
     println!("pooled: {pooled}");
     (pooled, worst_count_error)
+}
+
+/// The experiment-like camera (depth of field, shadows under the diffuse light, fall-off;
+/// docs/imaging.md) on the four engine packings: the large count stays within 2 % pooled.
+/// Measured: large error rate 0.66 %, large count error 0.66 % (3 misses in 454 visible large),
+/// worst image 2.27 % (one in 44); all particles 3.89 % (122 small misses: shadowed small
+/// spheres), against 0.22 %, 0.22 % and 1.73 % with the idealised camera the counter was tuned on.
+#[test]
+fn experiment_camera_large_counts_within_two_percent() {
+    let all: Vec<_> = ENGINE_TUNING.iter().chain(&ENGINE_HELD_OUT).copied().collect();
+    let (v, worst) = pooled_views_with(&engine_set(&all), SIZES, 1000, RenderOptions::noisy(0));
+    assert!(v.visible_large > 400, "{v}");
+    assert!(v.large_error_rate() < 0.02, "{v}");
+    assert!(v.large_count_error() < 0.02, "{v}");
+    assert!(v.error_rate() < 0.05, "{v}");
+    assert!(worst < 0.03, "worst large count error {worst}");
+}
+
+/// [`pooled_views`] for a sample of the given sizes in the 25 mm tube, noise seeds from
+/// `seed_base`: `seed_base + 2k` (top) and `seed_base + 2k + 1` (bottom) for the k-th packing.
+/// Rendered with the idealised camera ([`RenderOptions::with_ideal_optics`]), on which the
+/// counter was tuned and these bars were set.
+fn pooled_views_sized(packings: &[(String, Vec<Sphere>)], sizes: Sizes, seed_base: u64) -> (ImageValidation, f64) {
+    pooled_views_with(packings, sizes, seed_base, RenderOptions::noisy(0).with_ideal_optics())
 }
 
 fn engine_set(set: &[(&str, &str)]) -> Vec<(String, Vec<Sphere>)> {
@@ -468,7 +498,11 @@ fn csv_and_png_round_trip() {
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("ids.png");
     io::save_ids_png(&p, &r.ids).unwrap();
-    assert_eq!(io::load_ids_png(&p).unwrap(), r.ids);
+    let back_ids = io::load_ids_png(&p).unwrap();
+    assert_eq!(
+        (back_ids.width(), back_ids.height(), back_ids.as_slice()),
+        (r.ids.width(), r.ids.height(), r.ids.as_slice())
+    );
     let truth = visible_truth(&spheres, &cam, &r.ids, &SIZES, &RenderOptions::clean().illumination.point);
     let mut t = Vec::new();
     io::write_truth_csv(&mut t, &truth).unwrap();

@@ -4,12 +4,15 @@
 
 use granseg_physics::config::Lateral;
 
-use super::{SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
+use granseg_imaging::{Calibration, CalibrationState, CutoffGrid, HeightRule, Sizes, Sphere, TopBottom, calibrate};
+
+use super::{P_MISSING, SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
 use crate::error::Result;
 use crate::output::{Array, FigureOutput};
 use crate::plot::{Marker, Panel, Plot, Series};
 use crate::quality::Quality;
 use crate::registry::{Context, Figure};
+use crate::result::RunResult;
 use crate::samples::SampleId;
 use crate::spec::{Amplitude, RunSpec};
 use crate::stats::mean;
@@ -72,15 +75,172 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         series: s,
         ..Panel::default()
     };
+    // the paper's calibration of the cutoffs (§III C) over every run of this diameter ratio
+    let specs: Vec<Vec<RunSpec>> =
+        g.iter().map(|&gamma| point_gamma(q, SampleId::Repro, Lateral::Walls, 15.0, gamma)).collect();
+    let ratio = diameter_ratio(ctx.result(&specs[0][0])?);
+    let states: Vec<CalibrationState> = ctx
+        .results
+        .values()
+        .filter(|r| (diameter_ratio(r) / ratio - 1.0).abs() < 0.01)
+        .filter_map(|r| calibration_state(r, &r.key))
+        .collect();
+    // fewer than two runs: no calibration (its uncertainty is a bootstrap over runs)
+    let cal = if states.len() >= 2 {
+        Some(calibrate(&states, &CutoffGrid::default(), CALIBRATION_BOOTSTRAP, CALIBRATION_SEED)?)
+    } else {
+        None
+    };
+    let mut panels = vec![panel];
+    let mut p3 = [Vec::new(), Vec::new(), Vec::new()];
+    if let Some(cal) = &cal {
+        // p per Γ: images, paper's cutoffs, calibrated cutoffs (p of the mean counts over the runs)
+        for point_specs in &specs {
+            let point_states: Vec<CalibrationState> =
+                ctx.results(point_specs)?.iter().filter_map(|r| calibration_state(r, &r.key)).collect();
+            let counts = |k: usize| -> Vec<TopBottom> {
+                point_states
+                    .iter()
+                    .map(|s| match k {
+                        0 => s.images,
+                        1 => s.heights(&HeightRule::default()),
+                        _ => s.heights(&cal.optimum),
+                    })
+                    .collect()
+            };
+            for (k, p) in p3.iter_mut().enumerate() {
+                p.push(p_of_mean_counts(&counts(k)));
+            }
+        }
+        let p_panel = Panel {
+            title: format!(
+                "p by images and by heights; calibrated cutoffs {:.2}, {:.2} d_L ({} runs of ratio {ratio:.1})",
+                cal.optimum.bottom_within,
+                cal.optimum.top_above_small_mean,
+                states.len()
+            ),
+            x_label: "Γ".into(),
+            y_label: "p = n_t / (n_t + n_b)".into(),
+            series: vec![
+                Series::new("images", g.to_vec(), p3[0].clone(), 2, Marker::Square, true),
+                Series::new("heights, paper cutoffs 0.7, 0.3", g.to_vec(), p3[1].clone(), 1, Marker::Triangle, false),
+                Series::new("heights, calibrated cutoffs", g.to_vec(), p3[2].clone(), 0, Marker::Circle, true),
+            ],
+            ..Panel::default()
+        };
+        panels.push(p_panel);
+    }
     let mut out = FigureOutput::new(Plot::Panels {
         title: "Fig. 3: images (experiment's method) vs height rule (simulation's)".into(),
         columns: 1,
-        panels: vec![panel],
+        panels,
     });
     out.arrays = sweep_arrays("", "gamma", "1", "dimensionless acceleration Γ", g, &points);
+    if let Some(cal) = &cal {
+        out.arrays.extend(calibration_arrays(cal, &p3));
+    }
     out.attr_f64("frequency_hz", 15.0);
     out.attr_str("sample", "repro_64L_1540S.toml");
     Ok(out)
+}
+
+/// Bootstrap resamples of the cutoff calibration.
+const CALIBRATION_BOOTSTRAP: usize = 1000;
+/// Seed of the calibration's bootstrap.
+const CALIBRATION_SEED: u64 = 1;
+
+/// d_L / d_S of a run's final state (mean diameters of the species).
+fn diameter_ratio(r: &RunResult) -> f64 {
+    let mean_d = |sp: u8| {
+        let d: Vec<f64> = r.radii_m.iter().zip(&r.species).filter(|(_, s)| **s == sp).map(|(x, _)| 2.0 * x).collect();
+        if d.is_empty() { f64::NAN } else { d.iter().sum::<f64>() / d.len() as f64 }
+    };
+    mean_d(0) / mean_d(1)
+}
+
+/// The calibration's view of a run: large heights, the small mean, the image counts; `None` if
+/// the run has no image counts or no species of one kind.
+fn calibration_state(r: &RunResult, group: &str) -> Option<CalibrationState> {
+    let ratio = diameter_ratio(r);
+    if !ratio.is_finite() {
+        return None;
+    }
+    let d_large = r.radii_m.iter().zip(&r.species).find(|(_, s)| **s == 0).map(|(x, _)| 2.0 * x)?;
+    let sizes = Sizes { d_large, d_small: d_large / ratio };
+    let spheres: Vec<Sphere> = r
+        .positions_m
+        .iter()
+        .zip(&r.radii_m)
+        .enumerate()
+        .map(|(i, (p, rad))| Sphere { center: *p, radius: *rad, id: i as u32 })
+        .collect();
+    let images =
+        TopBottom { n_t: r.scalar("imaging/n_top").ok()? as usize, n_b: r.scalar("imaging/n_bottom").ok()? as usize };
+    Some(CalibrationState::from_spheres(&r.key, group, &spheres, &sizes, 0.0, images))
+}
+
+fn p_of_mean_counts(c: &[TopBottom]) -> f64 {
+    let n = c.len().max(1) as f64;
+    let t = c.iter().map(|x| x.n_t as f64).sum::<f64>() / n;
+    let b = c.iter().map(|x| x.n_b as f64).sum::<f64>() / n;
+    if t + b > 0.0 { t / (t + b) } else { f64::NAN }
+}
+
+/// The calibration's arrays under `calibration/`.
+fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Array> {
+    let (nb, nt) = (cal.grid.bottom.len(), cal.grid.top.len());
+    vec![
+        Array::vector(
+            "calibration/cutoff_bottom",
+            "d_L",
+            "bottom cutoffs tried (large particle at the bottom if its centre is below)",
+            cal.grid.bottom.clone(),
+        ),
+        Array::vector(
+            "calibration/cutoff_top",
+            "d_L",
+            "top cutoffs tried (at the top if its centre is this far above the small particles' mean)",
+            cal.grid.top.clone(),
+        ),
+        Array::shaped(
+            "calibration/mismatch",
+            "1",
+            "rms over runs of the count differences between height rule and images, both views; rows \
+             cutoff_bottom, columns cutoff_top (particles)",
+            vec![nb, nt],
+            cal.mismatch.clone(),
+        ),
+        Array::vector(
+            "calibration/optimum",
+            "d_L",
+            "calibrated cutoffs (bottom, top) over every run of the preset with this diameter ratio",
+            vec![cal.optimum.bottom_within, cal.optimum.top_above_small_mean],
+        ),
+        Array::vector(
+            "calibration/optimum_std",
+            "d_L",
+            "spread of the optimum (bottom, top) over bootstrap resamples of the runs",
+            cal.optimum_std.to_vec(),
+        ),
+        Array::vector(
+            "calibration/mismatch_optimum_paper",
+            "1",
+            "mismatch at the calibrated and at the paper's cutoffs (0.7, 0.3)",
+            vec![cal.mismatch_optimum, cal.mismatch_paper],
+        ),
+        Array::scalar("calibration/runs", "1", "runs calibrated on", cal.counts.len() as f64),
+        Array::vector("calibration/p_images", "1", "p of the mean image counts per Γ", p3[0].clone())
+            .missing(P_MISSING),
+        Array::vector("calibration/p_paper", "1", "p of the mean height counts per Γ, paper's cutoffs", p3[1].clone())
+            .missing(P_MISSING),
+        Array::vector(
+            "calibration/p_calibrated",
+            "1",
+            "p of the mean height counts per Γ, calibrated cutoffs",
+            p3[2].clone(),
+        )
+        .missing(P_MISSING),
+    ]
 }
 
 pub(crate) const FIG03: Figure = Figure {
