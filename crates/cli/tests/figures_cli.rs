@@ -40,6 +40,34 @@ fn one_run_plan(dir: &Path) -> (PathBuf, String) {
     (path, plan.runs[0].key.clone())
 }
 
+/// The one-run plan in a scratch directory, run once without interruption: its cache file's
+/// bytes and how long it took; the cache file is removed again for the run under test.
+struct Reference {
+    dir: PathBuf,
+    plan: String,
+    cache_file: PathBuf,
+    checkpoint: PathBuf,
+    took: std::time::Duration,
+    bytes: Vec<u8>,
+}
+
+impl Reference {
+    fn new(name: &str) -> Reference {
+        let dir = scratch(name);
+        let (plan, key) = one_run_plan(&dir);
+        let plan = plan.to_str().unwrap().to_owned();
+        let cache_file = dir.join("cache").join(format!("{key}.h5"));
+        let checkpoint = dir.join("checkpoints").join(format!("{key}.h5"));
+        let started = Instant::now();
+        let o = granseg(&["figures", "task", "--plan", &plan, "--index", "0"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let took = started.elapsed();
+        let bytes = std::fs::read(&cache_file).unwrap();
+        std::fs::remove_file(&cache_file).unwrap();
+        Reference { dir, plan, cache_file, checkpoint, took, bytes }
+    }
+}
+
 /// xorshift64: the kill times, reproducible from the printed seed.
 fn next(state: &mut u64) -> u64 {
     *state ^= *state << 13;
@@ -50,19 +78,9 @@ fn next(state: &mut u64) -> u64 {
 
 #[test]
 fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
-    let dir = scratch("kill");
-    let (plan, key) = one_run_plan(&dir);
-    let plan = plan.to_str().unwrap();
-    let cache_file = dir.join("cache").join(format!("{key}.h5"));
-    let checkpoint = dir.join("checkpoints").join(format!("{key}.h5"));
-
-    // The uninterrupted run, timed to spread the kills over it.
-    let started = Instant::now();
-    let o = granseg(&["figures", "task", "--plan", plan, "--index", "0"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let took = started.elapsed();
-    let reference = std::fs::read(&cache_file).unwrap();
-    std::fs::remove_file(&cache_file).unwrap();
+    let r = Reference::new("kill");
+    let (dir, plan, cache_file, checkpoint, took, reference) =
+        (&r.dir, r.plan.as_str(), &r.cache_file, &r.checkpoint, r.took, &r.bytes[..]);
 
     let seed = std::process::id() as u64 | 1;
     let mut rng = seed;
@@ -106,17 +124,9 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
 
 #[test]
 fn the_end_of_time_signal_stops_after_a_checkpoint_and_the_rerun_continues() {
-    let dir = scratch("signal");
-    let (plan, key) = one_run_plan(&dir);
-    let plan = plan.to_str().unwrap();
-    let cache_file = dir.join("cache").join(format!("{key}.h5"));
-    let checkpoint = dir.join("checkpoints").join(format!("{key}.h5"));
-    let started = Instant::now();
-    let o = granseg(&["figures", "task", "--plan", plan, "--index", "0"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let took = started.elapsed();
-    let reference = std::fs::read(&cache_file).unwrap();
-    std::fs::remove_file(&cache_file).unwrap();
+    let r = Reference::new("signal");
+    let (dir, plan, cache_file, checkpoint, took, reference) =
+        (&r.dir, r.plan.as_str(), &r.cache_file, &r.checkpoint, r.took, &r.bytes[..]);
 
     for signal in ["-USR1", "-TERM"] {
         let child = Command::new(env!("CARGO_BIN_EXE_granseg"))
