@@ -68,6 +68,16 @@ impl Reference {
     }
 }
 
+/// Whether process `pid` catches signal `number` (its `SigCgt` mask in /proc).
+fn catches(pid: u32, number: u32) -> bool {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("SigCgt:"))
+        .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+        .is_some_and(|mask| mask & (1 << (number - 1)) != 0)
+}
+
 /// xorshift64: the kill times, reproducible from the printed seed.
 fn next(state: &mut u64) -> u64 {
     *state ^= *state << 13;
@@ -125,16 +135,22 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
 #[test]
 fn the_end_of_time_signal_stops_after_a_checkpoint_and_the_rerun_continues() {
     let r = Reference::new("signal");
-    let (dir, plan, cache_file, checkpoint, took, reference) =
-        (&r.dir, r.plan.as_str(), &r.cache_file, &r.checkpoint, r.took, &r.bytes[..]);
+    let (dir, plan, cache_file, checkpoint, reference) =
+        (&r.dir, r.plan.as_str(), &r.cache_file, &r.checkpoint, &r.bytes[..]);
 
-    for signal in ["-USR1", "-TERM"] {
+    for (signal, number) in [("-USR1", 10), ("-TERM", 15)] {
         let child = Command::new(env!("CARGO_BIN_EXE_granseg"))
             .args(["figures", "task", "--plan", plan, "--index", "0"])
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        std::thread::sleep(took.mul_f64(0.1));
+        // Signal as soon as the handler is installed: the run then stops at its first rebuild
+        // point after the start (or the resumed checkpoint), whatever the machine's load.
+        let started = Instant::now();
+        while !catches(child.id(), number) {
+            assert!(started.elapsed().as_secs() < 60, "no {signal} handler after 60 s");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
         let k = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
         assert!(k.success());
         let o = child.wait_with_output().unwrap();
