@@ -80,12 +80,7 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         return Ok(());
     }
     if let Some(dir) = &args.estimate_from {
-        let pricing = estimate::price(&plan, Some(dir))?;
-        if let Some(path) = &args.estimate_table {
-            std::fs::write(path, estimate::table(&plan, &pricing, args.rate))?;
-            println!("wrote the estimate of each run to {}", path.display());
-        }
-        print!("{}", estimate::report(&plan, &pricing, args.rate));
+        print!("{}", estimate::estimate(&plan, Some(dir), args.rate, args.estimate_table.as_deref())?);
         return Ok(());
     }
     let layout = Layout::in_dir(&args.out);

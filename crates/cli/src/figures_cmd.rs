@@ -193,13 +193,7 @@ pub fn figures(command: &FiguresCommand) -> Result<Finished> {
         }
         FiguresCommand::Estimate(a) => {
             let plan = a.selection.plan()?;
-            let pricing = estimate::price(&plan, a.from.as_deref())?;
-            if let Some(path) = &a.table {
-                std::fs::write(path, estimate::table(&plan, &pricing, a.rate))
-                    .map_err(|e| input_error(format!("cannot write {}: {e}", path.display())))?;
-                println!("wrote the estimate of each run to {}", path.display());
-            }
-            print!("{}", estimate::report(&plan, &pricing, a.rate));
+            print!("{}", estimate::estimate(&plan, a.from.as_deref(), a.rate, a.table.as_deref())?);
             Ok(Finished::Done)
         }
         FiguresCommand::Submit(a) => {
@@ -221,8 +215,8 @@ pub fn figures(command: &FiguresCommand) -> Result<Finished> {
                 sbatch_args: a.sbatch_args.clone(),
             };
             let granseg = std::env::current_exe().context("locating the granseg binary")?;
+            eprint!("{}", estimate::report(&plan, &pricing, a.rate));
             let s = submit::submit(plan, &pricing, &a.out, &granseg, &options, a.dry_run)?;
-            eprint!("{}", estimate::report(&granseg_pipeline::read_plan(&s.plan_file)?, &pricing, a.rate));
             eprintln!("plan with {} cached runs in no task: {}", s.cached, s.plan_file.display());
             for ((spec, id), script) in s.arrays.iter().zip(&s.scripts) {
                 eprintln!(

@@ -234,7 +234,6 @@ pub fn report(plan: &Plan, pricing: &Pricing, rate: f64) -> String {
         .filter(|(_, p)| p.level >= 3)
         .map(|(r, _)| r.label.split(' ').next().unwrap_or(""))
         .collect();
-    unpriced.dedup();
     unpriced.sort_unstable();
     unpriced.dedup();
     if !unpriced.is_empty() {
@@ -244,4 +243,18 @@ pub fn report(plan: &Plan, pricing: &Pricing, rate: f64) -> String {
         ));
     }
     out
+}
+
+/// Price `plan` (from the runs cached in `from`, or the prior), write the per-run table to `table`
+/// if given, and return the summary ([`report`]).
+pub fn estimate(plan: &Plan, from: Option<&Path>, rate: f64, table_file: Option<&Path>) -> Result<String> {
+    let pricing = price(plan, from)?;
+    let mut out = String::new();
+    if let Some(path) = table_file {
+        std::fs::write(path, table(plan, &pricing, rate))
+            .map_err(|e| crate::input_error(format!("cannot write {}: {e}", path.display())))?;
+        out.push_str(&format!("wrote the estimate of each run to {}\n", path.display()));
+    }
+    out.push_str(&report(plan, &pricing, rate));
+    Ok(out)
 }
