@@ -18,7 +18,7 @@ use granseg_h5::H5Writer;
 use granseg_imaging::{
     Calibration, CalibrationState, Camera, Container, Counter, CutoffGrid, HeightRule, Imperfections, RenderOptions,
     SizeClass, Sizes, Sphere, annotate, calibrate as calibrate_cutoffs, class_counts, io, render as render_view,
-    validate_detections, validate_state, visible_truth,
+    validate_detections, validate_state_by_disk, visible_truth,
 };
 
 use crate::UsageError;
@@ -145,6 +145,11 @@ pub struct CountArgs {
     /// camera's, docs/imaging.md].
     #[arg(long, value_name = "NA")]
     pub aperture: Option<f64>,
+    /// `--validate`, `--calibrate`: count a sphere as visible only when at least this fraction
+    /// of its disk shows, in the ground truth and in the counter alike (0 = by the spot alone,
+    /// the default; 0.5 is the disk rule of docs/imaging.md).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.0, value_parser = fraction)]
+    pub min_disk: f64,
     /// Render the final state of this run file (top and bottom views), count, and print false
     /// positives, misses, misclassifications, the error rate over all particles and over large
     /// ones (docs/imaging.md), large-count error and n_t, n_b against the height rule.
@@ -366,7 +371,16 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
     }
     let px_per_dl = args.imaging.px_per_dl.unwrap_or(40.0);
     // base z = 0: the plate at rest (docs/hdf5-layout.md)
-    let v = validate_state(&input.spheres, container, sizes, 0.0, px_per_dl, &options, &HeightRule::default())?;
+    let v = validate_state_by_disk(
+        &input.spheres,
+        container,
+        sizes,
+        0.0,
+        px_per_dl,
+        &options,
+        &HeightRule::default(),
+        args.min_disk,
+    )?;
     println!(
         "{}: final state, {} spheres, tube {:.2} mm, {px_per_dl} px per d_L",
         run.display(),
@@ -494,9 +508,17 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
         if let Some(na) = args.aperture {
             options.optics.aperture_na = na;
         }
-        let v =
-            validate_state(&run.spheres, run.container, run.sizes, 0.0, px_per_dl, &options, &HeightRule::default())
-                .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+        let v = validate_state_by_disk(
+            &run.spheres,
+            run.container,
+            run.sizes,
+            0.0,
+            px_per_dl,
+            &options,
+            &HeightRule::default(),
+            args.min_disk,
+        )
+        .map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
         for (view, iv) in [("top", &v.top), ("bottom", &v.bottom)] {
             if iv.found_small + iv.found_large == 0 {
                 return Err(UsageError(format!(
@@ -634,4 +656,10 @@ fn write_calibration(
     groups.attr_str("drives", &labels.join("\n"))?;
     w.finish()?;
     Ok(())
+}
+
+/// A fraction in [0, 1] (clap value parser).
+fn fraction(text: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{text:?} is not a number: {e}"))?;
+    if (0.0..=1.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not a fraction in [0, 1]")) }
 }

@@ -38,6 +38,11 @@
 //!    All three mark the uncovered edge of a large sphere's hidden spot, which looks like a small
 //!    spot.
 //!
+//! With [`CounterConfig::min_disk_fraction`] set (off by default) a candidate is also dropped
+//! when the region that rays from its spot reach covers less than that fraction of its disk
+//! ([`Detection::disk_fraction`], calibrated by [`Templates::half_disk_fraction`]), the counter's
+//! side of the ground truth's disk rule; docs/imaging.md measures how well it does.
+//!
 //! Why the spot decides the class by default. The spot's width scales with the sphere's radius
 //! (half maximum at `0.24 R`) and the spot is, by the definition of visible, at least half
 //! shown; the diffuse shading of a large sphere of which only the cap shows between small
@@ -105,6 +110,15 @@ pub struct CounterConfig {
     /// fraction being calibrated by [`Templates::half_hidden_fraction`] (0 keeps all). The
     /// default, 0.5, is the fraction the ground truth's definition of visible uses too.
     pub min_spot_light: f64,
+    /// A candidate is kept only if its visible region (the rays of step 3, without the rim
+    /// margin) covers at least this fraction of the disk of its class around the centre its spot
+    /// implies, the measured fraction being calibrated by [`Templates::half_disk_fraction`]
+    /// (0, the default, keeps all). With the ground truth's disk rule
+    /// ([`crate::visible_truth_by_disk`]) it is set to the same fraction, usually
+    /// [`crate::DISK_VISIBLE_FRACTION`]: a sphere of which less than half the disk shows (a large
+    /// sphere seen from below through the gaps of a layer of small ones, or only its cap among
+    /// small ones) cannot be told by its size.
+    pub min_disk_fraction: f64,
     /// A candidate classified small whose spot is brighter than this multiple of a whole small
     /// spot is the uncovered edge of a large sphere's spot, and is dropped.
     pub small_spot_light_max: f64,
@@ -167,6 +181,7 @@ impl CounterConfig {
             large_spot_min: 0.5,
             ambiguous_spot_max: 1.15,
             min_spot_light: 0.5,
+            min_disk_fraction: 0.0,
             small_spot_light_max: 1.2,
             large_veto_margin: 0.0,
             curvature_radius: 1.0,
@@ -182,6 +197,7 @@ impl CounterConfig {
         non_negative("region_smoothing_px", self.region_smoothing_px)?;
         non_negative("region_tolerance", self.region_tolerance)?;
         non_negative("rim_margin_px", self.rim_margin_px)?;
+        non_negative("min_disk_fraction", self.min_disk_fraction)?;
         if self.nms_radius_px == 0 {
             return Err(Error::InvalidParameter { field: "nms_radius_px", value: 0.0, reason: "must be at least 1" });
         }
@@ -228,6 +244,12 @@ pub struct Templates {
     /// spots whose peak lies within [`EDGE_PX`] of the edge. With periodic lateral boundaries many
     /// spheres straddle the window's edge; at walls none does.
     pub half_cut_fraction: [f64; 2],
+    /// The disk fraction the counter measures ([`Detection::disk_fraction`]) on a sphere whose
+    /// disk is exactly half hidden (small, large): measured on a rendering of each template
+    /// sphere under a sphere three times its size whose disk's rim passes just beyond the
+    /// template's centre ([`DISK_CALIBRATION_EDGE`]), scaled by the shown fraction that the
+    /// geometry of the two circles gives ([`circle_overlap`]) to a true fraction of one half.
+    pub half_disk_fraction: [f64; 2],
     /// Relative curvature of the diffuse templates (small, large), see [`Detection::curvature`].
     pub curvature: [f64; 2],
     /// The brightest a sphere's surface gets outside its spot under the point light, grey levels:
@@ -304,6 +326,19 @@ impl Templates {
             let (_, _, cat) = spot_area(&cs, 0.5, (half - peak_uv[1]) * s, 2.0, DIM_FRACTION);
             let half_cut =
                 spot_light(&cs, cat, disk, dim_level) / ideal_light.max(1e-9) * HALF_VISIBLE / f_cut.max(1e-9);
+            // the disk: a sphere three times as large in front, the rim of its disk a tenth of the
+            // radius beyond the centre (the spot stays shown); the region the rays find there,
+            // scaled to a true shown fraction of one half (the geometry of two circles), is what
+            // a half-shown disk measures
+            let (r_t, r_o) = (0.5 * d, 1.5 * d);
+            let gap = r_o + DISK_CALIBRATION_EDGE * r_t;
+            let front = Sphere { center: [gap, 0.0, r_t + r_o + 0.1 * d], radius: r_o, id: 1 };
+            let covered = smoothed(&render(&[sphere, front], &camera, &ideal)?.diffuse, config.region_smoothing_px);
+            let spot = [centre + offset[0], centre + offset[1]];
+            let measured = seen_disk_fraction(config, &covered, spot, [centre, centre], r_t * s);
+            let shown = 1.0 - circle_overlap(r_t, r_o, gap) / (std::f64::consts::PI * r_t * r_t);
+            let half_disk = measured * HALF_VISIBLE / shown;
+
             // as in a packing: rays stop at the seam just beyond the rim
             let rim = [0.5 * d * s + 1.0; RAYS];
             let curv = relative_curvature(
@@ -313,7 +348,7 @@ impl Templates {
                 config.curvature_radius * config.radius_px(SizeClass::Small),
                 Some((&rim, config.rim_margin_px)),
             );
-            Ok((r.diffuse, r.point, offset, (area, peak, light), [half_hidden, half_cut], curv))
+            Ok((r.diffuse, r.point, offset, (area, peak, light), [half_hidden, half_cut, half_disk], curv))
         };
         let (small, point_small, spot_offset_small, spot_small, half_small, curv_small) = one(config.sizes.d_small)?;
         let (large, point_large, spot_offset_large, spot_large, half_large, curv_large) = one(config.sizes.d_large)?;
@@ -328,6 +363,7 @@ impl Templates {
             spot_large,
             half_hidden_fraction: [half_small[0], half_large[0]],
             half_cut_fraction: [half_small[1], half_large[1]],
+            half_disk_fraction: [half_small[2], half_large[2]],
             curvature: [curv_small, curv_large],
             dim_level,
         })
@@ -335,8 +371,9 @@ impl Templates {
 }
 
 /// Diffuse image, point-light image, spot offset, spot (area, peak, light), the measured fractions
-/// of a half-hidden and a half-cut spot, and the curvature of one template.
-type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), [f64; 2], f64);
+/// of a half-hidden and a half-cut spot and of a half-hidden disk, and the curvature of one
+/// template.
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), [f64; 3], f64);
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -361,6 +398,12 @@ pub struct Detection {
     /// Relative curvature of the diffuse image at the sphere centre the spot implies, fitted
     /// inside the visible region within `curvature_radius · R_S` (1/px²).
     pub curvature: f64,
+    /// Fraction of the disk of the detected class, around the centre the spot implies, that the
+    /// candidate's visible region (the rays from the spot) covers: the counter's estimate of the
+    /// visible fraction of the disk that the ground truth's disk rule uses
+    /// ([`crate::visible_truth_by_disk`]). `NaN` unless [`CounterConfig::min_disk_fraction`] is
+    /// set (the measure costs nine ray casts per candidate).
+    pub disk_fraction: f64,
 }
 
 /// The counter: configuration and templates.
@@ -406,6 +449,18 @@ impl Counter {
         Counter::new(config, templates)
     }
 
+    /// [`Counter::for_rendering`] with [`CounterConfig::min_disk_fraction`] set.
+    pub fn for_rendering_by_disk(
+        sizes: Sizes,
+        px_per_metre: f64,
+        options: &RenderOptions,
+        min_disk_fraction: f64,
+    ) -> Result<Counter> {
+        let base = Counter::for_rendering(sizes, px_per_metre, options)?;
+        let config = CounterConfig { min_disk_fraction, ..base.config };
+        Counter::new(config, base.templates)
+    }
+
     /// The configuration.
     pub fn config(&self) -> &CounterConfig {
         &self.config
@@ -425,24 +480,7 @@ impl Counter {
     /// the intensity rises by more than `region_tolerance` above its minimum along the ray so far
     /// (the seam to a neighbour or an occluder), the image edge, or `mask_radius · R_L`.
     fn ray_stops(&self, smooth: &GrayImage, x: f64, y: f64) -> Vec<f64> {
-        let c = &self.config;
-        let rmax = c.mask_radius * c.radius_px(SizeClass::Large);
-        (0..RAYS)
-            .map(|k| {
-                let (sin, cos) = (std::f64::consts::TAU * k as f64 / RAYS as f64).sin_cos();
-                let mut min = f64::INFINITY;
-                let mut r = 0.0;
-                while r <= rmax {
-                    let Some(v) = bilinear(smooth, x + r * cos, y + r * sin) else { return r };
-                    if v > min + c.region_tolerance {
-                        return r;
-                    }
-                    min = min.min(v);
-                    r += RAY_STEP_PX;
-                }
-                rmax
-            })
-            .collect()
+        ray_stops(&self.config, smooth, x, y)
     }
 
     /// Scores `(small, large)` of the candidate at `(x, y)`: its patch of the diffuse image,
@@ -542,6 +580,15 @@ impl Counter {
                     score_large > score_small + c.large_margin
                 };
                 let class = if large { SizeClass::Large } else { SizeClass::Small };
+                let [ox, oy] = match class {
+                    SizeClass::Small => t.spot_offset_small,
+                    SizeClass::Large => t.spot_offset_large,
+                };
+                let disk_fraction = if c.min_disk_fraction > 0.0 {
+                    seen_disk_fraction(c, &smooth, [x, y], [x - ox, y - oy], c.radius_px(class))
+                } else {
+                    f64::NAN
+                };
                 let reference = match class {
                     SizeClass::Small => t.spot_small.1,
                     SizeClass::Large => t.spot_large.1,
@@ -555,6 +602,7 @@ impl Counter {
                     spot_area_px,
                     spot_fraction: f64::NAN,
                     curvature,
+                    disk_fraction,
                 };
                 (d, peak / reference.max(1.0), [px, py])
             })
@@ -591,7 +639,9 @@ impl Counter {
             let at_edge = at[0].min(at[1]).min(w - at[0]).min(h - at[1]) <= EDGE_PX;
             let half = if at_edge { t.half_cut_fraction[k] } else { t.half_hidden_fraction[k] };
             let threshold = c.min_spot_light * half / HALF_VISIBLE;
-            if d.spot_fraction >= threshold && !too_bright {
+            let disk_shown = c.min_disk_fraction <= 0.0
+                || d.disk_fraction >= c.min_disk_fraction * t.half_disk_fraction[k] / HALF_VISIBLE;
+            if d.spot_fraction >= threshold && !too_bright && disk_shown {
                 out.push(d);
             }
         }
@@ -853,6 +903,101 @@ fn relative_curvature(img: &GrayImage, x: f64, y: f64, radius: f64, stops: Optio
     let b = (n * sxy - sx * sy) / det;
     let a = (sy - b * sx) / n;
     if a > 0.0 { -b / a } else { f64::NAN }
+}
+
+/// Stop radius (pixels) of each of the [`RAYS`] rays cast from `(x, y)` in `smooth` (see
+/// [`Counter::ray_stops`]).
+fn ray_stops(c: &CounterConfig, smooth: &GrayImage, x: f64, y: f64) -> Vec<f64> {
+    let rmax = c.mask_radius * c.radius_px(SizeClass::Large);
+    (0..RAYS)
+        .map(|k| {
+            let (sin, cos) = (std::f64::consts::TAU * k as f64 / RAYS as f64).sin_cos();
+            let mut min = f64::INFINITY;
+            let mut r = 0.0;
+            while r <= rmax {
+                let Some(v) = bilinear(smooth, x + r * cos, y + r * sin) else { return r };
+                if v > min + c.region_tolerance {
+                    return r;
+                }
+                min = min.min(v);
+                r += RAY_STEP_PX;
+            }
+            rmax
+        })
+        .collect()
+}
+
+/// Fraction of the disk of radius `radius` about `centre` that the region seen from `spot` covers
+/// in `smooth` (see [`disk_fraction`]): the rays from the spot, and rays again from
+/// [`DISK_SEEDS`] points of that first region (half-way along every `RAYS / DISK_SEEDS`-th ray),
+/// so that the region reaches around a sphere lying on this one (an annulus, which no single
+/// star from the spot covers).
+fn seen_disk_fraction(c: &CounterConfig, smooth: &GrayImage, spot: [f64; 2], centre: [f64; 2], radius: f64) -> f64 {
+    let first = ray_stops(c, smooth, spot[0], spot[1]);
+    let mut stars = vec![(spot, first.clone())];
+    for k in (0..RAYS).step_by(RAYS / DISK_SEEDS) {
+        let (sin, cos) = (std::f64::consts::TAU * k as f64 / RAYS as f64).sin_cos();
+        let r = 0.5 * first[k];
+        if r < 1.0 {
+            continue;
+        }
+        let seed = [spot[0] + r * cos, spot[1] + r * sin];
+        stars.push((seed, ray_stops(c, smooth, seed[0], seed[1])));
+    }
+    disk_fraction(&stars, centre, radius, smooth.dimensions())
+}
+
+/// Seeds of the second generation of rays in [`seen_disk_fraction`].
+const DISK_SEEDS: usize = 8;
+
+/// Fraction of the pixel centres of the disk of radius `radius` about `centre` that lie inside
+/// the image (`dims`) and inside the region of the rays from any of `stars` (origin, [`RAYS`]
+/// stop lengths).
+fn disk_fraction(stars: &[([f64; 2], Vec<f64>)], centre: [f64; 2], radius: f64, dims: (u32, u32)) -> f64 {
+    let (w, h) = (f64::from(dims.0), f64::from(dims.1));
+    let (mut all, mut inside) = (0usize, 0usize);
+    let (j0, j1) = ((centre[1] - radius).floor() as i64, (centre[1] + radius).ceil() as i64);
+    let (i0, i1) = ((centre[0] - radius).floor() as i64, (centre[0] + radius).ceil() as i64);
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
+            if (px - centre[0]).hypot(py - centre[1]) > radius {
+                continue;
+            }
+            all += 1;
+            if px < 0.0 || py < 0.0 || px >= w || py >= h {
+                continue;
+            }
+            let seen = stars.iter().any(|(o, stops)| {
+                let (dx, dy) = (px - o[0], py - o[1]);
+                let k = ((dy.atan2(dx) / std::f64::consts::TAU * RAYS as f64).round() as i64).rem_euclid(RAYS as i64);
+                dx.hypot(dy) < stops[k as usize]
+            });
+            if seen {
+                inside += 1;
+            }
+        }
+    }
+    if all > 0 { inside as f64 / all as f64 } else { 0.0 }
+}
+
+/// In the disk calibration ([`Templates::half_disk_fraction`]) the occluder's rim passes this
+/// fraction of the template's radius beyond its centre, so that the spot at the centre shows.
+pub const DISK_CALIBRATION_EDGE: f64 = 0.3;
+
+/// Area of the overlap of two circles of radii `r1`, `r2` whose centres are `d` apart.
+pub fn circle_overlap(r1: f64, r2: f64, d: f64) -> f64 {
+    use std::f64::consts::PI;
+    if d >= r1 + r2 {
+        return 0.0;
+    }
+    if d <= (r1 - r2).abs() {
+        return PI * r1.min(r2).powi(2);
+    }
+    let a1 = ((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1)).clamp(-1.0, 1.0).acos();
+    let a2 = ((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2)).clamp(-1.0, 1.0).acos();
+    let k = ((-d + r1 + r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2)).max(0.0).sqrt();
+    r1 * r1 * a1 + r2 * r2 * a2 - 0.5 * k
 }
 
 /// Rays cast per candidate to find its visible region.

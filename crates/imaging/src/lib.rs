@@ -32,8 +32,8 @@ pub mod validate;
 
 pub use calibrate::{Calibration, CalibrationState, CutoffGrid, GroupComparison, calibrate};
 pub use counter::{
-    CorrelationMethod, Counter, CounterConfig, Detection, SMALL_SPOT_THRESHOLD_FRACTION, Templates, annotate,
-    class_counts,
+    CorrelationMethod, Counter, CounterConfig, DISK_CALIBRATION_EDGE, Detection, SMALL_SPOT_THRESHOLD_FRACTION,
+    Templates, annotate, circle_overlap, class_counts,
 };
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};
@@ -42,6 +42,7 @@ pub use render::{
     RenderOptions, Rendered, render,
 };
 pub use validate::{
-    HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom, TruthParticle, height_rule_counts,
-    spot_visible_fraction, validate_detections, validate_state, visible_truth,
+    DISK_VISIBLE_FRACTION, HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom,
+    TruthParticle, disk_visible_fraction, height_rule_counts, spot_visible_fraction, validate_detections,
+    validate_state, validate_state_by_disk, visible_truth, visible_truth_by_disk,
 };

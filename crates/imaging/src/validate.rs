@@ -1,6 +1,6 @@
 //! Validation of the counter: against the id buffer (false positives, misses,
 //! misclassifications, count error of large particles) and against the height rule of the
-//! segregation measure (SPEC §3: n_t, n_b from heights versus n_t, n_b counted in images).
+//! segregation measure (n_t, n_b from heights versus n_t, n_b counted in images).
 
 use crate::counter::{Counter, Detection};
 use crate::error::{Result, positive};
@@ -15,12 +15,18 @@ use crate::render::{IdBuffer, PointLight, RenderOptions, render};
 /// [`SPOT_VISIBLE_FRACTION`] (half) of its point-light spot's weight `max(n·h, 0)^shininess` (the
 /// Blinn–Phong term of [`crate::PointLight`], evaluated on the sphere's own disk whether hidden or
 /// not), each shown pixel weighted by the fraction of the point light that reaches it
-/// ([`IdBuffer::point_light`]: a spot in a neighbour's shadow, or far behind the glass, sends
-/// less light to the camera). The reference is the same sphere unhidden and in full light at the
-/// glass. A sphere cut by the image edge counts with the part of its spot inside the image, against
-/// the spot's full weight. This is sharper than a fraction of the disk: a large sphere with only
-/// its cap showing between small ones is visible (its spot is), a sphere whose spot is more than
-/// half hidden behind a neighbour's rim is not, whatever area of it shows.
+/// ([`IdBuffer::point_light`]: a spot in a neighbour's shadow sends less light to the camera),
+/// against the same sphere unhidden and in full light at the glass. A sphere cut by the image
+/// edge counts with the part of its spot inside the image, against the spot's full weight.
+///
+/// **Optionally also by the disk** ([`visible_truth_by_disk`]): the id buffer must show at least
+/// a given fraction of the sphere's projected disk ([`disk_visible_fraction`]; the natural choice
+/// is [`DISK_VISIBLE_FRACTION`], half), as a person counting by eye, the paper's check of its
+/// counter (§IV A), needs to see the size. A large sphere that rests on the first layer of small
+/// ones, seen from below through that layer's gaps, or one sunk among the small ones of the top
+/// layer with only its cap showing, often shows its spot but rarely half its disk (on engine
+/// packings at rest such spheres show 0.1–0.45 of their disk, spheres on the glass 0.95); the
+/// spot rule counts them and no height cutoff separates them from the rest (docs/imaging.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TruthParticle {
     /// The sphere's id.
@@ -37,6 +43,28 @@ pub struct TruthParticle {
 
 /// Fraction of a sphere's spot weight that must be shown for it to count as visible.
 pub const SPOT_VISIBLE_FRACTION: f64 = 0.5;
+
+/// Fraction of a sphere's projected disk that must be shown for it to count as visible when the
+/// disk is part of the rule ([`visible_truth_by_disk`]).
+pub const DISK_VISIBLE_FRACTION: f64 = 0.5;
+
+/// Fraction of the projected disk of `sphere` that the image shows: the pixels of the id buffer
+/// showing it against the disk's area π r² (r in pixels).
+pub fn disk_visible_fraction(sphere: &Sphere, camera: &Camera, ids: &IdBuffer) -> f64 {
+    let [x, y, _] = camera.project(sphere.center);
+    let r = sphere.radius * camera.px_per_metre;
+    let (j0, j1) = (((y - r).floor() as i64).max(0), ((y + r).ceil() as i64).min(i64::from(ids.height()) - 1));
+    let (i0, i1) = (((x - r).floor() as i64).max(0), ((x + r).ceil() as i64).min(i64::from(ids.width()) - 1));
+    let mut shown = 0usize;
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            if ids.get(i as u32, j as u32) == Some(sphere.id) {
+                shown += 1;
+            }
+        }
+    }
+    shown as f64 / (std::f64::consts::PI * r * r).max(1e-12)
+}
 
 /// Fraction of the spot weight of `sphere` that the image shows (see [`TruthParticle`]).
 pub fn spot_visible_fraction(sphere: &Sphere, camera: &Camera, ids: &IdBuffer, light: &PointLight) -> f64 {
@@ -64,8 +92,8 @@ pub fn spot_visible_fraction(sphere: &Sphere, camera: &Camera, ids: &IdBuffer, l
     if total > 0.0 { shown / total } else { 0.0 }
 }
 
-/// The visible spheres of an image (see [`TruthParticle`]); `light` is the point light the image
-/// was rendered with.
+/// The visible spheres of an image by their spot (see [`TruthParticle`]); `light` is the point
+/// light the image was rendered with.
 pub fn visible_truth(
     spheres: &[Sphere],
     camera: &Camera,
@@ -73,9 +101,25 @@ pub fn visible_truth(
     sizes: &Sizes,
     light: &PointLight,
 ) -> Vec<TruthParticle> {
+    visible_truth_by_disk(spheres, camera, ids, sizes, light, 0.0)
+}
+
+/// The visible spheres of an image by their spot and their disk: at least `min_disk_fraction` of
+/// the disk shown (see [`TruthParticle`]; 0 is [`visible_truth`]).
+pub fn visible_truth_by_disk(
+    spheres: &[Sphere],
+    camera: &Camera,
+    ids: &IdBuffer,
+    sizes: &Sizes,
+    light: &PointLight,
+    min_disk_fraction: f64,
+) -> Vec<TruthParticle> {
     spheres
         .iter()
-        .filter(|s| spot_visible_fraction(s, camera, ids, light) >= SPOT_VISIBLE_FRACTION)
+        .filter(|s| {
+            spot_visible_fraction(s, camera, ids, light) >= SPOT_VISIBLE_FRACTION
+                && (min_disk_fraction <= 0.0 || disk_visible_fraction(s, camera, ids) >= min_disk_fraction)
+        })
         .map(|s| {
             let [x, y, _] = camera.project(s.center);
             TruthParticle {
@@ -337,15 +381,32 @@ pub fn validate_state(
     options: &RenderOptions,
     rule: &HeightRule,
 ) -> Result<StateValidation> {
+    validate_state_by_disk(spheres, container, sizes, base_z, px_per_d_large, options, rule, 0.0)
+}
+
+/// [`validate_state`] with the disk as part of the rule of visible, for the ground truth and the
+/// counter alike ([`visible_truth_by_disk`], [`crate::CounterConfig::min_disk_fraction`]).
+#[allow(clippy::too_many_arguments)]
+pub fn validate_state_by_disk(
+    spheres: &[Sphere],
+    container: Container,
+    sizes: Sizes,
+    base_z: f64,
+    px_per_d_large: f64,
+    options: &RenderOptions,
+    rule: &HeightRule,
+    min_disk_fraction: f64,
+) -> Result<StateValidation> {
     sizes.check()?;
     let s = sizes.px_per_metre(positive("px_per_d_large", px_per_d_large)?);
-    let counter = Counter::for_rendering(sizes, s, options)?;
+    let counter = Counter::for_rendering_by_disk(sizes, s, options, min_disk_fraction)?;
     let one = |camera: Camera, seed_offset: u64| -> Result<(ImageValidation, usize)> {
         let mut opts = *options;
         opts.imperfections.seed = options.imperfections.seed.wrapping_add(seed_offset);
         let r = render(spheres, &camera, &opts)?;
         let det = counter.count(&r.point, &r.diffuse)?;
-        let truth = visible_truth(spheres, &camera, &r.ids, &sizes, &opts.illumination.point);
+        let truth =
+            visible_truth_by_disk(spheres, &camera, &r.ids, &sizes, &opts.illumination.point, min_disk_fraction);
         let v = validate_detections(&det, &truth, &r.ids);
         Ok((v, v.found_large))
     };

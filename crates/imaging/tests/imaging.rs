@@ -4,8 +4,9 @@
 use std::f64::consts::PI;
 
 use granseg_imaging::{
-    Camera, Container, Counter, Error, HeightRule, ImageValidation, RenderOptions, SizeClass, Sizes, Sphere, View,
-    height_rule_counts, io, packing, render, spot_visible_fraction, validate_detections, validate_state, visible_truth,
+    Camera, Container, Counter, DISK_VISIBLE_FRACTION, Error, HeightRule, ImageValidation, RenderOptions, SizeClass,
+    Sizes, Sphere, View, disk_visible_fraction, height_rule_counts, io, packing, render, spot_visible_fraction,
+    validate_detections, validate_state, visible_truth, visible_truth_by_disk,
 };
 
 const SIZES: Sizes = Sizes::PAPER;
@@ -127,7 +128,7 @@ fn occluded_spheres_are_handled() {
 }
 
 #[test]
-fn visibility_is_decided_by_the_spot_not_the_area() {
+fn visibility_is_decided_by_the_spot_and_optionally_the_disk() {
     let cam = Camera::top(Container::PAPER, scale()).unwrap();
     let light = RenderOptions::clean().illumination.point;
     let hv = light.half_vector();
@@ -155,13 +156,48 @@ fn visibility_is_decided_by_the_spot_not_the_area() {
     // the geometric definition: the idealised camera lights every shown pixel fully
     let r = render(&spheres, &cam, &RenderOptions::clean().with_ideal_optics()).unwrap();
     let f = |id: usize| spot_visible_fraction(&spheres[id], &cam, &r.ids, &light);
-    let area = |id: usize| r.ids.pixel_count(id as u32) as f64 / (PI * (rl * 1e-3 * cam.px_per_metre).powi(2));
+    let area = |id: usize| disk_visible_fraction(&spheres[id], &cam, &r.ids);
+    // the disk fraction is the pixel count over π r²
+    let by_count = r.ids.pixel_count(5) as f64 / (PI * (rl * 1e-3 * cam.px_per_metre).powi(2));
+    assert!((area(5) - by_count).abs() < 1e-12, "{} vs {by_count}", area(5));
+    assert!((area(0) - 1.0).abs() < 0.02, "isolated disk: {}", area(0));
     assert!((f(0) - 1.0).abs() < 1e-12, "isolated: {}", f(0));
     assert!((f(1) - 0.5).abs() < 0.1, "rim through the peak: {}", f(1));
     assert!(f(3) < 0.05 && area(3) > 0.6, "centre covered: spot {}, area {}", f(3), area(3));
     assert!(f(5) > 0.9 && area(5) < 0.5, "cap only: spot {}, area {}", f(5), area(5));
     let truth: Vec<u32> = visible_truth(&spheres, &cam, &r.ids, &SIZES, &light).iter().map(|t| t.id).collect();
     assert!(truth.contains(&0) && truth.contains(&5) && !truth.contains(&3), "{truth:?}");
+    // with the disk rule the cap among small spheres is not visible, the isolated sphere is
+    let by_disk: Vec<u32> = visible_truth_by_disk(&spheres, &cam, &r.ids, &SIZES, &light, DISK_VISIBLE_FRACTION)
+        .iter()
+        .map(|t| t.id)
+        .collect();
+    assert!(by_disk.contains(&0) && !by_disk.contains(&5) && !by_disk.contains(&3), "{by_disk:?}");
+    // and the counter with the same rule finds the isolated large sphere but not the cap
+    let options = RenderOptions::clean();
+    let counter = Counter::for_rendering_by_disk(SIZES, cam.px_per_metre, &options, DISK_VISIBLE_FRACTION).unwrap();
+    let img = render(&spheres, &cam, &options).unwrap();
+    let large_at = |id: usize| {
+        let [x, y, _] = cam.project(spheres[id].center);
+        let det = counter.count(&img.point, &img.diffuse).unwrap();
+        det.iter().any(|d| d.class == SizeClass::Large && (d.x - x).hypot(d.y - y) < 0.5 * rl * 1e-3 * cam.px_per_metre)
+    };
+    assert!(large_at(0), "isolated large sphere not found with the disk rule");
+    assert!(!large_at(5), "cap among small spheres counted as large with the disk rule");
+}
+
+#[test]
+fn circle_overlap_matches_hand_computed_areas() {
+    use granseg_imaging::circle_overlap;
+    // disjoint, touching, contained
+    assert_eq!(circle_overlap(1.0, 1.0, 2.5), 0.0);
+    assert_eq!(circle_overlap(1.0, 1.0, 2.0), 0.0);
+    assert!((circle_overlap(1.0, 3.0, 0.5) - PI).abs() < 1e-12);
+    // two unit circles one radius apart: 2π/3 − √3/2
+    assert!((circle_overlap(1.0, 1.0, 1.0) - (2.0 * PI / 3.0 - 3f64.sqrt() / 2.0)).abs() < 1e-12);
+    // concentric equal circles: the whole area; symmetric in the radii
+    assert!((circle_overlap(2.0, 2.0, 0.0) - 4.0 * PI).abs() < 1e-12);
+    assert!((circle_overlap(1.0, 3.0, 3.0) - circle_overlap(3.0, 1.0, 3.0)).abs() < 1e-12);
 }
 
 #[test]
