@@ -1,4 +1,4 @@
-//! The registry: one [`Figure`] per item of SPEC §5, in the paper's order.
+//! The registry: one [`Figure`] per figure and table of the paper, in the paper's order.
 
 use std::collections::BTreeMap;
 
@@ -67,7 +67,7 @@ pub fn assemble(figure: &Figure, quality: Quality, results: &BTreeMap<String, Ru
     Ok(out)
 }
 
-/// Every item of SPEC §5, in order.
+/// Every figure and table of the paper, in order.
 pub fn all() -> &'static [Figure] {
     items::FIGURES
 }

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::result::RunResult;
 use crate::spec::key_of;
 
-/// Pixels per d_L of the synthetic top and bottom views (SPEC §4 default).
+/// Pixels per d_L of the synthetic top and bottom views (the experiment's 40 px per d_L, paper §IV A).
 pub const IMAGE_PX_PER_D_LARGE: f64 = 40.0;
 
 /// Samples per cycle of the most-expanded-state search in the `measure` stage.
@@ -33,7 +33,7 @@ pub struct RunArtifacts {
     pub config: RunConfig,
     /// Stages, series, final state.
     pub output: RunOutput,
-    /// Segregation of the final state by the height rule (SPEC §3).
+    /// Segregation of the final state by the height rule (paper §IV C).
     pub segregation: SegregationState,
     /// Observer results and the most expanded state (`expansion/…`).
     pub datasets: Vec<Dataset>,

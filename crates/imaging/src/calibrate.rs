@@ -1,4 +1,4 @@
-//! The paper's calibration of the height rule's cutoffs against the image counts (§III C: the
+//! The paper's calibration of the height rule's cutoffs against the image counts (§IV C: the
 //! cutoffs were "determined by making images of the simulation results … which were then analyzed
 //! in the same fashion as in the experiment. The cutoff values used minimized the difference
 //! between the two methods").

@@ -182,7 +182,7 @@ impl ImageValidation {
         (self.false_positives + self.misses() + self.misclassified()) as f64 / self.visible().max(1) as f64
     }
 
-    /// The error rate of issue 4 ("errs on fewer than 2 % of large particles"): errors that touch
+    /// The error rate the counter is judged by ("errs on fewer than 2 % of large particles"): errors that touch
     /// the large count — visible large spheres missed, detections classified large that match no
     /// visible sphere, large spheres classified small and small ones classified large — over the
     /// visible large spheres. Errors of opposite sign add here (they cancel in
@@ -289,7 +289,7 @@ pub fn validate_detections(detections: &[Detection], truth: &[TruthParticle], id
     v
 }
 
-/// The height rule of the segregation measure (paper §IV C, SPEC §3), lengths in units of d_L:
+/// The height rule of the segregation measure (paper §IV C), lengths in units of d_L:
 /// a large sphere is "bottom" if its centre is less than `bottom_within` above the base, "top"
 /// if it is more than `top_above_small_mean` above the mean centre height of the small spheres.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -223,7 +223,7 @@ fn spheres_cut_by_the_image_edge_are_handled() {
 }
 
 fn typical_packing(seed: u64) -> Vec<Sphere> {
-    // one layer of each species (SPEC §2: 128 large; the paper's ~1040 small of 1.19 mm)
+    // one layer of each species (paper §IV A: 128 large; the paper's ~1040 small of 1.19 mm)
     packing::deposit(Container::PAPER, &[SIZES.d_large, SIZES.d_small], &[128, 1040], 200, seed).unwrap()
 }
 
@@ -355,7 +355,7 @@ fn engine_packings_held_out_error_rates() {
     assert!(worst < 0.05, "worst large count error {worst}");
 }
 
-/// The target of issue 4: the counter errs on fewer than 2 % of the large particles
+/// The counter's bar: it errs on fewer than 2 % of the large particles
 /// ([`ImageValidation::large_error_rate`]: large misses, false positives classified large and
 /// misclassifications, over visible large particles) on the default noisy rendering of engine
 /// packings of the typical sample, here all four pooled with other noise seeds (1000–1007) than

@@ -61,7 +61,7 @@ pub fn haff_slope_reduced(phi: f64, chi: f64, e: f64) -> f64 {
 /// 3416 (1998), Eqs. 9–12: with η = q(1 + β)/(2(1 + q)),
 /// A = (1 − e²)/4 + η(1 − η), B = η²/q, C = (η/q)(1 − η/q), the temperatures follow
 /// dT_tr/dt = G(−A T_tr + B T_rot)√T_tr and dT_rot/dt = G(B T_tr − C T_rot)√T_tr in 3D
-/// (derived again here for the Walton rule of SPEC §2, which gives the same G for both), so
+/// (derived again here for the Walton rule of docs/physics.md, which gives the same G for both), so
 /// R = T_rot/T_tr is steady where B R² + (C − A) R − B = 0.
 pub fn huthmann_zippelius_ratio(e: f64, beta: f64, q: f64) -> f64 {
     let eta = q * (1.0 + beta) / (2.0 * (1.0 + q));

@@ -17,7 +17,7 @@ use crate::samples::SampleId;
 use crate::spec::{Amplitude, RunSpec};
 use crate::stats::{mean, p_of, std};
 
-/// Every item of SPEC §5, in its order.
+/// Every figure and table of the paper, in its order.
 pub(crate) static FIGURES: &[Figure] = &[
     images::FIG01,
     images::FIG02,

@@ -75,7 +75,7 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         series: s,
         ..Panel::default()
     };
-    // the paper's calibration of the cutoffs (§III C) over every run of this diameter ratio
+    // the paper's calibration of the cutoffs (§IV C) over every run of this diameter ratio
     let specs: Vec<Vec<RunSpec>> =
         g.iter().map(|&gamma| point_gamma(q, SampleId::Repro, Lateral::Walls, 15.0, gamma)).collect();
     let ratio = diameter_ratio(ctx.result(&specs[0][0])?);
