@@ -3,6 +3,7 @@
 
 mod dump;
 mod figures_cmd;
+mod flow_cmd;
 mod imaging_cmd;
 mod run_cmd;
 mod theory_cmd;
@@ -27,6 +28,8 @@ enum Command {
     Render(imaging_cmd::RenderArgs),
     /// Count and classify particles in a point-light + diffuse image pair.
     Count(imaging_cmd::CountArgs),
+    /// Draw the flow field of a run (its `flow_field` observer) as arrows per cell (PNG).
+    Flow(flow_cmd::FlowArgs),
     /// Print the kinetic-theory and model predictions (Barrat–Trizac, Brey, Hong, Γ ↔ A).
     Theory(theory_cmd::TheoryArgs),
     /// The figure pipeline: plan, run tasks, assemble, estimate, submit to Slurm (docs/cluster.md).
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         Command::Render(args) => imaging_cmd::render(args),
         Command::Count(args) => imaging_cmd::count(args),
         Command::Theory(args) => theory_cmd::theory(args),
+        Command::Flow(args) => flow_cmd::flow(args),
         Command::Figures(command) => match figures_cmd::figures(command) {
             Ok(figures_cmd::Finished::Interrupted) => {
                 return ExitCode::from(granseg_pipeline::submit::EXIT_INTERRUPTED);

@@ -124,6 +124,38 @@ fn observers_attached_in_the_config_write_their_results_into_the_run_file() {
 }
 
 #[test]
+fn the_flow_field_is_written_and_drawn() {
+    let dir = scratch("flow");
+    let flow = "[[observer]]\nkind = \"flow_field\"\ncell_d_large = 2.0\nmax_height_d_large = 8.0\n\
+                samples_per_cycle = 10\nstages = [\"shake\"]\n";
+    let o = run(&dir, &format!("{SHORT}{flow}"), "flow.h5");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = H5Reader::open(dir.join("flow.h5")).unwrap();
+    // 25 mm / (2 × 2.38 mm) = 5.25: 6 columns; 8 d_L / 2 d_L = 4 rows; 10 samples per cycle × 3
+    assert_eq!(r.shape("observers/flow_field/xz/vz_small").unwrap(), vec![4, 6]);
+    assert_eq!(r.read_vec::<f64>("observers/flow_field/samples").unwrap(), vec![30.0]);
+    let counts = r.read_vec::<f64>("observers/flow_field/xz/count_small").unwrap();
+    let outside = r.read_vec::<f64>("observers/flow_field/outside").unwrap()[0];
+    let n_small = r.read_vec::<u8>("final_state/species").unwrap().iter().filter(|&&s| s == 1).count();
+    assert!(counts.iter().sum::<f64>() + outside >= 30.0 * n_small as f64, "every sample is counted");
+    let png = dir.join("flow.png");
+    let o = granseg(&["flow", dir.join("flow.h5").to_str().unwrap(), "-o", png.to_str().unwrap(), "--relative"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // a PNG: the signature, then the IHDR chunk's width and height (big-endian)
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (w, h) =
+        (u32::from_be_bytes(bytes[16..20].try_into().unwrap()), u32::from_be_bytes(bytes[20..24].try_into().unwrap()));
+    assert!(w > 1000 && h > 500, "{w} × {h}");
+    // a run file without the observer
+    let o = run(&dir, SHORT, "plain.h5");
+    assert!(o.status.success());
+    let o = granseg(&["flow", dir.join("plain.h5").to_str().unwrap(), "-o", png.to_str().unwrap()]);
+    assert_usage_error(&o, "flow_field");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn an_observer_of_an_unknown_stage_or_kind_is_a_usage_error() {
     let dir = scratch("observers-bad");
     let bad_stage = format!(

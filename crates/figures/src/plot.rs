@@ -124,6 +124,34 @@ pub enum Plot {
         /// Rows.
         rows: Vec<Vec<String>>,
     },
+    /// Vector fields side by side (arrows in cells).
+    Quiver {
+        /// Figure title.
+        title: String,
+        /// The fields.
+        fields: Vec<VectorField>,
+    },
+}
+
+/// A vector field on a grid of cells, drawn as one arrow per cell ([`Plot::Quiver`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VectorField {
+    /// Panel title.
+    pub title: String,
+    /// Horizontal axis label.
+    pub x_label: String,
+    /// Vertical axis label.
+    pub y_label: String,
+    /// Cell centres along the horizontal axis (columns).
+    pub x: Vec<f64>,
+    /// Cell centres along the vertical axis (rows).
+    pub y: Vec<f64>,
+    /// Horizontal components, row-major (rows × columns); NaN: no arrow.
+    pub u: Vec<f64>,
+    /// Vertical components, row-major.
+    pub v: Vec<f64>,
+    /// Units of the components, for the scale note.
+    pub units: String,
 }
 
 const PALETTE: [RGBColor; 6] = [
@@ -155,6 +183,7 @@ pub fn render(plot: &Plot, figure: &str) -> Result<RgbImage> {
             Plot::Panels { title, columns, panels } => draw_panels(&root, title, *columns, panels, figure)?,
             Plot::Images { title, images } => draw_images(&root, title, images, figure)?,
             Plot::Table { title, header, rows } => draw_table(&root, title, header, rows, figure)?,
+            Plot::Quiver { title, fields } => draw_quiver(&root, title, fields, figure)?,
         }
         root.present().map_err(|e| plot_err(figure, e))?;
     }
@@ -163,6 +192,7 @@ pub fn render(plot: &Plot, figure: &str) -> Result<RgbImage> {
 
 fn size(plot: &Plot) -> (u32, u32) {
     match plot {
+        Plot::Quiver { fields, .. } => (40 + 520 * fields.len().max(1) as u32, 40 + 700),
         Plot::Panels { columns, panels, .. } => {
             let c = (*columns).max(1) as u32;
             let r = (panels.len() as u32).div_ceil(c).max(1);
@@ -177,6 +207,86 @@ fn size(plot: &Plot) -> (u32, u32) {
             (FIRST_COL + COL * header.len().saturating_sub(1) as u32 + 40, 90 + 32 * (rows.len() as u32 + 1))
         }
     }
+}
+
+fn draw_quiver(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    title: &str,
+    fields: &[VectorField],
+    figure: &str,
+) -> Result<()> {
+    let area = title_area(root, title, figure)?;
+    let cells = area.split_evenly((1, fields.len().max(1)));
+    for (field, cell) in fields.iter().zip(cells.iter()) {
+        let n = field.x.len();
+        if field.u.len() != n * field.y.len() || field.v.len() != field.u.len() {
+            return Err(plot_err(figure, format!("{}: components do not match the grid", field.title)));
+        }
+        let step = |c: &[f64]| if c.len() > 1 { (c[1] - c[0]).abs() } else { 1.0 };
+        let (dx, dy) = (step(&field.x), step(&field.y));
+        let range = |c: &[f64], d: f64| {
+            let lo = c.iter().copied().fold(f64::INFINITY, f64::min) - 0.5 * d;
+            let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max) + 0.5 * d;
+            if lo.is_finite() && hi > lo { (lo, hi) } else { (0.0, 1.0) }
+        };
+        let (x0, x1) = range(&field.x, dx);
+        let (y0, y1) = range(&field.y, dy);
+        let mut speeds: Vec<f64> =
+            field.u.iter().zip(&field.v).map(|(a, b)| a.hypot(*b)).filter(|s| s.is_finite()).collect();
+        speeds.sort_by(f64::total_cmp);
+        // an arrow of the 90th percentile's speed spans 0.9 of a cell; faster ones (a few sparse
+        // cells) are drawn at 1.5 cells, in the second colour
+        let reference = speeds.get(speeds.len() * 9 / 10).copied().unwrap_or(0.0);
+        let cell_len = dx.min(dy);
+        let scale = if reference > 0.0 { 0.9 * cell_len / reference } else { 0.0 };
+        let caption = format!("{} (one cell = {:.3} {})", field.title, reference / 0.9, field.units);
+        let mut chart = ChartBuilder::on(cell)
+            .caption(caption, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| plot_err(figure, e))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(field.x_label.as_str())
+            .y_desc(field.y_label.as_str())
+            .draw()
+            .map_err(|e| plot_err(figure, e))?;
+        for (row, &yc) in field.y.iter().enumerate() {
+            for (col, &xc) in field.x.iter().enumerate() {
+                let (a, b) = (field.u[row * n + col], field.v[row * n + col]);
+                if !(a.is_finite() && b.is_finite()) {
+                    continue;
+                }
+                let (mut ex, mut ey) = (scale * a, scale * b);
+                let mut colour = PALETTE[0];
+                let long = ex.hypot(ey);
+                if long > 1.5 * cell_len {
+                    (ex, ey) = (ex * 1.5 * cell_len / long, ey * 1.5 * cell_len / long);
+                    colour = PALETTE[1];
+                }
+                let (sx, sy) = (xc - 0.5 * ex, yc - 0.5 * ey);
+                let (tx, ty) = (xc + 0.5 * ex, yc + 0.5 * ey);
+                chart.draw_series(LineSeries::new([(sx, sy), (tx, ty)], colour)).map_err(|e| plot_err(figure, e))?;
+                // the head: two strokes at ±25° back from the tip, a quarter of the arrow long
+                let len = ex.hypot(ey);
+                if len > 0.0 {
+                    let (cx, cy) = (-ex / len, -ey / len);
+                    for angle in [0.44f64, -0.44] {
+                        let (sn, cs) = angle.sin_cos();
+                        let (hx, hy) = (cx * cs - cy * sn, cx * sn + cy * cs);
+                        let h = 0.3 * len;
+                        chart
+                            .draw_series(LineSeries::new([(tx, ty), (tx + h * hx, ty + h * hy)], colour))
+                            .map_err(|e| plot_err(figure, e))?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn title_area<'a>(

@@ -14,6 +14,12 @@
 //! [[observer]]
 //! kind = "phase_profiles"   # profiles in 20 phase bins and the phase-resolved Eq. 6
 //! phases = 20
+//!
+//! [[observer]]
+//! kind = "flow_field"       # mean velocity per species in cells of the x–z and y–z planes
+//! cell_d_large = 1.0
+//! max_height_d_large = 10.0
+//! samples_per_cycle = 20
 //! ```
 //!
 //! `kind = "segregation"` also takes `at_stop_ends = true`: one state at the end of every stop
@@ -32,6 +38,7 @@ use serde::Deserialize;
 use crate::convection::SidewallConvection;
 use crate::dataset::{Dataset, Datasets};
 use crate::error::{Error, non_negative, positive};
+use crate::flow::FlowField;
 use crate::msd::Msd;
 use crate::phase::PhaseProfiles;
 use crate::profiles::Profiles;
@@ -51,6 +58,8 @@ pub enum ObserverSpec {
     SidewallConvection(ConvectionSpec),
     /// Mean-square displacement ([`Msd`]).
     Msd(MsdSpec),
+    /// Mean velocity field per species in the x–z and y–z planes ([`FlowField`]).
+    FlowField(FlowSpec),
 }
 
 /// When to sample; exactly one of the three ways.
@@ -150,6 +159,21 @@ pub struct MsdSpec {
     pub sampling: SamplingSpec,
 }
 
+/// Fields of `kind = "flow_field"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlowSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// Side of the cells in d_L (default 1).
+    pub cell_d_large: Option<f64>,
+    /// Top of the range in d_L above the floor (default 10).
+    pub max_height_d_large: Option<f64>,
+    /// Sampling.
+    #[serde(flatten)]
+    pub sampling: SamplingSpec,
+}
+
 /// What a spec needs to know about the run to become an observer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BuildContext {
@@ -215,6 +239,7 @@ impl ObserverSpec {
             ObserverSpec::Segregation(s) => Some(&s.sampling),
             ObserverSpec::SidewallConvection(s) => Some(&s.sampling),
             ObserverSpec::Msd(s) => Some(&s.sampling),
+            ObserverSpec::FlowField(s) => Some(&s.sampling),
         }
     }
 
@@ -234,6 +259,7 @@ impl ObserverSpec {
             ObserverSpec::Segregation(_) => "segregation",
             ObserverSpec::SidewallConvection(_) => "sidewall_convection",
             ObserverSpec::Msd(_) => "msd",
+            ObserverSpec::FlowField(_) => "flow_field",
         }
     }
 
@@ -306,6 +332,20 @@ impl ObserverSpec {
                     Msd::new(s.points_per_level.unwrap_or(16), s.base.unwrap_or(2), s.levels.unwrap_or(24), sampling)?;
                 (&s.name, Inner::Msd(Box::new(msd)))
             }
+            ObserverSpec::FlowField(s) => {
+                let sampling = s.sampling.resolve(kind, ctx)?;
+                let cell = positive(kind, "cell_d_large", s.cell_d_large.unwrap_or(1.0))?;
+                let height = positive(kind, "max_height_d_large", s.max_height_d_large.unwrap_or(10.0))?;
+                if height / cell > 1e4 {
+                    return Err(Error::invalid(
+                        kind,
+                        "max_height_d_large",
+                        height,
+                        "at most 10^4 cells of `cell_d_large` in height",
+                    ));
+                }
+                (&s.name, Inner::Flow(Box::new(FlowField::new(cell * d, height * d, sampling)?)))
+            }
         };
         let name = name.clone().unwrap_or_else(|| kind.to_owned());
         if name.is_empty() || name.contains('/') {
@@ -333,6 +373,7 @@ enum Inner {
     Segregation(SegregationSeries),
     Convection(SidewallConvection),
     Msd(Box<Msd>),
+    Flow(Box<FlowField>),
 }
 
 /// An observer built from a spec: observes, and reports datasets under its name.
@@ -363,6 +404,7 @@ impl Observer for BuiltObserver {
             Inner::Segregation(o) => o.sampling(),
             Inner::Convection(o) => o.sampling(),
             Inner::Msd(o) => o.sampling(),
+            Inner::Flow(o) => o.sampling(),
         }
     }
 
@@ -377,6 +419,7 @@ impl Observer for BuiltObserver {
             Inner::Segregation(o) => o.stage_ended(stage, kind, view),
             Inner::Convection(o) => o.stage_ended(stage, kind, view),
             Inner::Msd(o) => o.stage_ended(stage, kind, view),
+            Inner::Flow(o) => o.stage_ended(stage, kind, view),
         }
     }
 
@@ -387,6 +430,7 @@ impl Observer for BuiltObserver {
             Inner::Segregation(o) => o.observe(view),
             Inner::Convection(o) => o.observe(view),
             Inner::Msd(o) => o.observe(view),
+            Inner::Flow(o) => o.observe(view),
         }
     }
 
@@ -414,6 +458,7 @@ impl Datasets for BuiltObserver {
             Inner::Segregation(o) => o.datasets(prefix),
             Inner::Convection(o) => o.datasets(prefix),
             Inner::Msd(o) => o.datasets(prefix),
+            Inner::Flow(o) => o.datasets(prefix),
         }
     }
 }

@@ -6,7 +6,7 @@ use glam::DVec3;
 use granseg_observables::profiles::Component;
 use granseg_observables::spec::BuildContext;
 use granseg_observables::{
-    Datasets, HeightRule, Msd, ObserverSpec, OwnedState, Profiles, SegregationSeries, SidewallConvection,
+    Datasets, FlowField, HeightRule, Msd, ObserverSpec, OwnedState, Profiles, SegregationSeries, SidewallConvection,
     centres_of_mass_m, segregation_state, weighted_temperature_ratio,
 };
 use granseg_physics::{Observer, Sampling, Species};
@@ -277,6 +277,50 @@ fn sidewall_layer_mean_vertical_velocity() {
     assert_eq!(c.samples(), (2, 1), "the periodic sample is skipped");
 }
 
+#[test]
+fn flow_field_means_per_cell_by_hand() {
+    // cells of 2 d_L up to 6 d_L in a 10 d_L wide tube: 5 columns, 3 rows.
+    // Two large in cell (x 0, z 0) with (v_x, v_z) = (1, −2) and (3, −4): mean (2, −3);
+    // one small in (x 4, z 2) at y in column 1 with (v_y, v_z) = (5, 6);
+    // one large above the range (z = 7 d_L): outside.
+    let mut s = tube();
+    large(&mut s, DVec3::new(0.5 * D_L, 1.0 * D_L, 0.5 * D_L), DVec3::new(1.0, 0.0, -2.0));
+    large(&mut s, DVec3::new(1.5 * D_L, 9.0 * D_L, 1.5 * D_L), DVec3::new(3.0, 7.0, -4.0));
+    small(&mut s, DVec3::new(9.0 * D_L, 3.0 * D_L, 5.0 * D_L), DVec3::new(0.0, 5.0, 6.0));
+    large(&mut s, DVec3::new(5.0 * D_L, 5.0 * D_L, 7.0 * D_L), DVec3::new(0.0, 0.0, 100.0));
+    let mut f = FlowField::new(2.0 * D_L, 6.0 * D_L, EVERY).unwrap();
+    f.observe(&s.view());
+    f.observe(&s.view());
+    assert_eq!(f.columns(), [5, 5]);
+    assert_eq!(f.rows(), 3);
+    assert_eq!(f.samples(), (2, 2));
+    let (u, w) = f.mean_xz(0).unwrap();
+    close(u[0], 2.0, 1e-12, "large v_x in (x 0, z 0)");
+    close(w[0], -3.0, 1e-12, "large v_z in (x 0, z 0)");
+    assert_eq!(f.counts_xz(0).unwrap()[0], 4);
+    assert!(u[1].is_nan() && w[14].is_nan(), "empty cells are NaN");
+    let (u, w) = f.mean_xz(1).unwrap();
+    // row 2, column 4: index 2·5 + 4
+    close(w[14], 6.0, 1e-12, "small v_z");
+    close(u[14], 0.0, 1e-12, "small v_x");
+    let (v, w) = f.mean_yz(1).unwrap();
+    close(v[2 * 5 + 1], 5.0, 1e-12, "small v_y in (y 1, z 2)");
+    close(w[2 * 5 + 1], 6.0, 1e-12, "small v_z in the y–z plane");
+    // the large pair splits over y columns 0 and 4 in the y–z plane
+    let (v, _) = f.mean_yz(0).unwrap();
+    close(v[0], 0.0, 1e-12, "large v_y in (y 0, z 0)");
+    close(v[4], 7.0, 1e-12, "large v_y in (y 4, z 0)");
+    // datasets carry the shape (rows × columns) and NaN where empty
+    let data = f.datasets("flow");
+    let vz = data.iter().find(|d| d.name == "flow/xz/vz_large").unwrap();
+    assert_eq!(vz.shape, vec![3, 5]);
+    assert_eq!(vz.units, "m/s");
+    // a saved state restores to the same datasets
+    let mut g = FlowField::new(2.0 * D_L, 6.0 * D_L, EVERY).unwrap();
+    g.restore_state(&f.save_state().unwrap()).unwrap();
+    assert_eq!(format!("{:?}", g.datasets("flow")), format!("{:?}", data));
+}
+
 // ---------------------------------------------------------------- MSD
 
 #[test]
@@ -407,7 +451,8 @@ fn built_observers_report_consistent_datasets() {
                 [[observer]]\nkind = \"segregation\"\ninterval_s = 0.1\n\
                 [[observer]]\nkind = \"sidewall_convection\"\ninterval_s = 0.1\n\
                 [[observer]]\nkind = \"msd\"\ninterval_s = 0.1\n\
-                [[observer]]\nkind = \"phase_profiles\"\nphases = 4\n";
+                [[observer]]\nkind = \"phase_profiles\"\nphases = 4\n\
+                [[observer]]\nkind = \"flow_field\"\ninterval_s = 0.1\n";
     let config: Config = toml::from_str(text).unwrap();
     let mut s = tube();
     large(&mut s, DVec3::new(0.5 * D_L, 5.0 * D_L, 3.0 * D_L), DVec3::new(0.1, 0.0, -0.2));
