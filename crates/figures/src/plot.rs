@@ -124,7 +124,9 @@ pub enum Plot {
         /// Rows.
         rows: Vec<Vec<String>>,
     },
-    /// Vector fields side by side (arrows in cells).
+    /// Vector fields side by side: one blue arrow per cell, centred on it, scaled so that the
+    /// 90th percentile of the speeds spans 0.9 of a cell; arrows longer than 1.5 cells (sparse
+    /// cells) are cut to that length and drawn red. The caption gives the speed of one cell.
     Quiver {
         /// Figure title.
         title: String,
@@ -234,8 +236,8 @@ fn draw_quiver(
         let mut speeds: Vec<f64> =
             field.u.iter().zip(&field.v).map(|(a, b)| a.hypot(*b)).filter(|s| s.is_finite()).collect();
         speeds.sort_by(f64::total_cmp);
-        // an arrow of the 90th percentile's speed spans 0.9 of a cell; faster ones (a few sparse
-        // cells) are drawn at 1.5 cells, in the second colour
+        // an arrow of the 90th percentile's speed spans 0.9 of a cell (blue); faster ones (a few
+        // sparse cells) are drawn at 1.5 cells, in red
         let reference = speeds.get(speeds.len() * 9 / 10).copied().unwrap_or(0.0);
         let cell_len = dx.min(dy);
         let scale = if reference > 0.0 { 0.9 * cell_len / reference } else { 0.0 };
@@ -261,7 +263,7 @@ fn draw_quiver(
                     continue;
                 }
                 let (mut ex, mut ey) = (scale * a, scale * b);
-                let mut colour = PALETTE[0];
+                let mut colour = PALETTE[2];
                 let long = ex.hypot(ey);
                 if long > 1.5 * cell_len {
                     (ex, ey) = (ex * 1.5 * cell_len / long, ey * 1.5 * cell_len / long);
@@ -532,6 +534,44 @@ mod tests {
             ..Panel::default()
         };
         let img = render(&Plot::Panels { title: "t".into(), columns: 1, panels: vec![panel] }, "test").unwrap();
-        assert!(img.pixels().any(|p| p.0 != [255, 255, 255]));
+        assert_eq!(img.dimensions(), (560, 460));
+        // the series in its palette colour, and text (dark pixels) in the title band
+        let colour = PALETTE[1];
+        assert!(img.pixels().any(|p| p.0 == [colour.0, colour.1, colour.2]), "no pixel of the series' colour");
+        let dark_in_title = (0..img.width()).any(|x| (0..40).any(|y| img.get_pixel(x, y).0.iter().all(|&c| c < 100)));
+        assert!(dark_in_title, "no title text in the top band");
+    }
+
+    fn field(u: Vec<f64>, v: Vec<f64>) -> VectorField {
+        VectorField {
+            title: "f".into(),
+            x_label: "x".into(),
+            y_label: "z".into(),
+            x: vec![0.5, 1.5],
+            y: vec![0.5],
+            u,
+            v,
+            units: "mm/s".into(),
+        }
+    }
+
+    #[test]
+    fn a_quiver_draws_one_arrow_per_cell_and_clips_the_outliers() {
+        let plot = |f: VectorField| render(&Plot::Quiver { title: "q".into(), fields: vec![f] }, "test");
+        let has = |img: &RgbImage, c: RGBColor| img.pixels().any(|p| p.0 == [c.0, c.1, c.2]);
+        // two equal arrows: both of the reference length, none clipped
+        let img = plot(field(vec![1.0, 1.0], vec![0.0, 0.0])).unwrap();
+        assert!(has(&img, PALETTE[2]) && !has(&img, PALETTE[1]));
+        // among twenty, one arrow 100 times the others (the 90th percentile): above 1.5 cells,
+        // drawn clipped in red
+        let mut many = field(vec![0.01; 20], vec![0.0; 20]);
+        many.x = (0..20).map(|k| k as f64 + 0.5).collect();
+        many.u[7] = 1.0;
+        let img = plot(many).unwrap();
+        assert!(has(&img, PALETTE[1]), "the outlier is not marked");
+        // missing cells draw nothing; a grid that does not match its components is an error
+        let img = plot(field(vec![f64::NAN, f64::NAN], vec![0.0, 0.0])).unwrap();
+        assert!(!has(&img, PALETTE[2]) && !has(&img, PALETTE[1]));
+        assert!(plot(field(vec![1.0], vec![1.0])).is_err());
     }
 }

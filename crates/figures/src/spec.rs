@@ -354,7 +354,7 @@ mod tests {
         let v = c.validate().unwrap();
         let names: Vec<&str> = v.stages.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(names, ["mix", "shake_00", "stop_00", "shake_01", "stop_01", "shake_02", "stop_02"]);
-        assert!(v.stages[1].duration_s * 15.0 - 4.0 < 1e-9);
+        assert!((v.stages[1].duration_s * 15.0 - 4.0).abs() < 1e-9, "{}", v.stages[1].duration_s);
         assert!(v.stages.iter().filter(|s| s.name.starts_with("stop")).all(|s| s.kind == StageKind::Stop));
         assert_eq!(c.observers.len(), 1);
         assert_ne!(spec(0).interrupted(3, 4).key().unwrap(), spec(0).key().unwrap());
@@ -362,7 +362,25 @@ mod tests {
 
     #[test]
     fn keys_and_seeds_are_stable_and_distinct() {
-        assert_eq!(spec(0).key().unwrap(), spec(0).key().unwrap());
+        // the key is the hash of the config text, so any change of the run changes it
+        let key = spec(0).key().unwrap();
+        assert_eq!(key, key_of(&spec(0).config_toml().unwrap()));
+        assert_eq!(key.len(), 16, "{key}");
+        let other_drive =
+            RunSpec::new(&Quality::Smoke.preset(), SampleId::Typical, Lateral::Walls, 80.0, Amplitude::Gamma(2.5), 0);
+        let other_boundary = RunSpec::new(
+            &Quality::Smoke.preset(),
+            SampleId::Typical,
+            Lateral::Periodic,
+            15.0,
+            Amplitude::Gamma(2.5),
+            0,
+        );
+        let other_quality =
+            RunSpec::new(&Quality::Quick.preset(), SampleId::Typical, Lateral::Walls, 15.0, Amplitude::Gamma(2.5), 0);
+        for other in [other_drive, other_boundary, other_quality] {
+            assert_ne!(other.key().unwrap(), key, "{}", other.label());
+        }
         assert_ne!(spec(0).key().unwrap(), spec(1).key().unwrap());
         assert_ne!(spec(0).seed().unwrap(), spec(1).seed().unwrap());
         // Regression guard: the key is a pure function of the spec (FNV-1a of the config text).
