@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use granseg_tests::validation::{self, Check, Criterion, GroupResult, Quality};
+use granseg_tests::validation::{self, Check, GroupResult, Quality};
 
 /// What the document says about each group beyond the table (methods, references, caveats).
 const METHODS: &str = include_str!("validate_methods.md");
@@ -36,9 +36,7 @@ fn row(c: &Check) -> String {
         number(c.measured.sigma),
         c.deviation_sigmas(),
         c.rule(),
-        if c.criterion == Criterion::Informative {
-            "info"
-        } else if c.passed() {
+        if c.passed() {
             "pass"
         } else {
             "**FAIL**"

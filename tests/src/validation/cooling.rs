@@ -14,6 +14,14 @@ use granseg_physics::{Engine, ParticleInit};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+/// Relative tolerance of the Haff checks where the first-Sonine, Enskog rate is known to be
+/// approximate (e = 0.7; φ = 0.1).
+const HAFF_APPROXIMATION: f64 = 0.05;
+
+/// Relative tolerance of the rough-cooling checks away from e = β = 0.9, where the
+/// Huthmann–Zippelius ratio assumes uncorrelated Maxwellian translation and spin.
+const ROUGH_APPROXIMATION: f64 = 0.10;
+
 use super::hard_spheres::{box_config, temperature};
 use super::stats::{linear_fit, mean_and_error};
 use super::theory::{enskog_collision_frequency_reduced, haff_slope_reduced, huthmann_zippelius_ratio, kolafa_contact};
@@ -100,15 +108,21 @@ pub fn haff(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
             source: format!("Haff 1983 with Enskog ζ, χ = {chi:.4} (Kolafa et al.), Sonine a₂ (van Noije & Ernst 1998)"),
             measured: mean_and_error(&slopes),
             error_from: format!("{seeds} seeds, N = {n}"),
-            criterion: if (e, phi) == (0.9, 0.05) { Criterion::Within { sigmas: 3.0, extra: 0.0 } } else { Criterion::Informative },
+            // where the theory is approximate, it is judged within the size of its known error:
+            // 5 % of the rate (measured −2.3 % and −1.4 %)
+            criterion: if (e, phi) == (0.9, 0.05) {
+                Criterion::Within { sigmas: 3.0, extra: 0.0 }
+            } else {
+                Criterion::Within { sigmas: 3.0, extra: HAFF_APPROXIMATION * expected.abs() }
+            },
             note: format!(
                 "fit over 0.1 t₀ … 2 t₀ (T from T₀ to T₀/9){}",
                 if (e, phi) == (0.9, 0.05) {
                     ""
                 } else if e < 0.8 {
-                    "; informative: the first-Sonine cooling rate is approximate at the 1 % level for e = 0.7 (Brilliantov & Pöschel, Europhys. Lett. 74, 424 (2006))"
+                    "; the first-Sonine cooling rate is approximate at the 1 % level for e = 0.7 (Brilliantov & Pöschel, Europhys. Lett. 74, 424 (2006)): judged within 5 % of the rate"
                 } else {
-                    "; informative: at φ = 0.1 velocity correlations beyond Enskog's molecular chaos slow the cooling by ~1 %"
+                    "; at φ = 0.1 velocity correlations beyond Enskog's molecular chaos slow the cooling by ~1 %: judged within 5 % of the rate"
                 }
             ),
         });
@@ -168,11 +182,17 @@ pub fn rough(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
             source: "Huthmann & Zippelius 1997; Luding et al. 1998".into(),
             measured: mean_and_error(&ratios),
             error_from: format!("{seeds} seeds, N = {n}"),
-            criterion: if (e, beta) == (0.9, 0.9) { Criterion::Within { sigmas: 3.0, extra: 0.0 } } else { Criterion::Informative },
+            // where the theory's assumptions fail at the few-% level, judged within 10 % (measured
+            // −1.7 … −7.8 %)
+            criterion: if (e, beta) == (0.9, 0.9) {
+                Criterion::Within { sigmas: 3.0, extra: 0.0 }
+            } else {
+                Criterion::Within { sigmas: 3.0, extra: ROUGH_APPROXIMATION * expected.abs() }
+            },
             note: format!(
                 "start at the predicted ratio; mean over collisions {skip}–{} per particle{}",
                 skip + measure,
-                if (e, beta) == (0.9, 0.9) { "" } else { "; informative: the theory assumes uncorrelated Maxwellian translation and spin, which fails at the few-% level here (Brilliantov et al., PRL 98, 128001 (2007))" }
+                if (e, beta) == (0.9, 0.9) { "" } else { "; the theory assumes uncorrelated Maxwellian translation and spin, which fails at the few-% level here (Brilliantov et al., PRL 98, 128001 (2007)): judged within 10 %" }
             ),
         });
     }

@@ -88,9 +88,6 @@ pub enum Criterion {
         /// Uncertainty of the expected value, in the units of the quantity.
         other: f64,
     },
-    /// Reported, not judged: the reference is known to be approximate at the resolved level
-    /// (the note says why). Passes whenever the measurement is finite.
-    Informative,
     /// measured − `sigmas` · σ > expected (a significant excess).
     Above {
         /// Number of standard errors.
@@ -131,7 +128,6 @@ impl Check {
         let ok = match self.criterion {
             Criterion::Within { sigmas, extra } => (m - e).abs() <= sigmas * s + extra,
             Criterion::Agrees { sigmas, other } => (m - e).abs() <= sigmas * s.hypot(other),
-            Criterion::Informative => true,
             Criterion::Above { sigmas } => m - sigmas * s > e,
             Criterion::Below { sigmas } => m + sigmas * s < e,
         };
@@ -144,7 +140,6 @@ impl Check {
             Criterion::Within { sigmas, extra: 0.0 } => format!("within {sigmas}σ"),
             Criterion::Within { sigmas, extra } => format!("within {sigmas}σ + {extra}"),
             Criterion::Agrees { sigmas, other } => format!("within {sigmas}√(σ² + {other}²)"),
-            Criterion::Informative => "informative".into(),
             Criterion::Above { sigmas } => format!("> expected by {sigmas}σ"),
             Criterion::Below { sigmas } => format!("< expected by {sigmas}σ"),
         }
