@@ -1,5 +1,5 @@
 """Read a granseg run file with h5py: the final state, the segregation state by the paper's
-height rule (SPEC §3), and the stage log. Prints one JSON object."""
+height rule (paper §IV C), and the stage log. Prints one JSON object."""
 import json
 import sys
 
