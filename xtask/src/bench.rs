@@ -1,38 +1,66 @@
-//! `cargo xtask bench`: events per second of the engine on the three reference cases, with the
-//! ratio to the stated baselines; results also go to `target/bench/engine.json`.
+//! `cargo xtask bench`: collisions per second of the engine on the three reference cases, the
+//! reference code run beside case (a) in the same call, the scaling cases in nanoseconds per
+//! collision, and a render time; results also go to `target/bench/engine.json` and the table of
+//! docs/physics.md ("Speed") to `target/bench/speed.md`.
 //!
-//! Events are collisions and cell crossings, the count event-driven codes quote. How many of
-//! them are cell crossings depends on the cell size, so the bench also prints collisions per
-//! second (pair, wall, plate and lid events of the timed stretch): the figure to compare two
-//! engines, or two cell sizes, by.
+//! Collisions (pair, side wall, plate and lid events: the events that change velocities) are the
+//! measure of speed between codes and between cell sizes. Events (collisions and cell crossings)
+//! are printed beside them as information only: how many crossings there are depends on the cell
+//! method, so more events per second need not mean a faster simulation.
+//!
+//! The reference is Smallenburg's event-driven hard-sphere code (EDMD, EPJE 45, 22 (2022)), run
+//! by a script that prints one line `reference_collisions_per_second <value> collisions <n>
+//! seconds <wall>` for case (a)'s state (N = 10976 elastic spheres at packing 0.30, periodic,
+//! FCC start). With `--reference SCRIPT` (or the default location, when it exists) the bench
+//! alternates one timed repetition of case (a) with one run of the script and prints the measured
+//! ratio of the medians. Without it, it prints no ratio.
 
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use granseg_physics::{Drive, RunConfig, run::build_engine};
+use anyhow::{Context, Result, bail};
+use granseg_physics::{Drive, Engine, RunConfig, run::build_engine};
+
+/// Default location of the reference script, relative to the repository root.
+pub const DEFAULT_REFERENCE: &str = "../shared/anchors/edmd-single/run.sh";
+
+/// Options of `cargo xtask bench`.
+pub struct Options<'a> {
+    /// Events timed per case and repetition.
+    pub events: u64,
+    /// Timed repetitions per case (the median is reported).
+    pub repeats: usize,
+    /// Only the cases whose name contains this text.
+    pub only: Option<&'a str>,
+    /// The reference script, if given.
+    pub reference: Option<PathBuf>,
+    /// Do not run the reference even if found at the default location.
+    pub no_reference: bool,
+}
 
 /// A benchmark case.
 struct Case {
-    name: &'static str,
+    name: String,
+    what: String,
     config: String,
     /// Drive during the measurement (None: periodic box).
     drive: Option<(f64, f64)>,
     /// Simulated time to reach a steady state before timing, in s.
     warmup_s: f64,
-    /// Baseline figures quoted in the issue: (label, events/s).
-    baselines: &'static [(&'static str, f64)],
+    /// Figures stated elsewhere, not measured here: (label, collisions/s, what they count).
+    stated: &'static [(&'static str, f64, &'static str)],
 }
 
-fn hard_spheres() -> String {
-    // N = 10976 elastic smooth spheres of 2.38 mm at packing fraction 0.30 in a periodic cube.
-    let n = 10976.0;
+fn hard_spheres(n: u32) -> String {
+    // n elastic smooth spheres of 2.38 mm at packing fraction 0.30 in a periodic cube (FCC start).
     let d: f64 = 2.38;
-    let side = (n * std::f64::consts::PI * d.powi(3) / (6.0 * 0.30)).cbrt();
+    let side = (f64::from(n) * std::f64::consts::PI * d.powi(3) / (6.0 * 0.30)).cbrt();
     format!(
         r#"seed = 1
 [sample]
 d_small_mm = 2.38
-n_large = 10976
+n_large = {n}
 n_small = 0
 [container]
 lateral = "periodic_box"
@@ -50,13 +78,18 @@ duration_s = 1.0
     )
 }
 
-fn typical(f: f64, gamma: f64) -> String {
+/// The typical sample (one layer of each species) in a tube `width_mm` wide, with `lateral`
+/// boundaries; the layers scale the counts with the area.
+fn typical(f: f64, gamma: f64, width_mm: f64, lateral: &str) -> String {
     format!(
         r#"seed = 1
 [sample]
 d_small_mm = 1.19
 layers_large = 1.0
 layers_small = 1.0
+[container]
+lateral = "{lateral}"
+width_mm = {width_mm}
 [[stage]]
 name = "shake"
 frequency_hz = {f}
@@ -66,104 +99,390 @@ cycles = 100
     )
 }
 
-/// Run the benchmarks; `events` is the number of events timed per case, `repeats` the number of
-/// timed repetitions (the median is reported).
-pub fn run(events: u64, repeats: usize, only: Option<&str>) -> Result<()> {
-    let cases = [
+fn cases() -> Vec<Case> {
+    let mut v = vec![
         Case {
-            name: "hard_spheres_N10976_phi0.30",
-            config: hard_spheres(),
+            name: "hard_spheres_N10976_phi0.30".into(),
+            what: "(a) elastic hard spheres, N = 10976, φ 0.30, periodic".into(),
+            config: hard_spheres(10976),
             drive: None,
             warmup_s: 0.002,
-            baselines: &[("DynamO", 115e3), ("Smallenburg 2022", 550e3), ("target", 1.1e6)],
+            stated: &[("DynamO", 115e3, "pair collisions per second on this state")],
         },
         Case {
-            name: "typical_15Hz_gamma4.5_walls",
-            config: typical(15.0, 4.5),
+            name: "typical_15Hz_gamma4.5_walls".into(),
+            what: "(b) typical sample, 15 Hz, Γ 4.5, walls".into(),
+            config: typical(15.0, 4.5, 25.0, "walls"),
             drive: Some((15.0, 4.5)),
             warmup_s: 2.0,
-            baselines: &[("DynamO (simplified)", 90e3), ("target", 1.0e6)],
+            stated: &[],
         },
         Case {
-            name: "typical_80Hz_gamma20_walls",
-            config: typical(80.0, 20.0),
+            name: "typical_80Hz_gamma20_walls".into(),
+            what: "(c) typical sample, 80 Hz, Γ 20, walls".into(),
+            config: typical(80.0, 20.0, 25.0, "walls"),
             drive: Some((80.0, 20.0)),
             warmup_s: 1.0,
-            baselines: &[("target", 1.0e6)],
+            stated: &[],
         },
     ];
-    let mut json = String::from("{\n  \"unit\": \"events per second\",\n  \"cases\": [\n");
-    let cases: Vec<&Case> = cases.iter().filter(|c| only.is_none_or(|o| c.name.contains(o))).collect();
-    for (k, case) in cases.iter().enumerate() {
-        let (_, validated) = RunConfig::parse(&case.config).context("benchmark config")?;
-        let mut engine = build_engine(&validated)?;
-        if let Some((f, gamma)) = case.drive {
-            let omega = 2.0 * std::f64::consts::PI * f;
-            engine.set_drive(Drive { amplitude_m: gamma * 9.81 / (omega * omega), frequency_hz: f, origin_s: 0.0 })?;
+    for n in [1372, 10976, 87808] {
+        v.push(Case {
+            name: format!("scaling_hard_spheres_N{n}"),
+            what: format!("(a) at N = {n}"),
+            config: hard_spheres(n),
+            drive: None,
+            warmup_s: 0.002,
+            stated: &[],
+        });
+    }
+    for lateral in ["walls", "periodic"] {
+        for area in [1u32, 4, 16] {
+            let width = 25.0 * f64::from(area).sqrt();
+            v.push(Case {
+                name: format!("scaling_typical_{lateral}_area{area}"),
+                what: format!("(b), {lateral}, {area}× the area ({width} mm wide)"),
+                config: typical(15.0, 4.5, width, lateral),
+                drive: Some((15.0, 4.5)),
+                // Shorter than (b)'s warm-up: the cost per collision settles within a second.
+                warmup_s: 1.0,
+                stated: &[],
+            });
         }
-        engine.run_until(case.warmup_s)?;
-        let mut rates = Vec::with_capacity(repeats);
-        let before = engine.counts();
-        for _ in 0..repeats {
-            let e0 = engine.counts().total();
-            let started = Instant::now();
-            let mut t = engine.time();
-            // Advance in short slices until the event budget is used.
-            while engine.counts().total() - e0 < events {
-                t += 1e-3;
-                engine.run_until(t)?;
-            }
-            let elapsed = started.elapsed().as_secs_f64();
-            rates.push((engine.counts().total() - e0) as f64 / elapsed);
-        }
-        rates.sort_by(f64::total_cmp);
-        let median = rates[rates.len() / 2];
-        let ratios: Vec<String> = case
-            .baselines
+    }
+    v
+}
+
+/// What one case measured.
+struct Measured {
+    particles: usize,
+    /// Collisions/s and events/s of each timed repetition, by the wall clock; collisions per
+    /// CPU second of the engine's thread.
+    collision_rates: Vec<f64>,
+    event_rates: Vec<f64>,
+    cpu_collision_rates: Vec<f64>,
+    /// Event mix of the timed stretch, as fractions of its events: pair, cell, wall, plate; and
+    /// stale re-predictions per event.
+    mix: [f64; 5],
+}
+
+/// CPU time of the calling thread, in s (Linux: the first field of /proc/thread-self/schedstat,
+/// in ns; NaN elsewhere).
+fn thread_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse::<f64>().ok()))
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+/// CPU time (user and system) of the waited-for children of this process, in s (Linux: cutime and
+/// cstime of /proc/self/stat, in clock ticks of 1/100 s; NaN elsewhere).
+fn children_cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which ends with the last ')'): cutime and cstime are the
+    // 14th and 15th of them.
+    let rest: Vec<&str> = stat.rsplit_once(')').map_or(vec![], |(_, r)| r.split_whitespace().collect());
+    let tick = |k: usize| rest.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (tick(13) + tick(14)) / 100.0
+}
+
+/// A rate by the wall clock and by CPU time.
+#[derive(Debug, Clone, Copy)]
+struct Rate {
+    wall: f64,
+    cpu: f64,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() { f64::NAN } else { s[s.len() / 2] }
+}
+
+impl Measured {
+    fn collisions_per_second(&self) -> f64 {
+        median(&self.collision_rates)
+    }
+    fn events_per_second(&self) -> f64 {
+        median(&self.event_rates)
+    }
+    fn collisions_per_cpu_second(&self) -> f64 {
+        median(&self.cpu_collision_rates)
+    }
+}
+
+/// An engine for `case`, warmed up.
+fn prepare(case: &Case) -> Result<Engine> {
+    let (_, validated) = RunConfig::parse(&case.config).context("benchmark config")?;
+    let mut engine = build_engine(&validated)?;
+    if let Some((f, gamma)) = case.drive {
+        let omega = 2.0 * std::f64::consts::PI * f;
+        engine.set_drive(Drive { amplitude_m: gamma * 9.81 / (omega * omega), frequency_hz: f, origin_s: 0.0 })?;
+    }
+    engine.run_until(case.warmup_s)?;
+    Ok(engine)
+}
+
+/// One timed repetition of `events` events: (collisions/s, events/s, collisions per CPU second).
+fn time_once(engine: &mut Engine, events: u64) -> Result<(f64, f64, f64)> {
+    let c0 = engine.counts();
+    let cpu0 = thread_cpu_s();
+    let started = Instant::now();
+    let mut t = engine.time();
+    // Advance in short slices until the event budget is used.
+    while engine.counts().total() - c0.total() < events {
+        t += 1e-3;
+        engine.run_until(t)?;
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    let cpu = thread_cpu_s() - cpu0;
+    let c = engine.counts();
+    let collisions = (c.collisions() - c0.collisions()) as f64;
+    Ok((collisions / elapsed, (c.total() - c0.total()) as f64 / elapsed, collisions / cpu))
+}
+
+/// Time `case`, calling `between` after every repetition (the reference runs there).
+fn measure(case: &Case, events: u64, repeats: usize, mut between: impl FnMut() -> Result<()>) -> Result<Measured> {
+    let mut engine = prepare(case)?;
+    let before = engine.counts();
+    let mut m = Measured {
+        particles: engine.len(),
+        collision_rates: vec![],
+        event_rates: vec![],
+        cpu_collision_rates: vec![],
+        mix: [0.0; 5],
+    };
+    for _ in 0..repeats.max(1) {
+        let (c, e, cpu) = time_once(&mut engine, events)?;
+        m.collision_rates.push(c);
+        m.event_rates.push(e);
+        m.cpu_collision_rates.push(cpu);
+        between()?;
+    }
+    let c = engine.counts();
+    let total = (c.total() - before.total()) as f64;
+    m.mix = [
+        (c.pair - before.pair) as f64 / total,
+        (c.cell - before.cell) as f64 / total,
+        (c.wall - before.wall) as f64 / total,
+        (c.plate - before.plate) as f64 / total,
+        (c.stale - before.stale) as f64 / total,
+    ];
+    Ok(m)
+}
+
+/// Run the reference script once (building into `work`): its collisions per second as it prints
+/// them (wall clock), and its collisions per CPU second (the script's process tree).
+fn run_reference(script: &Path, work: &Path) -> Result<Rate> {
+    let cpu0 = children_cpu_s();
+    let out = Command::new("bash")
+        .arg(script)
+        .arg(work)
+        .output()
+        .with_context(|| format!("running the reference {}", script.display()))?;
+    if !out.status.success() {
+        bail!("the reference {} failed: {}", script.display(), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("reference_collisions_per_second"))
+        .with_context(|| format!("the reference printed no reference_collisions_per_second line: {text}"))?;
+    let cpu = children_cpu_s() - cpu0;
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let field = |name: &str| {
+        words
             .iter()
-            .map(|(label, base)| format!("{:.2}× {label} ({:.0}k)", median / base, base / 1e3))
-            .collect();
-        let c = engine.counts();
-        // Collisions per event of the timed stretch, times the median event rate.
-        let share = (c.collisions() - before.collisions()) as f64 / (c.total() - before.total()) as f64;
-        let collision_rate = median * share;
-        println!("{:<32} {:>10.0} events/s (median of {repeats})  {}", case.name, median, ratios.join(", "));
-        println!("{:<32} {:>10.0} collisions/s ({:.1} % of the events)", "", collision_rate, 100.0 * share);
+            .position(|w| *w == name)
+            .and_then(|k| words.get(k + 1))
+            .and_then(|v| v.parse::<f64>().ok())
+            .with_context(|| format!("cannot read {name} in the reference's line {line:?}"))
+    };
+    Ok(Rate { wall: field("reference_collisions_per_second")?, cpu: field("collisions")? / cpu })
+}
+
+/// The reference script to run, if any: the one given (which must exist), else the default
+/// location next to the repository, if it exists.
+fn reference_script(opts: &Options<'_>) -> Result<Option<PathBuf>> {
+    if opts.no_reference {
+        return Ok(None);
+    }
+    if let Some(p) = &opts.reference {
+        if !p.is_file() {
+            bail!("reference script {} not found", p.display());
+        }
+        return Ok(Some(p.canonicalize()?));
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let p = root.join(DEFAULT_REFERENCE);
+    Ok(if p.is_file() { Some(p.canonicalize()?) } else { None })
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+fn json_list(v: &[f64]) -> String {
+    v.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", ")
+}
+
+fn mega(x: f64) -> String {
+    format!("{:.3} M", x / 1e6)
+}
+
+/// Run the benchmarks.
+pub fn run(opts: &Options<'_>) -> Result<()> {
+    let all = cases();
+    let cases: Vec<&Case> = all.iter().filter(|c| opts.only.is_none_or(|o| c.name.contains(o))).collect();
+    let reference =
+        if cases.iter().any(|c| c.name == "hard_spheres_N10976_phi0.30") { reference_script(opts)? } else { None };
+    let work = std::env::current_dir()?.join("target/bench/reference");
+    let load_before = load_average();
+    println!("load average before: {load_before}; {} events per repetition, {} repetitions", opts.events, opts.repeats);
+    if let Some(r) = &reference {
+        println!("reference: {} (Smallenburg's EDMD), alternating with case (a)", r.display());
+    }
+
+    if let Some(script) = &reference
+        && !work.join("md").exists()
+    {
+        // The script builds the reference on its first run: that run is not timed.
+        println!("building the reference (one untimed run)…");
+        run_reference(script, &work)?;
+    }
+
+    let mut entries = Vec::new();
+    let mut table = vec![
+        "| case | N | collisions/s | per CPU second | ns per collision (CPU) | events/s (information) | reference collisions/s (per CPU second) | ratio (by CPU time) |".to_string(),
+        "|---|---|---|---|---|---|---|---|".to_string(),
+    ];
+    for case in &cases {
+        let mut reference_rates: Vec<Rate> = Vec::new();
+        let m = match (&reference, case.name == "hard_spheres_N10976_phi0.30") {
+            (Some(script), true) => measure(case, opts.events, opts.repeats, || {
+                reference_rates.push(run_reference(script, &work)?);
+                Ok(())
+            })?,
+            _ => measure(case, opts.events, opts.repeats, || Ok(()))?,
+        };
+        let (cps, eps, cpu) = (m.collisions_per_second(), m.events_per_second(), m.collisions_per_cpu_second());
+        let ns = 1e9 / cpu;
         println!(
-            "{:<32} mix: pair {:.1}%, cell {:.1}%, wall {:.1}%, plate {:.1}%; stale re-predictions {:.1}% of events",
-            "",
-            100.0 * c.pair as f64 / c.total() as f64,
-            100.0 * c.cell as f64 / c.total() as f64,
-            100.0 * c.wall as f64 / c.total() as f64,
-            100.0 * c.plate as f64 / c.total() as f64,
-            100.0 * c.stale as f64 / c.total() as f64
-        );
-        json.push_str(&format!(
-            "    {{\"name\": \"{}\", \"events_per_second\": {:.0}, \"collisions_per_second\": {:.0}, \"runs\": [{}], \"baselines\": {{{}}}}}{}\n",
+            "{:<32} {:>9.0} collisions/s, {:>9.0} per CPU second ({:.0} ns per collision); {:.0} events/s (information); median of {}, N = {}",
             case.name,
-            median,
-            collision_rate,
-            rates.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", "),
-            case.baselines.iter().map(|(l, b)| format!("\"{l}\": {b}")).collect::<Vec<_>>().join(", "),
-            if k + 1 < cases.len() { "," } else { "" }
+            cps,
+            cpu,
+            ns,
+            eps,
+            m.collision_rates.len(),
+            m.particles
+        );
+        println!(
+            "{:<32} {}; mix: pair {:.1}%, cell {:.1}%, wall {:.1}%, plate {:.1}%; stale re-predictions {:.1}% of events",
+            "",
+            case.what,
+            100.0 * m.mix[0],
+            100.0 * m.mix[1],
+            100.0 * m.mix[2],
+            100.0 * m.mix[3],
+            100.0 * m.mix[4]
+        );
+        let mut extra = String::new();
+        let (mut ref_cell, mut ratio_cell) = ("—".to_string(), "—".to_string());
+        if !reference_rates.is_empty() {
+            let wall: Vec<f64> = reference_rates.iter().map(|r| r.wall).collect();
+            let per_cpu: Vec<f64> = reference_rates.iter().map(|r| r.cpu).collect();
+            let (r, rc) = (median(&wall), median(&per_cpu));
+            let (ratio, ratio_cpu) = (cps / r, cpu / rc);
+            println!(
+                "{:<32} reference (Smallenburg's EDMD, same state, alternating runs, median of {}): {:.0} collisions/s, {:.0} per CPU second",
+                "",
+                reference_rates.len(),
+                r,
+                rc
+            );
+            println!(
+                "{:<32} measured ratio granseg / reference: {ratio:.2} (wall clock), {ratio_cpu:.2} (CPU time)",
+                ""
+            );
+            extra.push_str(&format!(
+                ", \"reference_collisions_per_second\": {r:.0}, \"ratio_to_reference\": {ratio:.3}, \"reference_collisions_per_cpu_second\": {rc:.0}, \"ratio_to_reference_cpu\": {ratio_cpu:.3}, \"reference_runs\": [{}], \"reference_cpu_runs\": [{}]",
+                json_list(&wall),
+                json_list(&per_cpu)
+            ));
+            ref_cell = format!("{} ({})", mega(r), mega(rc));
+            ratio_cell = format!("{ratio:.2} ({ratio_cpu:.2})");
+        }
+        for (label, rate, what) in case.stated {
+            println!("{:<32} stated, not measured here: {label} {:.0} k {what}", "", rate / 1e3);
+        }
+        if !case.stated.is_empty() {
+            let s: Vec<String> = case
+                .stated
+                .iter()
+                .map(|(l, r, w)| format!("{{\"label\": \"{l}\", \"collisions_per_second\": {r}, \"counts\": \"{w}\"}}"))
+                .collect();
+            extra.push_str(&format!(", \"stated_not_measured\": [{}]", s.join(", ")));
+        }
+        table.push(format!(
+            "| {} | {} | {} | {} | {:.0} | {} | {} | {} |",
+            case.what,
+            m.particles,
+            mega(cps),
+            mega(cpu),
+            ns,
+            mega(eps),
+            ref_cell,
+            ratio_cell
+        ));
+        entries.push(format!(
+            "    {{\"name\": \"{}\", \"particles\": {}, \"collisions_per_second\": {:.0}, \"collisions_per_cpu_second\": {:.0}, \"ns_per_collision\": {:.1}, \"events_per_second\": {:.0}, \"collision_runs\": [{}], \"cpu_collision_runs\": [{}], \"event_runs\": [{}]{extra}}}",
+            case.name,
+            m.particles,
+            cps,
+            cpu,
+            ns,
+            eps,
+            json_list(&m.collision_rates),
+            json_list(&m.cpu_collision_rates),
+            json_list(&m.event_rates)
         ));
     }
-    json.push_str("  ]\n}\n");
-    if only.is_none_or(|o| "render_1e4_spheres".contains(o)) {
-        render_bench(repeats)?;
-    }
+    let load_after = load_average();
     if !cases.is_empty() {
-        let dir = std::path::Path::new("target/bench");
+        println!("load average after: {load_after}");
+        let json = format!(
+            "{{\n  \"unit\": \"collisions (pair, wall, plate, lid) per second of wall clock and per CPU second of the engine's thread (ns_per_collision: CPU time); events (collisions and cell crossings) per second as information\",\n  \"events_per_repetition\": {},\n  \"repetitions\": {},\n  \"load_average_before\": \"{load_before}\",\n  \"load_average_after\": \"{load_after}\",\n  \"cases\": [\n{}\n  ]\n}}\n",
+            opts.events,
+            opts.repeats,
+            entries.join(",\n")
+        );
+        let dir = Path::new("target/bench");
         std::fs::create_dir_all(dir)?;
         std::fs::write(dir.join("engine.json"), json)?;
-        println!("wrote target/bench/engine.json");
+        let md = format!(
+            "`cargo xtask bench --events {} --repeats {}` (one core, medians; load average {load_before} before, {load_after} after):\n\n{}\n",
+            opts.events,
+            opts.repeats,
+            table.join("\n")
+        );
+        std::fs::write(dir.join("speed.md"), &md)?;
+        println!("\n{md}");
+        println!("wrote target/bench/engine.json and target/bench/speed.md");
+    }
+    if opts.only.is_none_or(|o| "render_1e4_spheres".contains(o)) {
+        render_bench(opts.repeats)?;
     }
     Ok(())
 }
 
 /// Time one top view of 10⁴ spheres scattered in a 60 mm × 60 mm × 20 mm box at 40 px per d_L
-/// (1008 × 1008 px, noisy), the renderer's speed requirement of issue 4 ("well under a second on
-/// one core"); prints the median of `repeats`.
+/// (1008 × 1008 px, noisy), the renderer's speed requirement ("well under a second on one
+/// core"); prints the median of `repeats`.
 fn render_bench(repeats: usize) -> Result<()> {
     use granseg_imaging::{Camera, Container, RenderOptions, render};
     let (d_large, d_small) = (2.38e-3, 1.19e-3);
@@ -175,8 +494,7 @@ fn render_bench(repeats: usize) -> Result<()> {
         render(&spheres, &camera, &RenderOptions::noisy(1))?;
         times.push(started.elapsed().as_secs_f64());
     }
-    times.sort_by(f64::total_cmp);
-    let median = times[times.len() / 2];
+    let median = median(&times);
     println!(
         "{:<32} {:>10.3} s per view (median of {}), {}×{} px; target: well under 1 s",
         "render_1e4_spheres",

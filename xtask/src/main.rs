@@ -16,17 +16,28 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Events per second of the engine on the reference cases (writes target/bench/engine.json).
+    /// Collisions per second of the engine on the reference cases, beside the reference code's
+    /// on case (a) when it is available, and the scaling cases (writes target/bench/engine.json
+    /// and target/bench/speed.md).
     Bench {
         /// Events timed per case and repetition.
         #[arg(long, default_value_t = 2_000_000)]
         events: u64,
-        /// Timed repetitions per case (the median is reported).
+        /// Timed repetitions per case (the median is reported); the reference runs as often,
+        /// alternating with case (a).
         #[arg(long, default_value_t = 5)]
         repeats: usize,
         /// Run only the cases whose name contains this text.
         #[arg(long)]
         only: Option<String>,
+        /// Script that runs the reference code on case (a) and prints
+        /// `reference_collisions_per_second <value> …` (default: ../shared/anchors/edmd-single/run.sh
+        /// relative to the repository root, if it exists).
+        #[arg(long)]
+        reference: Option<std::path::PathBuf>,
+        /// Do not run the reference, even if found at the default location.
+        #[arg(long, conflicts_with = "reference")]
+        no_reference: bool,
     },
     /// Physics checks against kinetic theory and the paper (writes docs/validation.md).
     Validate {
@@ -46,7 +57,9 @@ enum Command {
 
 fn main() -> Result<()> {
     match Cli::parse().command {
-        Command::Bench { events, repeats, only } => bench::run(events, repeats, only.as_deref()),
+        Command::Bench { events, repeats, only, reference, no_reference } => {
+            bench::run(&bench::Options { events, repeats, only: only.as_deref(), reference, no_reference })
+        }
         Command::Validate { quality, only, no_write } => validate::run(&quality, only.as_deref(), !no_write),
         Command::Figures(args) => figures::run(&args),
     }
