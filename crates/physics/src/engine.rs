@@ -174,8 +174,10 @@ trait Visitor {
 }
 
 /// The earliest pair collisions of a particle with state `k` at time `now`; `PERIODIC` says
-/// whether image shifts apply (with none, the shift is skipped).
-struct PairSearch<const PERIODIC: bool> {
+/// whether image shifts apply (with none, the shift is skipped), `GRAVITY` whether g ≠ 0 (with
+/// g = 0, the periodic box, the terms in g are skipped: they are exact zeros there, so the
+/// results are the same bits).
+struct PairSearch<const PERIODIC: bool, const GRAVITY: bool> {
     k: Kin,
     now: f64,
     g: f64,
@@ -184,15 +186,21 @@ struct PairSearch<const PERIODIC: bool> {
     again: bool,
 }
 
-impl<const PERIODIC: bool> Visitor for PairSearch<PERIODIC> {
+impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<PERIODIC, GRAVITY> {
     #[inline(always)]
     fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
         let kj = &e.kin[j];
         let dt = self.now - kj.t;
         let g = self.g;
         // Partner's state now.
-        let dv = DVec3::new(self.k.v.x - kj.v.x, self.k.v.y - kj.v.y, self.k.v.z - (kj.v.z - g * dt));
-        let rj = DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt);
+        let (dv, rj) = if GRAVITY {
+            (
+                DVec3::new(self.k.v.x - kj.v.x, self.k.v.y - kj.v.y, self.k.v.z - (kj.v.z - g * dt)),
+                DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt),
+            )
+        } else {
+            (self.k.v - kj.v, kj.r + kj.v * dt)
+        };
         // The cell's image shift instead of a minimum-image search (the same image for every
         // pair that can reach contact).
         let dr = if PERIODIC { (self.k.r - rj) + shift } else { self.k.r - rj };
@@ -913,14 +921,28 @@ impl Engine {
         let mut best = match best {
             Some(first) => first,
             None => {
-                let cands = if self.any_periodic {
-                    let mut search = PairSearch::<true> { k, now, g, best: kept, again: entered.is_some() };
-                    self.visit(i, entered, &mut search);
-                    search.best
-                } else {
-                    let mut search = PairSearch::<false> { k, now, g, best: kept, again: entered.is_some() };
-                    self.visit(i, entered, &mut search);
-                    search.best
+                let again = entered.is_some();
+                let cands = match (self.any_periodic, g != 0.0) {
+                    (true, true) => {
+                        let mut search = PairSearch::<true, true> { k, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                    (true, false) => {
+                        let mut search = PairSearch::<true, false> { k, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                    (false, true) => {
+                        let mut search = PairSearch::<false, true> { k, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                    (false, false) => {
+                        let mut search = PairSearch::<false, false> { k, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
                 };
                 self.coll[i] = cands;
                 cands.list[0]
