@@ -31,7 +31,7 @@ pub struct Options<'a> {
     pub events: u64,
     /// Timed repetitions per case (the median is reported).
     pub repeats: usize,
-    /// Only the cases whose name contains this text.
+    /// Only the cases whose name contains one of these comma-separated texts.
     pub only: Option<&'a str>,
     /// The reference script, if given.
     pub reference: Option<PathBuf>,
@@ -337,7 +337,8 @@ fn mega(x: f64) -> String {
 /// Run the benchmarks.
 pub fn run(opts: &Options<'_>) -> Result<()> {
     let all = cases();
-    let cases: Vec<&Case> = all.iter().filter(|c| opts.only.is_none_or(|o| c.name.contains(o))).collect();
+    let wanted = |name: &str| opts.only.is_none_or(|o| o.split(',').any(|w| name.contains(w)));
+    let cases: Vec<&Case> = all.iter().filter(|c| wanted(&c.name)).collect();
     let reference =
         if cases.iter().any(|c| c.name == "hard_spheres_N10976_phi0.30") { reference_script(opts)? } else { None };
     let work = std::env::current_dir()?.join("target/bench/reference");
@@ -474,7 +475,7 @@ pub fn run(opts: &Options<'_>) -> Result<()> {
         println!("\n{md}");
         println!("wrote target/bench/engine.json and target/bench/speed.md");
     }
-    if opts.only.is_none_or(|o| "render_1e4_spheres".contains(o)) {
+    if opts.only.is_none_or(|o| o.split(',').any(|w| "render_1e4_spheres".contains(w))) {
         render_bench(opts.repeats)?;
     }
     Ok(())

@@ -27,7 +27,7 @@ enum Command {
         /// alternating with case (a).
         #[arg(long, default_value_t = 5)]
         repeats: usize,
-        /// Run only the cases whose name contains this text.
+        /// Run only the cases whose name contains one of these comma-separated texts.
         #[arg(long)]
         only: Option<String>,
         /// Script that runs the reference code on case (a) and prints

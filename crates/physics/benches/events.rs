@@ -2,7 +2,8 @@
 //!
 //! Runs as a test so it needs no harness settings: `cargo bench -p granseg-physics --bench events
 //! --no-run`, then run the binary with `--ignored --nocapture drive` and these variables:
-//! `GS_CASE` (`hs`, `mix`, `15`, `80`), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
+//! `GS_CASE` (`hs`, `mix`, `15`, `80`), `GS_N` (particles of `hs` and `mix`, default 10976, FCC needs
+//! 4k³), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
 //! or `GS_SECONDS` (simulated seconds timed), `GS_PARANOID` (1 to check overlaps after every
 //! event). It prints the rate, the event mix and a checksum of the final state.
 
@@ -11,9 +12,10 @@ use std::time::Instant;
 use granseg_physics::{Drive, RunConfig, run::build_engine};
 
 fn hard_spheres(n_small: u32) -> String {
-    let n = 10976.0;
+    let n_total = var("GS_N", 10976.0) as u32;
+    let n = f64::from(n_total);
     let d: f64 = 2.38;
-    let n_large = 10976 - n_small;
+    let n_large = n_total - n_small;
     let side = (n * std::f64::consts::PI * d.powi(3) / (6.0 * 0.30)).cbrt();
     format!(
         "seed = 1\n[sample]\nd_small_mm = {d_small}\nn_large = {n_large}\nn_small = {n_small}\n[container]\nlateral = \"periodic_box\"\n\

@@ -20,7 +20,7 @@ pub fn pair_time(dr: DVec3, dv: DVec3, sigma: f64) -> Option<f64> {
 ///
 /// The neighbour scan tests some twenty partners per prediction, and whether a pair approaches
 /// is a coin toss for the branch predictor; computing the root for every partner and adding +∞
-/// for a miss costs less than the mispredictions (docs/physics.md, speed, session 4).
+/// for a miss costs less than the mispredictions (docs/physics.md, "Speed", findings).
 #[inline(always)]
 pub fn pair_time_or_inf(dr: DVec3, dv: DVec3, sigma: f64) -> f64 {
     let b = dr.dot(dv);
