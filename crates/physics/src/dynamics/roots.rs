@@ -29,12 +29,20 @@ pub fn pair_time_or_inf(dr: DVec3, dv: DVec3, sigma: f64) -> f64 {
     let disc = dv.length_squared() * sigma * sigma - dr.cross(dv).length_squared();
     // At or inside contact (c ≤ 0) the root is ≤ 0 and τ = 0; there the discriminant may round
     // below 0 on a grazing path, and max(disc, −c) ≥ 0 still counts it as a collision now.
-    let tau = (c / (-b + disc.max(0.0).sqrt())).max(0.0);
-    let hit = (b < 0.0) & (disc.max(-c) >= 0.0);
+    let tau = max_sd(c / (-b + max_sd(disc, 0.0).sqrt()), 0.0);
+    let hit = (b < 0.0) & (max_sd(disc, -c) >= 0.0);
     // A miss adds +∞. Written as a select, the compiler turns this back into a branch around
     // the division (more mispredictions, measured).
     let miss = f64::from_bits(f64::INFINITY.to_bits() & (hit as u64).wrapping_sub(1));
     tau + miss
+}
+
+/// max(a, b) as one `maxsd`: `f64::max` also orders the signed zeros and tests for NaN, some
+/// five instructions. For a NaN `a` both return `b`; a −0 where `f64::max` may give +0 changes
+/// no time here (τ is added to the current time).
+#[inline(always)]
+fn max_sd(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
 }
 
 /// Time τ ≥ 0 until a coordinate `x` moving at constant speed `v` leaves the interval
