@@ -3,7 +3,7 @@
 //! Luding & McNamara (1998) decided by the caller.
 //!
 //! Everything here is a pure function of the two bodies at contact; no particle indices, no
-//! scheduler. Notation of SPEC §2: n points from j to i (from the wall into the system), the
+//! scheduler. Notation (docs/physics.md): n points from j to i (from the wall into the system), the
 //! contact velocity is g = v_i − v_j − (R_i ω_i + R_j ω_j) × n, q = I/(mR²) = 2/5.
 
 use glam::DVec3;
@@ -178,7 +178,7 @@ mod tests {
         let g1 = pair_contact_velocity(n, &a, &b);
         assert!(close(g1.x, 0.78, 1e-14), "{g1}");
         assert!(close(g1.y, -0.5 * g0.y, 1e-14), "{g1}");
-        // SPEC §2: ΔE = ½m_ij(1−e²)(g·n)² + ½m_ij q/(1+q)(1−β₀²)|g_t|².
+        // The energy loss of the Walton rule: ΔE = ½m_ij(1−e²)(g·n)² + ½m_ij q/(1+q)(1−β₀²)|g_t|².
         let m = 0.5;
         let q = Q_SOLID_SPHERE;
         let expected = 0.5 * m * (1.0 - 0.78f64.powi(2)) * 1.0 + 0.5 * m * q / (1.0 + q) * (1.0 - 0.25) * 0.01;
@@ -202,7 +202,7 @@ mod tests {
         assert!(close(jt, 0.3 * jn, 1e-14), "{jt} vs {jn}");
         assert!(close(jn, 0.5 * 1.78 * 0.1, 1e-14));
         assert!((a.v + b.v - p0).length() < 1e-15, "momentum is conserved");
-        // Effective β from SPEC: g_t' = −β g_t, β = −1 + μ(1+e)(1+1/q)|g·n|/|g_t| = −1 + 0.3·1.78·3.5·0.1.
+        // Effective β of the Walton rule: g_t' = −β g_t, β = −1 + μ(1+e)(1+1/q)|g·n|/|g_t| = −1 + 0.3·1.78·3.5·0.1.
         let g1 = pair_contact_velocity(n, &a, &b);
         assert!(close(g1.y, 1.0 - 0.3 * 1.78 * 3.5 * 0.1, 1e-14), "{g1}");
     }

@@ -483,7 +483,7 @@ impl Engine {
     }
 
     /// Replace the plate drive now. The caller chooses a time where the plate path stays
-    /// continuous (a zero crossing, SPEC §2). Every particle is re-predicted.
+    /// continuous (a zero crossing, docs/physics.md). Every particle is re-predicted.
     pub fn set_drive(&mut self, drive: Drive) -> Result<(), EngineError> {
         if drive.amplitude_m > self.setup.max_amplitude_m * (1.0 + 1e-12) {
             return Err(EngineError::Setup {

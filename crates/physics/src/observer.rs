@@ -36,7 +36,7 @@ pub struct ContainerView {
     pub periodic_lateral: bool,
     /// True for the fully periodic validation box (no gravity, no plate, z periodic too).
     pub periodic_z: bool,
-    /// Lowest plate position −A of the current drive, in metres: the zero of heights (SPEC §3).
+    /// Lowest plate position −A of the current drive, in metres: the zero of heights (the paper's height rule, §IV C).
     pub floor_m: f64,
 }
 

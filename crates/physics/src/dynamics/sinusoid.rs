@@ -2,7 +2,7 @@
 //! shaken plate below, or the lid above, which moves with the container).
 //!
 //! There is no closed form. The gap h(τ) between sphere surface and plane has a bounded second
-//! derivative, |ḧ| ≤ g + (2πf)²A (SPEC §2), so h(τ₀ + s) ≥ h + ḣ s − ½ M s² for every s ≥ 0.
+//! derivative, |ḧ| ≤ g + (2πf)²A, so h(τ₀ + s) ≥ h + ḣ s − ½ M s² for every s ≥ 0.
 //! Stepping by the first positive root of that lower bound can never step over a contact
 //! (conservative advancement); near a transversal contact the steps converge quadratically, and
 //! when the plate overtakes a slow sphere from below the bound still holds, so no collision is
