@@ -1,6 +1,6 @@
 //! `granseg run CONFIG.toml -o OUT.h5`: one simulation, with progress on the terminal.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -8,7 +8,8 @@ use granseg_h5::{Provenance, read_checkpoint, write_checkpoint, write_run_file};
 use granseg_observables::Dataset;
 use granseg_observables::segregation::{HeightRule, segregation_state};
 use granseg_observables::spec::build_all;
-use granseg_physics::run::{RunCheckpoint, build_engine, restore_engine, run_engine};
+use granseg_physics::config::MAX_SAMPLES;
+use granseg_physics::run::{RunCheckpoint, build_engine, planned_samples, restore_engine, run_engine};
 use granseg_physics::{Observer, RunConfig, RunError, Sampling};
 
 use crate::dump::XyzDump;
@@ -51,6 +52,56 @@ pub struct RunArgs {
     dump_phase_deg: Option<f64>,
 }
 
+/// The sampling of `--dump`.
+fn dump_sampling(args: &RunArgs) -> Result<Sampling> {
+    Ok(match (args.dump_interval_s, args.dump_phase_deg) {
+        (_, Some(p)) if (0.0..360.0).contains(&p) => Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 },
+        (_, Some(p)) => return Err(UsageError(format!("--dump-phase-deg = {p}: must be in [0, 360)")).into()),
+        (Some(dt), None) if dt > 0.0 && dt.is_finite() => Sampling::Interval { interval_s: dt },
+        (Some(dt), None) => return Err(UsageError(format!("--dump-interval-s = {dt}: must be > 0")).into()),
+        (None, None) => Sampling::Interval { interval_s: 0.01 },
+    })
+}
+
+/// Check before the first event that a file can be written at `path` (given as `flag`): not a
+/// directory, a UTF-8 file name, an existing directory that takes a new file (a probe file is
+/// created there and removed).
+fn check_writable(flag: &str, path: &Path) -> Result<()> {
+    let fail = |why: String| -> anyhow::Error { UsageError(format!("{flag} = {}: {why}", path.display())).into() };
+    if path.is_dir() {
+        return Err(fail("is a directory; give a file name".into()));
+    }
+    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+        return Err(fail("needs a file name in UTF-8".into()));
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(fail(format!("the directory {} does not exist", dir.display())));
+    }
+    let probe = dir.join(format!(".{name}.{}.probe", std::process::id()));
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(fail(format!("cannot create a file in {}: {e}", dir.display()))),
+    }
+}
+
+/// Run errors the user can fix (exit code 2): the config, the checkpoint, a collapse.
+fn run_error(config: &Path, e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", config.display()))),
+        e @ (RunError::Resume(_) | RunError::Collapse { .. }) => {
+            anyhow::Error::new(UsageError(format!("{}: {e}", config.display())))
+        }
+        other => anyhow::Error::new(other),
+    }
+}
+
 /// Run the command.
 pub fn run(args: &RunArgs) -> Result<()> {
     let text = std::fs::read_to_string(&args.config)
@@ -63,14 +114,27 @@ pub fn run(args: &RunArgs) -> Result<()> {
         config.engine.paranoid = true;
     }
     let validated = config.validate().map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
-    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty())
-        && !dir.is_dir()
-    {
-        return Err(UsageError(format!("output directory {} does not exist", dir.display())).into());
+    check_writable("-o/--output", &args.output)?;
+    if let Some(path) = &args.checkpoint {
+        if path == &args.output {
+            return Err(UsageError(format!("--checkpoint = {}: must differ from -o/--output", path.display())).into());
+        }
+        check_writable("--checkpoint", path)?;
     }
 
     let mut observers =
         build_all(&config.observers, &validated).map_err(|e| UsageError(format!("{}: {e}", args.config.display())))?;
+    if args.dump.is_some() {
+        let sampling = dump_sampling(args)?;
+        let samples = planned_samples(&validated, sampling, &|_| true);
+        if !(samples <= MAX_SAMPLES) {
+            return Err(UsageError(format!(
+                "--dump-interval-s = {}: would write {samples:.3e} frames; at most {MAX_SAMPLES:e} are allowed",
+                args.dump_interval_s.unwrap_or(0.01)
+            ))
+            .into());
+        }
+    }
 
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(
@@ -85,15 +149,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut dump = match &args.dump {
         None => None,
         Some(path) => {
-            let sampling = match (args.dump_interval_s, args.dump_phase_deg) {
-                (_, Some(p)) if (0.0..360.0).contains(&p) => {
-                    Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 }
-                }
-                (_, Some(p)) => return Err(UsageError(format!("--dump-phase-deg = {p}: must be in [0, 360)")).into()),
-                (Some(dt), None) if dt > 0.0 && dt.is_finite() => Sampling::Interval { interval_s: dt },
-                (Some(dt), None) => return Err(UsageError(format!("--dump-interval-s = {dt}: must be > 0")).into()),
-                (None, None) => Sampling::Interval { interval_s: 0.01 },
-            };
+            let sampling = dump_sampling(args)?;
             Some(
                 XyzDump::create(path, sampling)
                     .map_err(|e| UsageError(format!("cannot create {}: {e}", path.display())))?,
@@ -129,10 +185,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Some(cp) => restore_engine(&validated, cp),
         None => build_engine(&validated),
     }
-    .map_err(|e| match e {
-        RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", args.config.display()))),
-        other => anyhow::Error::new(other),
-    })?;
+    .map_err(|e| run_error(&args.config, e))?;
     let mut checkpoint_error: Option<anyhow::Error> = None;
     let mut on_checkpoint = |cp: &RunCheckpoint| {
         if let (Some(path), None) = (&args.checkpoint, &checkpoint_error)
@@ -172,10 +225,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         resume_from.as_ref(),
         &mut on_checkpoint,
     )
-    .map_err(|e| match e {
-        RunError::Config(c) => anyhow::Error::new(UsageError(format!("{}: {c}", args.config.display()))),
-        other => anyhow::Error::new(other),
-    })?;
+    .map_err(|e| run_error(&args.config, e))?;
     bar.finish_and_clear();
     drop(attached);
     if let Some(e) = checkpoint_error {

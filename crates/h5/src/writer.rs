@@ -19,8 +19,8 @@ static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// Writes one HDF5 file atomically.
 ///
 /// [`H5Writer::create`] opens a temporary file `NAME.<pid>-<n>.tmp` beside the target; everything
-/// is written there. [`H5Writer::finish`] flushes and closes it, syncs it to disk and renames it
-/// onto the target (replacing an older file of that name). Dropping the writer without `finish`
+/// is written there. [`H5Writer::finish`] flushes and closes it (every object in it, whatever
+/// handles are still alive), then syncs it to disk and renames it onto the target (replacing an older file of that name). Dropping the writer without `finish`
 /// (an error, a panic, an interrupted run) closes and deletes the temporary file, so the target
 /// path only ever holds a complete file. A process killed outright (SIGKILL, power loss) can leave
 /// a `*.tmp` file behind, never a partial file under the target name.
@@ -78,7 +78,10 @@ impl H5Writer {
                 action: "create temporary file",
                 source,
             })?;
-        let root = file.as_group().map_err(|source| Error::Hdf5 {
+        // The root opened as a group of its own: a clone of the file's handle (`as_group`) would
+        // hold the file's id, and a `GroupWriter` of the root still alive when `finish` runs
+        // would keep the file open past the close.
+        let root = file.group("/").map_err(|source| Error::Hdf5 {
             file: target.clone(),
             object: "/".to_owned(),
             action: "open root group",
@@ -110,6 +113,16 @@ impl H5Writer {
         drop(self.root.take());
         let file = self.file.take().expect("file is open until finish");
         file.flush().map_err(|source| self.hdf5_err("/", "flush", source))?;
+        // Only this handle may refer to the file's id, or the close below would merely drop a
+        // reference and the file would stay open (and marked open for writing) past the rename.
+        if file.refcount() != 1 {
+            return Err(Error::Io {
+                file: self.target.clone(),
+                action: "close temporary file",
+                source: std::io::Error::other(format!("{} handles refer to the file", file.refcount())),
+            });
+        }
+        // With the strong close degree this closes every object still open in the file.
         file.close().map_err(|source| self.hdf5_err("/", "close", source))?;
         let io = |action, source| Error::Io { file: self.target.clone(), action, source };
         std::fs::File::open(&self.tmp).and_then(|f| f.sync_all()).map_err(|e| io("sync temporary file", e))?;

@@ -26,6 +26,8 @@
 //! are errors; [`ObserverSpec::build`] validates every value and names field and value.
 
 use granseg_physics::config::StageKind;
+use granseg_physics::config::MAX_SAMPLES;
+use granseg_physics::run::planned_samples;
 use granseg_physics::{Observer, Sampling, StateView, Validated};
 use serde::Deserialize;
 
@@ -447,6 +449,22 @@ pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<Bu
             container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
         };
         let observer = spec.build(&ctx).map_err(|e| fail(format!(": {e}")))?;
+        let samples = planned_samples(validated, observer.sampling(), &|stage| observer.observes_stage(stage));
+        if !(samples <= MAX_SAMPLES) {
+            let given = spec.sampling().map(|s| (s.interval_s, s.samples_per_cycle, s.phase_deg));
+            let key = match given {
+                Some((Some(dt), _, _)) => format!("interval_s = {}", granseg_physics::config::show(dt)),
+                Some((_, Some(k), _)) => format!("samples_per_cycle = {k}"),
+                Some((_, _, Some(_))) => "every_cycles".to_string(),
+                _ => match &spec {
+                    ObserverSpec::PhaseProfiles(p) => format!("phases = {}", p.phases.unwrap_or(20)),
+                    _ => "sampling".to_string(),
+                },
+            };
+            return Err(fail(format!(
+                ".{key}: would take {samples:.3e} samples over the stages it observes; at most {MAX_SAMPLES:e} are allowed"
+            )));
+        }
         if built.iter().any(|o| o.name() == observer.name()) {
             return Err(fail(format!(
                 ".name: {:?} is used twice (give each observer a distinct name)",

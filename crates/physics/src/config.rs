@@ -25,6 +25,24 @@ pub const STOP_TC_S: f64 = 1e-3;
 /// Rest criterion of a stop stage unless set: kinetic energy per particle in m_S g d_S.
 pub const STOP_REST_ENERGY: f64 = 1e-2;
 
+/// Most particles a run may have (both species together); the engine needs about 1 kB each.
+pub const MAX_PARTICLES: usize = 2_000_000;
+/// Most cells the engine's fine cell grid may have (cells ≥ d_S over the tube and the plate's
+/// travel): it bounds the container in units of the small diameter.
+pub const MAX_CELLS: f64 = 5e7;
+/// Most samples a time series or an observer may take in one run (estimated from the stage
+/// durations before the first event): 10⁷ samples of the energy series hold 800 MB.
+pub const MAX_SAMPLES: f64 = 1e7;
+/// Highest drive frequency, in Hz.
+pub const MAX_FREQUENCY_HZ: f64 = 1e4;
+/// Highest dimensionless peak acceleration Γ = (2πf)²A/g of a shaking stage.
+pub const MAX_GAMMA: f64 = 1e3;
+/// Longest simulated duration of one stage, in s.
+pub const MAX_STAGE_S: f64 = 1e6;
+/// Below this Γ the plate counts as still: a shaking stage with such a drive needs the TC model
+/// (`tc_s` > 0), or the bed resting on it collapses inelastically.
+pub const STILL_GAMMA: f64 = 1e-6;
+
 /// A whole run: the sample, the container, the contact model and the stages.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -305,11 +323,21 @@ pub fn layer_volume_m3(width_m: f64) -> f64 {
     128.0 * std::f64::consts::PI * d * d * d / 6.0 * (width_m / w).powi(2)
 }
 
+/// A config value as an error message shows it: as written for ordinary magnitudes, in
+/// scientific notation for very large or small ones (`1e300`, not 301 digits).
+pub fn show(value: f64) -> String {
+    if value != 0.0 && value.is_finite() && !(1e-4..1e7).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}
+
 fn range(field: String, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
     if ok && value.is_finite() {
         Ok(())
     } else {
-        Err(ConfigError::OutOfRange { field, value: value.to_string(), allowed: allowed.to_string() })
+        Err(ConfigError::OutOfRange { field, value: show(value), allowed: allowed.to_string() })
     }
 }
 
@@ -361,7 +389,18 @@ impl RunConfig {
                     range(format!("sample.layers_{name}"), l, l >= 0.0, "must be ≥ 0")?;
                     let d = d_mm * 1e-3;
                     let v = std::f64::consts::PI * d * d * d / 6.0;
-                    Ok((l * layer_volume_m3(width_m) / v).round() as usize)
+                    let n = (l * layer_volume_m3(width_m) / v).round();
+                    if !(n <= MAX_PARTICLES as f64) {
+                        return Err(ConfigError::OutOfRange {
+                            field: format!("sample.layers_{name}"),
+                            value: show(l),
+                            allowed: format!(
+                                "gives {n:.3e} spheres of d_{name}_mm = {d_mm} in a {} mm tube; at most {MAX_PARTICLES} particles are allowed",
+                                c.width_mm
+                            ),
+                        });
+                    }
+                    Ok(n as usize)
                 }
                 (Some(_), Some(_)) => Err(ConfigError::Conflict {
                     field: format!("sample.n_{name}"),
@@ -389,6 +428,16 @@ impl RunConfig {
         )?;
         if sample.n_large + sample.n_small == 0 {
             return Err(ConfigError::Conflict { field: "sample".into(), problem: "no particles".into() });
+        }
+        if sample.n_large + sample.n_small > MAX_PARTICLES {
+            let field = if s.n_small.is_some() { "sample.n_small" } else { "sample.n_large" };
+            return Err(ConfigError::Conflict {
+                field: field.into(),
+                problem: format!(
+                    "{} large + {} small particles; at most {MAX_PARTICLES} are allowed",
+                    sample.n_large, sample.n_small
+                ),
+            });
         }
         let k = &self.collisions;
         for (name, v) in [("e_normal", k.e_normal), ("e_normal_wall", k.e_normal_wall)] {
@@ -425,9 +474,13 @@ impl RunConfig {
         }
         let max_amplitude_m = stages.iter().map(|s| s.amplitude_m).fold(0.0, f64::max);
         if c.lateral != Lateral::PeriodicBox && max_amplitude_m * 2.0 >= c.height_mm * 1e-3 {
-            return Err(ConfigError::DoesNotFit {
-                what: format!(
-                    "the plate amplitude {} mm is too large for a {} mm tube",
+            let n = stages.iter().position(|s| s.amplitude_m == max_amplitude_m).unwrap_or(0);
+            let (key, value) = drive_key(&self.stages[n]);
+            return Err(ConfigError::OutOfRange {
+                field: format!("stage[{n}].{key}"),
+                value: show(value),
+                allowed: format!(
+                    "gives a plate amplitude of {:.4} mm; twice the amplitude must be less than container.height_mm = {}",
                     max_amplitude_m * 1e3,
                     c.height_mm
                 ),
@@ -451,32 +504,94 @@ impl RunConfig {
             paranoid: e.paranoid,
         };
         if setup.boundary != Boundary::Walls && width_m < 3.0 * sample.d_large_m {
-            return Err(ConfigError::DoesNotFit {
-                what: format!("a periodic width of {} mm is less than three large diameters", c.width_mm),
+            return Err(ConfigError::OutOfRange {
+                field: "container.width_mm".into(),
+                value: c.width_mm.to_string(),
+                allowed: format!(
+                    "a periodic width must be at least three large diameters (3 × sample.d_large_mm = {} mm)",
+                    3.0 * s.d_large_mm
+                ),
+            });
+        }
+        if width_m < sample.d_large_m {
+            return Err(ConfigError::OutOfRange {
+                field: "sample.d_large_mm".into(),
+                value: show(s.d_large_mm),
+                allowed: format!("must be at most container.width_mm = {}", c.width_mm),
+            });
+        }
+        // The engine's fine cell grid: cells no smaller than the smallest diameter over the tube
+        // and the plate's travel (engine.rs, `Engine::new`).
+        let (d_min_m, d_key, d_mm) = if sample.n_small > 0 {
+            (sample.d_small_m, "sample.d_small_mm", s.d_small_mm)
+        } else {
+            (sample.d_large_m, "sample.d_large_mm", s.d_large_mm)
+        };
+        let z_extent = if setup.boundary == Boundary::PeriodicBox {
+            setup.height_m
+        } else {
+            setup.height_m + 2.0 * max_amplitude_m + 2.0 * sample.d_large_m
+        };
+        let cells = (width_m / d_min_m).floor().max(1.0).powi(2) * (z_extent / d_min_m).floor().max(1.0);
+        if !(cells <= MAX_CELLS) {
+            return Err(ConfigError::OutOfRange {
+                field: d_key.into(),
+                value: show(d_mm),
+                allowed: format!(
+                    "a {} mm × {:.1} mm container in cells of this diameter needs {cells:.3e} cells; at most {MAX_CELLS:e} are allowed (a diameter of at least {:.3} mm here)",
+                    c.width_mm,
+                    z_extent * 1e3,
+                    (width_m * width_m * z_extent / MAX_CELLS).cbrt() * 1e3
+                ),
             });
         }
         if setup.boundary != Boundary::PeriodicBox {
             // Placement is a loose random packing (init::PLACEMENT_PACKING) between the plate's and
             // the lid's extreme positions; refuse at once what cannot fit rather than search.
-            let solid = std::f64::consts::PI / 6.0
-                * (sample.n_large as f64 * sample.d_large_m.powi(3) + sample.n_small as f64 * sample.d_small_m.powi(3));
+            let solid_large = std::f64::consts::PI / 6.0 * sample.n_large as f64 * sample.d_large_m.powi(3);
+            let solid_small = std::f64::consts::PI / 6.0 * sample.n_small as f64 * sample.d_small_m.powi(3);
             let room = width_m * width_m * (setup.height_m - 2.0 * max_amplitude_m);
-            if solid > crate::init::PLACEMENT_PACKING * room {
-                return Err(ConfigError::DoesNotFit {
-                    what: format!(
-                        "{} large + {} small spheres fill {:.0} mm³, more than the {:.0} mm³ a loose packing (φ = {}) can place in the tube",
+            if solid_large + solid_small > crate::init::PLACEMENT_PACKING * room {
+                let (name, n, layers) = if solid_large >= solid_small {
+                    ("large", s.n_large, s.layers_large)
+                } else {
+                    ("small", s.n_small, s.layers_small)
+                };
+                let (key, value) = match (n, layers) {
+                    (Some(n), _) => (format!("sample.n_{name}"), n.to_string()),
+                    (None, Some(l)) => (format!("sample.layers_{name}"), show(l)),
+                    (None, None) => (format!("sample.n_{name}"), "?".to_string()),
+                };
+                return Err(ConfigError::OutOfRange {
+                    field: key,
+                    value,
+                    allowed: format!(
+                        "{} large + {} small spheres fill {:.0} mm³, more than the {:.0} mm³ a loose packing (φ = {}) can place in the tube (container.width_mm = {}, container.height_mm = {}, less twice the largest plate amplitude)",
                         sample.n_large,
                         sample.n_small,
-                        solid * 1e9,
+                        (solid_large + solid_small) * 1e9,
                         crate::init::PLACEMENT_PACKING * room * 1e9,
-                        crate::init::PLACEMENT_PACKING
+                        crate::init::PLACEMENT_PACKING,
+                        c.width_mm,
+                        c.height_mm
                     ),
                 });
             }
         }
-        if width_m < sample.d_large_m {
-            return Err(ConfigError::DoesNotFit {
-                what: format!("large spheres of {} mm do not fit a {} mm tube", s.d_large_mm, c.width_mm),
+        let mut total_s = 0.0;
+        for st in &stages {
+            total_s += st.duration_s;
+        }
+        let series = total_s / self.output.series_interval_s + stages.len() as f64 + 1.0;
+        if !(series <= MAX_SAMPLES) {
+            return Err(ConfigError::OutOfRange {
+                field: "output.series_interval_s".into(),
+                value: show(self.output.series_interval_s),
+                allowed: format!(
+                    "{} s of stages would take {series:.3e} samples; at most {MAX_SAMPLES:e} are allowed (an interval of at least {:.3e} s)",
+                    show(total_s),
+                    total_s / (MAX_SAMPLES - stages.len() as f64 - 1.0)
+                ),
             });
         }
         Ok(Validated {
@@ -493,6 +608,13 @@ impl RunConfig {
         let field = |name: &str| format!("stage[{n}].{name}");
         let periodic_box = self.container.lateral == Lateral::PeriodicBox;
         let tc_default = self.collisions.tc_s;
+        if st.name.is_empty() || st.name.chars().any(char::is_control) || st.name.chars().count() > 64 {
+            return Err(ConfigError::OutOfRange {
+                field: field("name"),
+                value: format!("{:?}", st.name),
+                allowed: "must be 1 to 64 characters, none of them a control character".into(),
+            });
+        }
         match st.kind {
             StageKind::Stop => {
                 for (name, v) in [
@@ -510,9 +632,14 @@ impl RunConfig {
                     }
                 }
                 let duration = st.duration_s.unwrap_or(5.0);
-                range(field("duration_s"), duration, duration > 0.0, "must be > 0")?;
+                range(field("duration_s"), duration, duration > 0.0 && duration <= MAX_STAGE_S, "must be > 0 and ≤ 1e6")?;
                 let tc = st.tc_s.unwrap_or(STOP_TC_S);
-                range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0")?;
+                range(
+                    field("tc_s"),
+                    tc,
+                    tc > 0.0,
+                    "must be > 0: a bed coming to rest collapses inelastically without the TC model",
+                )?;
                 let rest = st.rest_energy.unwrap_or(STOP_REST_ENERGY);
                 range(field("rest_energy"), rest, rest > 0.0, "must be > 0")?;
                 let scale = sample.mass(sample.d_small_m) * gravity.max(GRAVITY_M_S2) * sample.d_small_m;
@@ -556,7 +683,7 @@ impl RunConfig {
                         field: field("frequency_hz"),
                         problem: "missing".into(),
                     })?;
-                    range(field("frequency_hz"), f, f > 0.0, "must be > 0")?;
+                    range(field("frequency_hz"), f, f > 0.0 && f <= MAX_FREQUENCY_HZ, "must be > 0 and ≤ 1e4")?;
                     let omega = 2.0 * std::f64::consts::PI * f;
                     let amplitude = match (st.gamma, st.amplitude_mm, st.amplitude_dl) {
                         (Some(gm), None, None) => {
@@ -589,10 +716,17 @@ impl RunConfig {
                 let duration = match (st.cycles, st.duration_s) {
                     (Some(cy), None) if !periodic_box => {
                         range(field("cycles"), cy, cy > 0.0, "must be > 0")?;
-                        cy / frequency
+                        let d = cy / frequency;
+                        range(
+                            field("cycles"),
+                            cy,
+                            d <= MAX_STAGE_S,
+                            &format!("lasts {d:.3e} s at frequency_hz = {frequency}; a stage may last at most 1e6 s"),
+                        )?;
+                        d
                     }
                     (None, Some(d)) => {
-                        range(field("duration_s"), d, d > 0.0, "must be > 0")?;
+                        range(field("duration_s"), d, d > 0.0 && d <= MAX_STAGE_S, "must be > 0 and ≤ 1e6")?;
                         d
                     }
                     (Some(_), Some(_)) => {
@@ -608,6 +742,30 @@ impl RunConfig {
                         });
                     }
                 };
+                if !periodic_box {
+                    let omega = 2.0 * std::f64::consts::PI * frequency;
+                    let gamma = omega * omega * amplitude / gravity;
+                    let (key, value) = drive_key(st);
+                    if !(gamma <= MAX_GAMMA) {
+                        return Err(ConfigError::OutOfRange {
+                            field: field(key),
+                            value: show(value),
+                            allowed: format!(
+                                "gives Γ = {gamma:.3e} at frequency_hz = {frequency}; at most Γ = {MAX_GAMMA} is allowed"
+                            ),
+                        });
+                    }
+                    if gamma < STILL_GAMMA && tc == 0.0 {
+                        return Err(ConfigError::OutOfRange {
+                            field: field(key),
+                            value: show(value),
+                            allowed: format!(
+                                "gives Γ = {gamma:.3e} at frequency_hz = {frequency}: the plate stands still and the bed on it collapses inelastically without the TC model; set {} > 0 (e.g. 1e-4) or use kind = \"stop\"",
+                                field("tc_s")
+                            ),
+                        });
+                    }
+                }
                 Ok(Stage {
                     name: st.name.clone(),
                     kind: StageKind::Shake,
@@ -619,6 +777,16 @@ impl RunConfig {
                 })
             }
         }
+    }
+}
+
+/// The key that set a shaking stage's amplitude, and its value.
+fn drive_key(st: &StageConfig) -> (&'static str, f64) {
+    match (st.gamma, st.amplitude_mm, st.amplitude_dl) {
+        (Some(g), _, _) => ("gamma", g),
+        (_, Some(a), _) => ("amplitude_mm", a),
+        (_, _, Some(a)) => ("amplitude_dl", a),
+        _ => ("gamma", 0.0),
     }
 }
 

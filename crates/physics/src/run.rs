@@ -21,6 +21,18 @@ use crate::species::Species;
 /// Interval at which a stop stage checks its rest criterion, in s.
 const STOP_CHECK_S: f64 = 0.005;
 
+/// Collapse criterion: in a stage without the TC model, more pair collisions per particle per
+/// simulated second than this, averaged over at least [`COLLAPSE_WINDOW_S`], stop the run with
+/// [`RunError::Collapse`] (docs/physics.md, "Inelastic collapse").
+pub const COLLAPSE_PAIR_RATE: f64 = 5e4;
+/// Shortest window of simulated time over which the collapse criterion averages, in s. The
+/// driver checks at its own stops (time-series samples, observer samples, checkpoints), so a
+/// window is at least this long and at most this plus `output.series_interval_s`.
+pub const COLLAPSE_WINDOW_S: f64 = 0.1;
+/// Consecutive windows above [`COLLAPSE_PAIR_RATE`] that make a collapse: a bed that lands hard
+/// on the plate can pass the rate for one window; a collapsed one stays above it.
+pub const COLLAPSE_WINDOWS: u32 = 3;
+
 /// Errors of a run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
@@ -39,6 +51,23 @@ pub enum RunError {
     /// set); nothing was run.
     #[error("cannot resume: {0}")]
     Resume(String),
+    /// Inelastic collapse: a stage without the TC model made more pair collisions per particle
+    /// per simulated second than [`COLLAPSE_PAIR_RATE`].
+    #[error(
+        "stage {stage:?} (stage[{index}]): inelastic collapse at t = {time_s:.4} s: {rate:.3e} pair collisions per particle per simulated second averaged over the last {window_s:.3} s (the limit without the TC model is {COLLAPSE_PAIR_RATE:e} over {COLLAPSE_WINDOWS} windows of {COLLAPSE_WINDOW_S} s in a row); switch the TC model on with stage[{index}].tc_s or collisions.tc_s (e.g. 1e-4)"
+    )]
+    Collapse {
+        /// Stage name.
+        stage: String,
+        /// Stage index.
+        index: usize,
+        /// Time of the check, in s.
+        time_s: f64,
+        /// Pair collisions per particle per simulated second in the window.
+        rate: f64,
+        /// Length of the window, in s.
+        window_s: f64,
+    },
     /// The checkpoint sink asked the run to stop after storing a checkpoint at `time_s` (e.g. at
     /// the end of a batch job's time); the run continues from that checkpoint when resumed.
     #[error("interrupted after a checkpoint at t = {time_s} s")]
@@ -170,6 +199,28 @@ fn next_sample_time(sampling: Sampling, last: f64, now: f64, drive: &Drive) -> f
     }
 }
 
+/// How many samples `sampling` takes over the stages of `config` for which `observes` holds (an
+/// upper estimate: a stop stage counted at its longest duration, one extra sample per stage).
+/// Callers refuse samplings above [`crate::config::MAX_SAMPLES`] before the first event.
+pub fn planned_samples(config: &Validated, sampling: Sampling, observes: &dyn Fn(&str) -> bool) -> f64 {
+    config
+        .stages
+        .iter()
+        .filter(|s| observes(&s.name))
+        .map(|s| match sampling {
+            Sampling::Interval { interval_s } => s.duration_s / interval_s + 1.0,
+            Sampling::PlatePhase { every_cycles, .. } => {
+                if s.frequency_hz > 0.0 {
+                    s.duration_s * s.frequency_hz / every_cycles.max(1) as f64 + 1.0
+                } else {
+                    0.0
+                }
+            }
+            Sampling::StageEnds => 1.0,
+        })
+        .sum()
+}
+
 /// Everything needed to continue a run from a checkpoint time: where the driver stands and the
 /// engine's state. Taken at upward zero crossings of the plate (or with the plate at rest).
 #[derive(Debug, Clone, PartialEq)]
@@ -295,8 +346,27 @@ pub fn build_engine(config: &Validated) -> Result<Engine, RunError> {
 /// config's placement, which the seed fixes).
 pub fn restore_engine(config: &Validated, checkpoint: &RunCheckpoint) -> Result<Engine, RunError> {
     let particles = init::place(config)?;
-    Engine::from_state(config.setup.clone(), &particles, &checkpoint.engine)
-        .map_err(|source| RunError::Engine { stage: "resume".into(), source })
+    let n = checkpoint.engine.positions_m.len();
+    if n != particles.len() {
+        return Err(RunError::Resume(format!(
+            "the checkpoint holds {n} particles, the config places {}",
+            particles.len()
+        )));
+    }
+    Engine::from_state(config.setup.clone(), &particles, &checkpoint.engine).map_err(|source| {
+        let source = match source {
+            // The overlap check runs on the checkpoint's positions before its time is set.
+            EngineError::Overlap { particle, partner, relative_overlap, last_event, .. } => EngineError::Overlap {
+                time: checkpoint.engine.time_s,
+                particle,
+                partner,
+                relative_overlap,
+                last_event,
+            },
+            other => other,
+        };
+        RunError::Resume(format!("the checkpoint's state at t = {} s is invalid: {source}", checkpoint.engine.time_s))
+    })
 }
 
 /// Run every stage of `config`, feeding `observers` and reporting progress.
@@ -387,6 +457,10 @@ pub fn run_engine(
         let mut next_checkpoint = next_zero_crossing(&drive, engine.time() + config.checkpoint_interval_s);
         let mut came_to_rest = None;
         let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
+        // The collapse criterion's window (time, pair collisions at its start).
+        let watch_collapse = stage.tc_s == 0.0;
+        let mut window = (engine.time(), engine.counts().pair);
+        let mut collapsing = 0u32;
         let mut next_obs: Vec<f64> = match resumed {
             Some(cp) => cp.observers.iter().map(|o| o.next_sample_s).collect(),
             None => observers
@@ -405,6 +479,21 @@ pub fn run_engine(
             let t_next = end.min(next_series).min(t_obs).min(next_stop_check).min(next_checkpoint);
             engine.run_until(t_next).map_err(wrap)?;
             let now = engine.time();
+            if watch_collapse && now - window.0 >= COLLAPSE_WINDOW_S {
+                let pairs = engine.counts().pair;
+                let rate = (pairs - window.1) as f64 / (n * (now - window.0));
+                collapsing = if rate > COLLAPSE_PAIR_RATE { collapsing + 1 } else { 0 };
+                if collapsing >= COLLAPSE_WINDOWS {
+                    return Err(RunError::Collapse {
+                        stage: stage.name.clone(),
+                        index,
+                        time_s: now,
+                        rate,
+                        window_s: now - window.0,
+                    });
+                }
+                window = (now, pairs);
+            }
             if now >= next_series {
                 record_series(engine, &mut series);
                 next_series += config.series_interval_s;
