@@ -265,8 +265,99 @@ fn create(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     Ok(std::io::BufWriter::new(f))
 }
 
+/// Largest Gaussian blur σ of `--blur`, in pixels.
+pub const MAX_BLUR_PX: f64 = 20.0;
+/// Largest scale of `--px-per-dl`, in pixels per d_L.
+pub const MAX_PX_PER_DL: f64 = 500.0;
+/// Most pixels of one rendered image (a 25 mm tube at 40 px per d_L has 176 400).
+pub const MAX_PIXELS: f64 = 5e7;
+
+/// `flag` = `value` must be finite and in `[lo, hi]`.
+fn check_range(flag: &str, value: f64, lo: f64, hi: f64) -> anyhow::Result<()> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(UsageError(format!("{flag} = {value}: must be in [{lo}, {hi}]")).into())
+    }
+}
+
+impl ImagingFlags {
+    /// The flags' documented ranges: sizes in (0, 100] mm, scale in (0, 500] px per d_L, blur σ
+    /// in [0, 20] px.
+    fn check(&self) -> anyhow::Result<()> {
+        for (flag, v) in [("--d-large-mm", self.d_large_mm), ("--d-small-mm", self.d_small_mm)] {
+            if let Some(d) = v
+                && !(d.is_finite() && d > 0.0 && d <= 100.0)
+            {
+                return Err(UsageError(format!("{flag} = {d}: must be in (0, 100]")).into());
+            }
+        }
+        if let Some(s) = self.px_per_dl
+            && !(s.is_finite() && s > 0.0 && s <= MAX_PX_PER_DL)
+        {
+            return Err(UsageError(format!("--px-per-dl = {s}: must be in (0, {MAX_PX_PER_DL}]")).into());
+        }
+        check_range("--blur", self.blur, 0.0, MAX_BLUR_PX)
+    }
+}
+
+impl NoiseFlags {
+    /// Noise σ and illumination depth in [0, 1].
+    fn check(&self) -> anyhow::Result<()> {
+        check_range("--noise", self.noise, 0.0, 1.0)?;
+        check_range("--uneven", self.uneven, 0.0, 1.0)
+    }
+}
+
+/// The tube width of `--width-mm` in (0, 1000] mm.
+fn check_width(width_mm: Option<f64>) -> anyhow::Result<()> {
+    match width_mm {
+        Some(w) if !(w.is_finite() && w > 0.0 && w <= 1000.0) => {
+            Err(UsageError(format!("--width-mm = {w}: must be in (0, 1000]")).into())
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Every sphere valid and no larger than the tube (a radius in mm written as metres would
+/// otherwise make a sphere wider than the image), and an image of at most [`MAX_PIXELS`].
+fn check_scene(input: &Path, spheres: &[Sphere], container: Container, camera: &Camera) -> anyhow::Result<()> {
+    for p in spheres {
+        p.check().map_err(|e| UsageError(format!("{}: {e}", input.display())))?;
+        if p.radius > 0.5 * container.lx.max(container.ly) {
+            return Err(UsageError(format!(
+                "{}: sphere {} has radius_m = {}: must be at most half the tube width ({} m)",
+                input.display(),
+                p.id,
+                p.radius,
+                0.5 * container.lx.max(container.ly)
+            ))
+            .into());
+        }
+    }
+    let pixels = camera.width as f64 * camera.height as f64;
+    if pixels > MAX_PIXELS {
+        return Err(UsageError(format!(
+            "the image would have {}×{} pixels; at most {MAX_PIXELS:e} are allowed (lower --px-per-dl, or --z-max-mm for a side view)",
+            camera.width, camera.height
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 /// Runs `granseg render`.
 pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    args.imaging.check()?;
+    args.noise.check()?;
+    check_width(args.width_mm)?;
+    for (flag, v) in [("--z-min-mm", Some(args.z_min_mm)), ("--z-max-mm", args.z_max_mm)] {
+        if let Some(z) = v
+            && !(z.is_finite() && z.abs() <= 1e4)
+        {
+            return Err(UsageError(format!("{flag} = {z}: must be in [-1e4, 1e4]")).into());
+        }
+    }
     let input = read_input(&args.input)?;
     let sizes = args.imaging.sizes(input.diameters)?;
     let container = container(args.width_mm, &input);
@@ -282,6 +373,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             Camera::side(container, [args.z_min_mm * 1e-3, z_max], s)?
         }
     };
+    check_scene(&args.input, spheres, container, &camera)?;
     let options = args.noise.options(args.imaging.blur);
     let t = std::time::Instant::now();
     let r = render_view(spheres, &camera, &options)?;
@@ -313,6 +405,12 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
 
 /// Runs `granseg count`.
 pub fn count(args: &CountArgs) -> anyhow::Result<()> {
+    args.imaging.check()?;
+    args.noise.check()?;
+    check_width(args.width_mm)?;
+    if let Some(na) = args.aperture {
+        check_range("--aperture", na, 0.0, 1.0)?;
+    }
     if let Some(run) = &args.validate {
         return validate(args, run);
     }
@@ -328,6 +426,45 @@ pub fn count(args: &CountArgs) -> anyhow::Result<()> {
     let sizes = args.imaging.sizes([None, None])?;
     let point = io::load_gray(point).map_err(|e| UsageError(e.to_string()))?;
     let diffuse = io::load_gray(diffuse).map_err(|e| UsageError(e.to_string()))?;
+    if point.width() as f64 * point.height() as f64 > MAX_PIXELS {
+        return Err(UsageError(format!(
+            "{}: {}×{} pixels; at most {MAX_PIXELS:e} are allowed",
+            args.images[0].display(),
+            point.width(),
+            point.height()
+        ))
+        .into());
+    }
+    if point.dimensions() != diffuse.dimensions() {
+        return Err(UsageError(format!(
+            "{}: {}×{} pixels, but the point-light image {} has {}×{}",
+            args.images[1].display(),
+            diffuse.width(),
+            diffuse.height(),
+            args.images[0].display(),
+            point.width(),
+            point.height()
+        ))
+        .into());
+    }
+    let ids = match &args.ids {
+        Some(path) => {
+            let ids = io::load_ids_png(path).map_err(|e| UsageError(e.to_string()))?;
+            if (ids.width(), ids.height()) != point.dimensions() {
+                return Err(UsageError(format!(
+                    "--ids = {}: {}×{} pixels, but the images have {}×{}",
+                    path.display(),
+                    ids.width(),
+                    ids.height(),
+                    point.width(),
+                    point.height()
+                ))
+                .into());
+            }
+            Some(ids)
+        }
+        None => None,
+    };
     let s = sizes.px_per_metre(args.imaging.px_per_dl.unwrap_or(40.0));
     let mut options = RenderOptions::clean();
     options.imperfections.blur_sigma_px = args.imaging.blur;
@@ -341,9 +478,8 @@ pub fn count(args: &CountArgs) -> anyhow::Result<()> {
     if let Some(p) = &args.annotated {
         io::save_png_rgb(p, &annotate(&diffuse, &det, 0.5 * sizes.d_large * s))?;
     }
-    if let (Some(ids), Some(truth)) = (&args.ids, &args.truth) {
-        let ids = io::load_ids_png(ids)?;
-        let truth = io::read_truth_csv(truth)?;
+    if let (Some(ids), Some(truth)) = (ids, &args.truth) {
+        let truth = io::read_truth_csv(truth).map_err(|e| UsageError(e.to_string()))?;
         println!("validation: {}", validate_detections(&det, &truth, &ids));
     }
     Ok(())

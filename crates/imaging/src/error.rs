@@ -59,6 +59,14 @@ pub enum Error {
         /// What was wrong.
         message: String,
     },
+    /// A file holds something else than it should (e.g. an id buffer that is not 8-bit RGB).
+    #[error("{path}: {message}")]
+    Format {
+        /// The file.
+        path: String,
+        /// What is wrong, and what is expected.
+        message: String,
+    },
     /// Reading or writing an image failed.
     #[error("image {path}: {source}")]
     Image {

@@ -136,8 +136,17 @@ pub fn save_ids_png(path: &Path, ids: &IdBuffer) -> Result<()> {
 }
 
 /// Loads an id buffer written by [`save_ids_png`].
+/// Anything but an 8-bit RGB image (what [`save_ids_png`] writes) is refused: a grey or RGBA
+/// image converted to RGB would decode into ids of spheres that do not exist.
 pub fn load_ids_png(path: &Path) -> Result<IdBuffer> {
-    let img = image::open(path).map_err(img_err(path))?.into_rgb8();
+    let img = image::open(path).map_err(img_err(path))?;
+    if img.color() != image::ColorType::Rgb8 {
+        return Err(Error::Format {
+            path: path.display().to_string(),
+            message: format!("an id buffer must be an 8-bit RGB PNG (as render --ids writes), not {:?}", img.color()),
+        });
+    }
+    let img = img.into_rgb8();
     let ids = img
         .pixels()
         .map(|p| {
