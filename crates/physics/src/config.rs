@@ -860,6 +860,43 @@ cycles = 10
     }
 
     #[test]
+    fn every_bound_is_checked_before_the_run_and_names_its_key() {
+        let cases: &[(&str, &str, &str)] = &[
+            // Tiny equal diameters: ~10³⁰⁰ particles (once a capacity overflow).
+            ("d_small_mm = 1.19", "d_small_mm = 1e-300\nd_large_mm = 1e-300", "sample.layers_large = 1: gives"),
+            // 10¹² particles (once an abort in the allocator).
+            ("d_small_mm = 1.19", "d_small_mm = 0.001\nd_large_mm = 0.001", "at most 2000000 particles"),
+            ("layers_small = 1.0", "n_small = 4000000000", "sample.n_small: 128 large + 4000000000 small"),
+            // Given counts of tiny spheres: the cell grid.
+            ("layers_small = 1.0", "n_small = 10", ""),
+            ("seed = 1", "seed = 1\n[output]\nseries_interval_s = 1e-12", "output.series_interval_s = 1e-12:"),
+            ("gamma = 4.5", "gamma = 0.0", "stage[0].gamma = 0: gives Γ = 0.000e0 at frequency_hz = 15"),
+            ("frequency_hz = 15.0", "frequency_hz = 1e300", "stage[0].frequency_hz = 1e300: must be > 0 and ≤ 1e4"),
+            ("gamma = 4.5", "gamma = 1e5", "stage[0].gamma = 100000: gives Γ = 1.000e5"),
+            ("gamma = 4.5", "gamma = 900.0", "stage[0].gamma = 900: gives a plate amplitude of 993.9608 mm"),
+            ("cycles = 10", "cycles = 1e300", "stage[0].cycles = 1e300: lasts"),
+            ("name = \"shake\"", "name = \"a\\u0000b\"", "stage[0].name = \"a\\0b\""),
+            ("layers_large = 1.0", "layers_large = 400.0", "sample.layers_large = 400: 51200 large + 1024 small"),
+        ];
+        for (from, to, expected) in cases {
+            let text = TYPICAL.replace(from, to);
+            assert_ne!(text, TYPICAL, "{from}");
+            match RunConfig::parse(&text) {
+                Err(e) => assert!(e.to_string().contains(expected), "{to}: {e}"),
+                Ok(_) if expected.is_empty() => {}
+                Ok(_) => panic!("{to} is accepted"),
+            }
+        }
+        let tiny = TYPICAL.replace("layers_large = 1.0", "n_large = 10").replace("layers_small = 1.0", "n_small = 10");
+        let e = error(&tiny.replace("d_small_mm = 1.19", "d_small_mm = 1e-6"));
+        assert!(e.starts_with("sample.d_small_mm = 1e-6: a 25 mm × ") && e.contains("at most 5e7"), "{e}");
+        let stop = format!("{TYPICAL}[[stage]]\nname = \"stop\"\nkind = \"stop\"\ntc_s = 0.0\n");
+        assert!(error(&stop).starts_with("stage[1].tc_s = 0: must be > 0"), "{}", error(&stop));
+        // A still plate is fine with the TC model.
+        assert!(RunConfig::parse(&TYPICAL.replace("gamma = 4.5", "gamma = 0.0\ntc_s = 1e-4")).is_ok());
+    }
+
+    #[test]
     fn unknown_fields_are_errors() {
         let e = error(&TYPICAL.replace("gamma = 4.5", "gamma = 4.5\ngama = 3"));
         assert!(e.contains("unknown field") && e.contains("gama"), "{e}");

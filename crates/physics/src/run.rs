@@ -77,6 +77,36 @@ pub enum RunError {
     },
 }
 
+/// The collapse criterion of one stage: windows of at least [`COLLAPSE_WINDOW_S`], the pair
+/// collisions per particle per second in each, and how many in a row were above
+/// [`COLLAPSE_PAIR_RATE`].
+#[derive(Debug, Clone, Copy)]
+struct CollapseWatch {
+    start_s: f64,
+    start_pairs: u64,
+    above: u32,
+}
+
+impl CollapseWatch {
+    fn new(time_s: f64, pairs: u64) -> CollapseWatch {
+        CollapseWatch { start_s: time_s, start_pairs: pairs, above: 0 }
+    }
+
+    /// At a driver stop at `time_s` with `pairs` pair collisions so far among `n` particles: the
+    /// last window's rate and length once [`COLLAPSE_WINDOWS`] windows in a row were above the
+    /// limit.
+    fn check(&mut self, time_s: f64, pairs: u64, n: f64) -> Option<(f64, f64)> {
+        let window = time_s - self.start_s;
+        if window < COLLAPSE_WINDOW_S {
+            return None;
+        }
+        let rate = pairs.saturating_sub(self.start_pairs) as f64 / (n * window);
+        self.above = if rate > COLLAPSE_PAIR_RATE { self.above + 1 } else { 0 };
+        *self = CollapseWatch { start_s: time_s, start_pairs: pairs, above: self.above };
+        (self.above >= COLLAPSE_WINDOWS).then_some((rate, window))
+    }
+}
+
 /// What happened in one stage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StageRecord {
@@ -457,10 +487,8 @@ pub fn run_engine(
         let mut next_checkpoint = next_zero_crossing(&drive, engine.time() + config.checkpoint_interval_s);
         let mut came_to_rest = None;
         let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
-        // The collapse criterion's window (time, pair collisions at its start).
         let watch_collapse = stage.tc_s == 0.0;
-        let mut window = (engine.time(), engine.counts().pair);
-        let mut collapsing = 0u32;
+        let mut collapse = CollapseWatch::new(engine.time(), engine.counts().pair);
         let mut next_obs: Vec<f64> = match resumed {
             Some(cp) => cp.observers.iter().map(|o| o.next_sample_s).collect(),
             None => observers
@@ -479,20 +507,8 @@ pub fn run_engine(
             let t_next = end.min(next_series).min(t_obs).min(next_stop_check).min(next_checkpoint);
             engine.run_until(t_next).map_err(wrap)?;
             let now = engine.time();
-            if watch_collapse && now - window.0 >= COLLAPSE_WINDOW_S {
-                let pairs = engine.counts().pair;
-                let rate = (pairs - window.1) as f64 / (n * (now - window.0));
-                collapsing = if rate > COLLAPSE_PAIR_RATE { collapsing + 1 } else { 0 };
-                if collapsing >= COLLAPSE_WINDOWS {
-                    return Err(RunError::Collapse {
-                        stage: stage.name.clone(),
-                        index,
-                        time_s: now,
-                        rate,
-                        window_s: now - window.0,
-                    });
-                }
-                window = (now, pairs);
+            if watch_collapse && let Some((rate, window_s)) = collapse.check(now, engine.counts().pair, n) {
+                return Err(RunError::Collapse { stage: stage.name.clone(), index, time_s: now, rate, window_s });
             }
             if now >= next_series {
                 record_series(engine, &mut series);
@@ -602,5 +618,38 @@ fn difference(a: &EventCounts, b: &EventCounts) -> EventCounts {
         lid: a.lid - b.lid,
         cell: a.cell - b.cell,
         stale: a.stale - b.stale,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn collapse_needs_three_windows_in_a_row_above_the_rate() {
+        let n = 1000.0;
+        // Windows of 0.125 s (exact in binary, so every one is at least the minimum).
+        let dt = 0.125;
+        assert!(dt >= COLLAPSE_WINDOW_S);
+        let step = |rate: f64| (rate * n * dt) as u64;
+        let mut w = CollapseWatch::new(0.0, 0);
+        let mut pairs = 0;
+        let mut t = 0.0;
+        let mut feed = |w: &mut CollapseWatch, rate: f64| {
+            t += dt;
+            pairs += step(rate);
+            w.check(t, pairs, n)
+        };
+        // A hard landing: two windows above, one below, two above: no collapse.
+        for rate in [8e4, 8e4, 1e3, 8e4, 8e4] {
+            assert_eq!(feed(&mut w, rate), None);
+        }
+        // The third window in a row above the limit is a collapse, with that window's rate.
+        let (rate, window) = feed(&mut w, 8e4).expect("collapse");
+        assert!((rate - 8e4).abs() < 1.0 && window == dt, "{rate} {window}");
+        // A window shorter than the minimum is not judged.
+        let mut w = CollapseWatch::new(0.0, 0);
+        assert_eq!(w.check(0.5 * COLLAPSE_WINDOW_S, 1 << 40, n), None);
+        assert_eq!(w.above, 0);
     }
 }

@@ -84,6 +84,36 @@ fn checkpoints_that_do_not_fit_are_refused() {
     }
 }
 
+/// A checkpoint of another particle count, or whose particles overlap, is refused before any
+/// event, and the overlap is reported at the checkpoint's time.
+#[test]
+fn checkpoints_of_another_sample_or_an_invalid_state_are_refused() {
+    let (_, v) = RunConfig::parse(CONFIG).unwrap();
+    let mut checkpoints: Vec<RunCheckpoint> = Vec::new();
+    let mut engine = build_engine(&v).unwrap();
+    run_engine(&mut engine, &v, &mut [], &mut |_: &Progress<'_>| {}, None, &mut |cp: &RunCheckpoint| {
+        checkpoints.push(cp.clone())
+    })
+    .unwrap();
+    let good = checkpoints[1].clone();
+    assert!(good.engine.time_s > 0.0);
+    let mut fewer = good.clone();
+    fewer.engine.positions_m.pop();
+    match restore_engine(&v, &fewer) {
+        Err(RunError::Resume(why)) => assert!(why.contains("particles"), "{why}"),
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    let mut overlapping = good.clone();
+    overlapping.engine.positions_m[1] = overlapping.engine.positions_m[0];
+    match restore_engine(&v, &overlapping) {
+        Err(RunError::Resume(why)) => {
+            let at = format!("t = {} s", good.engine.time_s);
+            assert!(why.contains(&at) && why.contains("overlap") && !why.contains("t = 0 s"), "{why}");
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+}
+
 /// A sink that stops the run makes it end with `Interrupted` right after the checkpoint it
 /// stored, and the run resumed from that checkpoint is the uninterrupted one.
 #[test]
