@@ -109,7 +109,7 @@ pub fn assemble(
     }
     let table = headline::table(&outputs, &results);
     let text = format!("Headline numbers, quality {quality}, {} runs{note}\n\n{table}", plan.runs.len());
-    std::fs::write(out.join(headline_name), text)
+    crate::write_atomic(&out.join(headline_name), text.as_bytes())
         .with_context(|| format!("writing {}", out.join(headline_name).display()))?;
     Ok(table)
 }

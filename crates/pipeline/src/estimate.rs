@@ -251,7 +251,7 @@ pub fn estimate(plan: &Plan, from: Option<&Path>, rate: f64, table_file: Option<
     let pricing = price(plan, from)?;
     let mut out = String::new();
     if let Some(path) = table_file {
-        std::fs::write(path, table(plan, &pricing, rate))
+        crate::write_atomic(path, table(plan, &pricing, rate).as_bytes())
             .map_err(|e| crate::input_error(format!("cannot write {}: {e}", path.display())))?;
         out.push_str(&format!("wrote the estimate of each run to {}\n", path.display()));
     }

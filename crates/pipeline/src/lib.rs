@@ -75,10 +75,33 @@ pub fn read_plan(path: &Path) -> anyhow::Result<granseg_figures::Plan> {
     granseg_figures::Plan::from_toml(&text).map_err(|e| input_error(format!("{}: {e}", path.display())))
 }
 
-/// Write a plan file (atomically: a temporary file renamed onto the target).
-pub fn write_plan(path: &Path, plan: &granseg_figures::Plan) -> anyhow::Result<()> {
-    let tmp = path.with_extension(format!("toml.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, plan.to_toml()).map_err(|e| input_error(format!("cannot write {}: {e}", tmp.display())))?;
-    std::fs::rename(&tmp, path).map_err(|e| input_error(format!("cannot rename onto {}: {e}", path.display())))?;
+/// Write `bytes` to `path` atomically: into a temporary file `NAME.<pid>.tmp` beside it, which is
+/// written, synced and closed before it is renamed onto `path` (the rename then synced through
+/// the directory where the file system can). A process killed at any step leaves either the old
+/// file (or none) or the complete new one under `path`, at most a `*.tmp` file beside it.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!("{name}.{}.tmp", std::process::id()));
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+        // `f` is closed here, before the rename.
+    })();
+    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    if let Some(dir) = path.parent() {
+        let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+        let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
+    }
     Ok(())
+}
+
+/// Write a plan file (atomically, [`write_atomic`]).
+pub fn write_plan(path: &Path, plan: &granseg_figures::Plan) -> anyhow::Result<()> {
+    write_atomic(path, plan.to_toml().as_bytes())
+        .map_err(|e| input_error(format!("cannot write {}: {e}", path.display())))
 }

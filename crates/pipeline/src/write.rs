@@ -44,8 +44,8 @@ pub fn figure(dir: &Path, id: &str, out: &FigureOutput) -> Result<()> {
     w.finish().with_context(|| format!("writing {}", h5.display()))?;
     let img = granseg_figures::plot::render(&out.plot, id)?;
     let png = dir.join(format!("{id}.png"));
-    let tmp = dir.join(format!("{id}.png.{}.tmp", std::process::id()));
-    img.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, &png).with_context(|| format!("renaming onto {}", png.display()))?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut bytes, image::ImageFormat::Png).with_context(|| format!("encoding {}", png.display()))?;
+    crate::write_atomic(&png, bytes.get_ref()).with_context(|| format!("writing {}", png.display()))?;
     Ok(())
 }
