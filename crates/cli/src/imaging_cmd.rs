@@ -188,7 +188,7 @@ fn is_run_file(path: &Path) -> bool {
 
 /// Reads the final state of a run file (docs/hdf5-layout.md, "Run files").
 fn read_run_file(path: &Path) -> anyhow::Result<Input> {
-    let r = H5Reader::open(path).map_err(|e| UsageError(format!("cannot open run file {}: {e}", path.display())))?;
+    let r = H5Reader::open(path).map_err(|e| UsageError(format!("cannot open run file {e}")))?;
     for name in ["final_state/position", "final_state/radius", "final_state/species"] {
         if r.kind(name).ok().flatten().is_none() {
             return Err(UsageError(format!("{}: no final state ({name} is missing)", path.display())).into());

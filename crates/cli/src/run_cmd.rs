@@ -164,7 +164,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let resume_from = match (&args.checkpoint, args.resume) {
         (Some(path), true) if path.exists() => {
             let (stored, cp) = read_checkpoint(path)
-                .map_err(|e| UsageError(format!("cannot read checkpoint {}: {e}", path.display())))?;
+                .map_err(|e| UsageError(format!("cannot read checkpoint {e}")))?;
             if stored != config_toml {
                 return Err(
                     UsageError(format!("checkpoint {} belongs to another config (or seed)", path.display())).into()

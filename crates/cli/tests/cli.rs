@@ -86,7 +86,7 @@ fn bad_input_exits_2_with_one_line_and_no_file() {
     assert_usage_error(&run(&dir, &SHORT.replace("gamma = 4.5", "gamma = 4.5\ngama = 1"), "out.h5"), "gama");
     assert_usage_error(&run(&dir, &SHORT.replace("gamma = 4.5", "gamma = -2"), "out.h5"), "stage[0].gamma");
     let too_many = SHORT.replace("layers_small = 0.5", "layers_small = 400.0");
-    assert_usage_error(&run(&dir, &too_many, "out.h5"), "does not fit");
+    assert_usage_error(&run(&dir, &too_many, "out.h5"), "sample.layers_small = 400: ");
     assert!(!out.exists());
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".h5")));
     let _ = std::fs::remove_dir_all(&dir);

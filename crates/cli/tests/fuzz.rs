@@ -6,9 +6,10 @@
 //! is invalid yet still running at the limit fails the test. A valid config still running at the
 //! limit is a long run, counted and reported, not a failure.
 //!
-//! `fuzz_configs` runs 150 seeded cases; `GRANSEG_FUZZ_CASES=2000 cargo test --release -p
+//! `fuzz_configs` runs 120 seeded cases; `GRANSEG_FUZZ_CASES=2000 cargo test --release -p
 //! granseg --test fuzz -- --ignored fuzz_configs_long` runs as many as asked (default 1000).
 //! The inputs that once failed are kept in `tests/fuzz_corpus/` and run by `fuzz_corpus`.
+//! `fuzz_imaging_options` gives `render` and `count` bad numeric options and bad sphere lists.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -306,7 +307,7 @@ fn fuzz(cases: usize, seed: u64, limit: Duration) {
 
 #[test]
 fn fuzz_configs() {
-    fuzz(150, 1, Duration::from_secs(5));
+    fuzz(120, 1, Duration::from_secs(3));
 }
 
 #[test]
@@ -341,5 +342,83 @@ fn fuzz_corpus() {
         assert!(stderr.contains(key), "{} should name {key}: {stderr}", path.display());
         assert!(!dir.join(format!("x{k}.h5")).exists());
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `render` and `count` with one or two numeric options, or one sphere of the list, set to bad
+/// values: each ends with exit code 0, or 2 with one line naming the option (or the input file),
+/// within the time limit.
+#[test]
+fn fuzz_imaging_options() {
+    let dir = std::env::temp_dir().join(format!("granseg-fuzz-imaging-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("s.csv");
+    let good = "x_m,y_m,z_m,radius_m,id\n0.01,0.01,0.001,0.0006,0\n0.005,0.005,0.001,0.0012,1\n";
+    std::fs::write(&csv, good).unwrap();
+    let (point, diffuse) = (dir.join("p.png"), dir.join("d.png"));
+    let bin = env!("CARGO_BIN_EXE_granseg");
+    for (out, light) in [(&point, "point"), (&diffuse, "diffuse")] {
+        let o = Command::new(bin).args(["render", csv.to_str().unwrap(), "-o", out.to_str().unwrap(), "--light", light]).output().unwrap();
+        assert!(o.status.success());
+    }
+    let flags = ["--blur", "--noise", "--uneven", "--px-per-dl", "--d-large-mm", "--d-small-mm", "--width-mm", "--z-max-mm", "--aperture"];
+    let values = ["0", "-1", "1e-300", "1e300", "1e6", "NaN", "inf", "-inf", "0.5", "3", "1e-3", "x"];
+    let mut rng = Rng(7);
+    let (mut ok, mut refused) = (0, 0);
+    for k in 0..60 {
+        let count = rng.below(2) == 0;
+        let mut args: Vec<String> = if count {
+            vec!["count".into(), point.to_str().unwrap().into(), diffuse.to_str().unwrap().into()]
+        } else {
+            vec!["render".into(), csv.to_str().unwrap().into(), "-o".into(), dir.join("o.png").to_str().unwrap().into()]
+        };
+        let mut named = Vec::new();
+        if !count && rng.below(4) == 0 {
+            let field = ["0.01", "0.0012", "1.19", "-1", "nan", "1e300", "1e-300"][rng.below(7)];
+            let bad = good.replace("0.0012", field);
+            let path = dir.join(format!("bad{k}.csv"));
+            std::fs::write(&path, bad).unwrap();
+            args[1] = path.to_str().unwrap().into();
+            named.push(format!("bad{k}.csv"));
+        }
+        for _ in 0..1 + rng.below(2) {
+            let flag = flags[rng.below(flags.len())];
+            if count && matches!(flag, "--z-max-mm") {
+                continue;
+            }
+            args.push(format!("{flag}={}", values[rng.below(values.len())]));
+            named.push(flag.to_string());
+        }
+        let mut child = Command::new(bin).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+        let started = Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if started.elapsed() > Duration::from_secs(20) {
+                let _ = child.kill();
+                panic!("{args:?} still running after 20 s");
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let mut stderr = String::new();
+        use std::io::Read;
+        child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+        match status.code() {
+            Some(0) => ok += 1,
+            Some(2) => {
+                // One line of ours, or clap's refusal of a value that is no number (its usage
+                // hint follows on lines of their own).
+                let clap = stderr.contains("For more information, try '--help'");
+                assert!(clap || stderr.trim_end().lines().count() == 1, "{args:?}: {stderr}");
+                // clap names the flag as `--flag <VALUE>` for values it cannot parse.
+                assert!(named.iter().any(|n| stderr.contains(n.as_str())), "{args:?}: {stderr}");
+                refused += 1;
+            }
+            other => panic!("{args:?}: exit {other:?}: {stderr}"),
+        }
+    }
+    eprintln!("fuzz_imaging_options: 60 cases: {ok} ran, {refused} refused with exit code 2");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -196,3 +196,25 @@ fn a_kill_at_any_write_step_leaves_no_file_or_the_complete_one() {
     assert!(kills > 10, "the injections killed the run {kills} times");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A bed at Γ 0.5 without the TC model collapses (about 9e4 pair collisions per particle per
+/// simulated second from 0.1 s on): the run stops at 0.4 s with exit code 2, naming the stage and
+/// its `tc_s` key, instead of running its 2 s (an hour of wall time). Long (about a minute):
+/// `cargo test --release -p granseg --test hardening -- --ignored`.
+#[test]
+#[ignore = "about a minute of simulation"]
+fn a_collapsing_stage_without_the_tc_model_stops_with_exit_code_2() {
+    let dir = scratch("collapse");
+    let cfg = dir.join("c.toml");
+    std::fs::write(
+        &cfg,
+        "seed = 1\n[sample]\nd_small_mm = 1.19\nlayers_large = 1.0\nlayers_small = 1.0\n[output]\nseries_interval_s = 0.005\n\
+         [[stage]]\nname = \"settle\"\nfrequency_hz = 15.0\ngamma = 0.5\nduration_s = 2.0\n",
+    )
+    .unwrap();
+    let o = granseg(&["run", s(&cfg), "-o", s(&dir.join("out.h5")), "-q"]);
+    assert_usage_error(&o, "stage \"settle\" (stage[0]): inelastic collapse at t = 0.4000 s");
+    assert_usage_error(&o, "stage[0].tc_s");
+    assert!(!dir.join("out.h5").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

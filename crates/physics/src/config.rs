@@ -33,6 +33,9 @@ pub const MAX_CELLS: f64 = 5e7;
 /// Most samples a time series or an observer may take in one run (estimated from the stage
 /// durations before the first event): 10⁷ samples of the energy series hold 800 MB.
 pub const MAX_SAMPLES: f64 = 1e7;
+/// Most engine rebuilds (checkpoint times, `output.checkpoint_interval_s`) in one run; without a
+/// drive (a stop stage, a periodic box) a checkpoint time is not rounded to a whole cycle.
+pub const MAX_REBUILDS: f64 = 1e6;
 /// Highest drive frequency, in Hz.
 pub const MAX_FREQUENCY_HZ: f64 = 1e4;
 /// Highest dimensionless peak acceleration Γ = (2πf)²A/g of a shaking stage.
@@ -582,6 +585,18 @@ impl RunConfig {
         for st in &stages {
             total_s += st.duration_s;
         }
+        let rebuilds = total_s / cp;
+        if !(rebuilds <= MAX_REBUILDS) {
+            return Err(ConfigError::OutOfRange {
+                field: "output.checkpoint_interval_s".into(),
+                value: show(cp),
+                allowed: format!(
+                    "{} s of stages would rebuild the engine {rebuilds:.3e} times; at most {MAX_REBUILDS:e} are allowed (an interval of at least {:.3e} s)",
+                    show(total_s),
+                    total_s / MAX_REBUILDS
+                ),
+            });
+        }
         let series = total_s / self.output.series_interval_s + stages.len() as f64 + 1.0;
         if !(series <= MAX_SAMPLES) {
             return Err(ConfigError::OutOfRange {
@@ -870,6 +885,7 @@ cycles = 10
             // Given counts of tiny spheres: the cell grid.
             ("layers_small = 1.0", "n_small = 10", ""),
             ("seed = 1", "seed = 1\n[output]\nseries_interval_s = 1e-12", "output.series_interval_s = 1e-12:"),
+            ("seed = 1", "seed = 1\n[output]\ncheckpoint_interval_s = 1e-12", "output.checkpoint_interval_s = 1e-12:"),
             ("gamma = 4.5", "gamma = 0.0", "stage[0].gamma = 0: gives Γ = 0.000e0 at frequency_hz = 15"),
             ("frequency_hz = 15.0", "frequency_hz = 1e300", "stage[0].frequency_hz = 1e300: must be > 0 and ≤ 1e4"),
             ("gamma = 4.5", "gamma = 1e5", "stage[0].gamma = 100000: gives Γ = 1.000e5"),

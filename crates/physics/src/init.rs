@@ -53,7 +53,12 @@ pub fn place(config: &Validated) -> Result<Vec<ParticleInit>, ConfigError> {
     let (z_lo, z_hi, z_max) = if periodic_box {
         if solid > 0.45 * w * w * setup.height_m {
             return Err(ConfigError::DoesNotFit {
-                what: format!("packing fraction {:.3} is above 0.45", solid / (w * w * setup.height_m)),
+                what: format!(
+                    "the spheres of sample.n_* / sample.layers_* fill {:.3} of the periodic box (container.width_mm = {}, container.height_mm = {}); at most 0.45",
+                    solid / (w * w * setup.height_m),
+                    w * 1e3,
+                    setup.height_m * 1e3
+                ),
             });
         }
         (0.0, setup.height_m, setup.height_m)
@@ -135,7 +140,11 @@ fn random_sequential(
             if !done {
                 if periodic_box || z_hi >= z_max {
                     return Err(ConfigError::DoesNotFit {
-                        what: format!("{n} spheres could not be placed without overlap in the container"),
+                        what: format!(
+                            "{n} spheres (sample.n_* / sample.layers_*) could not be placed without overlap in the container (container.width_mm = {}, container.height_mm = {})",
+                            w * 1e3,
+                            setup.height_m * 1e3
+                        ),
                     });
                 }
                 z_hi = (z_hi + 0.1 * (z_hi - z_lo)).min(z_max);
@@ -153,7 +162,10 @@ fn fcc_sites(n: usize, side: f64, order: &[usize], sigma: f64) -> Result<Vec<Opt
     let a = side / k as f64;
     if a / std::f64::consts::SQRT_2 < sigma * (1.0 + 1e-6) {
         return Err(ConfigError::DoesNotFit {
-            what: format!("{n} spheres do not fit an FCC lattice in a {side} m cube"),
+            what: format!(
+                "{n} spheres (sample.n_* / sample.layers_*) do not fit an FCC lattice in a periodic box of container.width_mm = {}",
+                side * 1e3
+            ),
         });
     }
     let basis = [[0.25, 0.25, 0.25], [0.75, 0.75, 0.25], [0.75, 0.25, 0.75], [0.25, 0.75, 0.75]];
