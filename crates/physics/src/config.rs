@@ -25,7 +25,7 @@ pub const STOP_TC_S: f64 = 1e-3;
 /// Rest criterion of a stop stage unless set: kinetic energy per particle in m_S g d_S.
 pub const STOP_REST_ENERGY: f64 = 1e-2;
 
-/// Most particles a run may have (both species together); the engine needs about 1 kB each.
+/// Most particles a run may have (both species together).
 pub const MAX_PARTICLES: usize = 2_000_000;
 /// Most cells the engine's fine cell grid may have (cells ≥ d_S over the tube and the plate's
 /// travel): it bounds the container in units of the small diameter.
