@@ -276,6 +276,9 @@ fn run_case(dir: &Path, k: usize, text: &str, touched: &[String], limit: Duratio
     let _ = std::fs::remove_file(&out);
     if let Outcome::Failure(why) = &outcome {
         eprintln!("case {k} ({touched:?}): {why}\n--- stderr:\n{stderr}--- config:\n{text}\n");
+    } else if outcome == Outcome::Long {
+        eprintln!("case {k} ({touched:?}): valid, still running at {limit:?}");
+        let _ = std::fs::remove_file(&cfg);
     } else {
         let _ = std::fs::remove_file(&cfg);
     }

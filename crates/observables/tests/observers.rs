@@ -542,6 +542,7 @@ name = "rest"
 frequency_hz = 15.0
 gamma = 0.0
 cycles = 1.0
+tc_s = 1e-3
 "#;
     let (_, config) = granseg_physics::RunConfig::parse(text).unwrap();
     let (r_l, r_s) = (0.5 * config.sample.d_large_m, 0.5 * config.sample.d_small_m);

@@ -42,8 +42,8 @@ pub const MAX_FREQUENCY_HZ: f64 = 1e4;
 pub const MAX_GAMMA: f64 = 1e3;
 /// Longest simulated duration of one stage, in s.
 pub const MAX_STAGE_S: f64 = 1e6;
-/// Below this Γ the plate counts as still: a shaking stage with such a drive needs the TC model
-/// (`tc_s` > 0), or the bed resting on it collapses inelastically.
+/// Below this Γ the plate counts as still: a shaking stage with such a drive and inelastic
+/// collisions needs the TC model (`tc_s` > 0), or the bed resting on it collapses.
 pub const STILL_GAMMA: f64 = 1e-6;
 
 /// A whole run: the sample, the container, the contact model and the stages.
@@ -619,6 +619,11 @@ impl RunConfig {
         })
     }
 
+    /// Whether any collision loses energy (the normal restitution of pairs or walls below 1).
+    fn inelastic(&self) -> bool {
+        self.collisions.e_normal < 1.0 || self.collisions.e_normal_wall < 1.0
+    }
+
     fn validate_stage(&self, n: usize, st: &StageConfig, sample: &Sample, gravity: f64) -> Result<Stage, ConfigError> {
         let field = |name: &str| format!("stage[{n}].{name}");
         let periodic_box = self.container.lateral == Lateral::PeriodicBox;
@@ -649,11 +654,12 @@ impl RunConfig {
                 let duration = st.duration_s.unwrap_or(5.0);
                 range(field("duration_s"), duration, duration > 0.0 && duration <= MAX_STAGE_S, "must be > 0 and ≤ 1e6")?;
                 let tc = st.tc_s.unwrap_or(STOP_TC_S);
+                range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0 (0 only with elastic collisions)")?;
                 range(
                     field("tc_s"),
                     tc,
-                    tc > 0.0,
-                    "must be > 0: a bed coming to rest collapses inelastically without the TC model",
+                    tc > 0.0 || !self.inelastic(),
+                    "must be > 0: a bed coming to rest with inelastic collisions collapses without the TC model",
                 )?;
                 let rest = st.rest_energy.unwrap_or(STOP_REST_ENERGY);
                 range(field("rest_energy"), rest, rest > 0.0, "must be > 0")?;
@@ -770,12 +776,12 @@ impl RunConfig {
                             ),
                         });
                     }
-                    if gamma < STILL_GAMMA && tc == 0.0 {
+                    if gamma < STILL_GAMMA && tc == 0.0 && self.inelastic() {
                         return Err(ConfigError::OutOfRange {
                             field: field(key),
                             value: show(value),
                             allowed: format!(
-                                "gives Γ = {gamma:.3e} at frequency_hz = {frequency}: the plate stands still and the bed on it collapses inelastically without the TC model; set {} > 0 (e.g. 1e-4) or use kind = \"stop\"",
+                                "gives Γ = {gamma:.3e} at frequency_hz = {frequency}: the plate stands still and a bed of inelastic spheres on it collapses without the TC model; set {} > 0 (e.g. 1e-4) or use kind = \"stop\"",
                                 field("tc_s")
                             ),
                         });
@@ -908,8 +914,10 @@ cycles = 10
         assert!(e.starts_with("sample.d_small_mm = 1e-6: a 25 mm × ") && e.contains("at most 5e7"), "{e}");
         let stop = format!("{TYPICAL}[[stage]]\nname = \"stop\"\nkind = \"stop\"\ntc_s = 0.0\n");
         assert!(error(&stop).starts_with("stage[1].tc_s = 0: must be > 0"), "{}", error(&stop));
-        // A still plate is fine with the TC model.
+        // A still plate is fine with the TC model, or with elastic collisions.
         assert!(RunConfig::parse(&TYPICAL.replace("gamma = 4.5", "gamma = 0.0\ntc_s = 1e-4")).is_ok());
+        let elastic = TYPICAL.replace("seed = 1", "seed = 1\n[collisions]\ne_normal = 1.0\ne_normal_wall = 1.0");
+        assert!(RunConfig::parse(&elastic.replace("gamma = 4.5", "gamma = 0.0")).is_ok());
     }
 
     #[test]

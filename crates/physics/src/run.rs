@@ -21,7 +21,8 @@ use crate::species::Species;
 /// Interval at which a stop stage checks its rest criterion, in s.
 const STOP_CHECK_S: f64 = 0.005;
 
-/// Collapse criterion: in a stage without the TC model, more pair collisions per particle per
+/// Collapse criterion: in a stage without the TC model and with inelastic collisions (normal
+/// restitution of pairs or walls below 1), more pair collisions per particle per
 /// simulated second than this, averaged over at least [`COLLAPSE_WINDOW_S`], stop the run with
 /// [`RunError::Collapse`] (docs/physics.md, "Inelastic collapse").
 pub const COLLAPSE_PAIR_RATE: f64 = 5e4;
@@ -487,7 +488,9 @@ pub fn run_engine(
         let mut next_checkpoint = next_zero_crossing(&drive, engine.time() + config.checkpoint_interval_s);
         let mut came_to_rest = None;
         let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
-        let watch_collapse = stage.tc_s == 0.0;
+        // Only inelastic collisions can collapse.
+        let watch_collapse =
+            stage.tc_s == 0.0 && (config.setup.particle.e_normal < 1.0 || config.setup.wall.e_normal < 1.0);
         let mut collapse = CollapseWatch::new(engine.time(), engine.counts().pair);
         let mut next_obs: Vec<f64> = match resumed {
             Some(cp) => cp.observers.iter().map(|o| o.next_sample_s).collect(),
