@@ -2,7 +2,7 @@
 //!
 //! A run goes through its stages in order. Each shaking stage starts at an upward zero crossing
 //! of the plate and lasts a whole number of cycles, so every change of drive happens at z_p = 0
-//! and the plate path stays continuous (SPEC §2). A stop stage halts the plate there, switches
+//! and the plate path stays continuous (docs/physics.md). A stop stage halts the plate there, switches
 //! the TC model on and ends when the kinetic energy per particle falls below its threshold (or,
 //! failing that, at its longest duration — recorded in the stage log, never silently).
 
@@ -20,6 +20,19 @@ use crate::species::Species;
 
 /// Interval at which a stop stage checks its rest criterion, in s.
 const STOP_CHECK_S: f64 = 0.005;
+
+/// Collapse criterion: in a stage without the TC model and with inelastic collisions (normal
+/// restitution of pairs or walls below 1), more pair collisions per particle per
+/// simulated second than this, averaged over at least [`COLLAPSE_WINDOW_S`], stop the run with
+/// [`RunError::Collapse`] (docs/physics.md, "Inelastic collapse").
+pub const COLLAPSE_PAIR_RATE: f64 = 5e4;
+/// Shortest window of simulated time over which the collapse criterion averages, in s. The
+/// driver checks at its own stops (time-series samples, observer samples, checkpoints), so a
+/// window is at least this long and at most this plus `output.series_interval_s`.
+pub const COLLAPSE_WINDOW_S: f64 = 0.1;
+/// Consecutive windows above [`COLLAPSE_PAIR_RATE`] that make a collapse: a bed that lands hard
+/// on the plate can pass the rate for one window; a collapsed one stays above it.
+pub const COLLAPSE_WINDOWS: u32 = 3;
 
 /// Errors of a run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -39,6 +52,23 @@ pub enum RunError {
     /// set); nothing was run.
     #[error("cannot resume: {0}")]
     Resume(String),
+    /// Inelastic collapse: a stage without the TC model made more pair collisions per particle
+    /// per simulated second than [`COLLAPSE_PAIR_RATE`].
+    #[error(
+        "stage {stage:?} (stage[{index}]): inelastic collapse at t = {time_s:.4} s: {rate:.3e} pair collisions per particle per simulated second averaged over the last {window_s:.3} s (the limit without the TC model is {COLLAPSE_PAIR_RATE:e} over {COLLAPSE_WINDOWS} windows of {COLLAPSE_WINDOW_S} s in a row); switch the TC model on with stage[{index}].tc_s or collisions.tc_s (e.g. 1e-4)"
+    )]
+    Collapse {
+        /// Stage name.
+        stage: String,
+        /// Stage index.
+        index: usize,
+        /// Time of the check, in s.
+        time_s: f64,
+        /// Pair collisions per particle per simulated second in the window.
+        rate: f64,
+        /// Length of the window, in s.
+        window_s: f64,
+    },
     /// The checkpoint sink asked the run to stop after storing a checkpoint at `time_s` (e.g. at
     /// the end of a batch job's time); the run continues from that checkpoint when resumed.
     #[error("interrupted after a checkpoint at t = {time_s} s")]
@@ -46,6 +76,36 @@ pub enum RunError {
         /// Time of the checkpoint, in s.
         time_s: f64,
     },
+}
+
+/// The collapse criterion of one stage: windows of at least [`COLLAPSE_WINDOW_S`], the pair
+/// collisions per particle per second in each, and how many in a row were above
+/// [`COLLAPSE_PAIR_RATE`].
+#[derive(Debug, Clone, Copy)]
+struct CollapseWatch {
+    start_s: f64,
+    start_pairs: u64,
+    above: u32,
+}
+
+impl CollapseWatch {
+    fn new(time_s: f64, pairs: u64) -> CollapseWatch {
+        CollapseWatch { start_s: time_s, start_pairs: pairs, above: 0 }
+    }
+
+    /// At a driver stop at `time_s` with `pairs` pair collisions so far among `n` particles: the
+    /// last window's rate and length once [`COLLAPSE_WINDOWS`] windows in a row were above the
+    /// limit.
+    fn check(&mut self, time_s: f64, pairs: u64, n: f64) -> Option<(f64, f64)> {
+        let window = time_s - self.start_s;
+        if window < COLLAPSE_WINDOW_S {
+            return None;
+        }
+        let rate = pairs.saturating_sub(self.start_pairs) as f64 / (n * window);
+        self.above = if rate > COLLAPSE_PAIR_RATE { self.above + 1 } else { 0 };
+        *self = CollapseWatch { start_s: time_s, start_pairs: pairs, above: self.above };
+        (self.above >= COLLAPSE_WINDOWS).then_some((rate, window))
+    }
 }
 
 /// What happened in one stage.
@@ -168,6 +228,28 @@ fn next_sample_time(sampling: Sampling, last: f64, now: f64, drive: &Drive) -> f
         }
         Sampling::StageEnds => f64::INFINITY,
     }
+}
+
+/// How many samples `sampling` takes over the stages of `config` for which `observes` holds (an
+/// upper estimate: a stop stage counted at its longest duration, one extra sample per stage).
+/// Callers refuse samplings above [`crate::config::MAX_SAMPLES`] before the first event.
+pub fn planned_samples(config: &Validated, sampling: Sampling, observes: &dyn Fn(&str) -> bool) -> f64 {
+    config
+        .stages
+        .iter()
+        .filter(|s| observes(&s.name))
+        .map(|s| match sampling {
+            Sampling::Interval { interval_s } => s.duration_s / interval_s + 1.0,
+            Sampling::PlatePhase { every_cycles, .. } => {
+                if s.frequency_hz > 0.0 {
+                    s.duration_s * s.frequency_hz / every_cycles.max(1) as f64 + 1.0
+                } else {
+                    0.0
+                }
+            }
+            Sampling::StageEnds => 1.0,
+        })
+        .sum()
 }
 
 /// Everything needed to continue a run from a checkpoint time: where the driver stands and the
@@ -295,8 +377,27 @@ pub fn build_engine(config: &Validated) -> Result<Engine, RunError> {
 /// config's placement, which the seed fixes).
 pub fn restore_engine(config: &Validated, checkpoint: &RunCheckpoint) -> Result<Engine, RunError> {
     let particles = init::place(config)?;
-    Engine::from_state(config.setup.clone(), &particles, &checkpoint.engine)
-        .map_err(|source| RunError::Engine { stage: "resume".into(), source })
+    let n = checkpoint.engine.positions_m.len();
+    if n != particles.len() {
+        return Err(RunError::Resume(format!(
+            "the checkpoint holds {n} particles, the config places {}",
+            particles.len()
+        )));
+    }
+    Engine::from_state(config.setup.clone(), &particles, &checkpoint.engine).map_err(|source| {
+        let source = match source {
+            // The overlap check runs on the checkpoint's positions before its time is set.
+            EngineError::Overlap { particle, partner, relative_overlap, last_event, .. } => EngineError::Overlap {
+                time: checkpoint.engine.time_s,
+                particle,
+                partner,
+                relative_overlap,
+                last_event,
+            },
+            other => other,
+        };
+        RunError::Resume(format!("the checkpoint's state at t = {} s is invalid: {source}", checkpoint.engine.time_s))
+    })
 }
 
 /// Run every stage of `config`, feeding `observers` and reporting progress.
@@ -387,6 +488,10 @@ pub fn run_engine(
         let mut next_checkpoint = next_zero_crossing(&drive, engine.time() + config.checkpoint_interval_s);
         let mut came_to_rest = None;
         let active: Vec<bool> = observers.iter().map(|o| o.observes_stage(&stage.name)).collect();
+        // Only inelastic collisions can collapse.
+        let watch_collapse =
+            stage.tc_s == 0.0 && (config.setup.particle.e_normal < 1.0 || config.setup.wall.e_normal < 1.0);
+        let mut collapse = CollapseWatch::new(engine.time(), engine.counts().pair);
         let mut next_obs: Vec<f64> = match resumed {
             Some(cp) => cp.observers.iter().map(|o| o.next_sample_s).collect(),
             None => observers
@@ -405,6 +510,9 @@ pub fn run_engine(
             let t_next = end.min(next_series).min(t_obs).min(next_stop_check).min(next_checkpoint);
             engine.run_until(t_next).map_err(wrap)?;
             let now = engine.time();
+            if watch_collapse && let Some((rate, window_s)) = collapse.check(now, engine.counts().pair, n) {
+                return Err(RunError::Collapse { stage: stage.name.clone(), index, time_s: now, rate, window_s });
+            }
             if now >= next_series {
                 record_series(engine, &mut series);
                 next_series += config.series_interval_s;
@@ -513,5 +621,38 @@ fn difference(a: &EventCounts, b: &EventCounts) -> EventCounts {
         lid: a.lid - b.lid,
         cell: a.cell - b.cell,
         stale: a.stale - b.stale,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn collapse_needs_three_windows_in_a_row_above_the_rate() {
+        let n = 1000.0;
+        // Windows of 0.125 s (exact in binary, so every one is at least the minimum).
+        let dt = 0.125;
+        assert!(dt >= COLLAPSE_WINDOW_S);
+        let step = |rate: f64| (rate * n * dt) as u64;
+        let mut w = CollapseWatch::new(0.0, 0);
+        let mut pairs = 0;
+        let mut t = 0.0;
+        let mut feed = |w: &mut CollapseWatch, rate: f64| {
+            t += dt;
+            pairs += step(rate);
+            w.check(t, pairs, n)
+        };
+        // A hard landing: two windows above, one below, two above: no collapse.
+        for rate in [8e4, 8e4, 1e3, 8e4, 8e4] {
+            assert_eq!(feed(&mut w, rate), None);
+        }
+        // The third window in a row above the limit is a collapse, with that window's rate.
+        let (rate, window) = feed(&mut w, 8e4).expect("collapse");
+        assert!((rate - 8e4).abs() < 1.0 && window == dt, "{rate} {window}");
+        // A window shorter than the minimum is not judged.
+        let mut w = CollapseWatch::new(0.0, 0);
+        assert_eq!(w.check(0.5 * COLLAPSE_WINDOW_S, 1 << 40, n), None);
+        assert_eq!(w.above, 0);
     }
 }
