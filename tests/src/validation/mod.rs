@@ -138,7 +138,7 @@ impl Check {
     pub fn rule(&self) -> String {
         match self.criterion {
             Criterion::Within { sigmas, extra: 0.0 } => format!("within {sigmas}σ"),
-            Criterion::Within { sigmas, extra } => format!("within {sigmas}σ + {extra}"),
+            Criterion::Within { sigmas, extra } => format!("within {sigmas}σ + {extra:.4}"),
             Criterion::Agrees { sigmas, other } => format!("within {sigmas}√(σ² + {other}²)"),
             Criterion::Above { sigmas } => format!("> expected by {sigmas}σ"),
             Criterion::Below { sigmas } => format!("< expected by {sigmas}σ"),
