@@ -36,11 +36,7 @@ fn row(c: &Check) -> String {
         number(c.measured.sigma),
         c.deviation_sigmas(),
         c.rule(),
-        if c.passed() {
-            "pass"
-        } else {
-            "**FAIL**"
-        },
+        if c.passed() { "pass" } else { "**FAIL**" },
         [c.error_from.as_str(), c.note.as_str()]
             .iter()
             .filter(|s| !s.is_empty())

@@ -150,6 +150,11 @@ pub struct CountArgs {
     /// the default; 0.5 is the disk rule of docs/imaging.md).
     #[arg(long, value_name = "FRACTION", default_value_t = 0.0, value_parser = fraction)]
     pub min_disk: f64,
+    /// `--calibrate`: calibrate against the id buffers' counts of visible large spheres (the
+    /// ground truth of the visibility rule) instead of the counter's: the calibration as it
+    /// would come out with a counter without errors.
+    #[arg(long)]
+    pub truth_counts: bool,
     /// Render the final state of this run file (top and bottom views), count, and print false
     /// positives, misses, misclassifications, the error rate over all particles and over large
     /// ones (docs/imaging.md), large-count error and n_t, n_b against the height rule.
@@ -681,7 +686,11 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
             &run.spheres,
             &run.sizes,
             0.0,
-            v.images,
+            if args.truth_counts {
+                granseg_imaging::TopBottom { n_t: v.top.visible_large, n_b: v.bottom.visible_large }
+            } else {
+                v.images
+            },
         ));
     }
     if states.iter().all(|s| s.images.n_t + s.images.n_b == 0) {

@@ -55,7 +55,9 @@ pub struct RunArgs {
 /// The sampling of `--dump`.
 fn dump_sampling(args: &RunArgs) -> Result<Sampling> {
     Ok(match (args.dump_interval_s, args.dump_phase_deg) {
-        (_, Some(p)) if (0.0..360.0).contains(&p) => Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 },
+        (_, Some(p)) if (0.0..360.0).contains(&p) => {
+            Sampling::PlatePhase { phase_rad: p.to_radians(), every_cycles: 1 }
+        }
         (_, Some(p)) => return Err(UsageError(format!("--dump-phase-deg = {p}: must be in [0, 360)")).into()),
         (Some(dt), None) if dt > 0.0 && dt.is_finite() => Sampling::Interval { interval_s: dt },
         (Some(dt), None) => return Err(UsageError(format!("--dump-interval-s = {dt}: must be > 0")).into()),
@@ -163,8 +165,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let config_toml = config.to_toml();
     let resume_from = match (&args.checkpoint, args.resume) {
         (Some(path), true) if path.exists() => {
-            let (stored, cp) = read_checkpoint(path)
-                .map_err(|e| UsageError(format!("cannot read checkpoint {e}")))?;
+            let (stored, cp) = read_checkpoint(path).map_err(|e| UsageError(format!("cannot read checkpoint {e}")))?;
             if stored != config_toml {
                 return Err(
                     UsageError(format!("checkpoint {} belongs to another config (or seed)", path.display())).into()

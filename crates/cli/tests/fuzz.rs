@@ -60,7 +60,9 @@ fn samples() -> Vec<(String, toml::Table)> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), shortened(&std::fs::read_to_string(&p).unwrap())))
+        .map(|p| {
+            (p.file_name().unwrap().to_string_lossy().into_owned(), shortened(&std::fs::read_to_string(&p).unwrap()))
+        })
         .collect();
     v.sort_by(|a, b| a.0.cmp(&b.0));
     assert!(v.len() >= 10, "data/samples/ holds the samples");
@@ -108,8 +110,29 @@ fn at<'a>(t: &'a mut toml::Table, path: &[String]) -> Option<&'a mut toml::Value
 }
 
 const BAD: &[&str] = &[
-    "0", "-1", "-0.0", "1e-300", "1e300", "nan", "inf", "-inf", "1e-12", "0.001", "1e6", "1e9", "18446744073709551615",
-    "-9223372036854775808", "4294967296", "2.5", "\"text\"", "\"\"", "\"a\\u0000b\"", "true", "[]", "[1, 2]", "{}",
+    "0",
+    "-1",
+    "-0.0",
+    "1e-300",
+    "1e300",
+    "nan",
+    "inf",
+    "-inf",
+    "1e-12",
+    "0.001",
+    "1e6",
+    "1e9",
+    "18446744073709551615",
+    "-9223372036854775808",
+    "4294967296",
+    "2.5",
+    "\"text\"",
+    "\"\"",
+    "\"a\\u0000b\"",
+    "true",
+    "[]",
+    "[1, 2]",
+    "{}",
     "1979-05-27",
 ];
 
@@ -122,12 +145,51 @@ fn bad_value(text: &str) -> toml::Value {
 
 /// Known config keys: a message that names the mutated key, or any of these, names a key.
 const KEYS: &[&str] = &[
-    "seed", "sample", "d_large_mm", "d_small_mm", "density_g_cm3", "n_large", "n_small", "layers_large", "layers_small",
-    "initial_speed_m_s", "container", "width_mm", "height_mm", "lateral", "gravity_m_s2", "collisions", "e_normal",
-    "mu", "beta_particle", "e_normal_wall", "mu_wall", "beta_wall", "velocity_dependent", "tc_s", "engine",
-    "rest_speed_m_s", "paranoid", "output", "series_interval_s", "checkpoint_interval_s", "stage", "name", "kind",
-    "frequency_hz", "gamma", "amplitude_mm", "amplitude_dl", "cycles", "duration_s", "rest_energy", "observer",
-    "interval_s", "samples_per_cycle", "phase_deg", "every_cycles",
+    "seed",
+    "sample",
+    "d_large_mm",
+    "d_small_mm",
+    "density_g_cm3",
+    "n_large",
+    "n_small",
+    "layers_large",
+    "layers_small",
+    "initial_speed_m_s",
+    "container",
+    "width_mm",
+    "height_mm",
+    "lateral",
+    "gravity_m_s2",
+    "collisions",
+    "e_normal",
+    "mu",
+    "beta_particle",
+    "e_normal_wall",
+    "mu_wall",
+    "beta_wall",
+    "velocity_dependent",
+    "tc_s",
+    "engine",
+    "rest_speed_m_s",
+    "paranoid",
+    "output",
+    "series_interval_s",
+    "checkpoint_interval_s",
+    "stage",
+    "name",
+    "kind",
+    "frequency_hz",
+    "gamma",
+    "amplitude_mm",
+    "amplitude_dl",
+    "cycles",
+    "duration_s",
+    "rest_energy",
+    "observer",
+    "interval_s",
+    "samples_per_cycle",
+    "phase_deg",
+    "every_cycles",
 ];
 
 /// One generated case: the config text and the keys it changed.
@@ -168,7 +230,8 @@ fn case(rng: &mut Rng, samples: &[(String, toml::Table)]) -> (String, Vec<String
         match rng.below(8) {
             0 => {
                 let (last, parent) = path.split_last().unwrap();
-                let table = if parent.is_empty() { Some(&mut t) } else { at(&mut t, parent).and_then(|v| v.as_table_mut()) };
+                let table =
+                    if parent.is_empty() { Some(&mut t) } else { at(&mut t, parent).and_then(|v| v.as_table_mut()) };
                 if let Some(table) = table {
                     table.remove(last.as_str());
                 }
@@ -362,10 +425,23 @@ fn fuzz_imaging_options() {
     let (point, diffuse) = (dir.join("p.png"), dir.join("d.png"));
     let bin = env!("CARGO_BIN_EXE_granseg");
     for (out, light) in [(&point, "point"), (&diffuse, "diffuse")] {
-        let o = Command::new(bin).args(["render", csv.to_str().unwrap(), "-o", out.to_str().unwrap(), "--light", light]).output().unwrap();
+        let o = Command::new(bin)
+            .args(["render", csv.to_str().unwrap(), "-o", out.to_str().unwrap(), "--light", light])
+            .output()
+            .unwrap();
         assert!(o.status.success());
     }
-    let flags = ["--blur", "--noise", "--uneven", "--px-per-dl", "--d-large-mm", "--d-small-mm", "--width-mm", "--z-max-mm", "--aperture"];
+    let flags = [
+        "--blur",
+        "--noise",
+        "--uneven",
+        "--px-per-dl",
+        "--d-large-mm",
+        "--d-small-mm",
+        "--width-mm",
+        "--z-max-mm",
+        "--aperture",
+    ];
     let values = ["0", "-1", "1e-300", "1e300", "1e6", "NaN", "inf", "-inf", "0.5", "3", "1e-3", "x"];
     let mut rng = Rng(7);
     let (mut ok, mut refused) = (0, 0);

@@ -31,8 +31,8 @@
 //! interval of 1/(k f), k evenly spaced phases per cycle (uniform over phases). Unknown fields
 //! are errors; [`ObserverSpec::build`] validates every value and names field and value.
 
-use granseg_physics::config::StageKind;
 use granseg_physics::config::MAX_SAMPLES;
+use granseg_physics::config::StageKind;
 use granseg_physics::run::planned_samples;
 use granseg_physics::{Observer, Sampling, StateView, Validated};
 use serde::Deserialize;

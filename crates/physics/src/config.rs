@@ -398,7 +398,8 @@ impl RunConfig {
                             field: format!("sample.layers_{name}"),
                             value: show(l),
                             allowed: format!(
-                                "gives {n:.3e} spheres of d_{name}_mm = {d_mm} in a {} mm tube; at most {MAX_PARTICLES} particles are allowed",
+                                "gives {n:.3e} spheres of d_{name}_mm = {} in a {} mm tube; at most {MAX_PARTICLES} particles are allowed",
+                                show(d_mm),
                                 c.width_mm
                             ),
                         });
@@ -652,7 +653,12 @@ impl RunConfig {
                     }
                 }
                 let duration = st.duration_s.unwrap_or(5.0);
-                range(field("duration_s"), duration, duration > 0.0 && duration <= MAX_STAGE_S, "must be > 0 and ≤ 1e6")?;
+                range(
+                    field("duration_s"),
+                    duration,
+                    duration > 0.0 && duration <= MAX_STAGE_S,
+                    "must be > 0 and ≤ 1e6",
+                )?;
                 let tc = st.tc_s.unwrap_or(STOP_TC_S);
                 range(field("tc_s"), tc, tc >= 0.0, "must be ≥ 0 (0 only with elastic collisions)")?;
                 range(

@@ -387,13 +387,9 @@ pub fn restore_engine(config: &Validated, checkpoint: &RunCheckpoint) -> Result<
     Engine::from_state(config.setup.clone(), &particles, &checkpoint.engine).map_err(|source| {
         let source = match source {
             // The overlap check runs on the checkpoint's positions before its time is set.
-            EngineError::Overlap { particle, partner, relative_overlap, last_event, .. } => EngineError::Overlap {
-                time: checkpoint.engine.time_s,
-                particle,
-                partner,
-                relative_overlap,
-                last_event,
-            },
+            EngineError::Overlap { particle, partner, relative_overlap, last_event, .. } => {
+                EngineError::Overlap { time: checkpoint.engine.time_s, particle, partner, relative_overlap, last_event }
+            }
             other => other,
         };
         RunError::Resume(format!("the checkpoint's state at t = {} s is invalid: {source}", checkpoint.engine.time_s))
