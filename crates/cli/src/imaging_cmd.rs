@@ -275,8 +275,8 @@ fn create(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
     Ok(std::io::BufWriter::new(f))
 }
 
-/// Largest Gaussian blur σ of `--blur`, in pixels.
-pub const MAX_BLUR_PX: f64 = 20.0;
+/// Largest Gaussian blur σ of `--blur`, in pixels (the renderer's own limit).
+pub const MAX_BLUR_PX: f64 = granseg_imaging::MAX_BLUR_SIGMA_PX;
 /// Largest scale of `--px-per-dl`, in pixels per d_L.
 pub const MAX_PX_PER_DL: f64 = 500.0;
 /// Most pixels of one rendered image (a 25 mm tube at 40 px per d_L has 176 400).

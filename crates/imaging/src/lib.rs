@@ -38,8 +38,8 @@ pub use counter::{
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};
 pub use render::{
-    DiffuseLight, FOCUS_NEAREST_FRACTION, IdBuffer, Illumination, Imperfections, NO_ID, Optics, PointLight,
-    RenderOptions, Rendered, render,
+    DiffuseLight, FOCUS_NEAREST_FRACTION, IdBuffer, Illumination, Imperfections, MAX_BLUR_SIGMA_PX,
+    MAX_RADIUS_IMAGE_SIZES, NO_ID, Optics, PointLight, RenderOptions, Rendered, render,
 };
 pub use validate::{
     DISK_VISIBLE_FRACTION, HeightRule, ImageValidation, SPOT_VISIBLE_FRACTION, StateValidation, TopBottom,

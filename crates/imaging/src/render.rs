@@ -317,6 +317,13 @@ impl RenderOptions {
         let im = &self.imperfections;
         non_negative("noise_sigma", im.noise_sigma)?;
         non_negative("blur_sigma_px", im.blur_sigma_px)?;
+        if im.blur_sigma_px > MAX_BLUR_SIGMA_PX {
+            return Err(Error::InvalidParameter {
+                field: "blur_sigma_px",
+                value: im.blur_sigma_px,
+                reason: "must be at most 20 px (MAX_BLUR_SIGMA_PX)",
+            });
+        }
         non_negative("uneven", im.uneven)?;
         let o = &self.optics;
         non_negative("aperture_na", o.aperture_na)?;
@@ -440,6 +447,15 @@ fn focus_depth(depth: &[f64]) -> f64 {
     let (_, z, _) = d.select_nth_unstable_by(k, f64::total_cmp);
     *z
 }
+
+/// Largest blur σ the renderer accepts, pixels: a blur wider than a sphere's disk (20 px at the
+/// default scale) shows nothing that could be counted, and its kernel's cost grows with σ.
+pub const MAX_BLUR_SIGMA_PX: f64 = 20.0;
+
+/// Largest sphere radius the renderer accepts, in multiples of the image's larger side: a
+/// sphere that covers the view many times over is a unit mistake (millimetres given as metres),
+/// and the loops over its disk would run over an area without bound.
+pub const MAX_RADIUS_IMAGE_SIZES: f64 = 4.0;
 
 /// The lens is focused on the depth that this fraction of the surface shown reaches: the
 /// nearest 5 % of the pixels that show a sphere. In the bottom view that is the glass (the caps
@@ -583,6 +599,14 @@ fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
 /// `camera`.
 pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> Result<Rendered> {
     check_spheres(spheres)?;
+    let limit = MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
+    if let Some(s) = spheres.iter().find(|s| !(s.radius * camera.px_per_metre <= limit)) {
+        return Err(Error::InvalidParameter {
+            field: "sphere radius in pixels",
+            value: s.radius * camera.px_per_metre,
+            reason: "must be at most 4 times the image's larger side (MAX_RADIUS_IMAGE_SIZES)",
+        });
+    }
     options.check()?;
     let raster = rasterise(spheres, camera);
     let (w, h) = (camera.width as usize, camera.height as usize);

@@ -577,3 +577,21 @@ fn validate_state_in_one_call() {
     assert!(v.top.visible() > 300 && v.bottom.visible() > 400, "{v}");
     assert!(v.heights.n_b > 0 && v.heights.n_t > 0, "{v}");
 }
+
+#[test]
+fn the_renderer_refuses_unbounded_work() {
+    // a radius in millimetres written as metres, and a blur wider than any sphere: errors at
+    // once, not loops over an area without bound
+    let cam = Camera::top(Container::PAPER, scale()).unwrap();
+    let huge = Sphere { center: [0.01, 0.01, 0.0], radius: 1.19, id: 0 };
+    match render(&[huge], &cam, &RenderOptions::clean()) {
+        Err(Error::InvalidParameter { field, .. }) => assert!(field.contains("radius"), "{field}"),
+        other => panic!("a 1.19 m sphere was accepted: {:?}", other.map(|_| ())),
+    }
+    let mut blurred = RenderOptions::noisy(1);
+    blurred.imperfections.blur_sigma_px = 1e6;
+    let ok = sphere(10.0, 10.0, 1.2, SizeClass::Large, 0);
+    assert!(matches!(render(&[ok], &cam, &blurred), Err(Error::InvalidParameter { field: "blur_sigma_px", .. })));
+    blurred.imperfections.blur_sigma_px = granseg_imaging::MAX_BLUR_SIGMA_PX;
+    assert!(render(&[ok], &cam, &blurred).is_ok());
+}
