@@ -583,7 +583,7 @@ fn read_calibration_run(path: &Path, args: &CountArgs) -> anyhow::Result<Calibra
         .map_err(|e| UsageError(format!("{}: its config_toml does not parse: {e}", path.display())))?;
     let sizes = args.imaging.sizes(input.diameters)?;
     let container = container(args.width_mm, &input);
-    if validated.setup.boundary != granseg_physics::Boundary::Walls {
+    if validated.setup.boundary != granseg_physics::Lateral::Walls {
         for s in &mut input.spheres {
             s.center[0] = s.center[0].rem_euclid(container.lx);
             s.center[1] = s.center[1].rem_euclid(container.ly);

@@ -53,7 +53,7 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<Buil
 pub fn add_image_counts(result: &mut RunResult, config_toml: &str) -> Result<()> {
     let (config, validated) = RunConfig::parse(config_toml)?;
     let width = config.container.width_mm * 1e-3;
-    let periodic = validated.setup.boundary != granseg_physics::Boundary::Walls;
+    let periodic = validated.setup.boundary != granseg_physics::Lateral::Walls;
     let wrap = |x: f64| if periodic { x.rem_euclid(width) } else { x };
     let spheres: Vec<Sphere> = result
         .positions_m

@@ -72,7 +72,7 @@ impl OwnedState {
             setup.width_m,
             setup.width_m,
             setup.height_m,
-            setup.boundary != granseg_physics::Boundary::Walls,
+            setup.boundary != granseg_physics::Lateral::Walls,
             setup.gravity_m_s2,
             sample.d_large_m,
             sample.mass(sample.d_large_m),

@@ -6,8 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::boundary::Lateral;
 use crate::collision::Surface;
-use crate::engine::{Boundary, Setup};
+use crate::engine::Setup;
 use crate::error::ConfigError;
 
 /// Diameter of the large spheres in the paper, in mm.
@@ -106,18 +107,6 @@ fn default_d_large() -> f64 {
 }
 fn default_density() -> f64 {
     DENSITY_G_CM3
-}
-
-/// Lateral boundary as written in the config.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Lateral {
-    /// Four frictional side walls.
-    Walls,
-    /// Periodic in x and y.
-    Periodic,
-    /// Fully periodic cube without gravity and plate (validation); `width_mm` is its side.
-    PeriodicBox,
 }
 
 /// The container.
@@ -493,11 +482,7 @@ impl RunConfig {
         let setup = Setup {
             width_m,
             height_m: c.height_mm * 1e-3,
-            boundary: match c.lateral {
-                Lateral::Walls => Boundary::Walls,
-                Lateral::Periodic => Boundary::PeriodicLateral,
-                Lateral::PeriodicBox => Boundary::PeriodicBox,
-            },
+            boundary: c.lateral,
             gravity_m_s2: gravity,
             particle: Surface { e_normal: k.e_normal, mu: k.mu, beta: k.beta_particle },
             wall: Surface { e_normal: k.e_normal_wall, mu: k.mu_wall, beta: k.beta_wall },
@@ -507,7 +492,7 @@ impl RunConfig {
             max_amplitude_m,
             paranoid: e.paranoid,
         };
-        if setup.boundary != Boundary::Walls && width_m < 3.0 * sample.d_large_m {
+        if setup.boundary != Lateral::Walls && width_m < 3.0 * sample.d_large_m {
             return Err(ConfigError::OutOfRange {
                 field: "container.width_mm".into(),
                 value: c.width_mm.to_string(),
@@ -531,7 +516,7 @@ impl RunConfig {
         } else {
             (sample.d_large_m, "sample.d_large_mm", s.d_large_mm)
         };
-        let z_extent = if setup.boundary == Boundary::PeriodicBox {
+        let z_extent = if setup.boundary == Lateral::PeriodicBox {
             setup.height_m
         } else {
             setup.height_m + 2.0 * max_amplitude_m + 2.0 * sample.d_large_m
@@ -549,7 +534,7 @@ impl RunConfig {
                 ),
             });
         }
-        if setup.boundary != Boundary::PeriodicBox {
+        if setup.boundary != Lateral::PeriodicBox {
             // Placement is a loose random packing (init::PLACEMENT_PACKING) between the plate's and
             // the lid's extreme positions; refuse at once what cannot fit rather than search.
             let solid_large = std::f64::consts::PI / 6.0 * sample.n_large as f64 * sample.d_large_m.powi(3);

@@ -28,19 +28,9 @@ mod state;
 
 pub use state::EngineState;
 
+use crate::boundary::Lateral;
 use candidates::Candidates;
 use cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE, Region, cross_ranges};
-
-/// Lateral boundary condition of the container.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Boundary {
-    /// Four frictional side walls that move vertically with the container.
-    Walls,
-    /// x and y periodic (no side walls), plate and lid as for walls.
-    PeriodicLateral,
-    /// Fully periodic cube: no gravity, no plate, no lid (for validation).
-    PeriodicBox,
-}
 
 /// Everything the engine needs to know about the system, in SI units.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,7 +40,7 @@ pub struct Setup {
     /// Lid height above z = 0 (the tube length), in m; the cube side for a periodic box.
     pub height_m: f64,
     /// Lateral boundary.
-    pub boundary: Boundary,
+    pub boundary: Lateral,
     /// Gravitational acceleration g, in m/s² (ignored, taken as 0, for a periodic box).
     pub gravity_m_s2: f64,
     /// Particle–particle contact constants.
@@ -303,9 +293,9 @@ impl Engine {
             return Err(EngineError::Setup { what: "no particles".into() });
         }
         let max_d = particles.iter().map(|p| 2.0 * p.radius_m).fold(0.0, f64::max);
-        let gravity = if setup.boundary == Boundary::PeriodicBox { 0.0 } else { setup.gravity_m_s2 };
-        let periodic_xy = setup.boundary != Boundary::Walls;
-        let periodic_z = setup.boundary == Boundary::PeriodicBox;
+        let gravity = if setup.boundary == Lateral::PeriodicBox { 0.0 } else { setup.gravity_m_s2 };
+        let periodic_xy = setup.boundary != Lateral::Walls;
+        let periodic_z = setup.boundary == Lateral::PeriodicBox;
         let w = setup.width_m;
         let (z0, z_extent) = if periodic_z {
             (0.0, setup.height_m)
@@ -902,7 +892,7 @@ impl Engine {
             _ => {
                 kept = Candidates::EMPTY;
                 // Side walls: planar, moving only vertically, so the times are linear in x and y.
-                if self.setup.boundary == Boundary::Walls {
+                if self.setup.boundary == Lateral::Walls {
                     let w = self.setup.width_m;
                     for axis in 0..2 {
                         if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
@@ -953,7 +943,7 @@ impl Engine {
         }
 
         // Plate and lid, searched only up to the best event found so far.
-        if self.setup.boundary != Boundary::PeriodicBox {
+        if self.setup.boundary != Lateral::PeriodicBox {
             let horizon = (best.time - now).min(1e3);
             let mut gap = SinusoidGap {
                 z: k.r.z,
@@ -1012,14 +1002,14 @@ impl Engine {
                 worst = (overlap, None);
             }
         };
-        if self.setup.boundary == Boundary::Walls {
+        if self.setup.boundary == Lateral::Walls {
             let w = self.setup.width_m;
             boundary(ri.x - rad);
             boundary(w - rad - ri.x);
             boundary(ri.y - rad);
             boundary(w - rad - ri.y);
         }
-        if self.setup.boundary != Boundary::PeriodicBox {
+        if self.setup.boundary != Lateral::PeriodicBox {
             let zp = self.drive.z(self.time);
             boundary(ri.z - rad - zp);
             boundary(self.setup.height_m + zp - rad - ri.z);
@@ -1101,7 +1091,7 @@ impl Engine {
             self.view_velocities[i] = self.kin[i].v;
         }
         let phase = self.drive.phase(self.time).rem_euclid(2.0 * std::f64::consts::PI);
-        let periodic_z = self.setup.boundary == Boundary::PeriodicBox;
+        let periodic_z = self.setup.boundary == Lateral::PeriodicBox;
         StateView {
             time_s: self.time,
             gravity_m_s2: self.gravity,
@@ -1118,7 +1108,7 @@ impl Engine {
                 lx_m: self.setup.width_m,
                 ly_m: self.setup.width_m,
                 lz_m: self.setup.height_m,
-                periodic_lateral: self.setup.boundary != Boundary::Walls,
+                periodic_lateral: self.setup.boundary != Lateral::Walls,
                 periodic_z,
                 floor_m: if periodic_z { 0.0 } else { -self.drive.amplitude_m },
             },

@@ -5,8 +5,9 @@ use glam::DVec3;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use crate::boundary::Lateral;
 use crate::config::Validated;
-use crate::engine::{Boundary, ParticleInit};
+use crate::engine::ParticleInit;
 use crate::error::ConfigError;
 use crate::species::Species;
 
@@ -49,7 +50,7 @@ pub fn place(config: &Validated) -> Result<Vec<ParticleInit>, ConfigError> {
     let radius = |i: usize| 0.5 * if i < s.n_large { s.d_large_m } else { s.d_small_m };
     let solid: f64 = (0..n).map(|i| 4.0 / 3.0 * std::f64::consts::PI * radius(i).powi(3)).sum();
     let w = setup.width_m;
-    let periodic_box = setup.boundary == Boundary::PeriodicBox;
+    let periodic_box = setup.boundary == Lateral::PeriodicBox;
     let (z_lo, z_hi, z_max) = if periodic_box {
         if solid > 0.45 * w * w * setup.height_m {
             return Err(ConfigError::DoesNotFit {
@@ -124,7 +125,7 @@ fn random_sequential(
         let mut done = false;
         while !done {
             for _ in 0..ATTEMPTS {
-                let (lo_xy, hi_xy) = if setup.boundary == Boundary::Walls { (r, w - r) } else { (0.0, w) };
+                let (lo_xy, hi_xy) = if setup.boundary == Lateral::Walls { (r, w - r) } else { (0.0, w) };
                 let x = lo_xy + (hi_xy - lo_xy) * rng.random::<f64>();
                 let y = lo_xy + (hi_xy - lo_xy) * rng.random::<f64>();
                 let (zl, zh) = if periodic_box { (0.0, setup.height_m) } else { (z_lo + r, z_hi - r) };
@@ -220,14 +221,14 @@ impl Grid {
         r: f64,
         placed: &[Option<DVec3>],
         radius: &dyn Fn(usize) -> f64,
-        boundary: Boundary,
+        boundary: Lateral,
         w: f64,
         h: f64,
         z_lo: f64,
     ) -> bool {
         let c = self.coords(p, z_lo);
-        let periodic_xy = boundary != Boundary::Walls;
-        let periodic_z = boundary == Boundary::PeriodicBox;
+        let periodic_xy = boundary != Lateral::Walls;
+        let periodic_z = boundary == Lateral::PeriodicBox;
         let span = |c: usize, n: usize, periodic: bool| -> Vec<usize> {
             if periodic && n >= 3 {
                 vec![(c + n - 1) % n, c, (c + 1) % n]

@@ -8,11 +8,12 @@
 //! an event) and a cell list with cell-crossing events, the work per event is local and nothing
 //! is allocated in the event loop.
 //!
-//! Layers, bottom up: [`dynamics`] (root finders) and [`collision`] (the Walton rule) are pure
-//! primitives; [`engine`] schedules and applies them; [`run`] drives stages and observers;
+//! Layers, bottom up: [`species`] and [`boundary`] (plain enums), [`dynamics`] (root finders)
+//! and [`collision`] (the Walton rule) are pure primitives; [`engine`] schedules and applies them; [`run`] drives stages and observers;
 //! [`config`] and [`init`] turn a TOML text into a starting state. The crate does no I/O.
 #![deny(missing_docs)]
 
+pub mod boundary;
 pub mod collision;
 pub mod config;
 pub mod dynamics;
@@ -25,8 +26,9 @@ pub mod queue;
 pub mod run;
 pub mod species;
 
+pub use boundary::Lateral;
 pub use config::{RunConfig, Validated};
-pub use engine::{Boundary, Drive, Engine, ParticleInit, Setup};
+pub use engine::{Drive, Engine, ParticleInit, Setup};
 pub use error::{ConfigError, EngineError};
 pub use event::{EventCounts, EventKind};
 pub use observer::{ContainerView, Observer, PlateView, Sampling, StateView};

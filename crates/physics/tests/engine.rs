@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 use granseg_physics::collision::Surface;
-use granseg_physics::{Boundary, Drive, Engine, ParticleInit, RunConfig, Setup, Species, run::build_engine};
+use granseg_physics::{Drive, Engine, Lateral, ParticleInit, RunConfig, Setup, Species, run::build_engine};
 
 fn periodic_gas(n: usize, phi: f64, particle: Surface, seed: u64) -> Engine {
     let d: f64 = 2.38;
@@ -64,7 +64,7 @@ fn single_ball(h0: f64, e: f64, velocity_dependent: bool) -> Engine {
     let setup = Setup {
         width_m: 0.025,
         height_m: 0.36,
-        boundary: Boundary::Walls,
+        boundary: Lateral::Walls,
         gravity_m_s2: 9.81,
         particle: Surface { e_normal: e, mu: 0.0, beta: -1.0 },
         wall: Surface { e_normal: e, mu: 0.0, beta: -1.0 },
