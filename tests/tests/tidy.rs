@@ -68,7 +68,7 @@ fn forbidden() -> Vec<(String, &'static str)> {
     ]
 }
 
-/// "issue 4", "issue-4", "issue #4", "Issue 12" …
+/// The word for a tracker entry followed by a number, with a space, a hyphen or `#` between.
 fn issue_number(line: &str) -> bool {
     let lower = line.to_lowercase();
     let word = ["iss", "ue"].concat();

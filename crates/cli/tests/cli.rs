@@ -6,6 +6,9 @@ use std::process::Command;
 
 use granseg_h5::H5Reader;
 
+mod common;
+use common::granseg;
+
 const SHORT: &str = r#"
 seed = 7
 [sample]
@@ -23,14 +26,7 @@ kind = "stop"
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("granseg-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn granseg(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_granseg")).args(args).output().unwrap()
+    common::scratch_in("cli-test", name)
 }
 
 fn run(dir: &Path, config: &str, out: &str) -> std::process::Output {

@@ -9,15 +9,11 @@ use std::time::Instant;
 
 use granseg_figures::{Plan, Quality};
 
-fn granseg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granseg")).args(args).output().unwrap()
-}
+mod common;
+use common::granseg;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("granseg-figures-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_in("figures-test", name)
 }
 
 fn stderr(o: &Output) -> String {

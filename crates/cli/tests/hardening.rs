@@ -5,6 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+use common::granseg;
+
 const SHORT: &str = r#"
 seed = 7
 [sample]
@@ -25,14 +28,7 @@ duration_s = 0.05
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("granseg-hardening-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn granseg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granseg")).args(args).output().unwrap()
+    common::scratch_in("hardening", name)
 }
 
 fn s(p: &Path) -> &str {

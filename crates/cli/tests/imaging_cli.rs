@@ -3,10 +3,13 @@
 //! `count --validate` against the height rule.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use granseg_h5::H5Reader;
 use granseg_imaging::{HeightRule, Sizes, Sphere, height_rule_counts, io};
+
+mod common;
+use common::granseg;
 
 /// Half a layer of each species, a short shake, then rest: a small settled bed.
 const TINY: &str = r#"
@@ -26,14 +29,7 @@ kind = "stop"
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("granseg-imaging-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn granseg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granseg")).args(args).output().unwrap()
+    common::scratch_in("imaging-cli", name)
 }
 
 fn ok(o: Output) -> String {
