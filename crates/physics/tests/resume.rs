@@ -53,17 +53,23 @@ fn resumed_runs_match_the_uninterrupted_run_bit_for_bit() {
     }
 }
 
+/// Every checkpoint an uninterrupted run of `v` offers, in order.
+fn every_checkpoint(v: &granseg_physics::Validated) -> Vec<RunCheckpoint> {
+    let mut checkpoints: Vec<RunCheckpoint> = Vec::new();
+    let mut engine = build_engine(v).unwrap();
+    run_engine(&mut engine, v, &mut [], &mut |_: &Progress<'_>| {}, None, &mut |cp: &RunCheckpoint| {
+        checkpoints.push(cp.clone())
+    })
+    .unwrap();
+    checkpoints
+}
+
 /// A checkpoint that does not fit its run (a stage index out of range, records missing, an
 /// observer count that differs) is refused before anything runs, never continued.
 #[test]
 fn checkpoints_that_do_not_fit_are_refused() {
     let (_, v) = RunConfig::parse(CONFIG).unwrap();
-    let mut checkpoints: Vec<RunCheckpoint> = Vec::new();
-    let mut engine = build_engine(&v).unwrap();
-    run_engine(&mut engine, &v, &mut [], &mut |_: &Progress<'_>| {}, None, &mut |cp: &RunCheckpoint| {
-        checkpoints.push(cp.clone())
-    })
-    .unwrap();
+    let checkpoints = every_checkpoint(&v);
     let good = checkpoints.last().unwrap().clone();
     let bad_stage = RunCheckpoint { stage: 7, ..good.clone() };
     let mut records = good.clone();
@@ -89,12 +95,7 @@ fn checkpoints_that_do_not_fit_are_refused() {
 #[test]
 fn checkpoints_of_another_sample_or_an_invalid_state_are_refused() {
     let (_, v) = RunConfig::parse(CONFIG).unwrap();
-    let mut checkpoints: Vec<RunCheckpoint> = Vec::new();
-    let mut engine = build_engine(&v).unwrap();
-    run_engine(&mut engine, &v, &mut [], &mut |_: &Progress<'_>| {}, None, &mut |cp: &RunCheckpoint| {
-        checkpoints.push(cp.clone())
-    })
-    .unwrap();
+    let checkpoints = every_checkpoint(&v);
     let good = checkpoints[1].clone();
     assert!(good.engine.time_s > 0.0);
     let mut fewer = good.clone();
