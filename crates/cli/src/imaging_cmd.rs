@@ -16,9 +16,10 @@ use anyhow::Context;
 use granseg_h5::H5Reader;
 use granseg_h5::H5Writer;
 use granseg_imaging::{
-    Calibration, CalibrationState, Camera, Container, Counter, CutoffGrid, HeightRule, Imperfections, RenderOptions,
-    SizeClass, Sizes, Sphere, annotate, calibrate as calibrate_cutoffs, class_counts, io, render as render_view,
-    validate_detections, validate_state_by_disk, visible_truth,
+    Calibration, CalibrationState, Camera, Container, Counter, CutoffGrid, HeightRule, Imperfections,
+    MAX_LARGE_MONOLAYERS, Objective, RenderOptions, SizeClass, Sizes, Sphere, annotate, calibrate as calibrate_cutoffs,
+    class_counts, io, large_monolayers, render as render_view, validate_detections, validate_state_by_disk,
+    visible_truth,
 };
 
 use crate::UsageError;
@@ -138,6 +139,16 @@ pub struct CountArgs {
     /// `--calibrate`: bootstrap resamples of the runs for the optimum's uncertainty.
     #[arg(long, default_value_t = 1000)]
     pub bootstrap: usize,
+    /// `--calibrate`: what the cutoffs minimise: `counts`, the rms over runs of the count
+    /// differences of each view (the same particles counted, as Fig. 3 compares n_t and n_b), or
+    /// `p`, the rms over drives of the difference of the two methods' p (docs/imaging.md).
+    #[arg(long, value_enum, default_value_t = CalibrationObjective::Counts)]
+    pub objective: CalibrationObjective,
+    /// `--calibrate`: keep runs whose large spheres fill more than one layer of the view
+    /// (`granseg_imaging::MAX_LARGE_MONOLAYERS`); by default they are left out, because the
+    /// height rule counts the large spheres hidden under the layer a view shows.
+    #[arg(long)]
+    pub all_depths: bool,
     /// Render with the idealised camera: everything in focus, no shadows, no fall-off.
     #[arg(long)]
     pub ideal_camera: bool,
@@ -603,6 +614,24 @@ fn read_calibration_run(path: &Path, args: &CountArgs) -> anyhow::Result<Calibra
     Ok(CalibrationRun { path: path.to_path_buf(), spheres: input.spheres, sizes, container, seed: config.seed, drive })
 }
 
+/// The calibration's objective on the command line ([`Objective`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CalibrationObjective {
+    /// Each view's count agrees, run by run.
+    Counts,
+    /// The two methods' p agree, drive by drive.
+    P,
+}
+
+impl From<CalibrationObjective> for Objective {
+    fn from(o: CalibrationObjective) -> Objective {
+        match o {
+            CalibrationObjective::P => Objective::P,
+            CalibrationObjective::Counts => Objective::Counts,
+        }
+    }
+}
+
 /// `count --calibrate RUN.h5 …`.
 fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
     if args.calibrate.len() < 2 {
@@ -614,9 +643,19 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
     }
     let px_per_dl = args.imaging.px_per_dl.unwrap_or(40.0);
     let mut states = Vec::new();
+    let mut skipped = 0usize;
     let mut ratio: Option<(f64, PathBuf)> = None;
     for path in &args.calibrate {
         let run = read_calibration_run(path, args)?;
+        let layers = large_monolayers(&run.spheres, &run.sizes, run.container.lx * run.container.ly);
+        if layers > MAX_LARGE_MONOLAYERS && !args.all_depths {
+            println!(
+                "{}: left out: its large spheres fill {layers:.2} layers, more than a view shows (--all-depths keeps it)",
+                path.display()
+            );
+            skipped += 1;
+            continue;
+        }
         let r = run.sizes.d_large / run.sizes.d_small;
         match &ratio {
             Some((r0, p0)) if (r / r0 - 1.0).abs() > 0.01 => {
@@ -693,6 +732,14 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
             },
         ));
     }
+    if states.len() < 2 {
+        return Err(UsageError(format!(
+            "--calibrate needs at least two run files whose large spheres fill at most one layer; \
+             {skipped} of the {} fill more (--all-depths keeps them)",
+            args.calibrate.len()
+        ))
+        .into());
+    }
     if states.iter().all(|s| s.images.n_t + s.images.n_b == 0) {
         return Err(UsageError(format!(
             "no large particle visible in any view of the {} run files (first: {})",
@@ -701,32 +748,38 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let cal =
-        calibrate_cutoffs(&states, &CutoffGrid::default(), args.bootstrap, 1).map_err(|e| UsageError(e.to_string()))?;
+    let cal = calibrate_cutoffs(&states, &CutoffGrid::default(), args.objective.into(), args.bootstrap, 1)
+        .map_err(|e| UsageError(e.to_string()))?;
     let f = |p: f64| if p.is_finite() { format!("{p:.3}") } else { "n/a".into() };
-    println!("drive            runs  p_images  p_paper  p_calibrated  |Δp| paper  |Δp| calibrated");
+    println!("drive            runs  p_images  p_paper  p_calibrated  |Δp| paper  |Δp| calibrated  |Δp| held out");
     for g in &cal.groups {
         println!(
-            "{:<16} {:>4}  {:>8}  {:>7}  {:>12}  {:>10}  {:>15}",
+            "{:<16} {:>4}  {:>8}  {:>7}  {:>12}  {:>10}  {:>15}  {:>13}",
             g.group,
             g.states,
             f(g.p_images),
             f(g.p_paper),
             f(g.p_calibrated),
             f((g.p_images - g.p_paper).abs()),
-            f((g.p_images - g.p_calibrated).abs())
+            f((g.p_images - g.p_calibrated).abs()),
+            f(g.dp_held_out)
         );
     }
+    let (held_mean, held_max) = cal.held_out_dp();
     println!(
-        "mismatch (rms count difference per run, both views): {:.2} calibrated, {:.2} paper cutoffs; \
-         bootstrap ({} resamples) σ: bottom {:.3} d_L, top {:.3} d_L; max |Δp| {} calibrated, {} paper",
+        "objective {}; mismatch (rms count difference per run, both views): {:.2} calibrated, {:.2} paper cutoffs; \
+         bootstrap ({} resamples) σ: bottom {:.3} d_L, top {:.3} d_L; max |Δp| {} calibrated, {} paper; \
+         each drive held out of the calibration: mean |Δp| {}, max {}",
+        cal.objective.as_str(),
         cal.mismatch_optimum,
         cal.mismatch_paper,
         cal.bootstrap.len(),
         cal.optimum_std[0],
         cal.optimum_std[1],
         f(cal.max_abs_dp(false)),
-        f(cal.max_abs_dp(true))
+        f(cal.max_abs_dp(true)),
+        f(held_mean),
+        f(held_max)
     );
     if let Some(out) = &args.output {
         write_calibration(out, &cal, &states, px_per_dl, args.ideal_camera)
@@ -735,8 +788,8 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
     }
     println!(
         "calibrated cutoffs: bottom {:.2} d_L, top {:.2} d_L; mean |p_images - p_heights| {} (paper cutoffs: {})",
-        cal.optimum.bottom_within,
-        cal.optimum.top_above_small_mean,
+        cal.optimum.bottom_within_d_large,
+        cal.optimum.top_above_small_d_large,
         f(cal.mean_abs_dp(false)),
         f(cal.mean_abs_dp(true))
     );
@@ -766,8 +819,15 @@ fn write_calibration(
         "rms over runs of the count differences, sqrt(mean[(n_b - n_b_img)^2 + (n_t - n_t_img)^2]), \
          rows: cutoff_bottom, columns: cutoff_top (particles)",
     )?;
-    root.dataset("optimum", &[cal.optimum.bottom_within, cal.optimum.top_above_small_mean][..], "d_L")?
-        .describe("calibrated cutoffs (bottom, top): midpoint of the grid interval of least mismatch")?;
+    root.attr_str("objective", cal.objective.as_str())?;
+    root.dataset_shaped("p_mismatch", &cal.p_mismatch, &[nb, nt], "1")?.describe(
+        "rms over drives of p by the height rule minus p by the images (p of each drive's mean counts), \
+         rows: cutoff_bottom, columns: cutoff_top",
+    )?;
+    root.dataset("optimum", &[cal.optimum.bottom_within_d_large, cal.optimum.top_above_small_d_large][..], "d_L")?.describe(
+        "calibrated cutoffs (bottom, top): least p_mismatch (ties: least mismatch) with objective p; \
+         midpoints of the grid intervals of least mismatch with objective counts",
+    )?;
     root.dataset("optimum_std", &cal.optimum_std[..], "d_L")?
         .describe("standard deviation of the optimum (bottom, top) over bootstrap resamples of the runs")?;
     let boot: Vec<f64> = cal.bootstrap.iter().flatten().copied().collect();
@@ -797,6 +857,9 @@ fn write_calibration(
         .dataset("p_calibrated", &col(&|g| g.p_calibrated)[..], "1")?
         .describe("p of the mean height counts per drive, calibrated cutoffs")?;
     groups.dataset("runs", &col(&|g| g.states as f64)[..], "1")?.describe("runs per drive")?;
+    groups
+        .dataset("dp_held_out", &col(&|g| g.dp_held_out)[..], "1")?
+        .describe("|p_images - p_heights| with the cutoffs calibrated on the other drives (NaN: undefined)")?;
     let labels: Vec<&str> = cal.groups.iter().map(|g| g.group.as_str()).collect();
     groups.attr_str("drives", &labels.join("\n"))?;
     w.finish()?;

@@ -173,3 +173,69 @@ fn bad_imaging_input_exits_2() {
     assert_eq!(not_run.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The number after `key` in `line` (a decimal, possibly negative).
+fn decimal(line: &str, key: &str) -> f64 {
+    let at = line.find(key).unwrap_or_else(|| panic!("{key} in {line}")) + key.len();
+    line[at..].chars().take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-').collect::<String>().parse().unwrap()
+}
+
+#[test]
+fn count_calibrate_end_to_end_and_its_bad_input() {
+    let dir = scratch("calibrate");
+    let runs: Vec<PathBuf> = [3, 4]
+        .iter()
+        .map(|seed| {
+            let cfg = dir.join(format!("tiny{seed}.toml"));
+            std::fs::write(&cfg, TINY.replace("seed = 3", &format!("seed = {seed}"))).unwrap();
+            let run = dir.join(format!("tiny{seed}.h5"));
+            ok(granseg(&["run", s(&cfg), "-o", s(&run), "--quiet"]));
+            run
+        })
+        .collect();
+    let cal = dir.join("cal.h5");
+    let calibrate = |objective: &str, out: Option<&Path>| {
+        let mut args =
+            vec!["count", "--calibrate", s(&runs[0]), s(&runs[1]), "--bootstrap", "20", "--objective", objective];
+        if let Some(o) = out {
+            args.extend(["-o", s(o)]);
+        }
+        ok(granseg(&args))
+    };
+    let out = calibrate("counts", Some(&cal));
+    println!("{out}");
+    let last = out.lines().last().unwrap();
+    assert!(last.starts_with("calibrated cutoffs: bottom "), "{last}");
+    assert!(last.contains(" d_L, top ") && last.contains("; mean |p_images - p_heights| "), "{last}");
+    assert!(last.contains("(paper cutoffs: "), "{last}");
+    // the file holds what the command printed: the optimum, the objective, each run's image counts
+    let r = H5Reader::open(&cal).unwrap();
+    let optimum = r.read_vec::<f64>("optimum").unwrap();
+    assert!((optimum[0] - decimal(last, "bottom ")).abs() < 0.006, "{optimum:?} {last}");
+    assert!((optimum[1] - decimal(last, "top ")).abs() < 0.006, "{optimum:?} {last}");
+    assert_eq!(r.attr_str("/", "objective").unwrap(), "counts");
+    let images = r.read_vec::<f64>("counts/images").unwrap();
+    for (k, run) in runs.iter().enumerate() {
+        let line = out.lines().find(|l| l.starts_with(s(run))).unwrap_or_else(|| panic!("{run:?} in {out}"));
+        assert_eq!(
+            (images[2 * k] as usize, images[2 * k + 1] as usize),
+            (value(line, "n_t = "), value(line, "n_b = "))
+        );
+    }
+    // one drive: the p objective's |Δp| is the least over the grid, so no larger than the counts'
+    let dp = |out: &str| decimal(out.lines().last().unwrap(), "mean |p_images - p_heights| ");
+    let by_p = calibrate("p", None);
+    assert!(dp(&by_p) <= dp(&out) + 1e-12, "{by_p}\n{out}");
+    // bad input: one file; a file that is not a run file (no final state); both name the file
+    let one = granseg(&["count", "--calibrate", s(&runs[0])]);
+    assert_eq!(one.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&one.stderr).contains("tiny3.h5"), "{}", String::from_utf8_lossy(&one.stderr));
+    let not_run = granseg(&["count", "--calibrate", s(&runs[0]), s(&cal)]);
+    assert_eq!(not_run.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&not_run.stderr).contains("cal.h5"),
+        "{}",
+        String::from_utf8_lossy(&not_run.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -80,7 +80,7 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
         0.0,
         IMAGE_PX_PER_D_LARGE,
         &RenderOptions::noisy(config.seed),
-        &granseg_imaging::HeightRule::default(),
+        &HeightRule::default(),
     )?;
     let sc = |name: &str, units: &str, d: &str, x: f64| Dataset::scalar(&format!("imaging/{name}"), units, d, x);
     Ok(vec![

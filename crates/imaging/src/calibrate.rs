@@ -4,19 +4,30 @@
 //! between the two methods").
 //!
 //! Input: for each state (the final state of one run), the heights of its large spheres, the mean
-//! height of its small ones and the counts the counter found in its top and bottom views
-//! ([`CalibrationState`]). Over a grid of bottom cutoffs `b` and top cutoffs `t` (units of d_L, as
-//! [`HeightRule`]) the **mismatch** is the root mean square over states of the count differences,
+//! height of its small ones, the counts the counter found in its top and bottom views, and the
+//! group (drive) it belongs to ([`CalibrationState`]). Over a grid of bottom cutoffs `b` and top
+//! cutoffs `t` (units of d_L, as [`HeightRule`]) two differences between the methods are computed:
 //!
-//! `M(b, t) = √( (1/N) Σ_states [ (n_b(b) − n_b^img)² + (n_t(t) − n_t^img)² ] )`, in particles,
+//! - the **count mismatch**, the root mean square over states of the count differences,
+//!   `M(b, t) = √( (1/N) Σ_states [ (n_b(b) − n_b^img)² + (n_t(t) − n_t^img)² ] )`, in particles,
+//!   with `n_b(b)`, `n_t(t)` the height rule's counts;
+//! - the **p mismatch**, the root mean square over groups of the difference of the two methods'
+//!   p = n_t/(n_t + n_b), each p of the group's mean counts (as the paper's figures average runs),
+//!   `D(b, t) = √( (1/G) Σ_groups [ p_heights(b, t) − p_images ]² )`; a group whose height counts
+//!   are both zero at (b, t) counts as a difference of 1.
 //!
-//! with `n_b(b)`, `n_t(t)` the height rule's counts. The bottom count depends only on `b` and the
-//! top count only on `t`, so the optimum is found axis by axis: each cutoff is fitted to its own
-//! view. Counts are matched rather than p = n_t/(n_t + n_b): p fixes only their ratio, so it would
-//! leave a line of optima, and a cutoff that matches the count of its view is what "the same
-//! particles" means. The counts are step functions of the cutoffs, so the minimum is an interval
-//! of the grid; the optimum is its midpoint. Its uncertainty is the spread of the optimum over
-//! bootstrap resamples of the states (runs drawn with replacement).
+//! The [`Objective`] says which is minimised. [`Objective::Counts`] matches each view's count,
+//! as the paper's Fig. 3 compares n_t and n_b of the two methods (the same particles counted):
+//! `n_b` depends only on `b` and `n_t` only on `t`, so each cutoff is fitted to its own view, and
+//! the optimum is the midpoint of the grid interval where `M` is least (counts are step functions
+//! of the cutoffs). [`Objective::P`] matches only the ratio p, drive by drive; it has no separate
+//! axes, so the optimum is the grid point of least `D`, ties broken by the least `M`. Agreement
+//! in p alone can come from errors that cancel between the views (docs/imaging.md measures it).
+//!
+//! Its uncertainty is the spread of the optimum over bootstrap resamples of the states (runs drawn
+//! with replacement). Whether it carries over to drives it was not fitted on is measured by
+//! leaving each group out in turn: the cutoffs calibrated on the other groups give the held-out
+//! group's |Δp| ([`GroupComparison::dp_held_out`]).
 
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -34,10 +45,9 @@ pub struct CalibrationState {
     pub group: String,
     /// Centre heights of the large spheres above the base, units of d_L.
     pub large_heights: Vec<f64>,
-    /// Mean centre height of the small spheres above the base, units of d_L (0 if there are
-    /// none: then no large sphere is "top" above it in a meaningful sense, as in
-    /// [`crate::height_rule_counts`]).
-    pub small_mean: f64,
+    /// Mean centre height of the small spheres above the base, units of d_L (`None` without
+    /// small spheres: then none is "top", [`HeightRule::counts`]).
+    pub small_mean: Option<f64>,
     /// n_t, n_b found by the counter in the top and bottom views.
     pub images: TopBottom,
 }
@@ -55,7 +65,7 @@ impl CalibrationState {
         let h = |s: &Sphere| (s.center[2] - base_z) / sizes.d_large;
         let class = |s: &Sphere| sizes.classify_diameter(2.0 * s.radius);
         let small: Vec<f64> = spheres.iter().filter(|s| class(s) == SizeClass::Small).map(h).collect();
-        let small_mean = if small.is_empty() { 0.0 } else { small.iter().sum::<f64>() / small.len() as f64 };
+        let small_mean = (!small.is_empty()).then(|| small.iter().sum::<f64>() / small.len() as f64);
         CalibrationState {
             name: name.to_owned(),
             group: group.to_owned(),
@@ -68,11 +78,24 @@ impl CalibrationState {
     /// n_t, n_b by the height rule with the given cutoffs (the two are counted independently, as
     /// [`crate::height_rule_counts`] does).
     pub fn heights(&self, rule: &HeightRule) -> TopBottom {
-        TopBottom {
-            n_t: self.large_heights.iter().filter(|&&z| z > self.small_mean + rule.top_above_small_mean).count(),
-            n_b: self.large_heights.iter().filter(|&&z| z < rule.bottom_within).count(),
-        }
+        let (n_t, n_b) = rule.counts(self.large_heights.iter().copied(), self.small_mean);
+        TopBottom { n_t, n_b }
     }
+}
+
+/// Largest number of monolayers of large spheres ([`large_monolayers`]) for which a state takes
+/// part in a calibration. A view shows at most one layer of large spheres; where they fill more,
+/// the height rule also counts those hidden under the layer in view, which no cutoff can match
+/// (docs/imaging.md measures it on the two-layer samples). The margin of 10 % above one layer
+/// keeps a sample of exactly one layer, whose count is rounded.
+pub const MAX_LARGE_MONOLAYERS: f64 = 1.1;
+
+/// How many hexagonally close-packed monolayers the large spheres of `spheres` would fill over
+/// a window of `window_area_m2`: N_L · (√3/2) d_L² / area. The paper's typical sample (128
+/// spheres of 2.38 mm in 25 mm × 25 mm) fills 1.005.
+pub fn large_monolayers(spheres: &[Sphere], sizes: &Sizes, window_area_m2: f64) -> f64 {
+    let n = spheres.iter().filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Large).count();
+    n as f64 * 3f64.sqrt() / 2.0 * sizes.d_large * sizes.d_large / window_area_m2
 }
 
 /// The cutoffs tried, units of d_L.
@@ -103,6 +126,25 @@ impl Default for CutoffGrid {
     }
 }
 
+/// What the calibration minimises (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    /// The count mismatch `M(b, t)` over states: each view's count agrees, run by run.
+    Counts,
+    /// The p mismatch `D(b, t)` over groups: the two methods' p agree, drive by drive.
+    P,
+}
+
+impl Objective {
+    /// The name used on the command line and in files: `p` or `counts`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Objective::P => "p",
+            Objective::Counts => "counts",
+        }
+    }
+}
+
 /// Image counts against height counts, per group of states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroupComparison {
@@ -116,16 +158,23 @@ pub struct GroupComparison {
     pub p_paper: f64,
     /// p of the mean height counts with the calibrated cutoffs.
     pub p_calibrated: f64,
+    /// |p_images − p_heights| with the cutoffs calibrated on the other groups only (NaN when
+    /// there is no other group, or p_images is undefined).
+    pub dp_held_out: f64,
 }
 
 /// The result of [`calibrate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibration {
+    /// What was minimised.
+    pub objective: Objective,
     /// The grid searched.
     pub grid: CutoffGrid,
-    /// `M(b, t)` (module doc), particles, row-major: `mismatch[i · top.len() + j]` for
-    /// `grid.bottom[i]`, `grid.top[j]`.
+    /// The count mismatch `M(b, t)` (module doc), particles, row-major: `mismatch[i · top.len()
+    /// + j]` for `grid.bottom[i]`, `grid.top[j]`.
     pub mismatch: Vec<f64>,
+    /// The p mismatch `D(b, t)` (module doc), laid out as `mismatch`.
+    pub p_mismatch: Vec<f64>,
     /// The calibrated cutoffs.
     pub optimum: HeightRule,
     /// `M` at the optimum.
@@ -146,13 +195,7 @@ impl Calibration {
     /// Mean over groups of |p_images − p_heights| with the paper's cutoffs (`paper`) or the
     /// calibrated ones; groups where either p is undefined are skipped (NaN if all are).
     pub fn mean_abs_dp(&self, paper: bool) -> f64 {
-        let d: Vec<f64> = self
-            .groups
-            .iter()
-            .map(|g| (g.p_images - if paper { g.p_paper } else { g.p_calibrated }).abs())
-            .filter(|d| d.is_finite())
-            .collect();
-        if d.is_empty() { f64::NAN } else { d.iter().sum::<f64>() / d.len() as f64 }
+        mean_finite(self.groups.iter().map(|g| (g.p_images - if paper { g.p_paper } else { g.p_calibrated }).abs()))
     }
 
     /// Largest |p_images − p_heights| over groups (as [`Self::mean_abs_dp`]).
@@ -163,26 +206,36 @@ impl Calibration {
             .filter(|d| d.is_finite())
             .fold(f64::NAN, f64::max)
     }
+
+    /// Mean and largest held-out |Δp| over groups ([`GroupComparison::dp_held_out`]; NaN if no
+    /// group has one).
+    pub fn held_out_dp(&self) -> (f64, f64) {
+        let d = || self.groups.iter().map(|g| g.dp_held_out).filter(|d| d.is_finite());
+        (mean_finite(d()), d().fold(f64::NAN, f64::max))
+    }
 }
 
-/// Squared count differences of each state along one axis of the grid: `sq[k][i]` for state `k`
-/// and cutoff `i`.
-fn squared_differences(states: &[CalibrationState], cutoffs: &[f64], bottom: bool) -> Vec<Vec<f64>> {
+fn mean_finite(values: impl Iterator<Item = f64>) -> f64 {
+    let d: Vec<f64> = values.filter(|d| d.is_finite()).collect();
+    if d.is_empty() { f64::NAN } else { d.iter().sum::<f64>() / d.len() as f64 }
+}
+
+/// The height rule's count of each state along one axis of the grid: `n[k][i]` for state `k` and
+/// cutoff `i` (n_b for `bottom`, n_t otherwise).
+fn height_counts(states: &[CalibrationState], cutoffs: &[f64], bottom: bool) -> Vec<Vec<f64>> {
     states
         .iter()
         .map(|s| {
-            let target = if bottom { s.images.n_b } else { s.images.n_t } as f64;
             cutoffs
                 .iter()
                 .map(|&c| {
                     let rule = if bottom {
-                        HeightRule { bottom_within: c, top_above_small_mean: 0.0 }
+                        HeightRule { bottom_within_d_large: c, top_above_small_d_large: 0.0 }
                     } else {
-                        HeightRule { bottom_within: 0.0, top_above_small_mean: c }
+                        HeightRule { bottom_within_d_large: 0.0, top_above_small_d_large: c }
                     };
                     let tb = s.heights(&rule);
-                    let n = if bottom { tb.n_b } else { tb.n_t } as f64;
-                    (n - target).powi(2)
+                    (if bottom { tb.n_b } else { tb.n_t }) as f64
                 })
                 .collect()
         })
@@ -198,17 +251,6 @@ fn argmin_midpoint(total: &[f64]) -> usize {
     first + (len.max(1) - 1) / 2
 }
 
-/// Sum over the states `pick` (indices, repeats allowed) of each grid column of `sq`.
-fn totals(sq: &[Vec<f64>], pick: &[usize], n: usize) -> Vec<f64> {
-    let mut t = vec![0.0; n];
-    for &k in pick {
-        for (ti, v) in t.iter_mut().zip(&sq[k]) {
-            *ti += v;
-        }
-    }
-    t
-}
-
 fn p_of_means(counts: &[TopBottom]) -> f64 {
     let n = counts.len().max(1) as f64;
     let t = counts.iter().map(|c| c.n_t as f64).sum::<f64>() / n;
@@ -216,11 +258,102 @@ fn p_of_means(counts: &[TopBottom]) -> f64 {
     if t + b > 0.0 { t / (t + b) } else { f64::NAN }
 }
 
-/// Calibrates the cutoffs on `states` over `grid` (module doc), with `resamples` bootstrap
-/// resamples of the states drawn from a xoshiro256++ stream seeded with `seed`.
+/// The states' height counts over the grid and their image counts, from which both mismatches
+/// are computed for any weighting of the states (a bootstrap resample, a group left out).
+struct Tables<'a> {
+    states: &'a [CalibrationState],
+    /// n_b per state and bottom cutoff.
+    n_b: Vec<Vec<f64>>,
+    /// n_t per state and top cutoff.
+    n_t: Vec<Vec<f64>>,
+    /// Indices of the states of each group, groups in order of first appearance.
+    groups: Vec<Vec<usize>>,
+}
+
+impl Tables<'_> {
+    /// Weighted sums over states of the squared count differences along each axis.
+    fn count_totals(&self, weight: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let axis = |n: &[Vec<f64>], target: &dyn Fn(&CalibrationState) -> usize| {
+            let mut t = vec![0.0; n[0].len()];
+            for (k, s) in self.states.iter().enumerate() {
+                if weight[k] > 0.0 {
+                    let img = target(s) as f64;
+                    for (ti, v) in t.iter_mut().zip(&n[k]) {
+                        *ti += weight[k] * (v - img).powi(2);
+                    }
+                }
+            }
+            t
+        };
+        (axis(&self.n_b, &|s| s.images.n_b), axis(&self.n_t, &|s| s.images.n_t))
+    }
+
+    /// `D(b, t)` (row-major) over the groups with positive weight whose image p is defined.
+    fn p_mismatch(&self, weight: &[f64]) -> Vec<f64> {
+        let (nb, nt) = (self.n_b[0].len(), self.n_t[0].len());
+        let mut sum = vec![0.0; nb * nt];
+        let mut used = 0usize;
+        for members in &self.groups {
+            let w: f64 = members.iter().map(|&k| weight[k]).sum();
+            if w <= 0.0 {
+                continue;
+            }
+            let mean = |f: &dyn Fn(usize) -> f64| members.iter().map(|&k| weight[k] * f(k)).sum::<f64>() / w;
+            let (img_t, img_b) =
+                (mean(&|k| self.states[k].images.n_t as f64), mean(&|k| self.states[k].images.n_b as f64));
+            if img_t + img_b <= 0.0 {
+                continue;
+            }
+            let p_img = img_t / (img_t + img_b);
+            let col = |n: &[Vec<f64>], i: usize| members.iter().map(|&k| weight[k] * n[k][i]).sum::<f64>() / w;
+            let mean_b: Vec<f64> = (0..nb).map(|i| col(&self.n_b, i)).collect();
+            let mean_t: Vec<f64> = (0..nt).map(|j| col(&self.n_t, j)).collect();
+            for (i, b) in mean_b.iter().enumerate() {
+                for (j, t) in mean_t.iter().enumerate() {
+                    let d = if t + b > 0.0 { t / (t + b) - p_img } else { 1.0 };
+                    sum[i * nt + j] += d * d;
+                }
+            }
+            used += 1;
+        }
+        let used = used.max(1) as f64;
+        sum.into_iter().map(|v| (v / used).sqrt()).collect()
+    }
+
+    /// Indices (bottom, top) of the optimum under `objective` for the weighting `weight`.
+    fn optimum(&self, objective: Objective, weight: &[f64]) -> (usize, usize) {
+        let (tot_b, tot_t) = self.count_totals(weight);
+        match objective {
+            Objective::Counts => (argmin_midpoint(&tot_b), argmin_midpoint(&tot_t)),
+            Objective::P => {
+                let nt = tot_t.len();
+                let d = self.p_mismatch(weight);
+                let min = d.iter().cloned().fold(f64::INFINITY, f64::min);
+                let best = (0..d.len())
+                    .filter(|&ij| d[ij] <= min + 1e-12)
+                    .min_by(|&x, &y| {
+                        let m = |ij: usize| tot_b[ij / nt] + tot_t[ij % nt];
+                        m(x).total_cmp(&m(y))
+                    })
+                    .unwrap_or(0);
+                (best / nt, best % nt)
+            }
+        }
+    }
+}
+
+/// Calibrates the cutoffs on `states` over `grid` by minimising `objective` (module doc), with
+/// `resamples` bootstrap resamples of the states drawn from a xoshiro256++ stream seeded with
+/// `seed`.
 ///
 /// Errors: fewer than two states (no spread over runs), an empty grid.
-pub fn calibrate(states: &[CalibrationState], grid: &CutoffGrid, resamples: usize, seed: u64) -> Result<Calibration> {
+pub fn calibrate(
+    states: &[CalibrationState],
+    grid: &CutoffGrid,
+    objective: Objective,
+    resamples: usize,
+    seed: u64,
+) -> Result<Calibration> {
     if states.len() < 2 {
         return Err(Error::InvalidParameter {
             field: "states",
@@ -235,16 +368,26 @@ pub fn calibrate(states: &[CalibrationState], grid: &CutoffGrid, resamples: usiz
             reason: "needs at least one bottom and one top cutoff",
         });
     }
-    let (nb, nt) = (grid.bottom.len(), grid.top.len());
-    let sq_b = squared_differences(states, &grid.bottom, true);
-    let sq_t = squared_differences(states, &grid.top, false);
-    let all: Vec<usize> = (0..states.len()).collect();
-    let (tot_b, tot_t) = (totals(&sq_b, &all, nb), totals(&sq_t, &all, nt));
+    let mut names: Vec<&str> = Vec::new();
+    for s in states {
+        if !names.contains(&s.group.as_str()) {
+            names.push(&s.group);
+        }
+    }
+    let tables = Tables {
+        states,
+        n_b: height_counts(states, &grid.bottom, true),
+        n_t: height_counts(states, &grid.top, false),
+        groups: names.iter().map(|g| (0..states.len()).filter(|&k| states[k].group == *g).collect()).collect(),
+    };
+    let all = vec![1.0; states.len()];
     let n = states.len() as f64;
-    let mismatch: Vec<f64> =
-        tot_b.iter().flat_map(|b| tot_t.iter().map(move |t| ((b + t) / n).sqrt())).collect::<Vec<_>>();
-    let (ib, it) = (argmin_midpoint(&tot_b), argmin_midpoint(&tot_t));
-    let optimum = HeightRule { bottom_within: grid.bottom[ib], top_above_small_mean: grid.top[it] };
+    let (tot_b, tot_t) = tables.count_totals(&all);
+    let mismatch: Vec<f64> = tot_b.iter().flat_map(|b| tot_t.iter().map(move |t| ((b + t) / n).sqrt())).collect();
+    let p_mismatch = tables.p_mismatch(&all);
+    let rule_at =
+        |(i, j): (usize, usize)| HeightRule { bottom_within_d_large: grid.bottom[i], top_above_small_d_large: grid.top[j] };
+    let optimum = rule_at(tables.optimum(objective, &all));
     let mismatch_at = |rule: &HeightRule| {
         let s: f64 = states
             .iter()
@@ -256,16 +399,15 @@ pub fn calibrate(states: &[CalibrationState], grid: &CutoffGrid, resamples: usiz
         (s / n).sqrt()
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut pick = vec![0usize; states.len()];
+    let mut weight = vec![0.0; states.len()];
     let bootstrap: Vec<[f64; 2]> = (0..resamples)
         .map(|_| {
-            for p in pick.iter_mut() {
-                *p = rng.random_range(0..states.len());
+            weight.iter_mut().for_each(|w| *w = 0.0);
+            for _ in 0..states.len() {
+                weight[rng.random_range(0..states.len())] += 1.0;
             }
-            [
-                grid.bottom[argmin_midpoint(&totals(&sq_b, &pick, nb))],
-                grid.top[argmin_midpoint(&totals(&sq_t, &pick, nt))],
-            ]
+            let r = rule_at(tables.optimum(objective, &weight));
+            [r.bottom_within_d_large, r.top_above_small_d_large]
         })
         .collect();
     let spread = |k: usize| {
@@ -278,30 +420,36 @@ pub fn calibrate(states: &[CalibrationState], grid: &CutoffGrid, resamples: usiz
     let paper = HeightRule::default();
     let counts: Vec<[TopBottom; 3]> =
         states.iter().map(|s| [s.images, s.heights(&paper), s.heights(&optimum)]).collect();
-    let mut names: Vec<&str> = Vec::new();
-    for s in states {
-        if !names.contains(&s.group.as_str()) {
-            names.push(&s.group);
-        }
-    }
     let groups = names
         .iter()
-        .map(|g| {
-            let c: Vec<&[TopBottom; 3]> =
-                states.iter().zip(&counts).filter(|(s, _)| s.group == *g).map(|(_, c)| c).collect();
-            let col = |k: usize| c.iter().map(|c| c[k]).collect::<Vec<_>>();
+        .zip(&tables.groups)
+        .map(|(g, members)| {
+            let col = |k: usize| members.iter().map(|&m| counts[m][k]).collect::<Vec<_>>();
+            let p_images = p_of_means(&col(0));
+            let dp_held_out = if tables.groups.len() > 1 {
+                let mut others = all.clone();
+                members.iter().for_each(|&m| others[m] = 0.0);
+                let rule = rule_at(tables.optimum(objective, &others));
+                let held: Vec<TopBottom> = members.iter().map(|&m| states[m].heights(&rule)).collect();
+                (p_of_means(&held) - p_images).abs()
+            } else {
+                f64::NAN
+            };
             GroupComparison {
                 group: (*g).to_owned(),
-                states: c.len(),
-                p_images: p_of_means(&col(0)),
+                states: members.len(),
+                p_images,
                 p_paper: p_of_means(&col(1)),
                 p_calibrated: p_of_means(&col(2)),
+                dp_held_out,
             }
         })
         .collect();
     Ok(Calibration {
+        objective,
         grid: grid.clone(),
         mismatch,
+        p_mismatch,
         mismatch_optimum: mismatch_at(&optimum),
         mismatch_paper: mismatch_at(&paper),
         optimum,
@@ -317,11 +465,15 @@ mod tests {
     use super::*;
 
     fn state(name: &str, large: &[f64], small_mean: f64, n_t: usize, n_b: usize) -> CalibrationState {
+        in_group(name, "g", large, small_mean, n_t, n_b)
+    }
+
+    fn in_group(name: &str, group: &str, large: &[f64], small_mean: f64, n_t: usize, n_b: usize) -> CalibrationState {
         CalibrationState {
             name: name.into(),
-            group: "g".into(),
+            group: group.into(),
             large_heights: large.to_vec(),
-            small_mean,
+            small_mean: Some(small_mean),
             images: TopBottom { n_t, n_b },
         }
     }
@@ -331,7 +483,7 @@ mod tests {
         // small mean 2.0: top if above 2.3 with the paper's top cutoff; bottom if below 0.7
         let s = state("a", &[0.5, 0.69, 0.71, 0.9, 2.29, 2.31, 3.0], 2.0, 0, 0);
         assert_eq!(s.heights(&HeightRule::default()), TopBottom { n_t: 2, n_b: 2 });
-        let wide = HeightRule { bottom_within: 0.95, top_above_small_mean: 0.2 };
+        let wide = HeightRule { bottom_within_d_large: 0.95, top_above_small_d_large: 0.2 };
         assert_eq!(s.heights(&wide), TopBottom { n_t: 3, n_b: 4 });
     }
 
@@ -344,7 +496,22 @@ mod tests {
         assert_eq!(s.large_heights.len(), 2);
         assert!((s.large_heights[0] - 0.5).abs() < 1e-12 && (s.large_heights[1] - 2.5).abs() < 1e-12);
         // small centres 0.5 and 1.5 mm above the base: mean 1.0 mm = 0.5 d_L
-        assert!((s.small_mean - 0.5).abs() < 1e-12);
+        assert!((s.small_mean.unwrap() - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn monolayers_of_the_typical_sample_by_hand() {
+        // 128 spheres of 2.38 mm over 25 mm × 25 mm: 128 · 0.8660 · 5.6644e-6 / 6.25e-4 = 1.0046
+        let sizes = Sizes { d_large: 2.38e-3, d_small: 1.19e-3 };
+        let mut spheres: Vec<Sphere> =
+            (0..128).map(|i| Sphere { center: [0.0, 0.0, 0.0], radius: 1.19e-3, id: i }).collect();
+        spheres.extend((0..50).map(|i| Sphere { center: [0.0, 0.0, 0.0], radius: 0.595e-3, id: 200 + i }));
+        let m = large_monolayers(&spheres, &sizes, 0.025 * 0.025);
+        assert!((m - 1.00459).abs() < 1e-4, "{m}");
+        assert!(m <= MAX_LARGE_MONOLAYERS);
+        // twice as many: two layers, beyond what a view shows
+        spheres.extend((0..128).map(|i| Sphere { center: [0.0, 0.0, 0.0], radius: 1.19e-3, id: 300 + i }));
+        assert!(large_monolayers(&spheres, &sizes, 0.025 * 0.025) > MAX_LARGE_MONOLAYERS);
     }
 
     #[test]
@@ -355,10 +522,10 @@ mod tests {
         // top: small mean 2.0, large at 2.5 and 3.0; the images see 1 → t in [0.5, 1.0)
         let large = [0.5, 0.6, 0.9, 1.0, 2.5, 3.0];
         let states = [state("a", &large, 2.0, 1, 3), state("b", &large, 2.0, 1, 3)];
-        let cal = calibrate(&states, &CutoffGrid::default(), 50, 7).unwrap();
-        assert!((cal.optimum.bottom_within - 0.95).abs() < 1e-9, "{:?}", cal.optimum);
+        let cal = calibrate(&states, &CutoffGrid::default(), Objective::Counts, 50, 7).unwrap();
+        assert!((cal.optimum.bottom_within_d_large - 0.95).abs() < 1e-9, "{:?}", cal.optimum);
         // n_t(t) = 1 for t in [0.50, 0.99]: midpoint index of 50 values → 0.74
-        assert!((cal.optimum.top_above_small_mean - 0.74).abs() < 1e-9, "{:?}", cal.optimum);
+        assert!((cal.optimum.top_above_small_d_large - 0.74).abs() < 1e-9, "{:?}", cal.optimum);
         assert_eq!(cal.mismatch_optimum, 0.0);
         // paper cutoffs: n_b = 2 (one short), n_t = 2 (one over) in both states → M = √2
         assert!((cal.mismatch_paper - 2f64.sqrt()).abs() < 1e-12);
@@ -379,13 +546,64 @@ mod tests {
     fn bootstrap_spreads_when_states_disagree() {
         let a = state("a", &[0.5, 0.9], 2.0, 0, 1);
         let b = state("b", &[0.5, 0.9], 2.0, 0, 2);
-        let cal = calibrate(&[a.clone(), b, a], &CutoffGrid::default(), 200, 3).unwrap();
+        let cal = calibrate(&[a.clone(), b, a], &CutoffGrid::default(), Objective::Counts, 200, 3).unwrap();
         assert!(cal.optimum_std[0] > 0.0, "{:?}", cal.optimum_std);
     }
 
     #[test]
     fn one_state_is_refused() {
         let a = state("a", &[0.5], 2.0, 0, 1);
-        assert!(matches!(calibrate(&[a], &CutoffGrid::default(), 10, 1), Err(Error::InvalidParameter { .. })));
+        assert!(matches!(
+            calibrate(&[a], &CutoffGrid::default(), Objective::P, 10, 1),
+            Err(Error::InvalidParameter { .. })
+        ));
+    }
+
+    #[test]
+    fn p_objective_matches_p_where_counts_cannot_be_matched() {
+        // small mean 2.0; large at 0.5 (on the plate) and 2.5, 2.6, 2.7; the images see n_t = 2,
+        // n_b = 2 (p = 0.5). n_b ≤ 1 for every bottom cutoff of the grid (≤ 1.5), so the counts
+        // objective takes n_b = 1 (b > 0.5) and n_t = 2 (t in [0.5, 0.6)): p = 2/3. The p
+        // objective takes n_t = 1 (t in [0.6, 0.7)) with n_b = 1: p = 0.5 exactly.
+        let large = [0.5, 2.5, 2.6, 2.7];
+        let states = [state("a", &large, 2.0, 2, 2), state("b", &large, 2.0, 2, 2)];
+        let counts = calibrate(&states, &CutoffGrid::default(), Objective::Counts, 20, 1).unwrap();
+        assert!((counts.groups[0].p_calibrated - 2.0 / 3.0).abs() < 1e-12, "{:?}", counts.groups);
+        assert!(counts.optimum.top_above_small_d_large >= 0.5 - 1e-9 && counts.optimum.top_above_small_d_large < 0.6);
+        let p = calibrate(&states, &CutoffGrid::default(), Objective::P, 20, 1).unwrap();
+        assert_eq!(p.objective, Objective::P);
+        assert!((p.groups[0].p_calibrated - 0.5).abs() < 1e-12, "{:?}", p.groups);
+        let t = p.optimum.top_above_small_d_large;
+        assert!(t >= 0.6 - 1e-9 && t < 0.7, "{:?}", p.optimum);
+        assert!(p.optimum.bottom_within_d_large > 0.5, "{:?}", p.optimum);
+        assert_eq!(p.mean_abs_dp(false), 0.0);
+        // D at the optimum is 0; M there: n_b one short and n_t one short in both states → √2
+        let (nt, i, j) = (p.grid.top.len(), 40, 115); // (0.70, 0.65)
+        assert!((p.grid.bottom[i] - 0.7).abs() < 1e-9 && (p.grid.top[j] - 0.65).abs() < 1e-9);
+        assert_eq!(p.p_mismatch[i * nt + j], 0.0);
+        assert!((p.mismatch_optimum - 2f64.sqrt()).abs() < 1e-12);
+        // one group: nothing to hold out
+        assert!(p.groups[0].dp_held_out.is_nan());
+    }
+
+    #[test]
+    fn held_out_groups_are_judged_by_cutoffs_fitted_on_the_others() {
+        // group A: large at 0.5, 0.9, 2.5 (small mean 2.0), the images see n_t = 1, n_b = 1, so
+        // A alone wants b in (0.5, 0.9]; group B: large at 0.5, 0.95, 2.5, images n_t = 1,
+        // n_b = 2, so B alone wants b > 0.95. Both want t < 0.5. Fitted on B, A gets n_b = 2:
+        // p = 1/3 against 1/2; fitted on A, B gets n_b = 1: p = 1/2 against 1/3.
+        let a = in_group("a", "A", &[0.5, 0.9, 2.5], 2.0, 1, 1);
+        let b = in_group("b", "B", &[0.5, 0.95, 2.5], 2.0, 1, 2);
+        let cal = calibrate(&[a.clone(), a, b.clone(), b], &CutoffGrid::default(), Objective::P, 20, 1).unwrap();
+        assert_eq!(cal.groups.len(), 2);
+        for g in &cal.groups {
+            assert!((g.dp_held_out - 1.0 / 6.0).abs() < 1e-12, "{g:?}");
+        }
+        let (mean, max) = cal.held_out_dp();
+        assert!((mean - 1.0 / 6.0).abs() < 1e-12 && (max - 1.0 / 6.0).abs() < 1e-12);
+        // all in: one group matched, the other off by 1/6: D = √((1/6)² / 2)
+        let d_min = cal.p_mismatch.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!((d_min - (1.0f64 / 72.0).sqrt()).abs() < 1e-12, "{d_min}");
+        assert!((cal.max_abs_dp(false) - 1.0 / 6.0).abs() < 1e-12);
     }
 }

@@ -30,7 +30,10 @@ pub mod packing;
 pub mod render;
 pub mod validate;
 
-pub use calibrate::{Calibration, CalibrationState, CutoffGrid, GroupComparison, calibrate};
+pub use calibrate::{
+    Calibration, CalibrationState, CutoffGrid, GroupComparison, MAX_LARGE_MONOLAYERS, Objective, calibrate,
+    large_monolayers,
+};
 pub use counter::{
     CorrelationMethod, Counter, CounterConfig, DISK_CALIBRATION_EDGE, Detection, SMALL_SPOT_THRESHOLD_FRACTION,
     Templates, annotate, circle_overlap, class_counts,

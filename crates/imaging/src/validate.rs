@@ -6,6 +6,7 @@ use crate::counter::{Counter, Detection};
 use crate::error::{Result, positive};
 use crate::geometry::{Camera, Container, SizeClass, Sizes, Sphere};
 use crate::render::{IdBuffer, PointLight, RenderOptions, render};
+pub use granseg_observables::HeightRule;
 
 /// A sphere that an image shows, with its projected centre: the ground truth the counter is
 /// judged against.
@@ -289,23 +290,6 @@ pub fn validate_detections(detections: &[Detection], truth: &[TruthParticle], id
     v
 }
 
-/// The height rule of the segregation measure (paper §IV C), lengths in units of d_L:
-/// a large sphere is "bottom" if its centre is less than `bottom_within` above the base, "top"
-/// if it is more than `top_above_small_mean` above the mean centre height of the small spheres.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HeightRule {
-    /// Bottom cutoff above the base, units of d_L (0.7 in the paper).
-    pub bottom_within: f64,
-    /// Top cutoff above the small spheres' mean height, units of d_L (0.3 in the paper).
-    pub top_above_small_mean: f64,
-}
-
-impl Default for HeightRule {
-    fn default() -> Self {
-        HeightRule { bottom_within: 0.7, top_above_small_mean: 0.3 }
-    }
-}
-
 /// Numbers of large spheres at the top (n_t) and at the bottom (n_b).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TopBottom {
@@ -323,26 +307,19 @@ impl TopBottom {
     }
 }
 
-/// n_t and n_b by the height rule; classes from the diameters, `base_z` the zero height (the
-/// plate's lowest position, metres).
+/// n_t and n_b by the height rule ([`HeightRule::counts`]); classes from the diameters,
+/// `base_z` the zero height (the plate's lowest position, metres).
 pub fn height_rule_counts(spheres: &[Sphere], sizes: &Sizes, base_z: f64, rule: &HeightRule) -> TopBottom {
-    let small: Vec<f64> = spheres
-        .iter()
-        .filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Small)
-        .map(|s| s.center[2])
-        .collect();
-    let mean_small = if small.is_empty() { base_z } else { small.iter().sum::<f64>() / small.len() as f64 };
-    let mut tb = TopBottom { n_t: 0, n_b: 0 };
-    for s in spheres.iter().filter(|s| sizes.classify_diameter(2.0 * s.radius) == SizeClass::Large) {
-        let z = s.center[2];
-        if z - base_z < rule.bottom_within * sizes.d_large {
-            tb.n_b += 1;
-        }
-        if z > mean_small + rule.top_above_small_mean * sizes.d_large {
-            tb.n_t += 1;
-        }
-    }
-    tb
+    let heights = |class: SizeClass| {
+        spheres
+            .iter()
+            .filter(move |s| sizes.classify_diameter(2.0 * s.radius) == class)
+            .map(move |s| (s.center[2] - base_z) / sizes.d_large)
+    };
+    let small: Vec<f64> = heights(SizeClass::Small).collect();
+    let small_mean = (!small.is_empty()).then(|| small.iter().sum::<f64>() / small.len() as f64);
+    let (n_t, n_b) = rule.counts(heights(SizeClass::Large), small_mean);
+    TopBottom { n_t, n_b }
 }
 
 /// Validation of one state in one call: render top and bottom views, count, compare with the id

@@ -13,7 +13,11 @@ use granseg_physics::{Observer, Sampling, Species, StateView};
 use crate::dataset::{Dataset, Datasets, join};
 use crate::error::{Error, non_negative};
 
-/// The thresholds of the height rule, in units of d_L.
+/// The height rule of the segregation measure (paper §IV C), lengths in units of d_L: a large
+/// particle is "bottom" if its centre is less than `bottom_within_d_large` above the base, "top"
+/// if it is more than `top_above_small_d_large` above the mean centre height of the small
+/// particles. The one definition of the rule: the observers count with it, and the imaging
+/// crate validates the image counts against it and calibrates its cutoffs.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeightRule {
     /// A large particle is "bottom" if its centre is less than this many d_L above the base.
@@ -31,6 +35,21 @@ impl Default for HeightRule {
 }
 
 impl HeightRule {
+    /// (n_t, n_b) of large particles at the heights `large_d_large` above the base, with the
+    /// small particles' mean height `small_mean_d_large` above the base (`None` without small
+    /// particles: then none is "top", the mean being undefined). The two are counted
+    /// independently, as the two views of the experiment count them: with overlapping cutoffs (a
+    /// bed with hardly any small particles) a large particle can be both.
+    pub fn counts(&self, large_d_large: impl IntoIterator<Item = f64>, small_mean_d_large: Option<f64>) -> (usize, usize) {
+        let top_level = small_mean_d_large.map_or(f64::INFINITY, |m| m + self.top_above_small_d_large);
+        let (mut n_top, mut n_bottom) = (0, 0);
+        for z in large_d_large {
+            n_bottom += usize::from(z < self.bottom_within_d_large);
+            n_top += usize::from(z > top_level);
+        }
+        (n_top, n_bottom)
+    }
+
     /// Check both thresholds are finite and ≥ 0.
     pub fn validate(&self) -> Result<(), Error> {
         non_negative("segregation", "bottom_within_d_large", self.bottom_within_d_large)?;
@@ -72,32 +91,16 @@ pub fn centres_of_mass_m(view: &StateView<'_>) -> [f64; 2] {
 }
 
 /// The segregation state of `view` by the height rule. Usable on a single final state.
+/// The base of the height rule is the plate's current surface.
 pub fn segregation_state(view: &StateView<'_>, rule: &HeightRule) -> SegregationState {
     let d = view.d_large_m;
-    let mut small_sum = 0.0;
-    let mut small_n = 0usize;
-    for i in 0..view.len() {
-        if view.species[i] == Species::Small {
-            small_sum += view.positions_m[i].z;
-            small_n += 1;
-        }
-    }
-    // With no small particles no large particle can be "top" (the mean is undefined).
-    let top_level = small_sum / small_n as f64 + rule.top_above_small_d_large * d;
-    let bottom_level = view.plate.z_m + rule.bottom_within_d_large * d;
-    let (mut n_top, mut n_bottom, mut n_large) = (0, 0, 0);
-    for i in 0..view.len() {
-        if view.species[i] != Species::Large {
-            continue;
-        }
-        n_large += 1;
-        let z = view.positions_m[i].z;
-        if z < bottom_level {
-            n_bottom += 1;
-        } else if z > top_level {
-            n_top += 1;
-        }
-    }
+    let base = view.plate.z_m;
+    let height = |i: usize| (view.positions_m[i].z - base) / d;
+    let small: Vec<f64> = (0..view.len()).filter(|&i| view.species[i] == Species::Small).map(height).collect();
+    let small_mean = (!small.is_empty()).then(|| small.iter().sum::<f64>() / small.len() as f64);
+    let large: Vec<f64> = (0..view.len()).filter(|&i| view.species[i] == Species::Large).map(height).collect();
+    let n_large = large.len();
+    let (n_top, n_bottom) = rule.counts(large, small_mean);
     let [com_l, com_s] = centres_of_mass_m(view);
     SegregationState {
         time_s: view.time_s,

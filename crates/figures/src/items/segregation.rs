@@ -2,9 +2,14 @@
 //! and the layer depth (Figs. 3–7, 10, 11, 13, 15), each by both methods: counts from synthetic
 //! images (the experiment's) and by the height rule (the simulation's).
 
+use std::collections::BTreeMap;
+
 use granseg_physics::config::Lateral;
 
-use granseg_imaging::{Calibration, CalibrationState, CutoffGrid, HeightRule, Sizes, Sphere, TopBottom, calibrate};
+use granseg_imaging::{
+    Calibration, CalibrationState, CutoffGrid, HeightRule, MAX_LARGE_MONOLAYERS, Objective, Sizes, Sphere, TopBottom,
+    calibrate, large_monolayers,
+};
 
 use super::{P_MISSING, SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
 use crate::error::Result;
@@ -79,15 +84,34 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
     let specs: Vec<Vec<RunSpec>> =
         g.iter().map(|&gamma| point_gamma(q, SampleId::Repro, Lateral::Walls, 15.0, gamma)).collect();
     let ratio = diameter_ratio(ctx.result(&specs[0][0])?);
+    // each run's drive, the group whose p the calibration compares (p of the mean counts of the
+    // drive's runs, as the figures average them), and the area of its views
+    let mut drives: BTreeMap<String, (String, f64)> = BTreeMap::new();
+    for figure in crate::registry::all() {
+        for spec in (figure.runs)(ctx.quality) {
+            let width_m = spec.config()?.container.width_mm * 1e-3;
+            drives.insert(
+                spec.key()?,
+                (format!("{:.0} Hz, Γ {:.1}", spec.frequency_hz, spec.gamma()), width_m * width_m),
+            );
+        }
+    }
+    // runs whose large spheres fill more than the one layer a view shows are left out
     let states: Vec<CalibrationState> = ctx
         .results
         .values()
         .filter(|r| (diameter_ratio(r) / ratio - 1.0).abs() < 0.01)
-        .filter_map(|r| calibration_state(r, &r.key))
+        .filter_map(|r| {
+            let (drive, area) = drives.get(&r.key)?;
+            let (spheres, sizes) = run_spheres(r)?;
+            (large_monolayers(&spheres, &sizes, *area) <= MAX_LARGE_MONOLAYERS)
+                .then(|| calibration_state(r, drive))
+                .flatten()
+        })
         .collect();
     // fewer than two runs: no calibration (its uncertainty is a bootstrap over runs)
     let cal = if states.len() >= 2 {
-        Some(calibrate(&states, &CutoffGrid::default(), CALIBRATION_BOOTSTRAP, CALIBRATION_SEED)?)
+        Some(calibrate(&states, &CutoffGrid::default(), Objective::Counts, CALIBRATION_BOOTSTRAP, CALIBRATION_SEED)?)
     } else {
         None
     };
@@ -115,8 +139,8 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         let p_panel = Panel {
             title: format!(
                 "p by images and by heights; calibrated cutoffs {:.2}, {:.2} d_L ({} runs of ratio {ratio:.1})",
-                cal.optimum.bottom_within,
-                cal.optimum.top_above_small_mean,
+                cal.optimum.bottom_within_d_large,
+                cal.optimum.top_above_small_d_large,
                 states.len()
             ),
             x_label: "Γ".into(),
@@ -161,22 +185,27 @@ fn diameter_ratio(r: &RunResult) -> f64 {
 /// The calibration's view of a run: large heights, the small mean, the image counts; `None` if
 /// the run has no image counts or no species of one kind.
 fn calibration_state(r: &RunResult, group: &str) -> Option<CalibrationState> {
+    let (spheres, sizes) = run_spheres(r)?;
+    let images =
+        TopBottom { n_t: r.scalar("imaging/n_top").ok()? as usize, n_b: r.scalar("imaging/n_bottom").ok()? as usize };
+    Some(CalibrationState::from_spheres(&r.key, group, &spheres, &sizes, 0.0, images))
+}
+
+/// The final state's spheres and sizes; `None` without both species.
+fn run_spheres(r: &RunResult) -> Option<(Vec<Sphere>, Sizes)> {
     let ratio = diameter_ratio(r);
     if !ratio.is_finite() {
         return None;
     }
     let d_large = r.radii_m.iter().zip(&r.species).find(|(_, s)| **s == 0).map(|(x, _)| 2.0 * x)?;
-    let sizes = Sizes { d_large, d_small: d_large / ratio };
-    let spheres: Vec<Sphere> = r
+    let spheres = r
         .positions_m
         .iter()
         .zip(&r.radii_m)
         .enumerate()
         .map(|(i, (p, rad))| Sphere { center: *p, radius: *rad, id: i as u32 })
         .collect();
-    let images =
-        TopBottom { n_t: r.scalar("imaging/n_top").ok()? as usize, n_b: r.scalar("imaging/n_bottom").ok()? as usize };
-    Some(CalibrationState::from_spheres(&r.key, group, &spheres, &sizes, 0.0, images))
+    Some((spheres, Sizes { d_large, d_small: d_large / ratio }))
 }
 
 fn p_of_mean_counts(c: &[TopBottom]) -> f64 {
@@ -214,7 +243,7 @@ fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Array> {
             "calibration/optimum",
             "d_L",
             "calibrated cutoffs (bottom, top) over every run of the preset with this diameter ratio",
-            vec![cal.optimum.bottom_within, cal.optimum.top_above_small_mean],
+            vec![cal.optimum.bottom_within_d_large, cal.optimum.top_above_small_d_large],
         ),
         Array::vector(
             "calibration/optimum_std",
@@ -228,6 +257,21 @@ fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Array> {
             "mismatch at the calibrated and at the paper's cutoffs (0.7, 0.3)",
             vec![cal.mismatch_optimum, cal.mismatch_paper],
         ),
+        Array::shaped(
+            "calibration/p_mismatch",
+            "1",
+            "rms over drives of the difference of p by the height rule and by the images; rows \
+             cutoff_bottom, columns cutoff_top",
+            vec![nb, nt],
+            cal.p_mismatch.clone(),
+        ),
+        Array::vector(
+            "calibration/dp_held_out",
+            "1",
+            "per drive of the calibration, |p_images - p_heights| with the cutoffs calibrated on the other drives",
+            cal.groups.iter().map(|g| g.dp_held_out).collect(),
+        )
+        .missing(P_MISSING),
         Array::scalar("calibration/runs", "1", "runs calibrated on", cal.counts.len() as f64),
         Array::vector("calibration/p_images", "1", "p of the mean image counts per Γ", p3[0].clone())
             .missing(P_MISSING),
