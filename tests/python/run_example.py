@@ -14,7 +14,7 @@ with h5py.File(sys.argv[1], "r") as f:
     top_of_small = z[~large].mean() + 0.3 * d_large
     n_top = int(np.sum(z[large] > top_of_small))
     n_bottom = int(np.sum(z[large] < 0.7 * d_large))
-    stages = [f["stages"][k].attrs["name"] for k in sorted(f["stages"])]
+    stages = list(f["stages/name"].asstr()[()])  # the stage log: one 1-D dataset per column
     print(json.dumps({
         "particles": int(z.size),
         "large": int(large.sum()),

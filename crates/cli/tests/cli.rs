@@ -47,7 +47,7 @@ fn run_writes_a_run_file_and_same_seed_gives_same_bytes() {
     assert!(a == b, "same config and seed must give identical bytes");
 
     let r = H5Reader::open(dir.join("a.h5")).unwrap();
-    assert_eq!(r.attr_str("/", "format").unwrap(), "granseg-run/1");
+    assert_eq!(r.attr_str("/", "format").unwrap(), "granseg-run/2");
     assert_eq!(r.attr_u64("/", "seed").unwrap(), 7);
     assert!(r.attr_str("/", "config_toml").unwrap().contains("layers_large = 0.5"));
     // 0.5 layers of each: 64 large + 512 small.
@@ -56,7 +56,8 @@ fn run_writes_a_run_file_and_same_seed_gives_same_bytes() {
     let species = r.read_vec::<u8>("final_state/species").unwrap();
     assert_eq!(species.iter().filter(|&&s| s == 0).count(), 64);
     // The stop stage brought the bed to rest: every centre lies above the plate at rest.
-    assert_eq!(r.attr_i64("stages/01", "came_to_rest").unwrap(), 1);
+    assert_eq!(r.read_vec::<i64>("stages/came_to_rest").unwrap(), vec![-1, 1]);
+    assert_eq!(r.read_strings("stages/name").unwrap(), vec!["shake", "stop"]);
     let z: Vec<f64> = r.read_vec::<f64>("final_state/position").unwrap().chunks(3).map(|p| p[2]).collect();
     let radius = r.read_vec::<f64>("final_state/radius").unwrap();
     assert!(z.iter().zip(&radius).all(|(z, r)| *z >= r * (1.0 - 1e-9)));
@@ -252,6 +253,85 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
         format!("\"n_bottom\": {n_bottom}"),
         "\"stages\": [\"shake\", \"stop\"]".to_string(),
         "\"seed\": 7".to_string(),
+    ] {
+        assert!(json.contains(&expected), "{expected} in {json}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn pandas_loads_the_stage_log_and_the_series_in_one_line() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let script = std::fs::read_to_string(root.join("tests/python/pandas_example.py")).unwrap();
+    let docs = std::fs::read_to_string(root.join("docs/hdf5-layout.md")).unwrap();
+    assert!(
+        docs.contains(&format!("<!-- begin tests/python/pandas_example.py -->\n```python\n{script}```")),
+        "docs embed the script verbatim"
+    );
+    if std::env::var("GRANSEG_SKIP_PY").is_ok_and(|v| v == "1") {
+        eprintln!("GRANSEG_SKIP_PY=1: skipped the pandas check");
+        return;
+    }
+    let dir = scratch("pandas");
+    let o = run(&dir, SHORT, "r.h5");
+    assert!(o.status.success());
+    let out = Command::new("python3")
+        .arg(root.join("tests/python/pandas_example.py"))
+        .arg(dir.join("r.h5"))
+        .output()
+        .unwrap();
+    if out.status.code() == Some(3) {
+        eprintln!("skipped: {}", String::from_utf8_lossy(&out.stderr).trim());
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
+    }
+    assert!(out.status.success(), "python3 with h5py is needed: {}", String::from_utf8_lossy(&out.stderr));
+    let json = String::from_utf8_lossy(&out.stdout);
+
+    let r = H5Reader::open(dir.join("r.h5")).unwrap();
+    let log = granseg_h5::read_stage_log(&r).unwrap();
+    let end: Vec<String> = log.iter().map(|s| format!("{:?}", s.end_s)).collect();
+    let t = r.read_vec::<f64>("series/time").unwrap().len();
+    let pair = *r.read_vec::<u64>("series/events_pair").unwrap().last().unwrap();
+    assert!(pair > 0);
+    let events = ["cell", "lid", "pair", "plate", "plate_resting", "stale", "wall"];
+    let stage_columns: Vec<String> = [
+        "amplitude_m",
+        "came_to_rest",
+        "end_s",
+        "final_energy_per_particle_j",
+        "frequency_hz",
+        "kind",
+        "name",
+        "start_s",
+    ]
+    .iter()
+    .map(|c| c.to_string())
+    .chain(events.iter().map(|e| format!("events_{e}")))
+    .collect::<std::collections::BTreeSet<_>>()
+    .into_iter()
+    .map(|c| format!("\"{c}\""))
+    .collect();
+    let series_columns: Vec<String> = ["energy_rotational", "energy_translational", "time"]
+        .iter()
+        .map(|c| c.to_string())
+        .chain(events.iter().map(|e| format!("events_{e}")))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .map(|c| format!("\"{c}\""))
+        .collect();
+    for expected in [
+        "\"stage_rows\": 2".to_string(),
+        format!("\"stage_columns\": [{}]", stage_columns.join(", ")),
+        "\"names\": [\"shake\", \"stop\"]".to_string(),
+        "\"kinds\": [0, 1]".to_string(),
+        "\"kind_names\": {\"shake\": 0, \"stop\": 1}".to_string(),
+        "\"came_to_rest\": [-1, 1]".to_string(),
+        format!("\"end_s\": [{}]", end.join(", ")),
+        format!("\"series_rows\": {t}"),
+        format!("\"series_columns\": [{}]", series_columns.join(", ")),
+        format!("\"last_pair_events\": {pair}"),
+        "\"species_names\": {\"large\": 0, \"small\": 1}".to_string(),
     ] {
         assert!(json.contains(&expected), "{expected} in {json}");
     }

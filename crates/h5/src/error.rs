@@ -119,6 +119,16 @@ pub enum Error {
         /// The type stored in the file.
         found: String,
     },
+    /// A file whose layout (root attribute `format`) this version cannot read.
+    #[error("{}: layout {found:?} (root attribute `format`) is not one this granseg reads ({supported})", .file.display())]
+    UnsupportedFormat {
+        /// File being read.
+        file: PathBuf,
+        /// The `format` found (empty if the file has none).
+        found: String,
+        /// The layouts this version reads, comma-separated.
+        supported: String,
+    },
 }
 
 /// Shorthand for results of this crate.

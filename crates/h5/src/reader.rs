@@ -115,8 +115,36 @@ impl H5Reader {
     pub fn read_array<T: Element>(&self, dataset: &str) -> Result<ArrayD<T>> {
         let (ds, at) = self.dataset(dataset)?;
         let found = ds.dtype().and_then(|t| t.to_descriptor()).map_err(|e| self.err(&at, "read type", e))?;
+        // An enumeration is stored as its integers: read as its base type, they come back as
+        // they were written (the names are in `enum_members`).
+        let found = match found {
+            TypeDescriptor::Enum(e) if e.signed => TypeDescriptor::Integer(e.size),
+            TypeDescriptor::Enum(e) => TypeDescriptor::Unsigned(e.size),
+            other => other,
+        };
         self.check_type::<T>(&at, &found, T::NAME)?;
         ds.read_dyn::<T>().map_err(|e| self.err(&at, "read dataset", e))
+    }
+
+    /// The members (name, value) of an enumeration dataset, in the order they are declared, or
+    /// `None` when `dataset` holds no enumeration.
+    pub fn enum_members(&self, dataset: &str) -> Result<Option<Vec<(String, u64)>>> {
+        let (ds, at) = self.dataset(dataset)?;
+        let found = ds.dtype().and_then(|t| t.to_descriptor()).map_err(|e| self.err(&at, "read type", e))?;
+        Ok(match found {
+            TypeDescriptor::Enum(e) => Some(e.members.into_iter().map(|m| (m.name, m.value)).collect()),
+            _ => None,
+        })
+    }
+
+    /// A 1-D dataset of variable-length UTF-8 strings (as [`crate::GroupWriter::dataset_strings`]
+    /// writes them).
+    pub fn read_strings(&self, dataset: &str) -> Result<Vec<String>> {
+        let (ds, at) = self.dataset(dataset)?;
+        let found = ds.dtype().and_then(|t| t.to_descriptor()).map_err(|e| self.err(&at, "read type", e))?;
+        self.check_type::<VarLenUnicode>(&at, &found, "str")?;
+        let values = ds.read_raw::<VarLenUnicode>().map_err(|e| self.err(&at, "read dataset", e))?;
+        Ok(values.iter().map(|v| v.as_str().to_owned()).collect())
     }
 
     /// All values of `dataset`, flattened in row-major order; see [`shape`](Self::shape).

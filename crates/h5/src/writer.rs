@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use hdf5::Location;
 use hdf5::types::VarLenUnicode;
+use hdf5::{H5Type, Location};
 use ndarray::{ArrayView, ArrayViewD, Dimension, IxDyn};
 
 use crate::element::Element;
@@ -210,11 +210,36 @@ impl<'w> GroupWriter<'w> {
         T: Element,
         D: Dimension,
     {
+        self.dataset_h5(name, data.into(), units)
+    }
+
+    /// Writes a 1-D dataset of variable-length UTF-8 strings (a column of names), with units
+    /// (`"1"`). h5py reads its elements as `bytes`; `dataset.asstr()[()]` gives `str`.
+    pub fn dataset_strings(&self, name: &str, values: &[&str], units: &str) -> Result<DatasetWriter<'w>> {
+        let object = names::join(&self.path, name);
+        let mut strings = Vec::with_capacity(values.len());
+        for v in values {
+            strings.push(VarLenUnicode::from_str(v).map_err(|_| Error::NulInString {
+                file: self.writer.target.clone(),
+                position: v.find('\0').unwrap_or(0),
+                object: object.clone(),
+            })?);
+        }
+        self.dataset_h5(name, ArrayView::from(&strings[..]), units)
+    }
+
+    /// Writes a dataset of any HDF5 type this crate maps (its numeric elements, strings, and the
+    /// enumerations of the run-file layout), with units.
+    pub(crate) fn dataset_h5<T: H5Type + Clone, D: Dimension>(
+        &self,
+        name: &str,
+        view: ArrayView<'_, T, D>,
+        units: &str,
+    ) -> Result<DatasetWriter<'w>> {
         let object = self.new_member(name)?;
         if units.is_empty() {
             return Err(Error::EmptyUnits { file: self.writer.target.clone(), object });
         }
-        let view: ArrayView<'a, T, D> = data.into();
         let standard = view.as_standard_layout();
         let ds = self
             .group

@@ -414,3 +414,134 @@ fn docs_h5py_example_is_the_tested_script() {
         assert!(stdout.lines().any(|l| l == line), "missing {line:?} in:\n{stdout}");
     }
 }
+
+/// A small run output by hand: three particles, a shake and a stop stage, three samples.
+fn run_output() -> granseg_physics::RunOutput {
+    use glam::DVec3;
+    use granseg_physics::config::StageKind;
+    use granseg_physics::run::{Series, Snapshot, StageRecord};
+    use granseg_physics::{EventCounts, Species};
+    let counts = |k: u64| EventCounts {
+        pair: 10 * k,
+        wall: k,
+        plate: 3 * k,
+        plate_resting: k / 2,
+        lid: 0,
+        cell: 20 * k,
+        stale: 5 * k,
+    };
+    let stage = |name: &str, kind, start_s, end_s, came_to_rest, k| StageRecord {
+        name: name.into(),
+        kind,
+        frequency_hz: if kind == StageKind::Shake { 15.0 } else { 0.0 },
+        amplitude_m: if kind == StageKind::Shake { 5e-3 } else { 0.0 },
+        start_s,
+        end_s,
+        events: counts(k),
+        came_to_rest,
+        final_energy_per_particle_j: 1e-6 / k as f64,
+    };
+    let v = |x: f64| DVec3::new(x, -x, 2.0 * x);
+    granseg_physics::RunOutput {
+        stages: vec![
+            stage("shake", StageKind::Shake, 0.0, 0.5, None, 4),
+            stage("stop", StageKind::Stop, 0.5, 0.75, Some(true), 1),
+        ],
+        series: Series {
+            time_s: vec![0.0, 0.25, 0.5],
+            energy_translational_j: vec![1.0, 2.0, 3.0],
+            energy_rotational_j: vec![0.1, 0.2, 0.3],
+            events: vec![[0; 7], [1, 2, 3, 4, 5, 6, 7], [10, 20, 30, 40, 50, 60, 70]],
+        },
+        final_state: Snapshot {
+            time_s: 0.75,
+            positions_m: vec![v(1e-3), v(2e-3), v(3e-3)],
+            velocities_m_s: vec![v(0.1); 3],
+            angular_velocities_rad_s: vec![v(1.0); 3],
+            species: vec![Species::Large, Species::Small, Species::Small],
+            radii_m: vec![1.19e-3, 0.595e-3, 0.595e-3],
+        },
+        counts: counts(5),
+    }
+}
+
+fn write_run(path: &Path, out: &granseg_physics::RunOutput) {
+    let provenance = granseg_h5::Provenance { config_toml: "seed = 1", seed: 1, version: "0", git_revision: "none" };
+    let segregation = granseg_observables::segregation::SegregationState {
+        time_s: 0.75,
+        n_top: 1,
+        n_bottom: 0,
+        n_large: 1,
+        p: 1.0,
+        centre_of_mass_large_m: 2e-3,
+        centre_of_mass_small_m: 5e-3,
+    };
+    granseg_h5::write_run_file(path, &provenance, out, &segregation, &[]).unwrap();
+}
+
+#[test]
+fn run_file_tables_are_parallel_columns_and_species_an_enum() {
+    let dir = scratch("run_file_tables");
+    let file = dir.join("run.h5");
+    let out = run_output();
+    write_run(&file, &out);
+    let r = H5Reader::open(&file).unwrap();
+    assert_eq!(r.attr_str("/", "format").unwrap(), granseg_h5::RUN_FORMAT);
+    // Every member of /stages and /series is a 1-D dataset of the table's length.
+    for (group, rows) in [("stages", 2), ("series", 3)] {
+        for m in r.members(group).unwrap() {
+            let at = format!("{group}/{m}");
+            assert_eq!(r.kind(&at).unwrap(), Some(ObjectKind::Dataset), "{at}");
+            assert_eq!(r.shape(&at).unwrap(), vec![rows], "{at}");
+        }
+    }
+    assert_eq!(r.read_vec::<u64>("series/events_wall").unwrap(), vec![0, 2, 20]);
+    assert_eq!(r.read_vec::<u64>("series/events_stale").unwrap(), vec![0, 7, 70]);
+    assert_eq!(r.read_vec::<u64>("stages/events_pair").unwrap(), vec![40, 10]);
+    assert_eq!(r.read_vec::<i64>("stages/came_to_rest").unwrap(), vec![-1, 1]);
+    assert_eq!(r.read_vec::<u8>("stages/kind").unwrap(), vec![0, 1]);
+    assert_eq!(r.enum_members("stages/kind").unwrap(), Some(vec![("shake".into(), 0), ("stop".into(), 1)]));
+    assert_eq!(r.read_vec::<u8>("final_state/species").unwrap(), vec![0, 1, 1]);
+    assert_eq!(r.enum_members("final_state/species").unwrap(), Some(vec![("large".into(), 0), ("small".into(), 1)]));
+    assert_eq!(r.enum_members("final_state/radius").unwrap(), None);
+    // The stage log reads back exactly.
+    assert_eq!(granseg_h5::read_stage_log(&r).unwrap(), out.stages);
+}
+
+#[test]
+fn the_stage_log_of_the_first_layout_still_reads_and_an_unknown_layout_is_named() {
+    let dir = scratch("run_file_v1");
+    let out = run_output();
+    // The first layout, as it was written: one group of attributes per stage.
+    let old = dir.join("v1.h5");
+    let w = H5Writer::create(&old).unwrap();
+    w.root().attr_str("format", granseg_h5::RUN_FORMAT_V1).unwrap();
+    let log = w.group("stages").unwrap();
+    log.attr_u64("count", 2).unwrap();
+    for (k, st) in out.stages.iter().enumerate() {
+        let g = log.group(&format!("{k:02}")).unwrap();
+        let kind = if st.kind == granseg_physics::config::StageKind::Shake { "shake" } else { "stop" };
+        g.attr_str("name", &st.name).unwrap().attr_str("kind", kind).unwrap();
+        g.attr_f64("frequency_hz", st.frequency_hz).unwrap().attr_f64("amplitude_m", st.amplitude_m).unwrap();
+        g.attr_f64("start_s", st.start_s).unwrap().attr_f64("end_s", st.end_s).unwrap();
+        g.attr_f64("final_energy_per_particle_j", st.final_energy_per_particle_j).unwrap();
+        if let Some(rest) = st.came_to_rest {
+            g.attr_i64("came_to_rest", rest as i64).unwrap();
+        }
+        for (name, value) in st.events.named() {
+            g.attr_u64(&format!("events_{name}"), value).unwrap();
+        }
+    }
+    drop(log);
+    w.finish().unwrap();
+    assert_eq!(granseg_h5::read_stage_log(&H5Reader::open(&old).unwrap()).unwrap(), out.stages);
+
+    let future = dir.join("v9.h5");
+    let w = H5Writer::create(&future).unwrap();
+    w.root().attr_str("format", "granseg-run/9").unwrap();
+    w.finish().unwrap();
+    let e = granseg_h5::read_stage_log(&H5Reader::open(&future).unwrap()).unwrap_err();
+    assert!(matches!(&e, Error::UnsupportedFormat { found, .. } if found == "granseg-run/9"), "{e}");
+    let message = e.to_string();
+    assert!(message.contains("granseg-run/9") && message.contains(granseg_h5::RUN_FORMAT), "{message}");
+}

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use granseg_figures::{PlanEntry, RunResult};
-use granseg_h5::{H5Reader, ObjectKind, Provenance, write_run_file};
+use granseg_h5::{H5Reader, ObjectKind, Provenance, read_stage_log, write_run_file};
 use granseg_observables::Dataset;
 
 /// The cache file of a run.
@@ -93,14 +93,7 @@ pub fn read(file: &Path, key: &str) -> Result<RunResult> {
     let r = H5Reader::open(file).with_context(ctx)?;
     let pos = r.read_vec::<f64>("final_state/position").with_context(ctx)?;
     let mut events = 0;
-    let mut came_to_rest = true;
-    for k in r.members("stages")? {
-        let g = format!("stages/{k}");
-        let names = r.attr_names(&g)?;
-        if names.iter().any(|n| n == "came_to_rest") && r.attr_i64(&g, "came_to_rest")? == 0 {
-            came_to_rest = false;
-        }
-    }
+    let came_to_rest = read_stage_log(&r).with_context(ctx)?.iter().all(|s| s.came_to_rest != Some(false));
     for n in r.attr_names("events")? {
         if n != "stale" {
             events += r.attr_u64("events", &n)?;

@@ -13,7 +13,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use granseg_figures::Plan;
-use granseg_h5::H5Reader;
+use granseg_h5::{H5Reader, read_stage_log};
 use granseg_physics::config::StageKind;
 use granseg_physics::{RunConfig, Validated};
 
@@ -63,18 +63,14 @@ fn measured(file: &Path) -> Result<(Validated, Rates)> {
     let r = H5Reader::open(file)?;
     let (_, v) = RunConfig::parse(&r.attr_str("/", "config_toml")?)?;
     let (mut shake_ev, mut shake_s, mut mix_ev, mut mix_s, mut stop_ev, mut stops) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0f64);
-    for k in r.members("stages")? {
-        let g = format!("stages/{k}");
-        let mut events = 0.0;
-        for n in r.attr_names(&g)? {
-            if n.starts_with("events_") && n != "events_stale" {
-                events += r.attr_u64(&g, &n)? as f64;
-            }
-        }
-        let (name, kind) = (r.attr_str(&g, "name")?, r.attr_str(&g, "kind")?);
-        let seconds = r.attr_f64(&g, "end_s")? - r.attr_f64(&g, "start_s")?;
-        match (kind.as_str(), name.as_str()) {
-            ("stop", _) => {
+    for s in read_stage_log(&r)? {
+        // Every kind the stage log lists but stale re-predictions (a resting plate contact
+        // counts as a plate event and again as a resting one).
+        let events: u64 = s.events.named().iter().filter(|(n, _)| *n != "stale").map(|(_, v)| v).sum();
+        let events = events as f64;
+        let seconds = s.end_s - s.start_s;
+        match (s.kind, s.name.as_str()) {
+            (StageKind::Stop, _) => {
                 stop_ev += events;
                 stops += 1.0;
             }
