@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use granseg_figures::{Plan, Quality};
 use granseg_pipeline::task::{CheckpointPolicy, DEFAULT_CHECKPOINT_EVERY_S};
 use granseg_pipeline::{Layout, cache, estimate};
@@ -24,9 +24,9 @@ pub const DEFAULT_OUT: &str = "out/figures";
 /// Options of `cargo xtask figures`.
 #[derive(Debug, clap::Args)]
 pub struct FiguresArgs {
-    /// Quality preset: smoke, quick or paper.
-    #[arg(long, default_value = "quick")]
-    pub quality: String,
+    /// Quality preset.
+    #[arg(long, value_enum, default_value_t = QualityArg(Quality::Quick))]
+    pub quality: QualityArg,
     /// Only these items (comma-separated ids, see docs/figures.md).
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
@@ -44,8 +44,8 @@ pub struct FiguresArgs {
     pub assemble: bool,
     /// Run only shard I of N (0-based: the plan's runs with index ≡ I mod N), e.g. `--shard 3/8`;
     /// figures are assembled only once every run is cached.
-    #[arg(long, conflicts_with_all = ["assemble", "plan"])]
-    pub shard: Option<String>,
+    #[arg(long, value_name = "I/N", conflicts_with_all = ["assemble", "plan"])]
+    pub shard: Option<Shard>,
     /// Estimate the plan's cost in events from the runs cached in this directory (any preset's
     /// `DIR/cache`, e.g. out/figures/cache after a quick run) and stop.
     #[arg(long, conflicts_with_all = ["assemble", "plan", "shard"])]
@@ -64,9 +64,53 @@ pub struct FiguresArgs {
     pub quiet: bool,
 }
 
+/// A quality preset on the command line: clap lists and checks the names of [`Quality::ALL`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QualityArg(pub Quality);
+
+impl clap::ValueEnum for QualityArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [QualityArg; 3] =
+            [QualityArg(Quality::ALL[0]), QualityArg(Quality::ALL[1]), QualityArg(Quality::ALL[2])];
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()))
+    }
+}
+
+/// `--shard I/N`: the plan's runs with index ≡ I mod N, 0 ≤ I < N.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// I, the shard's index.
+    pub index: usize,
+    /// N, the number of shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+        let number = |x: &str| x.trim().parse::<usize>().map_err(|e| format!("{x:?}: {e}"));
+        let (index, count) = (number(i)?, number(n)?);
+        if index >= count {
+            return Err("need 0 <= I < N".into());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
 /// Run the command.
 pub fn run(args: &FiguresArgs) -> Result<()> {
-    let quality: Quality = args.quality.parse()?;
+    let quality = args.quality.0;
     let figures = granseg_figures::select(&args.only)?;
     let plan = Plan::new(&figures, quality)?;
     if let Some(path) = &args.plan {
@@ -86,12 +130,12 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     let layout = Layout::in_dir(&args.out);
     layout.prepare()?;
     let started = Instant::now();
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let shard = args.shard;
     let missing: Vec<_> = plan
         .runs
         .iter()
         .enumerate()
-        .filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k))
+        .filter(|(i, _)| shard.is_none_or(|s| i % s.count == s.index))
         .map(|(_, r)| r)
         .filter(|r| cache::check(&layout.cache, r) != cache::Cached::Done)
         .collect();
@@ -109,11 +153,11 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         run_missing(&missing, &layout, args)?;
     }
     let ran = started.elapsed().as_secs_f64();
-    if let Some((k, n)) = shard {
+    if let Some(shard) = shard {
         let left = plan.runs.iter().filter(|r| cache::check(&layout.cache, r) != cache::Cached::Done).count();
         if left > 0 {
             eprintln!(
-                "shard {k}/{n}: {} runs done ({ran:.0} s); {left} runs of other shards are not cached yet",
+                "shard {shard}: {} runs done ({ran:.0} s); {left} runs of other shards are not cached yet",
                 missing.len()
             );
             return Ok(());
@@ -142,16 +186,6 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// `I/N` with I < N.
-fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let (i, n) = s.split_once('/').with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
-    let (i, n): (usize, usize) = (i.trim().parse()?, n.trim().parse()?);
-    if n == 0 || i >= n {
-        bail!("--shard {s}: need 0 <= I < N");
-    }
-    Ok((i, n))
 }
 
 fn run_missing(missing: &[&granseg_figures::PlanEntry], layout: &Layout, args: &FiguresArgs) -> Result<()> {
@@ -205,4 +239,28 @@ fn run_missing(missing: &[&granseg_figures::PlanEntry], layout: &Layout, args: &
         bail!("{} of {} runs failed; the others are cached:\n{}", failures.len(), missing.len(), failures.join("\n"));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn shard_is_i_of_n_with_i_below_n() {
+        assert_eq!("3/8".parse::<Shard>(), Ok(Shard { index: 3, count: 8 }));
+        assert_eq!(" 0 / 1 ".parse::<Shard>(), Ok(Shard { index: 0, count: 1 }));
+        assert_eq!("3/8".parse::<Shard>().unwrap().to_string(), "3/8");
+        for bad in ["8/8", "0/0", "3", "a/4", "-1/4", "1/4/2"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn every_quality_preset_is_a_value_of_the_option() {
+        let names: Vec<String> =
+            QualityArg::value_variants().iter().map(|q| q.to_possible_value().unwrap().get_name().to_owned()).collect();
+        assert_eq!(names, Quality::ALL.map(|q| q.name().to_owned()));
+        assert_eq!(QualityArg::from_str("paper", false), Ok(QualityArg(Quality::Paper)));
+    }
 }

@@ -41,9 +41,9 @@ enum Command {
     },
     /// Physics checks against kinetic theory and the paper (writes docs/validation.md).
     Validate {
-        /// quick (CI, a few minutes) or full (see docs/validation.md for its cost).
-        #[arg(long, default_value = "quick")]
-        quality: String,
+        /// Statistics of the checks.
+        #[arg(long, value_enum, default_value_t = validate::QualityArg::Quick)]
+        quality: validate::QualityArg,
         /// Run only the groups whose name contains this text.
         #[arg(long)]
         only: Option<String>,
@@ -60,7 +60,7 @@ fn main() -> Result<()> {
         Command::Bench { events, repeats, only, reference, no_reference } => {
             bench::run(&bench::Options { events, repeats, only: only.as_deref(), reference, no_reference })
         }
-        Command::Validate { quality, only, no_write } => validate::run(&quality, only.as_deref(), !no_write),
+        Command::Validate { quality, only, no_write } => validate::run(quality.into(), only.as_deref(), !no_write),
         Command::Figures(args) => figures::run(&args),
     }
 }

@@ -11,6 +11,24 @@ use granseg_tests::validation::{self, Check, GroupResult, Quality};
 /// What the document says about each group beyond the table (methods, references, caveats).
 const METHODS: &str = include_str!("validate_methods.md");
 
+/// `--quality` of `cargo xtask validate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum QualityArg {
+    /// CI, a few minutes.
+    Quick,
+    /// Every check at full statistics (docs/validation.md gives its cost).
+    Full,
+}
+
+impl From<QualityArg> for Quality {
+    fn from(q: QualityArg) -> Quality {
+        match q {
+            QualityArg::Quick => Quality::Quick,
+            QualityArg::Full => Quality::Full,
+        }
+    }
+}
+
 fn quality_name(q: Quality) -> &'static str {
     match q {
         Quality::Quick => "quick",
@@ -49,12 +67,7 @@ fn row(c: &Check) -> String {
 const HEADER: &str = "| quantity | expected | source | measured ± σ | Δ/σ | rule | result | statistics, notes |\n|---|---|---|---|---|---|---|---|";
 
 /// Run the checks, print, write the document.
-pub fn run(quality: &str, only: Option<&str>, write_docs: bool) -> Result<()> {
-    let q = match quality {
-        "quick" => Quality::Quick,
-        "full" => Quality::Full,
-        other => bail!("--quality {other}: expected quick or full"),
-    };
+pub fn run(q: Quality, only: Option<&str>, write_docs: bool) -> Result<()> {
     let started = Instant::now();
     println!("{HEADER}");
     let groups = validation::run(q, only, &mut |g: &GroupResult| {
