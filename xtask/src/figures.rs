@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use granseg_figures::{Plan, Quality};
 use granseg_pipeline::task::{CheckpointPolicy, DEFAULT_CHECKPOINT_EVERY_S};
 use granseg_pipeline::{Layout, cache, estimate};
@@ -59,6 +59,11 @@ pub struct FiguresArgs {
     /// limit per array task.
     #[arg(long, requires = "estimate_from")]
     pub estimate_table: Option<PathBuf>,
+    /// After assembling, also draw the PNGs of the selected items as thumbnails on one image,
+    /// e.g. `--contact-sheet docs/images/contact_sheet.png` (with `--assemble`: from the cache,
+    /// without running).
+    #[arg(long, value_name = "PNG", conflicts_with_all = ["plan", "estimate_from"])]
+    pub contact_sheet: Option<PathBuf>,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
@@ -176,6 +181,10 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     if !args.quiet {
         eprintln!("{table}");
     }
+    if let Some(sheet) = &args.contact_sheet {
+        write_contact_sheet(sheet, &figures, &args.out, quality)?;
+        eprintln!("wrote {}", sheet.display());
+    }
     eprintln!(
         "{} items at quality {quality}: {} runs ({} run now, {:.0} s), figures in {} ({:.0} s in total)",
         figures.len(),
@@ -186,6 +195,26 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// Thumbnails of every selected item's `DIR/ID.png`, four to a row, in the registry's order.
+fn write_contact_sheet(
+    path: &std::path::Path,
+    figures: &[&granseg_figures::Figure],
+    dir: &std::path::Path,
+    quality: Quality,
+) -> Result<()> {
+    let mut items = Vec::new();
+    for f in figures {
+        let png = dir.join(format!("{}.png", f.id));
+        let img = image::open(&png).with_context(|| format!("reading {}", png.display()))?.to_rgb8();
+        items.push((format!("{} ({})", f.id, f.paper), img));
+    }
+    let title = format!("granseg: the {} items of Schröter et al. (2006), {quality} preset", figures.len());
+    let sheet = granseg_figures::plot::contact_sheet(&title, &items, 4)?;
+    let mut bytes = Vec::new();
+    sheet.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+    granseg_pipeline::write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 fn run_missing(missing: &[&granseg_figures::PlanEntry], layout: &Layout, args: &FiguresArgs) -> Result<()> {

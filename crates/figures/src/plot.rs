@@ -94,6 +94,8 @@ pub struct Panel {
     pub h_lines: Vec<f64>,
     /// The curves.
     pub series: Vec<Series>,
+    /// A line under the title, e.g. what the preset leaves out of this panel (empty: none).
+    pub note: String,
 }
 
 /// What a figure's PNG shows.
@@ -192,6 +194,55 @@ pub fn render(plot: &Plot, figure: &str) -> Result<RgbImage> {
     RgbImage::from_raw(w, h, buf).ok_or_else(|| plot_err(figure, "buffer size"))
 }
 
+/// Width of a thumbnail of a contact sheet, pixels (heights follow each figure's aspect).
+pub const THUMB_WIDTH: u32 = 320;
+
+/// A contact sheet: every `(caption, image)` as a thumbnail [`THUMB_WIDTH`] wide (aspect kept),
+/// `columns` to a row, the caption under each, the title on top.
+pub fn contact_sheet(title: &str, items: &[(String, RgbImage)], columns: usize) -> Result<RgbImage> {
+    register_font();
+    let sheet = "contact sheet";
+    let c = columns.max(1);
+    let thumbs: Vec<(&str, RgbImage)> = items
+        .iter()
+        .map(|(caption, img)| {
+            let h = (u64::from(img.height()) * u64::from(THUMB_WIDTH) / u64::from(img.width().max(1))).max(1) as u32;
+            (caption.as_str(), image::imageops::resize(img, THUMB_WIDTH, h, image::imageops::FilterType::Triangle))
+        })
+        .collect();
+    let (gap, caption_h, title_h) = (16u32, 22u32, 40u32);
+    let row_heights: Vec<u32> =
+        thumbs.chunks(c).map(|row| row.iter().map(|(_, t)| t.height()).max().unwrap_or(0) + caption_h + gap).collect();
+    let w = gap + c as u32 * (THUMB_WIDTH + gap);
+    let h = title_h + row_heights.iter().sum::<u32>();
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.titled(title, ("sans-serif", 22)).map_err(|e| plot_err(sheet, e))?;
+        let font = ("sans-serif", 14).into_font().color(&BLACK);
+        let mut y = title_h;
+        for (row, &rh) in thumbs.chunks(c).zip(&row_heights) {
+            for (k, (caption, thumb)) in row.iter().enumerate() {
+                let x = gap + k as u32 * (THUMB_WIDTH + gap);
+                root.draw_text(caption, &font, (x as i32, y as i32)).map_err(|e| plot_err(sheet, e))?;
+                let frame = [
+                    (x as i32 - 1, (y + caption_h) as i32 - 1),
+                    ((x + THUMB_WIDTH) as i32, (y + caption_h + thumb.height()) as i32),
+                ];
+                root.draw(&Rectangle::new(frame, RGBColor(180, 180, 180))).map_err(|e| plot_err(sheet, e))?;
+                for (px, py, pixel) in thumb.enumerate_pixels() {
+                    let [r, g, b] = pixel.0;
+                    root.draw_pixel(((x + px) as i32, (y + caption_h + py) as i32), &RGBColor(r, g, b))
+                        .map_err(|e| plot_err(sheet, e))?;
+                }
+            }
+            y += rh;
+        }
+        root.present().map_err(|e| plot_err(sheet, e))?;
+    }
+    RgbImage::from_raw(w, h, buf).ok_or_else(|| plot_err(sheet, "buffer size"))
+}
+
 fn size(plot: &Plot) -> (u32, u32) {
     match plot {
         Plot::Quiver { fields, .. } => (40 + 520 * fields.len().max(1) as u32, 40 + 700),
@@ -242,8 +293,8 @@ fn draw_quiver(
         let cell_len = dx.min(dy);
         let scale = if reference > 0.0 { 0.9 * cell_len / reference } else { 0.0 };
         let caption = format!("{} (one cell = {:.3} {})", field.title, reference / 0.9, field.units);
-        let mut chart = ChartBuilder::on(cell)
-            .caption(caption, ("sans-serif", 16))
+        let cell = titled_fit(cell, &caption, 16, &BLACK, figure)?;
+        let mut chart = ChartBuilder::on(&cell)
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(48)
@@ -296,9 +347,122 @@ fn title_area<'a>(
     title: &str,
     figure: &str,
 ) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
-    let (_, h) = root.dim_in_pixel();
-    let _ = h;
-    root.titled(title, ("sans-serif", 22)).map_err(|e| plot_err(figure, e))
+    titled_fit(root, title, 22, &BLACK, figure)
+}
+
+/// Smallest font size a title is shrunk to before it is wrapped onto more lines.
+const MIN_TITLE_SIZE: u32 = 12;
+
+/// `area` below `text`, drawn centred at `size` points or smaller, down to [`MIN_TITLE_SIZE`],
+/// so that it fits inside the width of `area`, and wrapped at spaces where it does not fit even
+/// then. Empty text takes no room.
+fn titled_fit<'a>(
+    area: &DrawingArea<BitMapBackend<'a>, Shift>,
+    text: &str,
+    size: u32,
+    colour: &RGBColor,
+    figure: &str,
+) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
+    if text.is_empty() {
+        return Ok(area.clone());
+    }
+    let room = area.dim_in_pixel().0.saturating_sub(16);
+    let width = |t: &str, s: u32| -> Result<u32> {
+        Ok(area
+            .estimate_text_size(t, &TextStyle::from(("sans-serif", s).into_font()))
+            .map_err(|e| plot_err(figure, e))?
+            .0)
+    };
+    let mut s = size;
+    while s > MIN_TITLE_SIZE && width(text, s)? > room {
+        s -= 1;
+    }
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let longer = if line.is_empty() { word.to_owned() } else { format!("{line} {word}") };
+        if !line.is_empty() && width(&longer, s)? > room {
+            lines.push(std::mem::replace(&mut line, word.to_owned()));
+        } else {
+            line = longer;
+        }
+    }
+    lines.push(line);
+    let mut below = area.clone();
+    for l in &lines {
+        below = below.titled(l, ("sans-serif", s).into_font().color(colour)).map_err(|e| plot_err(figure, e))?;
+    }
+    Ok(below)
+}
+
+/// Where a panel's legend goes: the corner of the plotting area that covers the fewest drawn
+/// points, or, when every corner covers some, the upper right with the y range raised so that
+/// the data stay below the legend. Returns the position and the upper end of the y range.
+fn legend_place(p: &Panel, range: [f64; 4], plot_px: (u32, u32), legend_px: (i32, i32)) -> (SeriesLabelPosition, f64) {
+    let [x0, x1, y0, y1] = range;
+    let (pw, ph) = (f64::from(plot_px.0.max(1)), f64::from(plot_px.1.max(1)));
+    // What the legend must not cover, in plot coordinates (after the log transforms): markers,
+    // error-bar ends, and points along the joining lines.
+    let mut drawn = Vec::new();
+    for s in &p.series {
+        let ok = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!p.x_log || x > 0.0) && (!p.y_log || y > 0.0);
+        let pts: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .filter(|(x, y)| ok(**x, **y))
+                .map(|(x, y)| (tx(*x, p.x_log), tx(*y, p.y_log)))
+                .collect();
+        drawn.extend(&pts);
+        for (i, (x, y)) in s.x.iter().zip(&s.y).enumerate() {
+            let e = s.y_err.get(i).copied().unwrap_or(f64::NAN);
+            if ok(*x, *y) && e.is_finite() && e > 0.0 {
+                drawn.push((tx(*x, p.x_log), tx(y + e, p.y_log)));
+                if !p.y_log || y - e > 0.0 {
+                    drawn.push((tx(*x, p.x_log), tx(y - e, p.y_log)));
+                }
+            }
+        }
+        if s.line {
+            for w in pts.windows(2) {
+                drawn.extend((1..8).map(|k| {
+                    let t = f64::from(k) / 8.0;
+                    (w[0].0 + t * (w[1].0 - w[0].0), w[0].1 + t * (w[1].1 - w[0].1))
+                }));
+            }
+        }
+    }
+    // The legend's box in fractions of the plotting area (plotters keeps it 5 px from the
+    // edges), widened by a marker's radius.
+    let pad = 7.0;
+    let (fw, fh) = ((f64::from(legend_px.0) + 5.0 + pad) / pw, (f64::from(legend_px.1) + 5.0 + pad) / ph);
+    let covered = |right: bool, upper: bool, top: f64| {
+        drawn
+            .iter()
+            .filter(|(x, y)| {
+                let u = (x - x0) / (x1 - x0);
+                let v = (y - y0) / (top - y0);
+                let in_u = if right { u >= 1.0 - fw } else { u <= fw };
+                let in_v = if upper { v >= 1.0 - fh } else { v <= fh };
+                in_u && in_v && (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)
+            })
+            .count()
+    };
+    // (right, upper), in order of preference.
+    let corners = [(true, true), (false, true), (true, false), (false, false)];
+    let (n, right, upper) =
+        corners.iter().map(|&(r, u)| (covered(r, u, y1), r, u)).min_by_key(|c| c.0).expect("four corners");
+    if n == 0 || fh >= 0.6 {
+        let pos = match (right, upper) {
+            (true, true) => SeriesLabelPosition::UpperRight,
+            (false, true) => SeriesLabelPosition::UpperLeft,
+            (true, false) => SeriesLabelPosition::LowerRight,
+            (false, false) => SeriesLabelPosition::LowerLeft,
+        };
+        return (pos, y1);
+    }
+    // Raise the top until the highest drawn point is below the legend's box.
+    let highest = drawn.iter().map(|d| d.1).filter(|y| *y <= y1).fold(y0, f64::max);
+    (SeriesLabelPosition::UpperRight, (y0 + (highest - y0) / (1.0 - fh)).max(y1))
 }
 
 fn finite_range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
@@ -352,13 +516,33 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
     });
     let (y0, y1) = p.y_range.unwrap_or_else(|| finite_range(ys.chain(p.h_lines.iter().copied()), p.y_log));
     let (x0, x1, y0, y1) = (tx(x0, p.x_log), tx(x1, p.x_log), tx(y0, p.y_log), tx(y1, p.y_log));
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", 16))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(62)
+    let area = titled_fit(area, &p.title, 16, &BLACK, figure)?;
+    let area = titled_fit(&area, &p.note, 13, &RGBColor(90, 90, 90), figure)?;
+    let builder = |area| {
+        let mut b = ChartBuilder::on(area);
+        b.margin(12).x_label_area_size(44).y_label_area_size(62);
+        b
+    };
+    // The plotting area's size (building draws nothing) and the legend's, to place the legend.
+    let plot_px = builder(&area)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| plot_err(figure, e))?;
+        .map_err(|e| plot_err(figure, e))?
+        .plotting_area()
+        .dim_in_pixel();
+    let legend_font = TextStyle::from(("sans-serif", 13).into_font());
+    let mut legend = MultiLineText::<_, &str>::new((0, 0), &legend_font);
+    let labels: Vec<&str> = p.series.iter().map(|s| s.label.as_str()).filter(|l| !l.is_empty()).collect();
+    for l in &labels {
+        legend.push_line(*l);
+    }
+    let (lw, lh) = legend.estimate_dimension().map_err(|e| plot_err(figure, e))?;
+    // plotters adds the symbol column (30 px) and a margin of 10 px on every side.
+    let (position, y1) = if labels.is_empty() {
+        (SeriesLabelPosition::UpperRight, y1)
+    } else {
+        legend_place(p, [x0, x1, y0, y1], plot_px, (lw + 50, lh + 20))
+    };
+    let mut chart = builder(&area).build_cartesian_2d(x0..x1, y0..y1).map_err(|e| plot_err(figure, e))?;
     let fmt = |log: bool| {
         move |v: &f64| {
             if log {
@@ -460,7 +644,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(position)
             .draw()
             .map_err(|e| plot_err(figure, e))?;
     }
@@ -540,6 +724,60 @@ mod tests {
         assert!(img.pixels().any(|p| p.0 == [colour.0, colour.1, colour.2]), "no pixel of the series' colour");
         let dark_in_title = (0..img.width()).any(|x| (0..40).any(|y| img.get_pixel(x, y).0.iter().all(|&c| c < 100)));
         assert!(dark_in_title, "no title text in the top band");
+    }
+
+    #[test]
+    fn a_contact_sheet_lays_out_thumbnails_in_rows_with_their_captions() {
+        // Five images of two aspects, three to a row: two rows; every thumbnail THUMB_WIDTH wide.
+        let wide = RgbImage::from_pixel(640, 320, image::Rgb([200, 30, 30]));
+        let tall = RgbImage::from_pixel(400, 800, image::Rgb([30, 80, 200]));
+        let items: Vec<(String, RgbImage)> =
+            (0..5).map(|k| (format!("item{k}"), if k == 1 { tall.clone() } else { wide.clone() })).collect();
+        let sheet = contact_sheet("sheet", &items, 3).unwrap();
+        assert_eq!(sheet.width(), 16 + 3 * (THUMB_WIDTH + 16));
+        // rows: max(160, 640) + caption + gap, then 160 + caption + gap, under a 40 px title band
+        assert_eq!(sheet.height(), 40 + (640 + 22 + 16) + (160 + 22 + 16));
+        // the middle of the first thumbnail is the first image's colour, of the second the tall one's
+        let at = |x: u32, y: u32| sheet.get_pixel(x, y).0;
+        assert_eq!(at(16 + THUMB_WIDTH / 2, 40 + 22 + 80), [200, 30, 30]);
+        assert_eq!(at(16 + THUMB_WIDTH + 16 + THUMB_WIDTH / 2, 40 + 22 + 320), [30, 80, 200]);
+        // a caption (dark text) above the first thumbnail
+        let dark = (16..16 + THUMB_WIDTH).any(|x| (40..40 + 22).any(|y| at(x, y).iter().all(|&c| c < 100)));
+        assert!(dark, "no caption text");
+    }
+
+    #[test]
+    fn a_long_title_shrinks_or_wraps_to_stay_inside_the_image() {
+        // Without fitting, this title at 22 pt is wider than the 560 px panel and would be cut
+        // at both edges: the outermost columns must stay blank.
+        let long = "Fig. 3: images (experiment's method) vs height rule (simulation's), and more words here";
+        let panel = Panel {
+            series: vec![Series::new("", vec![0.0, 1.0], vec![0.0, 1.0], 0, Marker::Circle, true)],
+            ..Panel::default()
+        };
+        let img = render(&Plot::Panels { title: long.into(), columns: 1, panels: vec![panel] }, "test").unwrap();
+        let blank_column = |x: u32| (0..40).all(|y| img.get_pixel(x, y).0 == [255, 255, 255]);
+        assert!(blank_column(0) && blank_column(1) && blank_column(img.width() - 1) && blank_column(img.width() - 2));
+        let dark_rows = (0..80).filter(|&y| (0..img.width()).any(|x| img.get_pixel(x, y).0.iter().all(|&c| c < 100)));
+        assert!(dark_rows.count() > 0);
+    }
+
+    #[test]
+    fn the_legend_goes_to_a_free_corner_or_above_the_data() {
+        let points = |x: Vec<f64>, y: Vec<f64>| Series::new("a label of some length", x, y, 1, Marker::Circle, true);
+        let panel = |s: Series| Panel { series: vec![s], ..Panel::default() };
+        let range = [0.0, 1.0, 0.0, 1.0];
+        let legend = (200, 40);
+        // Points in the upper right only: the legend goes to the upper left.
+        let p = panel(points(vec![0.9, 0.95], vec![0.9, 0.95]).points_only());
+        let (pos, top) = legend_place(&p, range, (480, 360), legend);
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft) && top == 1.0);
+        // Points in all four corners: the range is raised until the highest one is below the box.
+        let p = panel(points(vec![0.02, 0.98, 0.02, 0.98], vec![0.02, 0.02, 0.98, 0.98]).points_only());
+        let (pos, top) = legend_place(&p, range, (480, 360), legend);
+        assert!(matches!(pos, SeriesLabelPosition::UpperRight));
+        let box_bottom = 1.0 - (40.0 + 5.0 + 7.0) / 360.0;
+        assert!((0.98 / top - box_bottom).abs() < 1e-12, "{top}");
     }
 
     fn field(u: Vec<f64>, v: Vec<f64>) -> VectorField {

@@ -136,7 +136,7 @@ proptest! {
         let brute = first_crossing(|t| gap.eval(t).0, horizon, 100_000);
         if let Some(t) = found {
             let (h, hd) = gap.eval(t);
-            prop_assert!(h <= 1e-12 && h >= -1e-9, "gap at the contact {h} (τ {t})");
+            prop_assert!((-1e-9..=1e-12).contains(&h), "gap at the contact {h} (τ {t})");
             prop_assert!(hd < 0.0, "not approaching at the contact: ḣ {hd}");
         }
         match (found, brute) {

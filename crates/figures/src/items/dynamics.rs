@@ -138,6 +138,15 @@ fn fig12(ctx: &Context<'_>) -> Result<FigureOutput> {
         "Fig. 12: side-wall convection for d_L/d_S = 1.5 and 3",
     )?;
     if q != Quality::Paper {
+        if let Plot::Panels { panels, .. } = &mut out.plot {
+            for p in panels.iter_mut() {
+                p.note = if samples.len() > 1 {
+                    format!("{q} preset: plotted d_L/d_S = 1.5; ratio 3 at 15 Hz, Γ 7 only (ratio3/f15 in the .h5)")
+                } else {
+                    format!("{q} preset: d_L/d_S = 1.5 only (ratio 3 at the paper preset)")
+                };
+            }
+        }
         for &(sample, name) in &samples[1..] {
             let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, 15.0, super::segregation::GAMMA_LARGE_A))?;
             for species in ["small", "large"] {

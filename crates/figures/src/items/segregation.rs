@@ -596,8 +596,15 @@ fn fig10(ctx: &Context<'_>) -> Result<FigureOutput> {
         }
         let title =
             if pick == 0 { "single large intruder in 2 layers of small" } else { "equal volumes, 1 layer each" };
+        // What the preset leaves out (ratio_samples, ratio_samples_at), said in the plot.
+        let note = match (q, pick) {
+            (Quality::Paper, _) => String::new(),
+            (_, 0) => format!("{q} preset: no d_L/d_S = 3 intruder (paper preset only)"),
+            _ => format!("{q} preset: d_L/d_S = 3 at 15 Hz, Γ {GAMMA_LARGE_A} only"),
+        };
         panels.push(Panel {
             title: title.into(),
+            note,
             x_label: "d_L / d_S".into(),
             y_label: "p".into(),
             y_range: Some((-0.05, 1.05)),
@@ -793,6 +800,11 @@ fn fig15(ctx: &Context<'_>) -> Result<FigureOutput> {
         }
         panels.push(Panel {
             title: format!("d_L/d_S = {ratio}, 15 Hz (images)"),
+            note: if q == Quality::Paper {
+                String::new()
+            } else {
+                format!("{q} preset: d_L/d_S = 3 at the paper preset only")
+            },
             x_label: "A / d_L".into(),
             y_label: "large particles at top (closed) / bottom (open)".into(),
             series: s,
