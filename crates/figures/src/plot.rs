@@ -568,11 +568,11 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
     let dotted = ShapeStyle { color: RGBColor(120, 120, 120).to_rgba(), filled: false, stroke_width: 1 };
     for &v in &p.v_lines {
         let v = tx(v, p.x_log);
-        chart.draw_series(LineSeries::new([(v, y0), (v, y1)], dotted)).map_err(|e| plot_err(figure, e))?;
+        chart.draw_series(DashedLineSeries::new([(v, y0), (v, y1)], 2, 4, dotted)).map_err(|e| plot_err(figure, e))?;
     }
     for &h in &p.h_lines {
         let h = tx(h, p.y_log);
-        chart.draw_series(LineSeries::new([(x0, h), (x1, h)], dotted)).map_err(|e| plot_err(figure, e))?;
+        chart.draw_series(DashedLineSeries::new([(x0, h), (x1, h)], 2, 4, dotted)).map_err(|e| plot_err(figure, e))?;
     }
     let mut any_label = false;
     for s in &p.series {

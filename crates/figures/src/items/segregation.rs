@@ -486,16 +486,10 @@ fn fig07(ctx: &Context<'_>) -> Result<FigureOutput> {
             .into_iter()
             .enumerate()
     {
-        for c in curves(ctx, SampleId::Typical, lateral, &[15.0, 80.0])? {
-            s.push(p_series(
-                &format!("{name} {} Hz", c.frequency_hz),
-                &c.amplitude,
-                &c.points,
-                false,
-                k + 1,
-                marker,
-                false,
-            ));
+        for (j, c) in curves(ctx, SampleId::Typical, lateral, &[15.0, 80.0])?.into_iter().enumerate() {
+            // Both frequencies of a boundary share a symbol (the dotted line parts them), so the
+            // legend names the boundary once.
+            s.push(p_series(if j == 0 { name } else { "" }, &c.amplitude, &c.points, false, k + 1, marker, false));
             out_arrays.extend(curve_arrays(&format!("{name}/f{}", c.frequency_hz), &c));
         }
     }
