@@ -18,6 +18,11 @@
 //! - [`calibrate`](mod@calibrate): the paper's calibration of the height rule's cutoffs against the
 //!   image counts (mismatch over a grid of cutoffs, optimum, bootstrap over runs);
 //! - [`packing`]: random deposited packings for tests and demos;
+//! - [`movie`](mod@movie): frames of the high-speed camera (one bar-lit image per frame, a fixed
+//!   focus plane and a depth of field) with their id buffers;
+//! - [`track`](mod@track): particle tracking on movie frames (detection, small/large, Crocker–Grier
+//!   linking with prediction and memory), wall-layer velocities, and their validation against
+//!   the id buffers;
 //! - [`io`]: CSV and PNG formats.
 #![deny(missing_docs)]
 
@@ -26,8 +31,10 @@ pub mod counter;
 pub mod error;
 pub mod geometry;
 pub mod io;
+pub mod movie;
 pub mod packing;
 pub mod render;
+pub mod track;
 pub mod validate;
 
 pub use calibrate::{Calibration, CalibrationState, CutoffGrid, GroupComparison, calibrate};

@@ -363,22 +363,22 @@ pub struct Rendered {
 
 /// A sphere's disk in pixel coordinates.
 #[derive(Debug, Clone, Copy)]
-struct Disk {
-    col: f64,
-    row: f64,
-    radius_px: f64,
+pub(crate) struct Disk {
+    pub(crate) col: f64,
+    pub(crate) row: f64,
+    pub(crate) radius_px: f64,
 }
 
 /// Result of the geometric pass: for every pixel the index of the visible sphere and the depth
 /// of its surface (metres, towards the camera; −∞ for background).
-struct Raster {
-    index: Vec<u32>,
-    depth: Vec<f64>,
-    disks: Vec<Disk>,
+pub(crate) struct Raster {
+    pub(crate) index: Vec<u32>,
+    pub(crate) depth: Vec<f64>,
+    pub(crate) disks: Vec<Disk>,
 }
 
 /// Checks spheres: finite, positive radii, unique ids, no reserved id.
-fn check_spheres(spheres: &[Sphere]) -> Result<()> {
+pub(crate) fn check_spheres(spheres: &[Sphere]) -> Result<()> {
     let mut ids: Vec<u32> = Vec::with_capacity(spheres.len());
     for s in spheres {
         s.check()?;
@@ -395,7 +395,7 @@ fn check_spheres(spheres: &[Sphere]) -> Result<()> {
 }
 
 /// z-buffer pass: per sphere, loop over its bounding box.
-fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
+pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut index = vec![NO_ID; w * h];
     let mut depth = vec![f64::NEG_INFINITY; w * h];
@@ -438,7 +438,7 @@ fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
 
 /// The focus plane's depth: the depth that [`FOCUS_NEAREST_FRACTION`] of the pixels showing a
 /// sphere reach or exceed (−∞ for an empty image).
-fn focus_depth(depth: &[f64]) -> f64 {
+pub(crate) fn focus_depth(depth: &[f64]) -> f64 {
     let mut d: Vec<f64> = depth.iter().copied().filter(|z| z.is_finite()).collect();
     if d.is_empty() {
         return f64::NEG_INFINITY;
@@ -683,7 +683,7 @@ fn normalise(a: [f64; 3]) -> [f64; 3] {
 }
 
 /// Blur, uneven illumination, noise, quantisation.
-fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng: &mut Xoshiro256PlusPlus) -> GrayImage {
+pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng: &mut Xoshiro256PlusPlus) -> GrayImage {
     let (w, h) = (camera.width, camera.height);
     let mut img: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_raw(w, h, values).expect("buffer has w*h values");
     if im.blur_sigma_px > 0.0 {

@@ -1,0 +1,719 @@
+//! Particle tracking on movie frames, as an experimentalist with trackpy would do it: features
+//! per frame (bright highlights, refined by their centroid), small/large from the size of the
+//! disk around each highlight, the wall layer picked out by the depth of field (a highlight too
+//! dim for its class lies behind the layer), Crocker–Grier linking with prediction and memory,
+//! and the mean vertical velocity per species from the links.
+//!
+//! **Detection** (per frame, no knowledge of the spheres): the frame is smoothed (Gaussian,
+//! σ = 1 px); candidates are local maxima at least `separation` apart (trackpy's `separation`);
+//! each is refined to the centroid of the light above half its peak within half the radius of its
+//! class (re-centred while it moves by more than half a pixel).
+//! The disk's radius is the median over 8 directions of the distance from the centre to where
+//! the light falls below the disk's edge level (the Lambertian disk at n_z = ½); large when it
+//! exceeds `radius_cut_px`. A feature is kept when its peak reaches `peak_min` of its class.
+//! [`Detector::calibrate`] sets all three from renders of an isolated sphere of each class with
+//! the movie's own options: the edge level and the radius cut from spheres at the wall, the peak
+//! thresholds from spheres whose surface is the layer width behind the wall (the layer's edge).
+//!
+//! **Linking** (trackpy's Crocker–Grier linker with a predictor, `link(…, search_range,
+//! memory, predictor=NearestVelocityPredict())`): every track is predicted to its last position
+//! plus its last velocity times the frames since it was seen; a track with one point takes the
+//! velocity of the nearest track that moved into the previous frame (trackpy's
+//! `NearestVelocityPredict`). Candidate links lie within `search_range_px` of the prediction.
+//! Tracks and features joined by candidates form subnets; each subnet of up to
+//! [`MAX_SUBNET`] tracks is solved exactly (least total squared distance, a track left unlinked
+//! costing `search_range²`, as trackpy's null links do), larger ones greedily by distance. A
+//! track not seen for more than `memory` frames ends.
+//!
+//! **Velocities**: each link (consecutive points of a track, possibly across a gap) gives
+//! v_z = −Δrow / (s · Δframes · Δt); the mean over all links of the tracks of a class (the
+//! majority class of its points) is that class's mean vertical velocity in the wall layer,
+//! averaged over all phases of the filmed cycles as the paper did (Figs. 8, 12).
+
+use std::collections::HashMap;
+
+use image::GrayImage;
+
+use crate::error::{Error, Result, positive};
+use crate::geometry::{Camera, Container, SizeClass, Sizes, Sphere};
+use crate::movie::{Focus, MovieOptions, render_frame};
+use crate::render::IdBuffer;
+
+/// Largest subnet (tracks) solved exactly; larger ones are linked greedily.
+pub const MAX_SUBNET: usize = 8;
+
+/// One feature found in a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Feature {
+    /// Column of the centre, continuous pixels.
+    pub x: f64,
+    /// Row of the centre, continuous pixels.
+    pub y: f64,
+    /// Small or large.
+    pub class: SizeClass,
+    /// Peak of the smoothed highlight, grey levels.
+    pub peak: f64,
+    /// Measured disk radius, pixels.
+    pub radius_px: f64,
+}
+
+/// The detector's thresholds, calibrated on renders of isolated spheres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detector {
+    /// Smallest peak kept, per class (index 0 small, 1 large), grey levels.
+    pub peak_min: [f64; 2],
+    /// Grey level of the disk's edge (the Lambertian disk at n_z = ½).
+    pub edge_level: f64,
+    /// Disks larger than this are large, pixels.
+    pub radius_cut_px: f64,
+    /// Least distance between two features, pixels.
+    pub separation_px: f64,
+    /// Radius of the centroid window per class (half the sphere's radius), pixels.
+    pub centroid_radius_px: [f64; 2],
+    /// Longest walk of the radius measure, pixels.
+    pub max_radius_px: f64,
+}
+
+fn class_index(c: SizeClass) -> usize {
+    match c {
+        SizeClass::Small => 0,
+        SizeClass::Large => 1,
+    }
+}
+
+fn smooth(image: &GrayImage) -> Vec<f32> {
+    let f: image::ImageBuffer<image::Luma<f32>, Vec<f32>> = image::ImageBuffer::from_raw(
+        image.width(),
+        image.height(),
+        image.as_raw().iter().map(|&v| f32::from(v)).collect(),
+    )
+    .expect("w*h values");
+    imageproc::filter::gaussian_blur_f32(&f, 1.0).into_raw()
+}
+
+impl Detector {
+    /// Thresholds for frames rendered with `options` at `px_per_metre` (the side view, focused
+    /// on the wall): the layer is the spheres whose surface is at most `layer_width_m` behind the
+    /// wall.
+    pub fn calibrate(sizes: Sizes, px_per_metre: f64, options: &MovieOptions, layer_width_m: f64) -> Result<Detector> {
+        sizes.check()?;
+        positive("px_per_metre", px_per_metre)?;
+        crate::error::non_negative("layer_width_m", layer_width_m)?;
+        let r_small = 0.5 * sizes.d_small * px_per_metre;
+        let r_large = 0.5 * sizes.d_large * px_per_metre;
+        let l = &options.light;
+        let mut d = Detector {
+            peak_min: [0.0; 2],
+            edge_level: 255.0 * (l.ambient + 0.5 * l.lambert_gain),
+            radius_cut_px: 0.0,
+            separation_px: 0.8 * r_small,
+            centroid_radius_px: [(0.5 * r_small).max(1.0), (0.5 * r_large).max(1.0)],
+            max_radius_px: 1.5 * r_large,
+        };
+        let probe = d;
+        let side = 4.0 * sizes.d_large;
+        let camera = Camera::side(Container { lx: side, ly: side }, [0.0, side], px_per_metre)?;
+        let clean = MovieOptions { imperfections: crate::Imperfections { noise_sigma: 0.0, ..options.imperfections }, ..*options };
+        let measure = |d_sphere: f64, gap: f64| -> Result<(f64, f64)> {
+            let r = 0.5 * d_sphere;
+            let s = Sphere { center: [0.5 * side, r + gap, 0.5 * side], radius: r, id: 0 };
+            let f = render_frame(&[s], &camera, &clean, Focus::Depth(0.0), 0)?;
+            let sm = smooth(&f.image);
+            let (w, h) = (camera.width as usize, camera.height as usize);
+            let (k, peak) = sm.iter().enumerate().fold((0, f32::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
+            let (x, y) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
+            Ok((f64::from(peak), probe.radius(&sm, w, h, x, y)))
+        };
+        let (_, rs) = measure(sizes.d_small, 0.0)?;
+        let (_, rl) = measure(sizes.d_large, 0.0)?;
+        let peak_min = [measure(sizes.d_small, layer_width_m)?.0, measure(sizes.d_large, layer_width_m)?.0];
+        d.radius_cut_px = 0.5 * (rs + rl);
+        d.peak_min = peak_min;
+        if !(rl > rs) {
+            return Err(Error::InvalidParameter {
+                field: "px_per_metre",
+                value: px_per_metre,
+                reason: "too coarse: the disks of small and large spheres measure alike",
+            });
+        }
+        Ok(d)
+    }
+
+    /// Median over 8 directions of the distance from `(x, y)` to where the light falls below
+    /// the edge level.
+    fn radius(&self, sm: &[f32], w: usize, h: usize, x: f64, y: f64) -> f64 {
+        let mut r: Vec<f64> = (0..8)
+            .map(|k| {
+                let a = std::f64::consts::FRAC_PI_4 * k as f64;
+                let (dx, dy) = (a.cos(), a.sin());
+                let mut t = 0.0;
+                while t < self.max_radius_px {
+                    let (px, py) = (x + t * dx, y + t * dy);
+                    if px < 0.0 || py < 0.0 || px >= w as f64 || py >= h as f64 {
+                        break;
+                    }
+                    if f64::from(sm[py as usize * w + px as usize]) < self.edge_level {
+                        break;
+                    }
+                    t += 0.5;
+                }
+                t
+            })
+            .collect();
+        r.sort_by(f64::total_cmp);
+        0.5 * (r[3] + r[4])
+    }
+
+    /// The features of one frame.
+    pub fn detect(&self, image: &GrayImage) -> Vec<Feature> {
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        let sm = smooth(image);
+        let floor = self.peak_min[0].min(self.peak_min[1]) as f32;
+        let m = 1i64;
+        let mut maxima: Vec<(f32, usize)> = Vec::new();
+        for j in 0..h {
+            for i in 0..w {
+                let v = sm[j * w + i];
+                if v < floor {
+                    continue;
+                }
+                let mut is_max = true;
+                'n: for dj in -m..=m {
+                    for di in -m..=m {
+                        let (x, y) = (i as i64 + di, j as i64 + dj);
+                        if (di, dj) == (0, 0) || x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                            continue;
+                        }
+                        let u = sm[y as usize * w + x as usize];
+                        // ties go to the first pixel in row-major order
+                        if u > v || (u == v && (y as usize * w + x as usize) < j * w + i) {
+                            is_max = false;
+                            break 'n;
+                        }
+                    }
+                }
+                if is_max {
+                    maxima.push((v, j * w + i));
+                }
+            }
+        }
+        maxima.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut kept: Vec<Feature> = Vec::new();
+        let sep2 = self.separation_px * self.separation_px;
+        for (peak, k) in maxima {
+            let (x0, y0) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
+            if kept.iter().any(|f| (f.x - x0).powi(2) + (f.y - y0).powi(2) < sep2) {
+                continue;
+            }
+            let radius_px = self.radius(&sm, w, h, x0, y0);
+            let class = if radius_px > self.radius_cut_px { SizeClass::Large } else { SizeClass::Small };
+            let window = self.centroid_radius_px[class_index(class)];
+            // the centroid, re-centred while it moves by more than half a pixel (trackpy's
+            // iterated refinement)
+            let (mut x, mut y) = (x0, y0);
+            for _ in 0..5 {
+                let (nx, ny) = self.centroid(&sm, w, h, x, y, f64::from(peak), window);
+                let moved = (nx - x).hypot(ny - y);
+                (x, y) = (nx, ny);
+                if moved < 0.5 {
+                    break;
+                }
+            }
+            if f64::from(peak) < self.peak_min[class_index(class)] {
+                continue;
+            }
+            kept.push(Feature { x, y, class, peak: f64::from(peak), radius_px });
+        }
+        kept.sort_by(|a, b| a.y.total_cmp(&b.y).then(a.x.total_cmp(&b.x)));
+        kept
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn centroid(&self, sm: &[f32], w: usize, h: usize, x0: f64, y0: f64, peak: f64, r: f64) -> (f64, f64) {
+        let ri = r.ceil() as i64;
+        let (ci, cj) = (x0.floor() as i64, y0.floor() as i64);
+        let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
+        for dj in -ri..=ri {
+            for di in -ri..=ri {
+                let (i, j) = (ci + di, cj + dj);
+                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || ((di * di + dj * dj) as f64) > r * r {
+                    continue;
+                }
+                let v = f64::from(sm[j as usize * w + i as usize]) - 0.5 * peak;
+                if v > 0.0 {
+                    sw += v;
+                    sx += v * (i as f64 + 0.5);
+                    sy += v * (j as f64 + 0.5);
+                }
+            }
+        }
+        if sw > 0.0 { (sx / sw, sy / sw) } else { (x0, y0) }
+    }
+}
+
+/// Parameters of the linker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkParams {
+    /// Largest distance between a prediction and a feature linked to it, pixels.
+    pub search_range_px: f64,
+    /// Frames a track may miss and still be continued (trackpy's `memory`).
+    pub memory: u32,
+}
+
+/// One point of a track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackPoint {
+    /// Track number (0, 1, … in order of first appearance).
+    pub track: u32,
+    /// Frame index.
+    pub frame: u32,
+    /// Column, continuous pixels.
+    pub x: f64,
+    /// Row, continuous pixels.
+    pub y: f64,
+    /// Class of the feature.
+    pub class: SizeClass,
+}
+
+struct Active {
+    id: u32,
+    last_frame: u32,
+    pos: (f64, f64),
+    vel: Option<(f64, f64)>,
+}
+
+/// Links the features of consecutive frames into tracks (Crocker–Grier with prediction and
+/// memory; the module doc gives the rules). Points come out sorted by track, then frame.
+pub fn link(frames: &[Vec<Feature>], params: &LinkParams) -> Result<Vec<TrackPoint>> {
+    positive("search_range_px", params.search_range_px)?;
+    let sr = params.search_range_px;
+    let mut active: Vec<Active> = Vec::new();
+    let mut points: Vec<TrackPoint> = Vec::new();
+    let mut next_id = 0u32;
+    for (k, feats) in frames.iter().enumerate() {
+        let k = k as u32;
+        active.retain(|t| k - t.last_frame <= params.memory + 1);
+        // velocities of the tracks that moved into the previous frame (NearestVelocityPredict)
+        let field: Vec<((f64, f64), (f64, f64))> = active
+            .iter()
+            .filter(|t| t.last_frame + 1 == k)
+            .filter_map(|t| t.vel.map(|v| (t.pos, v)))
+            .collect();
+        let predicted: Vec<(f64, f64)> = active
+            .iter()
+            .map(|t| {
+                let v = t.vel.unwrap_or_else(|| {
+                    field
+                        .iter()
+                        .min_by(|a, b| dist2(a.0, t.pos).total_cmp(&dist2(b.0, t.pos)))
+                        .map_or((0.0, 0.0), |f| f.1)
+                });
+                let dk = f64::from(k - t.last_frame);
+                (t.pos.0 + v.0 * dk, t.pos.1 + v.1 * dk)
+            })
+            .collect();
+        // candidate links through a grid of the features
+        let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        for (f, p) in feats.iter().enumerate() {
+            grid.entry(((p.x / sr).floor() as i64, (p.y / sr).floor() as i64)).or_default().push(f);
+        }
+        let mut cands: Vec<Vec<(usize, f64)>> = vec![Vec::new(); active.len()];
+        for (t, p) in predicted.iter().enumerate() {
+            let (ci, cj) = ((p.0 / sr).floor() as i64, (p.1 / sr).floor() as i64);
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    if let Some(list) = grid.get(&(ci + di, cj + dj)) {
+                        for &f in list {
+                            let d2 = dist2(*p, (feats[f].x, feats[f].y));
+                            if d2 <= sr * sr {
+                                cands[t].push((f, d2));
+                            }
+                        }
+                    }
+                }
+            }
+            cands[t].sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        }
+        let assignment = solve(&cands, feats.len(), sr * sr);
+        let mut taken = vec![false; feats.len()];
+        for (t, a) in assignment.iter().enumerate() {
+            if let Some(f) = *a {
+                taken[f] = true;
+                let tr = &mut active[t];
+                let p = (feats[f].x, feats[f].y);
+                let dk = f64::from(k - tr.last_frame);
+                tr.vel = Some(((p.0 - tr.pos.0) / dk, (p.1 - tr.pos.1) / dk));
+                tr.pos = p;
+                tr.last_frame = k;
+                points.push(TrackPoint { track: tr.id, frame: k, x: p.0, y: p.1, class: feats[f].class });
+            }
+        }
+        for (f, p) in feats.iter().enumerate() {
+            if !taken[f] {
+                active.push(Active { id: next_id, last_frame: k, pos: (p.x, p.y), vel: None });
+                points.push(TrackPoint { track: next_id, frame: k, x: p.x, y: p.y, class: p.class });
+                next_id += 1;
+            }
+        }
+    }
+    points.sort_by(|a, b| a.track.cmp(&b.track).then(a.frame.cmp(&b.frame)));
+    Ok(points)
+}
+
+fn dist2(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)
+}
+
+/// Assigns each track at most one feature and each feature at most one track: per subnet
+/// (connected component of the candidate graph) the least total squared distance, an unlinked
+/// track costing `null_cost`; subnets above [`MAX_SUBNET`] tracks greedily.
+fn solve(cands: &[Vec<(usize, f64)>], n_features: usize, null_cost: f64) -> Vec<Option<usize>> {
+    let n = cands.len();
+    // union-find over tracks joined through shared features
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut owner: Vec<Option<usize>> = vec![None; n_features];
+    for (t, c) in cands.iter().enumerate() {
+        for &(f, _) in c {
+            match owner[f] {
+                None => owner[f] = Some(t),
+                Some(o) => {
+                    let (a, b) = (find(&mut parent, o), find(&mut parent, t));
+                    if a != b {
+                        parent[a] = b;
+                    }
+                }
+            }
+        }
+    }
+    let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
+    for t in 0..n {
+        if !cands[t].is_empty() {
+            let r = find(&mut parent, t);
+            groups.entry(r).or_default().push(t);
+        }
+    }
+    let mut roots: Vec<usize> = groups.keys().copied().collect();
+    roots.sort_unstable();
+    let mut out = vec![None; n];
+    let mut used = vec![false; n_features];
+    for r in roots {
+        let tracks = &groups[&r];
+        if tracks.len() <= MAX_SUBNET {
+            let mut best = (f64::INFINITY, vec![None; tracks.len()]);
+            let mut current = vec![None; tracks.len()];
+            search(tracks, cands, 0, 0.0, null_cost, &mut used, &mut current, &mut best);
+            for (i, &t) in tracks.iter().enumerate() {
+                out[t] = best.1[i];
+                if let Some(f) = best.1[i] {
+                    used[f] = true;
+                }
+            }
+        } else {
+            let mut edges: Vec<(f64, usize, usize)> =
+                tracks.iter().flat_map(|&t| cands[t].iter().map(move |&(f, d)| (d, t, f))).collect();
+            edges.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+            for (_, t, f) in edges {
+                if out[t].is_none() && !used[f] {
+                    out[t] = Some(f);
+                    used[f] = true;
+                }
+            }
+        }
+    }
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn search(
+    tracks: &[usize],
+    cands: &[Vec<(usize, f64)>],
+    i: usize,
+    cost: f64,
+    null_cost: f64,
+    used: &mut [bool],
+    current: &mut Vec<Option<usize>>,
+    best: &mut (f64, Vec<Option<usize>>),
+) {
+    if cost >= best.0 {
+        return;
+    }
+    if i == tracks.len() {
+        *best = (cost, current.clone());
+        return;
+    }
+    for &(f, d) in &cands[tracks[i]] {
+        if !used[f] {
+            used[f] = true;
+            current[i] = Some(f);
+            search(tracks, cands, i + 1, cost + d, null_cost, used, current, best);
+            used[f] = false;
+            current[i] = None;
+        }
+    }
+    search(tracks, cands, i + 1, cost + null_cost, null_cost, used, current, best);
+}
+
+/// Mean vertical velocity per class from the links of the tracks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallVelocities {
+    /// Mean v_z per class (index 0 small, 1 large), m/s; NaN without links.
+    pub mean_m_s: [f64; 2],
+    /// Links that entered each mean.
+    pub links: [u64; 2],
+    /// Tracks with at least one link, per class.
+    pub tracks: [u64; 2],
+}
+
+/// The majority class of each track's points (ties: large), by track number.
+pub fn track_classes(points: &[TrackPoint]) -> HashMap<u32, SizeClass> {
+    let mut votes: HashMap<u32, [u32; 2]> = HashMap::new();
+    for p in points {
+        votes.entry(p.track).or_default()[class_index(p.class)] += 1;
+    }
+    votes.into_iter().map(|(t, v)| (t, if v[1] >= v[0] { SizeClass::Large } else { SizeClass::Small })).collect()
+}
+
+/// The mean vertical velocity of each class from the links of `points` (sorted by track, then
+/// frame, as [`link`] returns them), for frames `frame_dt_s` apart at `px_per_metre`, image
+/// rows pointing down (z up).
+pub fn wall_velocities(points: &[TrackPoint], frame_dt_s: f64, px_per_metre: f64) -> WallVelocities {
+    let classes = track_classes(points);
+    let mut sum = [0.0; 2];
+    let mut links = [0u64; 2];
+    let mut tracks = [0u64; 2];
+    for pair in points.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        if a.track != b.track {
+            continue;
+        }
+        let c = class_index(classes[&a.track]);
+        let dt = f64::from(b.frame - a.frame) * frame_dt_s;
+        sum[c] += -(b.y - a.y) / px_per_metre / dt;
+        links[c] += 1;
+    }
+    let mut seen: HashMap<u32, bool> = HashMap::new();
+    for pair in points.windows(2) {
+        if pair[0].track == pair[1].track && seen.insert(pair[0].track, true).is_none() {
+            tracks[class_index(classes[&pair[0].track])] += 1;
+        }
+    }
+    WallVelocities { mean_m_s: [0, 1].map(|c| sum[c] / links[c] as f64), links, tracks }
+}
+
+/// The ground truth of one frame for validation: where each sphere is, whether it lies in the
+/// wall layer, and its class.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameTruth {
+    /// Which sphere each pixel shows.
+    pub ids: IdBuffer,
+    /// Per sphere id: projected centre (col, row) and radius, pixels.
+    pub disks: HashMap<u32, (f64, f64, f64)>,
+    /// Ids of the spheres in the wall layer (the observer's rule).
+    pub in_layer: std::collections::HashSet<u32>,
+    /// Ids of the large spheres.
+    pub large: std::collections::HashSet<u32>,
+}
+
+/// Tracks against the id buffers.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrackValidation {
+    /// Points of tracks with at least two points.
+    pub points: u64,
+    /// Of those, points showing the track's majority sphere.
+    pub pure_points: u64,
+    /// Frames in which a sphere of the layer shows at least half of its disk (the trackable
+    /// ground truth), summed over spheres.
+    pub truth_frames: u64,
+    /// Of those, frames covered by the one track that covers that sphere longest.
+    pub covered_frames: u64,
+    /// Detections matched to a sphere (its centre within half a radius).
+    pub matched: u64,
+    /// Of the matched detections, those whose sphere is in the layer.
+    pub matched_in_layer: u64,
+    /// Of the matched detections, those of the right class.
+    pub matched_right_class: u64,
+    /// Detections that match no sphere.
+    pub unmatched: u64,
+}
+
+impl TrackValidation {
+    /// Track purity: the fraction of track points that show the track's majority sphere.
+    pub fn purity(&self) -> f64 {
+        self.pure_points as f64 / self.points as f64
+    }
+
+    /// Completeness: the fraction of the layer's visible sphere-frames that the longest track of
+    /// each sphere covers.
+    pub fn completeness(&self) -> f64 {
+        self.covered_frames as f64 / self.truth_frames as f64
+    }
+
+    /// Of the matched detections, the fraction in the wall layer.
+    pub fn layer_precision(&self) -> f64 {
+        self.matched_in_layer as f64 / self.matched as f64
+    }
+
+    /// Of the layer's visible sphere-frames, the fraction detected.
+    pub fn layer_recall(&self, detected_in_layer_visible: u64) -> f64 {
+        detected_in_layer_visible as f64 / self.truth_frames as f64
+    }
+
+    /// Of the matched detections, the fraction classified right.
+    pub fn class_accuracy(&self) -> f64 {
+        self.matched_right_class as f64 / self.matched as f64
+    }
+}
+
+/// The sphere a point shows: the id at its pixel, if that sphere's centre lies within half its
+/// radius.
+pub fn match_point(truth: &FrameTruth, x: f64, y: f64) -> Option<u32> {
+    let id = truth.ids.at(x, y)?;
+    let &(cx, cy, r) = truth.disks.get(&id)?;
+    ((cx - x).powi(2) + (cy - y).powi(2) <= 0.25 * r * r).then_some(id)
+}
+
+/// Purity, completeness, layer selection and classification of `points` against `truth` (one
+/// per frame). Returns the validation and the number of layer sphere-frames (visible) that some
+/// detection matched.
+pub fn validate_tracks(points: &[TrackPoint], truth: &[FrameTruth]) -> Result<(TrackValidation, u64)> {
+    let mut v = TrackValidation::default();
+    // trackable truth: layer spheres showing at least half their disk
+    let mut trackable: HashMap<(u32, u32), bool> = HashMap::new();
+    for (k, t) in truth.iter().enumerate() {
+        let mut shown: HashMap<u32, u64> = HashMap::new();
+        for &id in t.ids.as_slice() {
+            if t.in_layer.contains(&id) {
+                *shown.entry(id).or_default() += 1;
+            }
+        }
+        for (id, n) in shown {
+            let r = t.disks[&id].2;
+            if n as f64 >= 0.5 * std::f64::consts::PI * r * r {
+                trackable.insert((k as u32, id), true);
+            }
+        }
+    }
+    v.truth_frames = trackable.len() as u64;
+    let mut by_track: HashMap<u32, Vec<Option<u32>>> = HashMap::new();
+    let mut detected = std::collections::HashSet::new();
+    for p in points {
+        let t = truth.get(p.frame as usize).ok_or(Error::InvalidParameter {
+            field: "track frame",
+            value: f64::from(p.frame),
+            reason: "beyond the frames of the ground truth",
+        })?;
+        let m = match_point(t, p.x, p.y);
+        match m {
+            Some(id) => {
+                v.matched += 1;
+                if t.in_layer.contains(&id) {
+                    v.matched_in_layer += 1;
+                }
+                let large = t.large.contains(&id);
+                if large == (p.class == SizeClass::Large) {
+                    v.matched_right_class += 1;
+                }
+                if trackable.contains_key(&(p.frame, id)) {
+                    detected.insert((p.frame, id));
+                }
+            }
+            None => v.unmatched += 1,
+        }
+        by_track.entry(p.track).or_default().push(m);
+    }
+    let mut coverage: HashMap<u32, u64> = HashMap::new();
+    for p_ids in by_track.values() {
+        if p_ids.len() < 2 {
+            continue;
+        }
+        let mut counts: HashMap<u32, u64> = HashMap::new();
+        for id in p_ids.iter().flatten() {
+            *counts.entry(*id).or_default() += 1;
+        }
+        v.points += p_ids.len() as u64;
+        v.pure_points += counts.values().copied().max().unwrap_or(0);
+        for (id, n) in counts {
+            let c = coverage.entry(id).or_default();
+            *c = (*c).max(n);
+        }
+    }
+    // coverage counts only frames in which the sphere is trackable
+    let mut covered_by_id: HashMap<u32, u64> = HashMap::new();
+    for &(_, id) in trackable.keys() {
+        *covered_by_id.entry(id).or_default() += 1;
+    }
+    v.covered_frames = covered_by_id.iter().map(|(id, &n)| coverage.get(id).copied().unwrap_or(0).min(n)).sum();
+    Ok((v, detected.len() as u64))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn feat(x: f64, y: f64) -> Feature {
+        Feature { x, y, class: SizeClass::Small, peak: 200.0, radius_px: 5.0 }
+    }
+
+    #[test]
+    fn two_crossing_particles_are_linked_by_their_velocities() {
+        // A moves right at 4 px/frame, B left at 4 px/frame, on rows 1 px apart: they pass each
+        // other between frames 2 and 3. Without prediction the nearest feature would swap them.
+        let frames: Vec<Vec<Feature>> =
+            (0..6).map(|k| vec![feat(10.0 + 4.0 * k as f64, 20.0), feat(30.0 - 4.0 * k as f64, 21.0)]).collect();
+        let pts = link(&frames, &LinkParams { search_range_px: 5.0, memory: 0 }).unwrap();
+        let a: Vec<f64> = pts.iter().filter(|p| p.track == 0).map(|p| p.x).collect();
+        let b: Vec<f64> = pts.iter().filter(|p| p.track == 1).map(|p| p.x).collect();
+        assert_eq!(a, vec![10.0, 14.0, 18.0, 22.0, 26.0, 30.0]);
+        assert_eq!(b, vec![30.0, 26.0, 22.0, 18.0, 14.0, 10.0]);
+    }
+
+    #[test]
+    fn a_gap_of_two_frames_is_bridged_with_memory_and_not_without() {
+        // one particle falling 3 px per frame, missing in frames 3 and 4
+        let frames: Vec<Vec<Feature>> =
+            (0..8).map(|k| if k == 3 || k == 4 { vec![] } else { vec![feat(50.0, 10.0 + 3.0 * k as f64)] }).collect();
+        let with = link(&frames, &LinkParams { search_range_px: 4.0, memory: 2 }).unwrap();
+        assert!(with.iter().all(|p| p.track == 0), "{with:?}");
+        assert_eq!(with.len(), 6);
+        let without = link(&frames, &LinkParams { search_range_px: 4.0, memory: 1 }).unwrap();
+        assert_eq!(without.iter().map(|p| p.track).max(), Some(1));
+        // velocity across the gap: rows grow 3 px per frame, i.e. z falls 3 px per frame
+        let v = wall_velocities(&with, 0.001, 1000.0);
+        assert!((v.mean_m_s[0] - (-3.0)).abs() < 1e-12, "{v:?}");
+        assert_eq!(v.links[0], 5);
+        assert_eq!(v.tracks[0], 1);
+    }
+
+    #[test]
+    fn subnet_takes_the_least_total_squared_distance() {
+        // track 0 predicted at (0,0), track 1 at (3,0); features at (2,0) and (5,0), search
+        // range 3 (null link 9). Greedy by distance would link 1→(2,0) (d² 1) first and leave
+        // track 0 unlinked (1 + 9); the exact subnet links 0→(2,0), 1→(5,0) (4 + 4).
+        let cands = vec![vec![(0usize, 4.0)], vec![(0usize, 1.0), (1usize, 4.0)]];
+        let a = solve(&cands, 2, 9.0);
+        assert_eq!(a, vec![Some(0), Some(1)]);
+    }
+
+    #[test]
+    fn wall_velocity_signs_and_classes() {
+        // a large track rising 2 px/frame and a small one at rest, at 1000 px/m and 1 ms frames
+        let mut pts = Vec::new();
+        for k in 0..4u32 {
+            pts.push(TrackPoint { track: 0, frame: k, x: 5.0, y: 50.0 - 2.0 * f64::from(k), class: SizeClass::Large });
+        }
+        for k in 0..3u32 {
+            pts.push(TrackPoint { track: 1, frame: k, x: 9.0, y: 20.0, class: SizeClass::Small });
+        }
+        let v = wall_velocities(&pts, 0.001, 1000.0);
+        assert!((v.mean_m_s[1] - 2.0).abs() < 1e-12);
+        assert_eq!(v.mean_m_s[0], 0.0);
+        assert_eq!(v.links, [2, 3]);
+    }
+}

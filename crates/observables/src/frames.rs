@@ -1,0 +1,155 @@
+//! Frames of a high-speed movie: the state kept at the frame times of the last cycles of one
+//! stage (centres, vertical velocities, plate), for a renderer outside this crate to draw and for
+//! tracked velocities to be checked against, with the sidewall-convection observer fed exactly
+//! the same frames.
+//!
+//! The recorder samples at a fixed interval (1 / frame rate) during the stage it films and keeps
+//! only the samples of the last `cycles` cycles: the first sample of a stage arrives one interval
+//! after the stage starts (the driver's `Sampling::Interval`), which fixes the start, and the
+//! stage's length in cycles is known from its config.
+
+use granseg_physics::config::Stage;
+use granseg_physics::{Observer, Sampling, StateView};
+
+use crate::convection::SidewallConvection;
+use crate::error::{Error, positive};
+
+/// One recorded frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedFrame {
+    /// Simulation time, s.
+    pub time_s: f64,
+    /// Plate phase in [0, 2π), rad (0 = upward zero crossing).
+    pub phase_rad: f64,
+    /// Plate height, m.
+    pub plate_z_m: f64,
+    /// Centres `[x, y, z]`, m, one per particle (the particle's index is its id).
+    pub positions_m: Vec<[f64; 3]>,
+    /// Vertical velocities, m/s, one per particle.
+    pub velocities_z_m_s: Vec<f64>,
+}
+
+/// Records frames at `1 / fps` during the last `cycles` cycles of one stage.
+#[derive(Debug, Clone)]
+pub struct FrameRecorder {
+    stage: String,
+    interval_s: f64,
+    /// Time from the stage's start to the first filmed frame, s.
+    skip_s: f64,
+    start_s: Option<f64>,
+    radii_m: Vec<f64>,
+    species: Vec<u8>,
+    frames: Vec<RecordedFrame>,
+    truth: SidewallConvection,
+}
+
+impl FrameRecorder {
+    /// Film the last `cycles` cycles of `stage` (a shaking stage) at `fps` frames per second,
+    /// with the convection truth taken over the same frames in a layer of `layer_width_m`.
+    pub fn new(stage: &Stage, fps: f64, cycles: f64, layer_width_m: f64) -> Result<Self, Error> {
+        positive("movie", "fps", fps)?;
+        positive("movie", "cycles", cycles)?;
+        if stage.frequency_hz <= 0.0 {
+            return Err(Error::invalid("movie", "stage", &stage.name, "a shaking stage (frequency_hz > 0)"));
+        }
+        let stage_cycles = (stage.duration_s * stage.frequency_hz - 1e-9).ceil().max(1.0);
+        if cycles > stage_cycles + 1e-9 {
+            return Err(Error::invalid("movie", "cycles", cycles, "at most the cycles of the filmed stage"));
+        }
+        let interval_s = 1.0 / fps;
+        Ok(FrameRecorder {
+            stage: stage.name.clone(),
+            interval_s,
+            skip_s: (stage_cycles - cycles) / stage.frequency_hz,
+            start_s: None,
+            radii_m: Vec::new(),
+            species: Vec::new(),
+            frames: Vec::new(),
+            truth: SidewallConvection::new(layer_width_m, Sampling::Interval { interval_s })?,
+        })
+    }
+
+    /// The frames recorded, in time order.
+    pub fn frames(&self) -> &[RecordedFrame] {
+        &self.frames
+    }
+
+    /// Radii of the particles, m (index = id).
+    pub fn radii_m(&self) -> &[f64] {
+        &self.radii_m
+    }
+
+    /// Species of the particles, 0 = large, 1 = small (`Species::index`).
+    pub fn species(&self) -> &[u8] {
+        &self.species
+    }
+
+    /// The sidewall-convection observer fed exactly the recorded frames.
+    pub fn truth(&self) -> &SidewallConvection {
+        &self.truth
+    }
+}
+
+impl Observer for FrameRecorder {
+    fn sampling(&self) -> Sampling {
+        Sampling::Interval { interval_s: self.interval_s }
+    }
+
+    fn observes_stage(&self, stage: &str) -> bool {
+        stage == self.stage
+    }
+
+    fn observe(&mut self, view: &StateView<'_>) {
+        let start = *self.start_s.get_or_insert(view.time_s - self.interval_s);
+        // half an interval of tolerance: sample times are sums of the interval
+        if view.time_s < start + self.skip_s - 0.5 * self.interval_s {
+            return;
+        }
+        if self.radii_m.is_empty() {
+            self.radii_m = view.radii_m.to_vec();
+            self.species = view.species.iter().map(|s| s.index() as u8).collect();
+        }
+        self.frames.push(RecordedFrame {
+            time_s: view.time_s,
+            phase_rad: view.plate.phase_rad,
+            plate_z_m: view.plate.z_m,
+            positions_m: view.positions_m.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            velocities_z_m_s: view.velocities_m_s.iter().map(|v| v.z).collect(),
+        });
+        self.truth.observe(view);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use granseg_physics::config::StageKind;
+
+    fn stage(cycles: f64) -> Stage {
+        Stage {
+            name: "shake".into(),
+            kind: StageKind::Shake,
+            frequency_hz: 15.0,
+            amplitude_m: 1e-3,
+            duration_s: cycles / 15.0,
+            tc_s: 0.0,
+            rest_energy_j: 0.0,
+        }
+    }
+
+    #[test]
+    fn refuses_more_cycles_than_the_stage_has_and_a_resting_stage() {
+        assert!(FrameRecorder::new(&stage(5.0), 1077.0, 6.0, 1e-3).is_err());
+        assert!(FrameRecorder::new(&stage(6.0), 1077.0, 6.0, 1e-3).is_ok());
+        let rest = Stage { frequency_hz: 0.0, ..stage(6.0) };
+        assert!(FrameRecorder::new(&rest, 1077.0, 1.0, 1e-3).is_err());
+        assert!(FrameRecorder::new(&stage(6.0), 0.0, 1.0, 1e-3).is_err());
+    }
+
+    #[test]
+    fn skips_all_but_the_last_cycles() {
+        // 10 cycles at 15 Hz, film the last 4: the first 6 cycles (0.4 s) are skipped
+        let r = FrameRecorder::new(&stage(10.0), 1000.0, 4.0, 1e-3).unwrap();
+        assert!((r.skip_s - 0.4).abs() < 1e-12);
+    }
+}
