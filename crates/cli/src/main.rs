@@ -5,6 +5,7 @@ mod dump;
 mod figures_cmd;
 mod flow_cmd;
 mod imaging_cmd;
+mod movie_cmd;
 mod run_cmd;
 mod theory_cmd;
 
@@ -28,6 +29,10 @@ enum Command {
     Render(imaging_cmd::RenderArgs),
     /// Count and classify particles in a point-light + diffuse image pair.
     Count(imaging_cmd::CountArgs),
+    /// Film a run with the high-speed camera: frames of a side (or top, bottom) view as HDF5.
+    Movie(movie_cmd::MovieArgs),
+    /// Track the particles of a side-view movie; wall-layer velocities, --validate against the truth.
+    Track(movie_cmd::TrackArgs),
     /// Draw the flow field of a run (its `flow_field` observer) as arrows per cell (PNG).
     Flow(flow_cmd::FlowArgs),
     /// Print the kinetic-theory and model predictions (Barrat–Trizac, Brey, Hong, Γ ↔ A).
@@ -57,6 +62,8 @@ fn main() -> ExitCode {
         Command::Count(args) => imaging_cmd::count(args),
         Command::Theory(args) => theory_cmd::theory(args),
         Command::Flow(args) => flow_cmd::flow(args),
+        Command::Movie(args) => movie_cmd::movie(args),
+        Command::Track(args) => movie_cmd::track(args),
         Command::Figures(command) => match figures_cmd::figures(command) {
             Ok(figures_cmd::Finished::Interrupted) => {
                 return ExitCode::from(granseg_pipeline::submit::EXIT_INTERRUPTED);

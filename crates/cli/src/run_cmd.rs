@@ -68,7 +68,7 @@ fn dump_sampling(args: &RunArgs) -> Result<Sampling> {
 /// Check before the first event that a file can be written at `path` (given as `flag`): not a
 /// directory, a UTF-8 file name, an existing directory that takes a new file (a probe file is
 /// created there and removed).
-fn check_writable(flag: &str, path: &Path) -> Result<()> {
+pub(crate) fn check_writable(flag: &str, path: &Path) -> Result<()> {
     let fail = |why: String| -> anyhow::Error { UsageError(format!("{flag} = {}: {why}", path.display())).into() };
     if path.is_dir() {
         return Err(fail("is a directory; give a file name".into()));

@@ -245,6 +245,46 @@ impl<'w> GroupWriter<'w> {
         self.dataset(name, view, units)
     }
 
+    /// Writes a dataset from flat row-major `data` and its `shape` like [`Self::dataset_shaped`],
+    /// stored in chunks of one slice along the first axis (a movie's frame) and compressed with
+    /// deflate (level 1, after the byte shuffle): id buffers and dark frames shrink many times
+    /// over, and every HDF5 reader (h5py included) reads them without options.
+    pub fn dataset_compressed<T: Element>(
+        &self,
+        name: &str,
+        data: &[T],
+        shape: &[usize],
+        units: &str,
+    ) -> Result<DatasetWriter<'w>> {
+        let object = self.new_member(name)?;
+        if units.is_empty() {
+            return Err(Error::EmptyUnits { file: self.writer.target.clone(), object });
+        }
+        let view: ArrayViewD<'_, T> = ArrayView::from_shape(IxDyn(shape), data).map_err(|_| Error::ShapeMismatch {
+            file: self.writer.target.clone(),
+            object: object.clone(),
+            len: data.len(),
+            shape: shape.to_vec(),
+        })?;
+        let mut chunk: Vec<usize> = shape.iter().map(|&n| n.max(1)).collect();
+        if let Some(first) = chunk.first_mut() {
+            *first = 1;
+        }
+        let ds = self
+            .group
+            .new_dataset_builder()
+            .with_dcpl(|p| p.obj_track_times(false))
+            .chunk(chunk)
+            .shuffle()
+            .deflate(1)
+            .with_data(&view)
+            .create(name)
+            .map_err(|e| self.writer.hdf5_err(&object, "create dataset", e))?;
+        let out = DatasetWriter { writer: self.writer, dataset: ds, path: object };
+        out.attr_str("units", units)?;
+        Ok(out)
+    }
+
     /// Checks that `name` is a valid, unused link name here; returns its absolute path.
     fn new_member(&self, name: &str) -> Result<String> {
         if let Some(reason) = names::name_problem(name) {

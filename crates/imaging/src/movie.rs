@@ -17,10 +17,11 @@
 //! nearest surface in the top view. A surface at distance `h` behind that plane is spread over a
 //! circle of confusion of radius `aperture_na · h` (thin lens), capped at [`MAX_COC_PX`]. The
 //! spread is computed in layers: pixels are grouped by their radius into levels a factor √2
-//! apart, each level's light (and weight) is blurred with a Gaussian of the same second moment
-//! as the uniform disk (σ = r/√2), and the sum of the layers is normalised by the sum of their
-//! weights — the layered form of [`crate::render`]'s per-pixel spreading, with a cost of a few
-//! Gaussian blurs per frame instead of a disk per pixel.
+//! apart, each level's light is blurred with a Gaussian of the same second moment as the uniform
+//! disk (σ = r/√2), and the layers are added. Light is conserved (a real lens adds the haze of
+//! what lies behind to the sharp image of the focus plane), unlike [`crate::render`]'s
+//! per-pixel spreading, which normalises by the weights received; the cost is a few Gaussian
+//! blurs per frame instead of a disk per pixel.
 //!
 //! Then the imperfections of [`Imperfections`] (blur, noise; the illumination is even), with the
 //! noise stream seeded per frame (`seed + frame index`).
@@ -188,16 +189,18 @@ pub fn movie_camera(view: View, container: Container, z_window: [f64; 2], px_per
     }
 }
 
+/// Height of the side view at most, metres: one-eighth of the experiment's tube, as in the
+/// paper's Fig. 2 ("large enough so that the spheres do not collide with the top").
+pub const MAX_SIDE_WINDOW_M: f64 = 0.045;
+
 /// The height window of a side-view movie: from half a d_L below the plate's lowest position to
-/// half a d_L above the highest sphere top of any frame, in metres.
+/// half a d_L above the highest sphere top of any frame, at most [`MAX_SIDE_WINDOW_M`], in
+/// metres.
 pub fn side_window(frames: &[&[Sphere]], plate_min_z_m: f64, sizes: Sizes) -> [f64; 2] {
-    let top = frames
-        .iter()
-        .flat_map(|f| f.iter().map(|s| s.center[2] + s.radius))
-        .fold(f64::NEG_INFINITY, f64::max);
+    let top = frames.iter().flat_map(|f| f.iter().map(|s| s.center[2] + s.radius)).fold(f64::NEG_INFINITY, f64::max);
     let lo = plate_min_z_m - 0.5 * sizes.d_large;
     let hi = if top.is_finite() { top + 0.5 * sizes.d_large } else { lo + 4.0 * sizes.d_large };
-    [lo, hi.max(lo + sizes.d_large)]
+    [lo, hi.max(lo + sizes.d_large).min(lo + MAX_SIDE_WINDOW_M)]
 }
 
 /// One rendered frame.
@@ -265,16 +268,71 @@ pub fn render_frame(
     if options.aperture_na > 0.0 {
         values = layered_defocus(&values, &coc, w, h);
     }
-    let im = Imperfections { uneven: 0.0, seed: options.imperfections.seed.wrapping_add(index), ..options.imperfections };
+    let im =
+        Imperfections { uneven: 0.0, seed: options.imperfections.seed.wrapping_add(index), ..options.imperfections };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(im.seed);
     let image = finish(values, camera, &im, &mut rng);
     let ids = IdBuffer::from_vec(camera.width, camera.height, ids).expect("one id per pixel");
     Ok(MovieFrame { image, ids })
 }
 
+/// A whole movie: the camera (fixed for all frames) and the frames.
+#[derive(Debug, Clone)]
+pub struct Movie {
+    /// The camera of every frame.
+    pub camera: Camera,
+    /// The frames, in time order.
+    pub frames: Vec<MovieFrame>,
+}
+
+/// The focus of a view: the side wall y = 0 in the side view, the plate (height `plate_z_m`)
+/// seen from below, the nearest surface from above.
+pub fn view_focus(view: View, plate_z_m: f64) -> Focus {
+    match view {
+        View::Side => Focus::Depth(0.0),
+        View::Bottom => Focus::Depth(-plate_z_m),
+        View::Top => Focus::Nearest,
+    }
+}
+
+/// Renders every frame of a movie of `view`: `frames[k]` the spheres of frame k and
+/// `plate_z_m[k]` the plate's height then; the side view's window from [`side_window`].
+pub fn render_movie(
+    frames: &[Vec<Sphere>],
+    plate_z_m: &[f64],
+    view: View,
+    container: Container,
+    sizes: Sizes,
+    px_per_d_large: f64,
+    options: &MovieOptions,
+) -> Result<Movie> {
+    if frames.len() != plate_z_m.len() {
+        return Err(Error::InvalidParameter {
+            field: "plate heights per frame",
+            value: plate_z_m.len() as f64,
+            reason: "must be one per frame",
+        });
+    }
+    sizes.check()?;
+    positive("px_per_d_large", px_per_d_large)?;
+    let s = sizes.px_per_metre(px_per_d_large);
+    let lists: Vec<&[Sphere]> = frames.iter().map(|f| f.as_slice()).collect();
+    let plate_min = plate_z_m.iter().copied().fold(f64::INFINITY, f64::min);
+    let window = side_window(&lists, if plate_min.is_finite() { plate_min } else { 0.0 }, sizes);
+    let camera = movie_camera(view, container, window, s)?;
+    let frames = frames
+        .iter()
+        .zip(plate_z_m)
+        .enumerate()
+        .map(|(k, (f, &z))| render_frame(f, &camera, options, view_focus(view, z), k as u64))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Movie { camera, frames })
+}
+
 /// Depth of field in layers: levels of the circle-of-confusion radius a factor √2 apart from
-/// 0.5 px up to [`MAX_COC_PX`] (below 0.35 px a pixel stays sharp); each level's light and
-/// weight blurred with σ = r/√2 (the uniform disk's second moment), summed, normalised.
+/// 0.5 px up to [`MAX_COC_PX`] (below 0.35 px a pixel stays sharp); each level's light blurred
+/// with σ = r/√2 (the uniform disk's second moment) and the layers added (light is conserved:
+/// the haze of the spheres behind adds to the sharp image of the wall layer).
 fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> {
     let levels: Vec<f32> = {
         let mut v = Vec::new();
@@ -286,37 +344,29 @@ fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> 
         v
     };
     let mut sum = vec![0.0f32; w * h];
-    let mut weight = vec![0.0f32; w * h];
     let mut layer_v: Vec<Vec<f32>> = vec![Vec::new(); levels.len()];
-    let mut layer_w: Vec<Vec<f32>> = vec![Vec::new(); levels.len()];
     for (k, (&v, &r)) in values.iter().zip(coc).enumerate() {
         if r < 0.35 {
             sum[k] += v;
-            weight[k] += 1.0;
             continue;
         }
         // nearest level in log r
         let l = ((r / 0.5).log2() * 2.0).round().clamp(0.0, (levels.len() - 1) as f32) as usize;
         if layer_v[l].is_empty() {
             layer_v[l] = vec![0.0; w * h];
-            layer_w[l] = vec![0.0; w * h];
         }
         layer_v[l][k] = v;
-        layer_w[l][k] = 1.0;
     }
     for (l, &r) in levels.iter().enumerate() {
         if layer_v[l].is_empty() {
             continue;
         }
-        let sigma = r / std::f32::consts::SQRT_2;
-        let bv = blur(std::mem::take(&mut layer_v[l]), w, h, sigma);
-        let bw = blur(std::mem::take(&mut layer_w[l]), w, h, sigma);
-        for k in 0..w * h {
-            sum[k] += bv[k];
-            weight[k] += bw[k];
+        let bv = blur(std::mem::take(&mut layer_v[l]), w, h, r / std::f32::consts::SQRT_2);
+        for (s, b) in sum.iter_mut().zip(&bv) {
+            *s += b;
         }
     }
-    sum.iter().zip(&weight).map(|(s, w)| if *w > 1e-6 { s / w } else { 0.0 }).collect()
+    sum
 }
 
 fn blur(values: Vec<f32>, w: usize, h: usize, sigma: f32) -> Vec<f32> {

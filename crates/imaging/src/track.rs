@@ -8,9 +8,13 @@
 //! σ = 1 px); candidates are local maxima at least `separation` apart (trackpy's `separation`);
 //! each is refined to the centroid of the light above half its peak within half the radius of its
 //! class (re-centred while it moves by more than half a pixel).
-//! The disk's radius is the median over 8 directions of the distance from the centre to where
-//! the light falls below the disk's edge level (the Lambertian disk at n_z = ½); large when it
-//! exceeds `radius_cut_px`. A feature is kept when its peak reaches `peak_min` of its class.
+//! The disk's radius is the median over 8 directions of the distance from the highlight's peak
+//! to where the light falls below the disk's edge level (the Lambertian disk at n_z = ½), or to
+//! the darkest point of the seam to a touching neighbour (the light rising again by
+//! [`SEAM_RISE`]); a feature is large when that radius exceeds `radius_cut_px` and its highlight
+//! (the pixels above halfway from the edge level to the peak) covers more than
+//! `spot_area_cut_px` (the geometric mean of the two classes' highlights). A feature is kept when the contrast of its highlight (peak less the light on a ring at 0.6 of
+//! its class's radius) reaches `peak_min` of its class.
 //! [`Detector::calibrate`] sets all three from renders of an isolated sphere of each class with
 //! the movie's own options: the edge level and the radius cut from spheres at the wall, the peak
 //! thresholds from spheres whose surface is the layer width behind the wall (the layer's edge).
@@ -39,6 +43,16 @@ use crate::geometry::{Camera, Container, SizeClass, Sizes, Sphere};
 use crate::movie::{Focus, MovieOptions, render_frame};
 use crate::render::IdBuffer;
 
+/// The detection thresholds are calibrated on isolated spheres this many layer widths behind
+/// the wall: in a bed the highlights lose contrast to their neighbours, so the recall falls to
+/// a half nearer the wall than the isolated calibration says (docs/imaging.md, "Movies and
+/// tracking", gives the measurement that fixes it).
+pub const CALIBRATION_GAP_FACTOR: f64 = 1.0;
+
+/// Grey levels by which the light must rise again beyond its running minimum for the radius
+/// walk to take that minimum as the dark seam to a touching neighbour.
+pub const SEAM_RISE: f64 = 6.0;
+
 /// Largest subnet (tracks) solved exactly; larger ones are linked greedily.
 pub const MAX_SUBNET: usize = 8;
 
@@ -60,12 +74,16 @@ pub struct Feature {
 /// The detector's thresholds, calibrated on renders of isolated spheres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Detector {
-    /// Smallest peak kept, per class (index 0 small, 1 large), grey levels.
+    /// Smallest highlight contrast kept, per class (index 0 small, 1 large), grey levels.
     pub peak_min: [f64; 2],
+    /// Radius of a sphere of each class, pixels.
+    pub class_radius_px: [f64; 2],
     /// Grey level of the disk's edge (the Lambertian disk at n_z = ½).
     pub edge_level: f64,
     /// Disks larger than this are large, pixels.
     pub radius_cut_px: f64,
+    /// Highlights larger than this are large (with the disk), pixels.
+    pub spot_area_cut_px: f64,
     /// Least distance between two features, pixels.
     pub separation_px: f64,
     /// Radius of the centroid window per class (half the sphere's radius), pixels.
@@ -104,8 +122,10 @@ impl Detector {
         let l = &options.light;
         let mut d = Detector {
             peak_min: [0.0; 2],
+            class_radius_px: [r_small, r_large],
             edge_level: 255.0 * (l.ambient + 0.5 * l.lambert_gain),
             radius_cut_px: 0.0,
+            spot_area_cut_px: 0.0,
             separation_px: 0.8 * r_small,
             centroid_radius_px: [(0.5 * r_small).max(1.0), (0.5 * r_large).max(1.0)],
             max_radius_px: 1.5 * r_large,
@@ -113,8 +133,11 @@ impl Detector {
         let probe = d;
         let side = 4.0 * sizes.d_large;
         let camera = Camera::side(Container { lx: side, ly: side }, [0.0, side], px_per_metre)?;
-        let clean = MovieOptions { imperfections: crate::Imperfections { noise_sigma: 0.0, ..options.imperfections }, ..*options };
-        let measure = |d_sphere: f64, gap: f64| -> Result<(f64, f64)> {
+        let clean = MovieOptions {
+            imperfections: crate::Imperfections { noise_sigma: 0.0, ..options.imperfections },
+            ..*options
+        };
+        let measure = |d_sphere: f64, gap: f64| -> Result<(f64, f64, f64)> {
             let r = 0.5 * d_sphere;
             let s = Sphere { center: [0.5 * side, r + gap, 0.5 * side], radius: r, id: 0 };
             let f = render_frame(&[s], &camera, &clean, Focus::Depth(0.0), 0)?;
@@ -122,10 +145,17 @@ impl Detector {
             let (w, h) = (camera.width as usize, camera.height as usize);
             let (k, peak) = sm.iter().enumerate().fold((0, f32::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
             let (x, y) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
-            Ok((f64::from(peak), probe.radius(&sm, w, h, x, y)))
+            let class =
+                if d_sphere > 0.5 * (sizes.d_small + sizes.d_large) { SizeClass::Large } else { SizeClass::Small };
+            Ok((
+                probe.contrast(&sm, w, h, x, y, f64::from(peak), class),
+                probe.radius(&sm, w, h, x, y),
+                probe.spot_area(&sm, w, h, x, y, f64::from(peak)),
+            ))
         };
-        let (_, rs) = measure(sizes.d_small, 0.0)?;
-        let (_, rl) = measure(sizes.d_large, 0.0)?;
+        let (_, rs, a_s) = measure(sizes.d_small, 0.0)?;
+        let (_, rl, a_l) = measure(sizes.d_large, 0.0)?;
+        d.spot_area_cut_px = (a_s * a_l).sqrt();
         let peak_min = [measure(sizes.d_small, layer_width_m)?.0, measure(sizes.d_large, layer_width_m)?.0];
         d.radius_cut_px = 0.5 * (rs + rl);
         d.peak_min = peak_min;
@@ -146,18 +176,31 @@ impl Detector {
             .map(|k| {
                 let a = std::f64::consts::FRAC_PI_4 * k as f64;
                 let (dx, dy) = (a.cos(), a.sin());
-                let mut t = 0.0;
+                let (mut t, mut min, mut at_min) = (0.0, f64::INFINITY, 0.0);
                 while t < self.max_radius_px {
                     let (px, py) = (x + t * dx, y + t * dy);
                     if px < 0.0 || py < 0.0 || px >= w as f64 || py >= h as f64 {
+                        at_min = t;
                         break;
                     }
-                    if f64::from(sm[py as usize * w + px as usize]) < self.edge_level {
+                    let v = f64::from(sm[py as usize * w + px as usize]);
+                    if v < self.edge_level {
+                        at_min = t;
+                        break;
+                    }
+                    if v < min {
+                        (min, at_min) = (v, t);
+                    } else if v > min + SEAM_RISE {
+                        // past the dark seam to a neighbour
                         break;
                     }
                     t += 0.5;
+                    at_min = at_min.max(0.0);
                 }
-                t
+                if t >= self.max_radius_px {
+                    at_min = self.max_radius_px;
+                }
+                at_min
             })
             .collect();
         r.sort_by(f64::total_cmp);
@@ -206,7 +249,12 @@ impl Detector {
                 continue;
             }
             let radius_px = self.radius(&sm, w, h, x0, y0);
-            let class = if radius_px > self.radius_cut_px { SizeClass::Large } else { SizeClass::Small };
+            let area = self.spot_area(&sm, w, h, x0, y0, f64::from(peak));
+            let class = if radius_px > self.radius_cut_px && area > self.spot_area_cut_px {
+                SizeClass::Large
+            } else {
+                SizeClass::Small
+            };
             let window = self.centroid_radius_px[class_index(class)];
             // the centroid, re-centred while it moves by more than half a pixel (trackpy's
             // iterated refinement)
@@ -219,13 +267,57 @@ impl Detector {
                     break;
                 }
             }
-            if f64::from(peak) < self.peak_min[class_index(class)] {
+            if self.contrast(&sm, w, h, x0, y0, f64::from(peak), class) < self.peak_min[class_index(class)] {
                 continue;
             }
             kept.push(Feature { x, y, class, peak: f64::from(peak), radius_px });
         }
         kept.sort_by(|a, b| a.y.total_cmp(&b.y).then(a.x.total_cmp(&b.x)));
         kept
+    }
+
+    /// The highlight's contrast: its peak less the mean light on a ring at 0.6 of the class's
+    /// radius around it (the sphere's own Lambertian body, where the highlight has faded).
+    /// The haze of the spheres behind adds to both alike and cancels; the sphere's own blur
+    /// lowers the peak and lifts the ring, so the contrast falls faster with the distance
+    /// behind the focus plane than the peak does.
+    #[allow(clippy::too_many_arguments)]
+    fn contrast(&self, sm: &[f32], w: usize, h: usize, x0: f64, y0: f64, peak: f64, class: SizeClass) -> f64 {
+        let r = 0.6 * self.class_radius_px[class_index(class)];
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        for k in 0..16 {
+            let a = std::f64::consts::TAU * k as f64 / 16.0;
+            let (x, y) = (x0 + r * a.cos(), y0 + r * a.sin());
+            if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+                continue;
+            }
+            sum += f64::from(sm[y as usize * w + x as usize]);
+            n += 1.0;
+        }
+        if n > 0.0 { peak - sum / n } else { 0.0 }
+    }
+
+    /// Pixels within half a large radius of `(x0, y0)` whose light is above halfway from the
+    /// edge level to the peak: the highlight's area.
+    fn spot_area(&self, sm: &[f32], w: usize, h: usize, x0: f64, y0: f64, peak: f64) -> f64 {
+        let level = self.edge_level + 0.5 * (peak - self.edge_level);
+        let r = self.centroid_radius_px[1];
+        let ri = r.ceil() as i64;
+        let (ci, cj) = (x0.floor() as i64, y0.floor() as i64);
+        let mut n = 0.0;
+        for dj in -ri..=ri {
+            for di in -ri..=ri {
+                let (i, j) = (ci + di, cj + dj);
+                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || ((di * di + dj * dj) as f64) > r * r {
+                    continue;
+                }
+                if f64::from(sm[j as usize * w + i as usize]) >= level {
+                    n += 1.0;
+                }
+            }
+        }
+        n
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -294,11 +386,8 @@ pub fn link(frames: &[Vec<Feature>], params: &LinkParams) -> Result<Vec<TrackPoi
         let k = k as u32;
         active.retain(|t| k - t.last_frame <= params.memory + 1);
         // velocities of the tracks that moved into the previous frame (NearestVelocityPredict)
-        let field: Vec<((f64, f64), (f64, f64))> = active
-            .iter()
-            .filter(|t| t.last_frame + 1 == k)
-            .filter_map(|t| t.vel.map(|v| (t.pos, v)))
-            .collect();
+        let field: Vec<((f64, f64), (f64, f64))> =
+            active.iter().filter(|t| t.last_frame + 1 == k).filter_map(|t| t.vel.map(|v| (t.pos, v))).collect();
         let predicted: Vec<(f64, f64)> = active
             .iter()
             .map(|t| {
@@ -458,6 +547,28 @@ fn search(
         }
     }
     search(tracks, cands, i + 1, cost + null_cost, null_cost, used, current, best);
+}
+
+/// The default search range of the linker, in radii of the small spheres: a small sphere's
+/// prediction may be off by up to its own radius.
+pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 1.0;
+
+/// The default memory of the linker, frames (the paper's "gaps of a frame or two").
+pub const DEFAULT_MEMORY: u32 = 2;
+
+/// Detects the features of every frame of a side-view movie rendered with `options` at
+/// `px_per_metre` and links them (the detector calibrated for a wall layer of `layer_width_m`).
+pub fn track_frames(
+    images: &[GrayImage],
+    sizes: Sizes,
+    px_per_metre: f64,
+    options: &MovieOptions,
+    layer_width_m: f64,
+    params: &LinkParams,
+) -> Result<Vec<TrackPoint>> {
+    let detector = Detector::calibrate(sizes, px_per_metre, options, layer_width_m)?;
+    let features: Vec<Vec<Feature>> = images.iter().map(|im| detector.detect(im)).collect();
+    link(&features, params)
 }
 
 /// Mean vertical velocity per class from the links of the tracks.
