@@ -414,3 +414,25 @@ fn docs_h5py_example_is_the_tested_script() {
         assert!(stdout.lines().any(|l| l == line), "missing {line:?} in:\n{stdout}");
     }
 }
+
+#[test]
+fn a_compressed_stack_reads_back_exactly_and_is_smaller() {
+    let dir = scratch("compressed");
+    let path = dir.join("stack.h5");
+    // 20 frames of 50 × 40 ids, mostly one value (as id buffers are)
+    let (n, h, w) = (20usize, 50usize, 40usize);
+    let data: Vec<u32> = (0..n * h * w).map(|k| if k % 97 == 0 { k as u32 } else { u32::MAX }).collect();
+    let f = H5Writer::create(&path).unwrap();
+    f.root().dataset_compressed("ids", &data, &[n, h, w], "1").unwrap();
+    f.finish().unwrap();
+    let r = H5Reader::open(&path).unwrap();
+    assert_eq!(r.shape("ids").unwrap(), vec![n, h, w]);
+    assert_eq!(r.read_vec::<u32>("ids").unwrap(), data);
+    assert_eq!(r.units("ids").unwrap(), "1");
+    let size = std::fs::metadata(&path).unwrap().len();
+    assert!(size < (n * h * w * 4 / 4) as u64, "{size} bytes");
+    // a shape that does not fit the data is refused, naming the object
+    let f = H5Writer::create(dir.join("bad.h5")).unwrap();
+    let e = f.root().dataset_compressed("ids", &data, &[n, h, w + 1], "1").unwrap_err().to_string();
+    assert!(e.contains("ids"), "{e}");
+}

@@ -126,10 +126,10 @@ pub struct MovieOptions {
 }
 
 /// The default numerical aperture of the high-speed camera's lens: a sphere whose surface is
-/// half a d_L behind the wall (the wall layer's edge, crates/observables/src/convection.rs) is
-/// spread over 0.09 d_L, which dims the highlight of a small sphere there to about half
-/// (docs/imaging.md, "Movies and tracking", gives the measurement).
-pub const DEFAULT_APERTURE_NA: f64 = 0.18;
+/// half a d_L behind the wall (the edge of the wall layer of crates/observables/src/convection.rs)
+/// is spread over a circle of 0.15 d_L. Of the apertures tried (0.1, 0.18, 0.3) it gives the
+/// sharpest edge of the detected layer at that gap (docs/imaging.md, "Movies and tracking").
+pub const DEFAULT_APERTURE_NA: f64 = 0.3;
 
 impl Default for MovieOptions {
     /// The default bar light, NA [`DEFAULT_APERTURE_NA`], blur σ 0.7 px, noise σ 0.02, seed 1.
@@ -411,8 +411,9 @@ mod tests {
         };
         let (p0, p1, p2) = (peak(0.0), peak(0.0005), peak(0.001));
         assert!(p0 > p1 && p1 > p2, "{p0} {p1} {p2}");
-        // NA 0.18 at 0.5 mm: circle of confusion 0.9 px radius against a highlight of ~2.4 px
-        assert!(f64::from(p1) > 0.5 * f64::from(p0));
+        // NA 0.3 at 0.5 mm: a circle of confusion of 1.5 px radius against a highlight of about
+        // 2.4 px: dimmed, not erased
+        assert!(f64::from(p1) > 0.4 * f64::from(p0), "{p0} {p1}");
         // a pinhole does not dim it
         let pin = MovieOptions { aperture_na: 0.0, ..opts };
         let s = Sphere { center: [0.005, 0.002, 0.005], radius: 0.001, id: 0 };

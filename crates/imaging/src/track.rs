@@ -43,10 +43,10 @@ use crate::geometry::{Camera, Container, SizeClass, Sizes, Sphere};
 use crate::movie::{Focus, MovieOptions, render_frame};
 use crate::render::IdBuffer;
 
-/// The detection thresholds are calibrated on isolated spheres this many layer widths behind
-/// the wall: in a bed the highlights lose contrast to their neighbours, so the recall falls to
-/// a half nearer the wall than the isolated calibration says (docs/imaging.md, "Movies and
-/// tracking", gives the measurement that fixes it).
+/// The detection thresholds are those of isolated spheres this many layer widths behind the
+/// wall (`granseg track --calibration-gap-dl` overrides it): with the default aperture the
+/// recall of a bed's spheres falls to a half between 0.4 and 0.5 d_L behind the wall, at the
+/// edge of the 0.5 d_L layer (docs/imaging.md, "Movies and tracking").
 pub const CALIBRATION_GAP_FACTOR: f64 = 1.0;
 
 /// Grey levels by which the light must rise again beyond its running minimum for the radius
@@ -267,9 +267,18 @@ impl Detector {
                     break;
                 }
             }
-            if self.contrast(&sm, w, h, x0, y0, f64::from(peak), class) < self.peak_min[class_index(class)] {
+            let passes =
+                |c: SizeClass| self.contrast(&sm, w, h, x0, y0, f64::from(peak), c) >= self.peak_min[class_index(c)];
+            let other = if class == SizeClass::Large { SizeClass::Small } else { SizeClass::Large };
+            // a highlight too flat for the class its disk suggests may be the other class's
+            // (a large sphere whose rim small ones hide has the disk of a small one)
+            let class = if passes(class) {
+                class
+            } else if passes(other) {
+                other
+            } else {
                 continue;
-            }
+            };
             kept.push(Feature { x, y, class, peak: f64::from(peak), radius_px });
         }
         kept.sort_by(|a, b| a.y.total_cmp(&b.y).then(a.x.total_cmp(&b.x)));
