@@ -489,7 +489,7 @@ fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
         return Err(bad(format!("layout = {layout:?}, expected {MOVIE_LAYOUT:?}")));
     }
     let shape = r.shape("frames").map_err(|_| bad("no `frames` dataset".into()))?;
-    if shape.len() != 3 || shape.iter().any(|&n| n == 0) {
+    if shape.len() != 3 || shape.contains(&0) {
         return Err(bad(format!("frames has shape {shape:?}, expected frames × rows × cols")));
     }
     let (n, h, w) = (shape[0], shape[1], shape[2]);
@@ -580,7 +580,7 @@ pub fn track(args: &TrackArgs) -> Result<()> {
     let params = LinkParams { search_range_px: args.search_range * 0.5 * m.sizes.d_small * s, memory: args.memory };
     let clock = std::time::Instant::now();
     let cal_gap_m = match args.calibration_gap_dl {
-        Some(g) if !(g.is_finite() && g >= 0.0 && g <= 5.0) => {
+        Some(g) if !(0.0..=5.0).contains(&g) => {
             return Err(usage(format!("--calibration-gap-dl = {g}: must be in [0, 5]")));
         }
         Some(g) => g * m.sizes.d_large,

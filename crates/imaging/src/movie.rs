@@ -224,7 +224,7 @@ pub fn render_frame(
     check_spheres(spheres)?;
     options.check()?;
     let limit = crate::MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
-    if let Some(s) = spheres.iter().find(|s| !(s.radius * camera.px_per_metre <= limit)) {
+    if let Some(s) = spheres.iter().find(|s| s.radius * camera.px_per_metre > limit || s.radius.is_nan()) {
         return Err(Error::InvalidParameter {
             field: "sphere radius in pixels",
             value: s.radius * camera.px_per_metre,

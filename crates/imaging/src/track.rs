@@ -159,7 +159,7 @@ impl Detector {
         let peak_min = [measure(sizes.d_small, layer_width_m)?.0, measure(sizes.d_large, layer_width_m)?.0];
         d.radius_cut_px = 0.5 * (rs + rl);
         d.peak_min = peak_min;
-        if !(rl > rs) {
+        if rl <= rs || rl.is_nan() {
             return Err(Error::InvalidParameter {
                 field: "px_per_metre",
                 value: px_per_metre,
@@ -491,8 +491,8 @@ fn solve(cands: &[Vec<(usize, f64)>], n_features: usize, null_cost: f64) -> Vec<
         }
     }
     let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
-    for t in 0..n {
-        if !cands[t].is_empty() {
+    for (t, c) in cands.iter().enumerate() {
+        if !c.is_empty() {
             let r = find(&mut parent, t);
             groups.entry(r).or_default().push(t);
         }
