@@ -1,6 +1,8 @@
 //! Image figures: the counter's annotated bottom view (Fig. 1 right) and side views at maximum
-//! expansion (Fig. 2), rendered from stored run states with the imaging crate.
+//! expansion (Fig. 2, frames of the high-speed camera's renderer, `granseg_imaging::movie`),
+//! rendered from stored run states with the imaging crate.
 
+use granseg_imaging::movie::{Focus, MovieOptions, render_frame};
 use granseg_imaging::{
     Camera, Container, Counter, RenderOptions, SizeClass, Sizes, Sphere, annotate, render, validate_detections,
     visible_truth,
@@ -127,13 +129,15 @@ fn fig02(ctx: &Context<'_>) -> Result<FigureOutput> {
         // One-eighth of the tube's length (45 mm), from just below the plate's lowest position.
         let z0 = plate.min(0.0) - 0.002;
         let camera = Camera::side(Container::PAPER, [z0, z0 + 0.045], s)?;
-        let rendered = render(&spheres(&positions, &radii), &camera, &RenderOptions::clean())?;
-        let rgb: RgbImage = DynamicImage::ImageLuma8(rendered.diffuse).to_rgb8();
+        // the high-speed camera's frame: bar light, focus on the wall, its depth of field
+        let frame =
+            render_frame(&spheres(&positions, &radii), &camera, &MovieOptions::default(), Focus::Depth(0.0), 0)?;
+        let rgb: RgbImage = DynamicImage::ImageLuma8(frame.image).to_rgb8();
         let a = spec.amplitude_d_large();
         let name = format!("f{f}_gamma{g}");
         arrays.push(Array::image(
             &format!("{name}/side_view"),
-            "diffuse-light side view of the wall y = 0 in the most expanded sampled state (RGB)",
+            "high-speed camera frame of the wall y = 0 (granseg_imaging::movie, default options) in the most expanded sampled state (RGB)",
             &rgb,
         ));
         arrays.push(Array::scalar(&format!("{name}/amplitude"), "d_L", "plate amplitude A", a));
