@@ -167,6 +167,8 @@ const KEYS: &[&str] = &[
     "e_normal_wall",
     "mu_wall",
     "beta_wall",
+    "mu_plate",
+    "beta_plate",
     "velocity_dependent",
     "tc_s",
     "engine",

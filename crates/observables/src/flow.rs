@@ -10,6 +10,16 @@
 //! side; across, the container's width at the first sample is divided evenly into as many
 //! columns as cells of that side fill it (rounded up). Particles above the range (or below the
 //! floor) are counted as outside and left out.
+//!
+//! Beside the two planes it keeps the vertical flux by location: zones of the distance of a
+//! centre to the nearest side of the container, min(x, l_x − x, y, l_y − y), in steps of the cell
+//! side (zone 0 touches the side walls, the last one holds the centre). Per species and zone it
+//! sums v_z over the particle-samples in the height range; Σ v_z / samples is the zone's net
+//! vertical transport (m/s: the rate at which the summed heights of its particles grow), which
+//! sampled over all phases is the convection roll's up- and downflow without the bed's
+//! collective motion (a particle that ends a cycle where it began adds nothing). With periodic
+//! lateral boundaries the "sides" are the box edges, where nothing is special: a flat profile
+//! is the expectation.
 
 use granseg_physics::{Observer, Sampling, StateView};
 
@@ -54,6 +64,40 @@ impl Plane {
     }
 }
 
+/// Sums of the vertical flux by distance to the nearest side: per species and zone Σ v_z and
+/// the count.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct Zones {
+    sum_w: [Vec<f64>; 2],
+    count: [Vec<u64>; 2],
+}
+
+impl Zones {
+    fn new(n: usize) -> Zones {
+        Zones { sum_w: [vec![0.0; n], vec![0.0; n]], count: [vec![0; n], vec![0; n]] }
+    }
+
+    fn len(&self) -> usize {
+        self.count[0].len()
+    }
+}
+
+/// Number of zones of width `cell` from the sides of an `lx` × `ly` rectangle to its centre.
+fn zone_count(cell: f64, lx: f64, ly: f64) -> usize {
+    ((0.5 * lx.min(ly) / cell).ceil() as usize).clamp(1, MAX_CELLS)
+}
+
+/// Horizontal area of zone `k` (distance to the nearest side in [k·cell, (k+1)·cell), the last
+/// zone up to the centre) of an `lx` × `ly` rectangle, in m².
+fn zone_area(k: usize, n: usize, cell: f64, lx: f64, ly: f64) -> f64 {
+    let inner = |a: f64| {
+        let a = a.min(0.5 * lx.min(ly));
+        (lx - 2.0 * a) * (ly - 2.0 * a)
+    };
+    let outer = inner(k as f64 * cell);
+    if k + 1 == n { outer } else { outer - inner((k + 1) as f64 * cell) }
+}
+
 /// Streaming mean velocity field in the x–z and y–z planes, per species.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FlowField {
@@ -65,6 +109,7 @@ pub struct FlowField {
     rows: usize,
     xz: Option<Plane>,
     yz: Option<Plane>,
+    zones: Option<Zones>,
     samples: u64,
     outside: u64,
 }
@@ -87,6 +132,7 @@ impl FlowField {
             rows: rows as usize,
             xz: None,
             yz: None,
+            zones: None,
             samples: 0,
             outside: 0,
         })
@@ -123,6 +169,34 @@ impl FlowField {
         self.yz.as_ref().map(|p| p.means(species))
     }
 
+    /// Number of wall-distance zones (0 before the first sample).
+    pub fn zones(&self) -> usize {
+        self.zones.as_ref().map_or(0, Zones::len)
+    }
+
+    /// Net vertical transport per zone for `species`: Σ v_z over the zone's particle-samples
+    /// divided by the number of samples, in m/s (zone 0 at the side walls).
+    pub fn zone_transport(&self, species: usize) -> Option<Vec<f64>> {
+        let n = self.samples.max(1) as f64;
+        self.zones.as_ref().map(|z| z.sum_w[species].iter().map(|s| s / n).collect())
+    }
+
+    /// Mean v_z per particle-sample in each zone for `species`, in m/s; NaN where empty.
+    pub fn zone_mean_vz(&self, species: usize) -> Option<Vec<f64>> {
+        self.zones.as_ref().map(|z| {
+            z.sum_w[species]
+                .iter()
+                .zip(&z.count[species])
+                .map(|(s, &c)| if c > 0 { s / c as f64 } else { f64::NAN })
+                .collect()
+        })
+    }
+
+    /// Particle-samples per zone for `species`.
+    pub fn zone_counts(&self, species: usize) -> Option<&[u64]> {
+        self.zones.as_ref().map(|z| z.count[species].as_slice())
+    }
+
     /// Particle-samples per cell of the x–z plane for `species`.
     pub fn counts_xz(&self, species: usize) -> Option<&[u64]> {
         self.xz.as_ref().map(|p| p.count[species].as_slice())
@@ -133,6 +207,7 @@ impl FlowField {
         self.extent_m = Some([lx, ly]);
         self.xz = Some(Plane::new(columns(lx), self.rows));
         self.yz = Some(Plane::new(columns(ly), self.rows));
+        self.zones = Some(Zones::new(zone_count(self.cell_m, lx, ly)));
     }
 }
 
@@ -148,7 +223,10 @@ impl Observer for FlowField {
         }
         let [lx, ly] = self.extent_m.unwrap_or([c.lx_m, c.ly_m]);
         self.samples += 1;
-        let (Some(xz), Some(yz)) = (self.xz.as_mut(), self.yz.as_mut()) else { return };
+        let (Some(xz), Some(yz), Some(zones)) = (self.xz.as_mut(), self.yz.as_mut(), self.zones.as_mut()) else {
+            return;
+        };
+        let last_zone = zones.len() - 1;
         let cell = |v: f64, extent: f64, n: usize| -> Option<usize> {
             (v >= 0.0 && v < extent).then(|| ((v / extent * n as f64) as usize).min(n - 1))
         };
@@ -166,6 +244,10 @@ impl Observer for FlowField {
                     let s = view.species[i].index();
                     xz.add(s, cx, row, v.x, v.z);
                     yz.add(s, cy, row, v.y, v.z);
+                    let to_side = r.x.min(lx - r.x).min(r.y).min(ly - r.y);
+                    let zone = ((to_side / self.cell_m) as usize).min(last_zone);
+                    zones.sum_w[s][zone] += v.z;
+                    zones.count[s][zone] += 1;
                 }
                 _ => self.outside += 1,
             }
@@ -195,6 +277,41 @@ impl Datasets for FlowField {
             ),
         ];
         let Some([lx, ly]) = self.extent_m else { return out };
+        if let Some(z) = &self.zones {
+            let n = z.len();
+            out.push(Dataset::vector(
+                &join(prefix, "zones/wall_distance"),
+                "m",
+                "lower edge of each zone: distance of a centre to the nearest side of the container",
+                (0..n).map(|k| k as f64 * self.cell_m).collect(),
+            ));
+            out.push(Dataset::vector(
+                &join(prefix, "zones/area"),
+                "m^2",
+                "horizontal area of each zone",
+                (0..n).map(|k| zone_area(k, n, self.cell_m, lx, ly)).collect(),
+            ));
+            for (s, name) in SPECIES_NAMES.iter().enumerate() {
+                out.push(Dataset::vector(
+                    &join(prefix, &format!("zones/transport_{name}")),
+                    "m/s",
+                    "net vertical transport per zone: sum of v_z over its particle-samples / samples",
+                    self.zone_transport(s).unwrap_or_default(),
+                ));
+                out.push(Dataset::vector(
+                    &join(prefix, &format!("zones/vz_{name}")),
+                    "m/s",
+                    "mean v_z per particle-sample in each zone; NaN where empty",
+                    self.zone_mean_vz(s).unwrap_or_default(),
+                ));
+                out.push(Dataset::vector(
+                    &join(prefix, &format!("zones/count_{name}")),
+                    "1",
+                    "particle-samples per zone",
+                    z.count[s].iter().map(|&c| c as f64).collect(),
+                ));
+            }
+        }
         for (plane, axis, extent, p) in [("xz", "x", lx, &self.xz), ("yz", "y", ly, &self.yz)] {
             let Some(p) = p else { continue };
             let n = p.columns;

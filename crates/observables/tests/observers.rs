@@ -321,6 +321,46 @@ fn flow_field_means_per_cell_by_hand() {
     assert_eq!(format!("{:?}", g.datasets("flow")), format!("{:?}", data));
 }
 
+#[test]
+fn flow_field_vertical_transport_by_distance_to_the_sides_by_hand() {
+    // cells of 2 d_L in a 10 d_L × 10 d_L tube: zones of the distance to the nearest side
+    // [0, 2), [2, 4), [4, 5] d_L with areas 100 − 36 = 64, 36 − 4 = 32 and 4 d_L².
+    // Zone 0: large at distances 0.5 and 1.0 d_L (v_z −2, −4) and a small at 1.0 (v_z 6);
+    // zone 1: a large at 3 d_L (x = 3) with v_z 0.5; zone 2: a large in the centre with v_z 1.5.
+    let mut s = tube();
+    large(&mut s, DVec3::new(0.5 * D_L, 5.0 * D_L, 0.5 * D_L), DVec3::new(0.0, 0.0, -2.0));
+    large(&mut s, DVec3::new(5.0 * D_L, 9.0 * D_L, 1.5 * D_L), DVec3::new(0.0, 0.0, -4.0));
+    small(&mut s, DVec3::new(9.0 * D_L, 3.0 * D_L, 5.0 * D_L), DVec3::new(0.0, 0.0, 6.0));
+    large(&mut s, DVec3::new(3.0 * D_L, 5.0 * D_L, 1.0 * D_L), DVec3::new(0.0, 0.0, 0.5));
+    large(&mut s, DVec3::new(5.0 * D_L, 5.0 * D_L, 1.0 * D_L), DVec3::new(0.0, 0.0, 1.5));
+    // above the range: in no zone
+    large(&mut s, DVec3::new(5.0 * D_L, 5.0 * D_L, 7.0 * D_L), DVec3::new(0.0, 0.0, 100.0));
+    let mut f = FlowField::new(2.0 * D_L, 6.0 * D_L, EVERY).unwrap();
+    for _ in 0..4 {
+        f.observe(&s.view());
+    }
+    assert_eq!(f.zones(), 3);
+    // transport: Σ v_z per sample (the same state four times)
+    let t = f.zone_transport(0).unwrap();
+    for (got, expected, what) in [(t[0], -6.0, "zone 0"), (t[1], 0.5, "zone 1"), (t[2], 1.5, "zone 2")] {
+        close(got, expected, 1e-12, what);
+    }
+    close(f.zone_transport(1).unwrap()[0], 6.0, 1e-12, "small, zone 0");
+    close(f.zone_mean_vz(0).unwrap()[0], -3.0, 1e-12, "large mean v_z, zone 0");
+    assert_eq!(f.zone_counts(0).unwrap(), &[8, 4, 4]);
+    assert!(f.zone_mean_vz(1).unwrap()[2].is_nan(), "no small particle in the centre");
+    let data = f.datasets("flow");
+    let area = data.iter().find(|d| d.name == "flow/zones/area").unwrap();
+    for (got, expected) in area.values.iter().zip([64.0, 32.0, 4.0]) {
+        close(*got, expected * D_L * D_L, 1e-12, "zone area");
+    }
+    let edges = data.iter().find(|d| d.name == "flow/zones/wall_distance").unwrap();
+    close(edges.values[2], 4.0 * D_L, 1e-12, "lower edge of the centre zone");
+    let mut g = FlowField::new(2.0 * D_L, 6.0 * D_L, EVERY).unwrap();
+    g.restore_state(&f.save_state().unwrap()).unwrap();
+    assert_eq!(format!("{:?}", g.datasets("flow")), format!("{:?}", data));
+}
+
 // ---------------------------------------------------------------- MSD
 
 #[test]

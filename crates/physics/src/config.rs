@@ -167,6 +167,12 @@ pub struct CollisionConfig {
     pub mu_wall: f64,
     /// Minimum tangential restitution β_w, particle–wall.
     pub beta_wall: f64,
+    /// Friction μ of the plate alone (default: `mu_wall`, the same surface as the side walls).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mu_plate: Option<f64>,
+    /// Minimum tangential restitution β of the plate alone (default: `beta_wall`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta_plate: Option<f64>,
     /// Use the velocity-dependent restitution of Bizon et al. (1998).
     pub velocity_dependent: bool,
     /// TC model duration t_c in s (Luding & McNamara 1998); 0 is off.
@@ -182,6 +188,8 @@ impl Default for CollisionConfig {
             e_normal_wall: 0.78,
             mu_wall: 0.3,
             beta_wall: 0.9,
+            mu_plate: None,
+            beta_plate: None,
             velocity_dependent: true,
             tc_s: 0.0,
         }
@@ -436,10 +444,11 @@ impl RunConfig {
         for (name, v) in [("e_normal", k.e_normal), ("e_normal_wall", k.e_normal_wall)] {
             range(format!("collisions.{name}"), v, (0.0..=1.0).contains(&v), "must be in [0, 1]")?;
         }
-        for (name, v) in [("mu", k.mu), ("mu_wall", k.mu_wall)] {
+        let (mu_plate, beta_plate) = (k.mu_plate.unwrap_or(k.mu_wall), k.beta_plate.unwrap_or(k.beta_wall));
+        for (name, v) in [("mu", k.mu), ("mu_wall", k.mu_wall), ("mu_plate", mu_plate)] {
             range(format!("collisions.{name}"), v, v >= 0.0, "must be ≥ 0")?;
         }
-        for (name, v) in [("beta_particle", k.beta_particle), ("beta_wall", k.beta_wall)] {
+        for (name, v) in [("beta_particle", k.beta_particle), ("beta_wall", k.beta_wall), ("beta_plate", beta_plate)] {
             range(format!("collisions.{name}"), v, (-1.0..=1.0).contains(&v), "must be in [−1, 1]")?;
         }
         range("collisions.tc_s".into(), k.tc_s, k.tc_s >= 0.0, "must be ≥ 0 (0 is off)")?;
@@ -486,6 +495,7 @@ impl RunConfig {
             gravity_m_s2: gravity,
             particle: Surface { e_normal: k.e_normal, mu: k.mu, beta: k.beta_particle },
             wall: Surface { e_normal: k.e_normal_wall, mu: k.mu_wall, beta: k.beta_wall },
+            plate: Surface { e_normal: k.e_normal_wall, mu: mu_plate, beta: beta_plate },
             velocity_dependent: k.velocity_dependent && gravity > 0.0,
             tc_s: k.tc_s,
             rest_speed_m_s: e.rest_speed_m_s,
@@ -909,6 +919,24 @@ cycles = 10
         assert!(RunConfig::parse(&TYPICAL.replace("gamma = 4.5", "gamma = 0.0\ntc_s = 1e-4")).is_ok());
         let elastic = TYPICAL.replace("seed = 1", "seed = 1\n[collisions]\ne_normal = 1.0\ne_normal_wall = 1.0");
         assert!(RunConfig::parse(&elastic.replace("gamma = 4.5", "gamma = 0.0")).is_ok());
+    }
+
+    #[test]
+    fn the_plate_has_the_walls_surface_unless_given_its_own() {
+        let (c, v) = RunConfig::parse(TYPICAL).unwrap();
+        assert_eq!(v.setup.plate, v.setup.wall);
+        // the default writes no plate keys: stored configs stay as they were
+        assert!(!c.to_toml().contains("plate"));
+        let own = TYPICAL.replace("seed = 1", "seed = 1\n[collisions]\nmu_plate = 0.0\nbeta_plate = -1.0");
+        let (c, v) = RunConfig::parse(&own).unwrap();
+        assert_eq!((v.setup.plate.mu, v.setup.plate.beta), (0.0, -1.0));
+        assert_eq!((v.setup.wall.mu, v.setup.wall.beta), (0.3, 0.9));
+        assert_eq!(v.setup.plate.e_normal, v.setup.wall.e_normal);
+        assert_eq!(RunConfig::from_toml(&c.to_toml()).unwrap(), c);
+        let e = error(&TYPICAL.replace("seed = 1", "seed = 1\n[collisions]\nbeta_plate = 2"));
+        assert_eq!(e, "collisions.beta_plate = 2: must be in [−1, 1]");
+        let e = error(&TYPICAL.replace("seed = 1", "seed = 1\n[collisions]\nmu_plate = -0.1"));
+        assert_eq!(e, "collisions.mu_plate = -0.1: must be ≥ 0");
     }
 
     #[test]

@@ -45,8 +45,11 @@ pub struct Setup {
     pub gravity_m_s2: f64,
     /// Particle–particle contact constants.
     pub particle: Surface,
-    /// Particle–wall (side walls, plate, lid) contact constants.
+    /// Particle–wall contact constants of the side walls and the lid.
     pub wall: Surface,
+    /// Particle–plate contact constants (the wall's unless the config gives the plate its own
+    /// μ or β).
+    pub plate: Surface,
     /// Use the velocity-dependent restitution e(v_n) of Bizon et al. (1998).
     pub velocity_dependent: bool,
     /// Duration t_c of the TC model (Luding & McNamara 1998), in s; 0 switches it off.
@@ -678,14 +681,15 @@ impl Engine {
         }
         if v_n > 0.0 || kind == EventKind::Plate {
             let tc = self.tc_active(i);
-            let e = self.restitution(self.setup.wall.e_normal, v_n, 2.0 * a.r, tc);
+            let surface = if kind == EventKind::Plate { self.setup.plate } else { self.setup.wall };
+            let e = self.restitution(surface.e_normal, v_n, 2.0 * a.r, tc);
             let mut v_out = e * v_n;
             if kind == EventKind::Plate && v_out < self.setup.rest_speed_m_s {
                 // Resting-contact rule: a sphere never leaves the plate slower than the rest speed.
                 self.counts.plate_resting += 1;
                 v_out = self.setup.rest_speed_m_s;
             }
-            let (jv, _) = collision::walton_impulse(n, g, a.m, a.m * (v_n + v_out), &self.setup.wall);
+            let (jv, _) = collision::walton_impulse(n, g, a.m, a.m * (v_n + v_out), &surface);
             collision::apply_wall(n, jv, &mut a);
             self.set_body(i, &a);
         }

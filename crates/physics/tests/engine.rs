@@ -68,6 +68,7 @@ fn single_ball(h0: f64, e: f64, velocity_dependent: bool) -> Engine {
         gravity_m_s2: 9.81,
         particle: Surface { e_normal: e, mu: 0.0, beta: -1.0 },
         wall: Surface { e_normal: e, mu: 0.0, beta: -1.0 },
+        plate: Surface { e_normal: e, mu: 0.0, beta: -1.0 },
         velocity_dependent,
         tc_s: 0.0,
         rest_speed_m_s: 1e-3,
@@ -116,6 +117,57 @@ fn ball_on_a_resting_plate_reaches_apex_heights_e_to_the_2k() {
     assert!((resting as f64 - rate).abs() < 0.01 * rate, "{resting} bounces in 1 s vs {rate}");
     let vz = engine.view().velocities_m_s[0].z.abs();
     assert!(vz <= 1e-3 * (1.0 + 1e-9));
+}
+
+/// A ball thrown sideways at `vx` from `h0` above a resting plate with `plate`'s friction;
+/// smooth side walls and particles.
+fn sliding_ball(h0: f64, vx: f64, plate: Surface) -> Engine {
+    let smooth = Surface { e_normal: 0.78, mu: 0.0, beta: -1.0 };
+    let setup = Setup {
+        width_m: 0.025,
+        height_m: 0.36,
+        boundary: Lateral::Walls,
+        gravity_m_s2: 9.81,
+        particle: smooth,
+        wall: smooth,
+        plate,
+        velocity_dependent: false,
+        tc_s: 0.0,
+        rest_speed_m_s: 1e-3,
+        max_amplitude_m: 0.0,
+        paranoid: true,
+    };
+    let r = 0.00119;
+    let ball = ParticleInit {
+        position_m: DVec3::new(0.0125, 0.0125, r + h0),
+        velocity_m_s: DVec3::new(vx, 0.0, 0.0),
+        angular_velocity_rad_s: DVec3::ZERO,
+        radius_m: r,
+        mass_kg: 1e-4,
+        species: Species::Large,
+    };
+    Engine::new(setup, &[ball]).unwrap()
+}
+
+#[test]
+fn the_plate_uses_its_own_friction() {
+    // Dropped from 5 cm (v_n = 0.99 m/s) with v_x = 0.05 m/s and no spin: the contact point slips
+    // at g_t = v_x. Rough plate (μ 0.3, β 0.9): sticking needs m q/(1+q)(1+β) v_x = m (2/7)(1.9)
+    // (0.05) = 0.0271 m, below μ J_n = 0.3 (1.78)(0.99) m = 0.53 m, so it sticks and
+    // v_x' = v_x (1 − 3.8/7) = 0.022857 m/s. A smooth plate (μ 0) leaves v_x alone.
+    let (g, h0, vx): (f64, f64, f64) = (9.81, 0.05, 0.05);
+    let t = (2.0 * h0 / g).sqrt() * 1.01;
+    let mut rough = sliding_ball(h0, vx, Surface { e_normal: 0.78, mu: 0.3, beta: 0.9 });
+    let mut smooth = sliding_ball(h0, vx, Surface { e_normal: 0.78, mu: 0.0, beta: -1.0 });
+    rough.run_until(t).unwrap();
+    smooth.run_until(t).unwrap();
+    assert_eq!((rough.counts().plate, smooth.counts().plate), (1, 1));
+    let expected = vx * (1.0 - 2.0 / 7.0 * 1.9);
+    let v_rough = rough.view().velocities_m_s[0];
+    assert!((v_rough.x - expected).abs() < 1e-12, "rough plate: v_x {} vs {expected}", v_rough.x);
+    assert!((smooth.view().velocities_m_s[0].x - vx).abs() < 1e-15);
+    // the normal rule is the same: e = 0.78 on both
+    assert!((v_rough.z - smooth.view().velocities_m_s[0].z).abs() < 1e-12);
 }
 
 #[test]
