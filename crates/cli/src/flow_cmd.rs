@@ -23,14 +23,54 @@ pub struct FlowArgs {
     /// Leave out cells with fewer particle-samples than this (their mean is noise).
     #[arg(long, default_value_t = 20)]
     min_count: u64,
+    /// Leave out cells with fewer particle-samples than this fraction of the panel's fullest
+    /// cell: the dilute fringe above the bed, which the bed visits only in flight, has few
+    /// samples and large means that would set the arrow scale.
+    #[arg(long, default_value_t = 0.01)]
+    min_fraction: f64,
     /// Subtract from each cell the mean of its row (weighted by the particle-samples): what is
     /// left is the flow relative to the bed's collective motion, the convection rolls.
     #[arg(long)]
     relative: bool,
 }
 
+/// The arrows of one panel, in mm/s, from the mean velocities `values` (m/s, row-major with
+/// `columns` per row) and the particle-samples `count` per cell: NaN (no arrow) where a cell has
+/// fewer than `min_count` samples or fewer than `min_fraction` of the fullest cell's; with
+/// `relative`, each row's mean over its kept cells (weighted by their samples) subtracted.
+fn shown_mm_s(
+    values: &[f64],
+    count: &[f64],
+    columns: usize,
+    min_count: u64,
+    min_fraction: f64,
+    relative: bool,
+) -> Vec<f64> {
+    let fullest = count.iter().copied().fold(0.0, f64::max);
+    let threshold = (min_count as f64).max(min_fraction * fullest);
+    let mut out: Vec<f64> =
+        values.iter().zip(count).map(|(v, &c)| if c >= threshold && c > 0.0 { v * 1e3 } else { f64::NAN }).collect();
+    if relative {
+        for (row, cells) in out.chunks_mut(columns).enumerate() {
+            let n = &count[row * columns..(row + 1) * columns];
+            let (sum, weight) = cells
+                .iter()
+                .zip(n)
+                .filter(|(v, _)| v.is_finite())
+                .fold((0.0, 0.0), |(s, w), (v, c)| (s + v * c, w + c));
+            if weight > 0.0 {
+                cells.iter_mut().for_each(|v| *v -= sum / weight);
+            }
+        }
+    }
+    out
+}
+
 /// Draw the flow field of a run file.
 pub fn flow(args: &FlowArgs) -> Result<()> {
+    if !(0.0..=1.0).contains(&args.min_fraction) {
+        return Err(UsageError(format!("--min-fraction = {}: must be in [0, 1]", args.min_fraction)).into());
+    }
     let file = H5Reader::open(&args.run).map_err(|e| UsageError(format!("{}: {e}", args.run.display())))?;
     let group = format!("observers/{}", args.name);
     if file.kind(&group)?.is_none() {
@@ -54,25 +94,7 @@ pub fn flow(args: &FlowArgs) -> Result<()> {
             let count = read(&format!("{plane}/count_{species}"))?;
             let columns = across.len();
             let keep = |values: Vec<f64>| -> Vec<f64> {
-                let mut out: Vec<f64> = values
-                    .iter()
-                    .zip(&count)
-                    .map(|(v, &c)| if c >= args.min_count as f64 { v * 1e3 } else { f64::NAN })
-                    .collect();
-                if args.relative {
-                    for (row, cells) in out.chunks_mut(columns).enumerate() {
-                        let n = &count[row * columns..(row + 1) * columns];
-                        let (sum, weight) = cells
-                            .iter()
-                            .zip(n)
-                            .filter(|(v, _)| v.is_finite())
-                            .fold((0.0, 0.0), |(s, w), (v, c)| (s + v * c, w + c));
-                        if weight > 0.0 {
-                            cells.iter_mut().for_each(|v| *v -= sum / weight);
-                        }
-                    }
-                }
-                out
+                shown_mm_s(&values, &count, columns, args.min_count, args.min_fraction, args.relative)
             };
             fields.push(VectorField {
                 title: format!("{species}, {axis}–z"),
@@ -113,4 +135,27 @@ fn cell_in_d_large(file: &H5Reader, args: &FlowArgs, cell_m: f64) -> Result<Stri
         .with_context(|| format!("{}: final_state/radius", args.run.display()))?;
     let d_large = 2.0 * radius.iter().copied().fold(0.0, f64::max);
     Ok(if d_large > 0.0 { format!("{:.2}", cell_m / d_large) } else { "?".into() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shown_mm_s;
+
+    #[test]
+    fn sparse_cells_are_left_out_and_rows_made_relative() {
+        // two rows of three cells; the fullest holds 1000 samples, so 1 % is 10
+        let v = [0.001, 0.002, 0.003, 0.010, -0.004, 0.5];
+        let n = [1000.0, 100.0, 9.0, 300.0, 100.0, 5.0];
+        let got = shown_mm_s(&v, &n, 3, 1, 0.01, false);
+        assert_eq!(&got[..2], &[1.0, 2.0]);
+        assert!(got[2].is_nan() && got[5].is_nan(), "below 1 % of the fullest cell: {got:?}");
+        assert_eq!(&got[3..5], &[10.0, -4.0]);
+        // relative: row 0 mean (1·1000 + 2·100)/1100 = 12/11; row 1 (10·300 − 4·100)/400 = 6.5
+        let rel = shown_mm_s(&v, &n, 3, 1, 0.01, true);
+        assert!((rel[0] - (1.0 - 12.0 / 11.0)).abs() < 1e-12 && (rel[1] - (2.0 - 12.0 / 11.0)).abs() < 1e-12);
+        assert!((rel[3] - 3.5).abs() < 1e-12 && (rel[4] + 10.5).abs() < 1e-12);
+        // the absolute threshold still applies on its own
+        let strict = shown_mm_s(&v, &n, 3, 200, 0.0, false);
+        assert!(strict[1].is_nan() && strict[4].is_nan() && strict[0] == 1.0 && strict[3] == 10.0);
+    }
 }
