@@ -1,7 +1,8 @@
 """Summarise the Fig. 7 mechanism runs (data/samples/mechanism_*.toml): p by the height rule at
 rest, at the end of the reduce stage, and during shaking at four fixed phases, and the vertical
 transport of the large particles by distance to the side walls, as mean ± standard error over
-the seeds of each config.
+the seeds of each config (mean v_z of a group of zones relative to the species' mean over
+all zones, which removes what sampling the bed's collective motion at 20 phases leaves).
 
     python3 data/analysis/mechanism_summary.py RUN_DIR
 
@@ -21,6 +22,8 @@ import numpy as np
 # p during shaking: the mean over the last half of the shake's cycles (sampled once per cycle)
 SHAKE_FROM = 0.5
 PHASES = (0, 90, 180, 270)
+# the phase scan (observer p_scan, 24 samples per cycle)
+SCAN_BINS = 24
 # zones of the flow field's distance to the nearest side (cells of 1 d_L): zone 0 is the layer
 # at the walls, zones 1-2 the ring inside it, zones >= 3 the centre (the tube is 10.5 d_L wide)
 GROUPS = {"wall": slice(0, 1), "ring": slice(1, 3), "centre": slice(3, None), "all": slice(None)}
@@ -44,17 +47,32 @@ def run_values(path):
         for phase in PHASES:
             p = obs[f"p_shake_{phase}/p"][()]
             out[f"p_shake_{phase}"] = float(np.nanmean(p[int(SHAKE_FROM * len(p)):]))
+        if "p_scan" in obs:
+            # p at 24 phases per cycle: bin by the phase of the shake stage's drive
+            shake = next(g for g in f["stages"].values() if g.attrs["name"] == "shake")
+            start, freq = float(shake.attrs["start_s"]), float(shake.attrs["frequency_hz"])
+            t, p = obs["p_scan/time"][()], obs["p_scan/p"][()]
+            late = t >= start + SHAKE_FROM * (float(shake.attrs["end_s"]) - start)
+            phase = np.round(((t - start) * freq % 1.0) * SCAN_BINS).astype(int) % SCAN_BINS
+            for k in range(SCAN_BINS):
+                sel = late & (phase == k)
+                out[f"scan_{k}"] = float(np.nanmean(p[sel])) if sel.any() else float("nan")
         d_large = 2.0 * float(f["final_state/radius"][()].max())
         zones = obs["flow_field/zones"]
-        transport = zones["transport_large"][()]
-        count = zones["count_large"][()]
         samples = float(obs["flow_field/samples"][()])
-        for name, s in GROUPS.items():
-            # Σ v_z over the group's large particles, per sample, in d_L/s; and per particle, in mm/s
-            t = float(transport[s].sum())
-            n = float(count[s].sum()) / samples
-            out[f"transport_{name}"] = t / d_large
-            out[f"vz_{name}"] = 1e3 * t / n if n > 0 else float("nan")
+        for species in ("large", "small"):
+            transport = zones[f"transport_{species}"][()]
+            count = zones[f"count_{species}"][()]
+            # the bed's collective motion, sampled at 20 phases, leaves a small mean v_z common
+            # to every zone; the species' mean over all zones is taken off each group's mean
+            overall = float(transport.sum()) / (float(count.sum()) / samples)
+            for name, s in GROUPS.items():
+                t = float(transport[s].sum())
+                n = float(count[s].sum()) / samples
+                # mean v_z per particle relative to the species' mean, in mm/s
+                out[f"vz_{species}_{name}"] = 1e3 * (t / n - overall) if n > 0 else float("nan")
+                # the group's particles' summed vertical transport, in d_L/s, after the same correction
+                out[f"transport_{species}_{name}"] = (t - n * overall) / d_large
     return out
 
 
@@ -73,19 +91,34 @@ def main(directory):
             m, se, _ = mean_se([v[k] for v in values])
             cells.append(f"{m:.3f} ± {se:.3f}")
         print(f"| {config} | {len(values)} | " + " | ".join(cells) + " |")
-    print()
-    print("vertical transport of the large particles during shaking, all phases: Σ v_z / d_L (1/s)"
-          " and the mean v_z per large particle (mm/s), by distance to the nearest side")
-    print("| config | " + " | ".join(f"{g} Σv_z/d_L | {g} v_z" for g in GROUPS) + " |")
-    print("|---" * (2 * len(GROUPS) + 1) + "|")
-    for config, values in runs.items():
-        cells = []
-        for g in GROUPS:
-            for k, fmt in ((f"transport_{g}", "{:.3f} ± {:.3f}"), (f"vz_{g}", "{:.2f} ± {:.2f}")):
-                m, se, _ = mean_se([v[k] for v in values])
-                cells.append(fmt.format(m, se))
-        print(f"| {config} | " + " | ".join(cells) + " |")
-
+    scanned = {c: v for c, v in runs.items() if "scan_0" in v[0]}
+    if scanned:
+        print()
+        print("p by the height rule during shaking, by the plate's phase (degrees; 0 = upward zero crossing)")
+        print("| phase | " + " | ".join(scanned) + " |")
+        print("|---" * (len(scanned) + 1) + "|")
+        for k in range(SCAN_BINS):
+            cells = []
+            for values in scanned.values():
+                m, se, _ = mean_se([v[f"scan_{k}"] for v in values])
+                cells.append(f"{m:.3f} ± {se:.3f}")
+            print(f"| {k * 360 // SCAN_BINS} | " + " | ".join(cells) + " |")
+    for species in ("large", "small"):
+        print()
+        print(f"vertical motion of the {species} particles during shaking (all phases), by distance to the"
+              " nearest side: mean v_z per particle relative to the species' mean (mm/s), and the"
+              " group's summed transport (d_L/s)")
+        print("| config | " + " | ".join(f"{g} v_z | {g} Σ" for g in GROUPS if g != "all") + " |")
+        print("|---" * (2 * len(GROUPS) - 1) + "|")
+        for config, values in runs.items():
+            cells = []
+            for g in GROUPS:
+                if g == "all":
+                    continue
+                for k, fmt in ((f"vz_{species}_{g}", "{:+.2f} ± {:.2f}"), (f"transport_{species}_{g}", "{:+.1f} ± {:.1f}")):
+                    m, se, _ = mean_se([v[k] for v in values])
+                    cells.append(fmt.format(m, se))
+            print(f"| {config} | " + " | ".join(cells) + " |")
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
