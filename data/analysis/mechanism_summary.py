@@ -7,7 +7,9 @@ all zones, which removes what sampling the bed's collective motion at 20 phases 
     python3 data/analysis/mechanism_summary.py RUN_DIR
 
 RUN_DIR holds run files named CONFIG_sSEED.h5 (CONFIG: the sample file's name without .toml),
-as the loop in docs/physics-findings.md writes them. Needs h5py and numpy.
+as the loop in docs/physics-findings.md writes them; a CONFIG_detail file counts as further seeds
+of CONFIG (the same model and protocol with more observers), and only it feeds the phase scan
+and the profiles. Needs h5py and numpy.
 """
 
 import collections
@@ -15,6 +17,7 @@ import math
 import pathlib
 import re
 import sys
+import warnings
 
 import h5py
 import numpy as np
@@ -44,6 +47,18 @@ def run_values(path):
         obs = f["observers"]
         out["p_rest"] = float(obs["p_rest/p"][-1])
         out["p_reduce"] = float(obs["p_reduce/p"][-1])
+        d_large = 2.0 * float(f["final_state/radius"][()].max())
+        # centre of mass of the large minus that of the small particles at rest, in d_L
+        # (the segregation observer writes heights in d_L)
+        com = obs["p_rest/centre_of_mass_large"]
+        assert com.attrs["units"] in ("d_L", b"d_L"), com.attrs["units"]
+        out["dcom_rest"] = float(com[-1] - obs["p_rest/centre_of_mass_small"][-1])
+        if "profiles" in obs:
+            g = obs["profiles"]
+            out["profile_height"] = g["height"][()]
+            for name in ("density_large", "density_small", "temperature_horizontal_large",
+                         "temperature_horizontal_small", "temperature_vertical_large", "temperature_vertical_small"):
+                out[f"profile_{name}"] = g[name][()]
         for phase in PHASES:
             p = obs[f"p_shake_{phase}/p"][()]
             out[f"p_shake_{phase}"] = float(np.nanmean(p[int(SHAKE_FROM * len(p)):]))
@@ -57,7 +72,6 @@ def run_values(path):
             for k in range(SCAN_BINS):
                 sel = late & (phase == k)
                 out[f"scan_{k}"] = float(np.nanmean(p[sel])) if sel.any() else float("nan")
-        d_large = 2.0 * float(f["final_state/radius"][()].max())
         zones = obs["flow_field/zones"]
         samples = float(obs["flow_field/samples"][()])
         for species in ("large", "small"):
@@ -81,8 +95,9 @@ def main(directory):
     for path in sorted(pathlib.Path(directory).glob("*.h5")):
         m = re.fullmatch(r"(.+)_s(\d+)\.h5", path.name)
         if m:
-            runs[m.group(1)].append(run_values(path))
-    keys = ["p_rest", "p_reduce"] + [f"p_shake_{p}" for p in PHASES]
+            # a *_detail file is its base file with more observers: the same runs, pooled
+            runs[m.group(1).removesuffix("_detail")].append(run_values(path))
+    keys = ["p_rest", "dcom_rest", "p_reduce"] + [f"p_shake_{p}" for p in PHASES]
     print("| config | seeds | " + " | ".join(keys) + " |")
     print("|---" * (len(keys) + 2) + "|")
     for config, values in runs.items():
@@ -91,11 +106,11 @@ def main(directory):
             m, se, _ = mean_se([v[k] for v in values])
             cells.append(f"{m:.3f} ± {se:.3f}")
         print(f"| {config} | {len(values)} | " + " | ".join(cells) + " |")
-    scanned = {c: v for c, v in runs.items() if "scan_0" in v[0]}
+    scanned = {c: [x for x in v if "scan_0" in x] for c, v in runs.items() if any("scan_0" in x for x in v)}
     if scanned:
         print()
         print("p by the height rule during shaking, by the plate's phase (degrees; 0 = upward zero crossing)")
-        print("| phase | " + " | ".join(scanned) + " |")
+        print("| phase | " + " | ".join(f"{c} ({len(v)} seeds)" for c, v in scanned.items()) + " |")
         print("|---" * (len(scanned) + 1) + "|")
         for k in range(SCAN_BINS):
             cells = []
@@ -103,6 +118,24 @@ def main(directory):
                 m, se, _ = mean_se([v[f"scan_{k}"] for v in values])
                 cells.append(f"{m:.3f} ± {se:.3f}")
             print(f"| {k * 360 // SCAN_BINS} | " + " | ".join(cells) + " |")
+    profiled = {c: [x for x in v if "profile_height" in x] for c, v in runs.items()
+                if any("profile_height" in x for x in v)}
+    for config, values in profiled.items():
+        print()
+        print(f"profiles during shaking (all phases), {config}, mean over {len(values)} seeds: n in 1/d_L,"
+              " T per degree of freedom in m_L g d_L")
+        names = ["density_large", "density_small", "temperature_horizontal_large", "temperature_horizontal_small",
+                 "temperature_vertical_large", "temperature_vertical_small"]
+        print("| height (d_L) | " + " | ".join(names) + " |")
+        print("|---" * (len(names) + 1) + "|")
+        height = values[0]["profile_height"]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN bins stay NaN
+            mean = {n: np.nanmean([v[f"profile_{n}"] for v in values], axis=0) for n in names}
+        for k in range(0, len(height), 2):
+            if mean["density_large"][k] + mean["density_small"][k] < 0.5:
+                continue
+            print(f"| {height[k]:.3f} | " + " | ".join(f"{mean[n][k]:.3g}" for n in names) + " |")
     for species in ("large", "small"):
         print()
         print(f"vertical motion of the {species} particles during shaking (all phases), by distance to the"

@@ -316,7 +316,7 @@ impl Datasets for FlowField {
             let Some(p) = p else { continue };
             let n = p.columns;
             out.push(Dataset::vector(
-                &join(prefix, &axis),
+                &join(prefix, axis),
                 "m",
                 &format!("cell centres in {axis} (the plane {plane})"),
                 (0..n).map(|k| (k as f64 + 0.5) * extent / n as f64).collect(),
