@@ -32,6 +32,19 @@ SCAN_BINS = 24
 GROUPS = {"wall": slice(0, 1), "ring": slice(1, 3), "centre": slice(3, None), "all": slice(None)}
 
 
+
+def stage(f, name):
+    """start_s, end_s and frequency_hz of the stage `name` from the stage log, in either layout
+    of docs/hdf5-layout.md: parallel 1-D datasets, or one group of attributes per stage."""
+    log = f["stages"]
+    keys = ("start_s", "end_s", "frequency_hz")
+    if isinstance(log.get("name"), h5py.Dataset):
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in log["name"][()]]
+        k = names.index(name)
+        return {key: float(log[key][k]) for key in keys}
+    g = next(g for g in log.values() if g.attrs["name"] == name)
+    return {key: float(g.attrs[key]) for key in keys}
+
 def mean_se(values):
     v = [x for x in values if not math.isnan(x)]
     if not v:
@@ -64,10 +77,10 @@ def run_values(path):
             out[f"p_shake_{phase}"] = float(np.nanmean(p[int(SHAKE_FROM * len(p)):]))
         if "p_scan" in obs:
             # p at 24 phases per cycle: bin by the phase of the shake stage's drive
-            shake = next(g for g in f["stages"].values() if g.attrs["name"] == "shake")
-            start, freq = float(shake.attrs["start_s"]), float(shake.attrs["frequency_hz"])
+            shake = stage(f, "shake")
+            start, freq = shake["start_s"], shake["frequency_hz"]
             t, p = obs["p_scan/time"][()], obs["p_scan/p"][()]
-            late = t >= start + SHAKE_FROM * (float(shake.attrs["end_s"]) - start)
+            late = t >= start + SHAKE_FROM * (shake["end_s"] - start)
             phase = np.round(((t - start) * freq % 1.0) * SCAN_BINS).astype(int) % SCAN_BINS
             for k in range(SCAN_BINS):
                 sel = late & (phase == k)
