@@ -824,10 +824,11 @@ fn write_calibration(
         "rms over drives of p by the height rule minus p by the images (p of each drive's mean counts), \
          rows: cutoff_bottom, columns: cutoff_top",
     )?;
-    root.dataset("optimum", &[cal.optimum.bottom_within_d_large, cal.optimum.top_above_small_d_large][..], "d_L")?.describe(
-        "calibrated cutoffs (bottom, top): least p_mismatch (ties: least mismatch) with objective p; \
+    root.dataset("optimum", &[cal.optimum.bottom_within_d_large, cal.optimum.top_above_small_d_large][..], "d_L")?
+        .describe(
+            "calibrated cutoffs (bottom, top): least p_mismatch (ties: least mismatch) with objective p; \
          midpoints of the grid intervals of least mismatch with objective counts",
-    )?;
+        )?;
     root.dataset("optimum_std", &cal.optimum_std[..], "d_L")?
         .describe("standard deviation of the optimum (bottom, top) over bootstrap resamples of the runs")?;
     let boot: Vec<f64> = cal.bootstrap.iter().flatten().copied().collect();

@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::figure::Figure;
 use crate::quality::Quality;
-use crate::registry::Figure;
 use crate::spec::{RunSpec, key_of};
 
 /// One run of a plan.

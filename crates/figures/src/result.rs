@@ -1,12 +1,11 @@
 //! `RunResult`: what a figure reads from one finished run (filled from the run cache by the
-//! caller, or from [`crate::runner::RunArtifacts`] in process).
+//! caller, or in process by [`crate::runner::RunArtifacts::result`]).
 
 use std::collections::BTreeMap;
 
 use granseg_observables::Dataset;
 
 use crate::error::{Error, Result};
-use crate::runner::RunArtifacts;
 
 /// One finished run, as plain data.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,23 +31,6 @@ pub struct RunResult {
 }
 
 impl RunResult {
-    /// The result of an in-process run (without image counts: add them with
-    /// [`crate::runner::add_image_counts`]).
-    pub fn from_artifacts(a: &RunArtifacts) -> RunResult {
-        let s = &a.output.final_state;
-        RunResult {
-            key: a.key.clone(),
-            positions_m: s.positions_m.iter().map(|p| [p.x, p.y, p.z]).collect(),
-            radii_m: s.radii_m.clone(),
-            species: s.species.iter().map(|sp| sp.index() as u8).collect(),
-            n_top: a.segregation.n_top as u64,
-            n_bottom: a.segregation.n_bottom as u64,
-            came_to_rest: a.output.stages.iter().all(|st| st.came_to_rest != Some(false)),
-            events: a.output.counts.total(),
-            datasets: a.datasets.iter().map(|d| (d.name.clone(), d.clone())).collect(),
-        }
-    }
-
     /// A dataset by name.
     pub fn dataset(&self, name: &str) -> Result<&Dataset> {
         self.datasets.get(name).ok_or_else(|| Error::MissingDataset { key: self.key.clone(), name: name.to_owned() })

@@ -43,6 +43,26 @@ fn build_observers(config: &RunConfig, validated: &Validated) -> Result<Vec<Buil
     granseg_observables::spec::build_all(&config.observers, validated).map_err(|e| Error::Observer(e.to_string()))
 }
 
+impl RunArtifacts {
+    /// The result of an in-process run (without image counts: add them with
+    /// [`add_image_counts`]).
+    pub fn result(&self) -> RunResult {
+        let a = self;
+        let s = &a.output.final_state;
+        RunResult {
+            key: a.key.clone(),
+            positions_m: s.positions_m.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            radii_m: s.radii_m.clone(),
+            species: s.species.iter().map(|sp| sp.index() as u8).collect(),
+            n_top: a.segregation.n_top as u64,
+            n_bottom: a.segregation.n_bottom as u64,
+            came_to_rest: a.output.stages.iter().all(|st| st.came_to_rest != Some(false)),
+            events: a.output.counts.total(),
+            datasets: a.datasets.iter().map(|d| (d.name.clone(), d.clone())).collect(),
+        }
+    }
+}
+
 /// Add the image counts of a finished run's final state (`imaging/…`) to its datasets.
 ///
 /// Computed from the final state at assembly time, not stored with the run: the cache holds

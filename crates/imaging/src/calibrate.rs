@@ -385,8 +385,10 @@ pub fn calibrate(
     let (tot_b, tot_t) = tables.count_totals(&all);
     let mismatch: Vec<f64> = tot_b.iter().flat_map(|b| tot_t.iter().map(move |t| ((b + t) / n).sqrt())).collect();
     let p_mismatch = tables.p_mismatch(&all);
-    let rule_at =
-        |(i, j): (usize, usize)| HeightRule { bottom_within_d_large: grid.bottom[i], top_above_small_d_large: grid.top[j] };
+    let rule_at = |(i, j): (usize, usize)| HeightRule {
+        bottom_within_d_large: grid.bottom[i],
+        top_above_small_d_large: grid.top[j],
+    };
     let optimum = rule_at(tables.optimum(objective, &all));
     let mismatch_at = |rule: &HeightRule| {
         let s: f64 = states

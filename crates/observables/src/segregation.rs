@@ -40,7 +40,11 @@ impl HeightRule {
     /// particles: then none is "top", the mean being undefined). The two are counted
     /// independently, as the two views of the experiment count them: with overlapping cutoffs (a
     /// bed with hardly any small particles) a large particle can be both.
-    pub fn counts(&self, large_d_large: impl IntoIterator<Item = f64>, small_mean_d_large: Option<f64>) -> (usize, usize) {
+    pub fn counts(
+        &self,
+        large_d_large: impl IntoIterator<Item = f64>,
+        small_mean_d_large: Option<f64>,
+    ) -> (usize, usize) {
         let top_level = small_mean_d_large.map_or(f64::INFINITY, |m| m + self.top_above_small_d_large);
         let (mut n_top, mut n_bottom) = (0, 0);
         for z in large_d_large {

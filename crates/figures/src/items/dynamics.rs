@@ -7,10 +7,10 @@ use granseg_physics::config::Lateral;
 
 use super::{gammas, point, point_gamma, scalar_stats, vector_stats};
 use crate::error::Result;
+use crate::figure::{Context, Figure};
 use crate::output::{Array, FigureOutput};
 use crate::plot::{Marker, Panel, Plot, Series};
 use crate::quality::Quality;
-use crate::registry::{Context, Figure};
 use crate::samples::SampleId;
 use crate::spec::{Amplitude, RunSpec};
 

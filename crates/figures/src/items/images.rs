@@ -12,10 +12,10 @@ use image::{DynamicImage, RgbImage};
 
 use super::{first, point_gamma};
 use crate::error::Result;
+use crate::figure::{Context, Figure};
 use crate::output::{Array, FigureOutput};
 use crate::plot::Plot;
 use crate::quality::Quality;
-use crate::registry::{Context, Figure};
 use crate::result::RunResult;
 use crate::runner::IMAGE_PX_PER_D_LARGE;
 use crate::samples::SampleId;

@@ -9,9 +9,9 @@ mod tables;
 use granseg_physics::config::Lateral;
 
 use crate::error::Result;
+use crate::figure::{Context, Figure};
 use crate::output::Array;
 use crate::quality::Quality;
-use crate::registry::{Context, Figure};
 use crate::result::RunResult;
 use crate::samples::SampleId;
 use crate::spec::{Amplitude, RunSpec};

@@ -13,10 +13,10 @@ use granseg_imaging::{
 
 use super::{P_MISSING, SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
 use crate::error::Result;
+use crate::figure::{Context, Figure};
 use crate::output::{Array, FigureOutput};
 use crate::plot::{Marker, Panel, Plot, Series};
 use crate::quality::Quality;
-use crate::registry::{Context, Figure};
 use crate::result::RunResult;
 use crate::samples::SampleId;
 use crate::spec::{Amplitude, RunSpec};
@@ -87,7 +87,7 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
     // each run's drive, the group whose p the calibration compares (p of the mean counts of the
     // drive's runs, as the figures average them), and the area of its views
     let mut drives: BTreeMap<String, (String, f64)> = BTreeMap::new();
-    for figure in crate::registry::all() {
+    for figure in super::FIGURES {
         for spec in (figure.runs)(ctx.quality) {
             let width_m = spec.config()?.container.width_mm * 1e-3;
             drives.insert(

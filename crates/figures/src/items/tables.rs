@@ -4,10 +4,10 @@
 use granseg_observables::theory::{SegregationPrediction, epsilon_cond, epsilon_vf, hong_prediction};
 
 use crate::error::{Error, Result};
+use crate::figure::{Context, Figure};
 use crate::output::{Array, FigureOutput};
 use crate::plot::Plot;
 use crate::quality::Quality;
-use crate::registry::{Context, Figure};
 use crate::samples::SampleId;
 use crate::spec::RunSpec;
 
