@@ -1,7 +1,8 @@
 //! Tidy checks of the repository's conventions (docs/architecture.md, "Conventions"), in the
 //! manner of rust-analyzer's `tidy.rs`: every Rust file opens with a `//!` module doc; code and
 //! docs carry no history (no "session", no issue numbers, no references to a spec file outside
-//! the repository); every module file is named in docs/architecture.md; a TODO or FIXME says why.
+//! the repository); every module file is named in docs/architecture.md; a TODO or FIXME says
+//! why; the modules of each crate form layers (no cycle of `crate::` uses).
 
 use std::path::{Path, PathBuf};
 
@@ -157,4 +158,98 @@ fn the_issue_number_pattern_is_recognised() {
     assert!(issue_number(&format!("{w} #12")));
     assert!(!issue_number(&format!("a known {w} with walls")));
     assert!(!issue_number(&format!("{w}s of 2006")));
+}
+
+/// The top-level modules of a crate's `src/` and, for each, the modules of the same crate it
+/// names as `crate::NAME` outside comments and its `#[cfg(test)]` module.
+fn module_uses(src: &Path) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    let mut files = Vec::new();
+    self::files(src, &[".rs"], &mut files);
+    let top = |p: &Path| {
+        let r = p.strip_prefix(src).unwrap();
+        let first = r.components().next().unwrap().as_os_str().to_string_lossy().into_owned();
+        first.trim_end_matches(".rs").to_owned()
+    };
+    let mut uses: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> = Default::default();
+    for p in &files {
+        let name = top(p);
+        if name == "lib" || name == "main" {
+            continue;
+        }
+        let text = std::fs::read_to_string(p).unwrap_or_default();
+        let code = text.split("#[cfg(test)]\nmod tests").next().unwrap_or("");
+        let entry = uses.entry(name.clone()).or_default();
+        for line in code.lines() {
+            let line = line.split("//").next().unwrap_or("");
+            for (i, _) in line.match_indices("crate::") {
+                let used: String =
+                    line[i + 7..].chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+                if used != name {
+                    entry.insert(used);
+                }
+            }
+        }
+    }
+    let names: std::collections::BTreeSet<String> = uses.keys().cloned().collect();
+    for v in uses.values_mut() {
+        v.retain(|u| names.contains(u));
+    }
+    uses
+}
+
+#[test]
+fn the_modules_of_every_crate_form_layers() {
+    let mut bad = Vec::new();
+    let Ok(crates) = std::fs::read_dir(root().join("crates")) else { panic!("crates/") };
+    for c in crates.flatten() {
+        let src = c.path().join("src");
+        let uses = module_uses(&src);
+        // depth-first search for a cycle; report the first one found per crate
+        fn visit(
+            n: &str,
+            uses: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+            stack: &mut Vec<String>,
+            done: &mut std::collections::BTreeSet<String>,
+        ) -> Option<Vec<String>> {
+            if let Some(i) = stack.iter().position(|s| s == n) {
+                let mut cycle = stack[i..].to_vec();
+                cycle.push(n.to_owned());
+                return Some(cycle);
+            }
+            if done.contains(n) {
+                return None;
+            }
+            stack.push(n.to_owned());
+            for u in uses.get(n).into_iter().flatten() {
+                if let Some(c) = visit(u, uses, stack, done) {
+                    return Some(c);
+                }
+            }
+            stack.pop();
+            done.insert(n.to_owned());
+            None
+        }
+        let mut done = Default::default();
+        for n in uses.keys() {
+            if let Some(cycle) = visit(n, &uses, &mut Vec::new(), &mut done) {
+                bad.push(format!("{}: {}", relative(&src), cycle.join(" → ")));
+                break;
+            }
+        }
+    }
+    assert!(bad.is_empty(), "module cycles (each crate's modules should form the layers its lib.rs states): {bad:?}");
+}
+
+#[test]
+fn the_layer_check_finds_a_cycle() {
+    let dir = std::env::temp_dir().join(format!("granseg-tidy-cycle-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("b")).unwrap();
+    std::fs::write(dir.join("a.rs"), "//! a\nuse crate::b::X;\n").unwrap();
+    std::fs::write(dir.join("b/mod.rs"), "//! b\npub struct X;\n// crate::c in a comment\n").unwrap();
+    std::fs::write(dir.join("b/inner.rs"), "//! b's part\nfn f() { crate::a::g() }\n").unwrap();
+    let uses = module_uses(&dir);
+    assert_eq!(uses["a"].iter().collect::<Vec<_>>(), ["b"]);
+    assert_eq!(uses["b"].iter().collect::<Vec<_>>(), ["a"]);
+    let _ = std::fs::remove_dir_all(&dir);
 }

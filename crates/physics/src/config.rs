@@ -10,6 +10,12 @@ pub use crate::boundary::Lateral;
 use crate::collision::Surface;
 use crate::engine::Setup;
 use crate::error::ConfigError;
+pub use crate::stage::StageKind;
+
+/// Packing fraction of the random loose placement in a tube (the bed then settles under
+/// gravity): a config whose spheres need more room than that is refused, and `init` places them
+/// at it.
+pub const PLACEMENT_PACKING: f64 = 0.25;
 
 /// Diameter of the large spheres in the paper, in mm.
 pub const D_LARGE_MM: f64 = 2.38;
@@ -228,18 +234,6 @@ impl Default for OutputConfig {
     fn default() -> Self {
         OutputConfig { series_interval_s: 0.01, checkpoint_interval_s: 10.0 }
     }
-}
-
-/// What a stage does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum StageKind {
-    /// Shake at (f, Γ or A) for a number of cycles or seconds.
-    #[default]
-    Shake,
-    /// Stop the plate and let the bed come to rest (the TC model is switched on, see
-    /// docs/physics.md); ends when the kinetic energy falls below the threshold.
-    Stop,
 }
 
 /// One stage of the protocol.
@@ -545,12 +539,12 @@ impl RunConfig {
             });
         }
         if setup.boundary != Lateral::PeriodicBox {
-            // Placement is a loose random packing (init::PLACEMENT_PACKING) between the plate's and
+            // Placement is a loose random packing (PLACEMENT_PACKING) between the plate's and
             // the lid's extreme positions; refuse at once what cannot fit rather than search.
             let solid_large = std::f64::consts::PI / 6.0 * sample.n_large as f64 * sample.d_large_m.powi(3);
             let solid_small = std::f64::consts::PI / 6.0 * sample.n_small as f64 * sample.d_small_m.powi(3);
             let room = width_m * width_m * (setup.height_m - 2.0 * max_amplitude_m);
-            if solid_large + solid_small > crate::init::PLACEMENT_PACKING * room {
+            if solid_large + solid_small > PLACEMENT_PACKING * room {
                 let (name, n, layers) = if solid_large >= solid_small {
                     ("large", s.n_large, s.layers_large)
                 } else {
@@ -569,8 +563,8 @@ impl RunConfig {
                         sample.n_large,
                         sample.n_small,
                         (solid_large + solid_small) * 1e9,
-                        crate::init::PLACEMENT_PACKING * room * 1e9,
-                        crate::init::PLACEMENT_PACKING,
+                        PLACEMENT_PACKING * room * 1e9,
+                        PLACEMENT_PACKING,
                         c.width_mm,
                         c.height_mm
                     ),

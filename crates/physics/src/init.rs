@@ -6,13 +6,11 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::boundary::Lateral;
-use crate::config::Validated;
+use crate::config::{PLACEMENT_PACKING, Validated};
 use crate::engine::ParticleInit;
 use crate::error::ConfigError;
 use crate::species::Species;
 
-/// Packing fraction of the random loose placement in a tube (the bed then settles under gravity).
-pub const PLACEMENT_PACKING: f64 = 0.25;
 /// Attempts per sphere before the fill region is extended upwards.
 const ATTEMPTS: usize = 2000;
 

@@ -8,9 +8,12 @@
 //! an event) and a cell list with cell-crossing events, the work per event is local and nothing
 //! is allocated in the event loop.
 //!
-//! Layers, bottom up: [`species`] and [`boundary`] (plain enums), [`dynamics`] (root finders)
-//! and [`collision`] (the Walton rule) are pure primitives; [`engine`] schedules and applies them; [`run`] drives stages and observers;
-//! [`config`] and [`init`] turn a TOML text into a starting state. The crate does no I/O.
+//! Layers, bottom up (each module uses only those before it): [`species`], [`boundary`],
+//! [`stage`] and [`event`] (plain enums and counts); [`dynamics`] (root finders) and
+//! [`collision`] (the Walton rule), pure primitives; [`error`]; [`queue`] (the event calendar);
+//! [`observer`] (read-only views of the state); [`engine`], which schedules and applies the
+//! primitives; [`config`], a TOML text checked into an engine [`Setup`] and stages; [`init`], the
+//! starting state; [`run`], which drives stages and observers. The crate does no I/O.
 #![deny(missing_docs)]
 
 pub mod boundary;
@@ -25,6 +28,7 @@ pub mod observer;
 pub mod queue;
 pub mod run;
 pub mod species;
+pub mod stage;
 
 pub use boundary::Lateral;
 pub use config::{RunConfig, Validated};

@@ -123,7 +123,7 @@ pub trait Observer {
     }
     /// Receive the synchronised state at the end of a stage it observes (a stop stage: the
     /// bed at rest, as the experiment imaged it). Default: nothing.
-    fn stage_ended(&mut self, stage: &str, kind: crate::config::StageKind, view: &StateView<'_>) {
+    fn stage_ended(&mut self, stage: &str, kind: crate::stage::StageKind, view: &StateView<'_>) {
         let _ = (stage, kind, view);
     }
     /// Everything the observer has accumulated, as opaque bytes for a checkpoint, such that
