@@ -30,6 +30,7 @@ pub use state::EngineState;
 
 use crate::boundary::Lateral;
 use candidates::Candidates;
+pub(crate) use cells::permute;
 use cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE, Region, cross_ranges};
 
 /// Everything the engine needs to know about the system, in SI units.
@@ -116,6 +117,7 @@ impl Drive {
 /// Kinematic state of a particle at its own time `t` (delayed states): 64 bytes, what the
 /// neighbour scan reads.
 #[derive(Debug, Clone, Copy)]
+#[repr(align(64))]
 struct Kin {
     r: DVec3,
     v: DVec3,
@@ -168,7 +170,11 @@ trait Visitor {
 /// g = 0, the periodic box, the terms in g are skipped: they are exact zeros there, so the
 /// results are the same bits).
 struct PairSearch<const PERIODIC: bool, const GRAVITY: bool> {
-    k: Kin,
+    /// The particle's centre, velocity and radius (not its [`Kin`], whose 64-byte alignment
+    /// would make the compiler realign the stack for the copy).
+    r: DVec3,
+    v: DVec3,
+    radius: f64,
     now: f64,
     g: f64,
     best: Candidates,
@@ -185,20 +191,20 @@ impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<PERIODIC,
         // Partner's state now.
         let (dv, rj) = if GRAVITY {
             (
-                DVec3::new(self.k.v.x - kj.v.x, self.k.v.y - kj.v.y, self.k.v.z - (kj.v.z - g * dt)),
+                DVec3::new(self.v.x - kj.v.x, self.v.y - kj.v.y, self.v.z - (kj.v.z - g * dt)),
                 DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt),
             )
         } else {
-            (self.k.v - kj.v, kj.r + kj.v * dt)
+            (self.v - kj.v, kj.r + kj.v * dt)
         };
         // The cell's image shift instead of a minimum-image search (the same image for every
         // pair that can reach contact).
-        let dr = if PERIODIC { (self.k.r - rj) + shift } else { self.k.r - rj };
+        let dr = if PERIODIC { (self.r - rj) + shift } else { self.r - rj };
         // The root without branches; then one branch, taken for a collision that can matter:
         // a candidate at or after the horizon is not needed (`engine/candidates.rs`: the kept
         // ones serve only before it, and a full scan finds it again). Offering those at the
         // horizon too (`<=`, and then `< ∞`) costs 4–8 % (measured).
-        let t = self.now + dynamics::pair_time_or_inf(dr, dv, self.k.radius + kj.radius);
+        let t = self.now + dynamics::pair_time_or_inf(dr, dv, self.radius + kj.radius);
         if t < self.best.horizon {
             let c = Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, face: 0 };
             if self.again { self.best.offer_again(c) } else { self.best.offer(c) }
@@ -229,7 +235,18 @@ impl Visitor for OverlapSearch {
     }
 }
 
+/// Events between two reorderings of the particle storage, per particle (see
+/// [`Engine::reorder`]).
+const EVENTS_PER_REORDER: u64 = 8;
+
 /// The event-driven engine. See the module documentation for the phases of an event.
+///
+/// Particles have two numbers: their *label*, the index the caller knows (the order of the
+/// particles given to [`Engine::new`], of [`StateView`] and [`EngineState`]), and their *slot*,
+/// where the engine stores them. The slots follow the cells (see [`Engine::reorder`]), so that
+/// neighbours lie close in memory; nothing that decides a trajectory depends on the slots: the
+/// queue breaks ties by label (its ranks), the cell lists are relinked in label order and keep
+/// their order when the slots change, and sums over particles run in label order.
 #[derive(Debug, Clone)]
 pub struct Engine {
     setup: Setup,
@@ -239,8 +256,16 @@ pub struct Engine {
     kin: Vec<Kin>,
     omega: Vec<DVec3>,
     mass: Vec<f64>,
+    /// Label of each slot.
+    label: Vec<u32>,
+    /// Slot of each label.
+    slot: Vec<u32>,
+    /// Species, by label.
     species: Vec<Species>,
+    /// Radii, by label.
     radii: Vec<f64>,
+    /// Masses, by label.
+    masses: Vec<f64>,
     images: Vec<[i32; 3]>,
     count: Vec<u32>,
     last_collision: Vec<f64>,
@@ -274,9 +299,18 @@ pub struct Engine {
     image_half: [f64; 3],
     counts: EventCounts,
     box_len: [f64; 3],
-    // Scratch buffers for synchronised views.
+    // Scratch buffers for synchronised views (by label).
     view_positions: Vec<DVec3>,
     view_velocities: Vec<DVec3>,
+    view_omega: Vec<DVec3>,
+    view_images: Vec<[i32; 3]>,
+    // Scratch of a reordering: sort keys, the permutation both ways, cycle marks.
+    order_keys: Vec<u64>,
+    old_of_new: Vec<u32>,
+    new_of_old: Vec<u32>,
+    order_done: Vec<bool>,
+    /// Events since the last reordering.
+    events_since_order: u64,
     d_large: f64,
     m_large: f64,
     paranoid_countdown: u32,
@@ -382,8 +416,11 @@ impl Engine {
                 .collect(),
             omega: particles.iter().map(|p| p.angular_velocity_rad_s).collect(),
             mass: particles.iter().map(|p| p.mass_kg).collect(),
+            label: (0..n as u32).collect(),
+            slot: (0..n as u32).collect(),
             species: particles.iter().map(|p| p.species).collect(),
             radii: particles.iter().map(|p| p.radius_m).collect(),
+            masses: particles.iter().map(|p| p.mass_kg).collect(),
             images: vec![[0; 3]; n],
             count: vec![0; n],
             last_collision: vec![f64::NEG_INFINITY; n],
@@ -406,6 +443,14 @@ impl Engine {
             box_len,
             view_positions: vec![DVec3::ZERO; n],
             view_velocities: vec![DVec3::ZERO; n],
+            view_omega: vec![DVec3::ZERO; n],
+            view_images: vec![[0; 3]; n],
+            order_keys: vec![0; n],
+            old_of_new: vec![0; n],
+            new_of_old: vec![0; n],
+            order_done: vec![false; n],
+            // The first event loop starts with a reordering.
+            events_since_order: EVENTS_PER_REORDER * n as u64,
             d_large,
             m_large,
             paranoid_countdown: 0,
@@ -498,16 +543,24 @@ impl Engine {
         let mut stall_time = self.time;
         let mut stall_events = 0u32;
         loop {
+            if self.events_since_order >= EVENTS_PER_REORDER * system as u64 {
+                self.reorder();
+            }
             let (leaf, t) = self.queue.min();
             if leaf == system {
                 break;
             }
             // Written so that a NaN time fails too.
             if t.partial_cmp(&self.time).is_none_or(|o| o == std::cmp::Ordering::Less) {
-                return Err(EngineError::NonFiniteTime { time: self.time, particle: leaf, event_time: t });
+                return Err(EngineError::NonFiniteTime {
+                    time: self.time,
+                    particle: self.label[leaf] as usize,
+                    event_time: t,
+                });
             }
             self.time = t;
             self.process(leaf)?;
+            self.events_since_order += 1;
             stall_events += 1;
             if stall_events == 1 << 22 {
                 if self.time - stall_time <= 1e-12 * (1.0 + self.time.abs()) {
@@ -515,7 +568,7 @@ impl Engine {
                     return Err(EngineError::Stalled {
                         time: self.time,
                         events: stall_events as u64,
-                        particle: leaf,
+                        particle: self.label[leaf] as usize,
                         kind: ev.kind,
                     });
                 }
@@ -567,6 +620,56 @@ impl Engine {
             }
         }
         Ok(())
+    }
+
+    /// Store the particles in the order of their fine cells (z, then y, then x, as the cell
+    /// index runs; within a cell by slot), so that the particles of a run of cells along x lie
+    /// next to each other in memory and a scan reads few cache lines. Every per-particle array
+    /// moves, the partners in pending events and kept candidates are renamed, and the cell lists
+    /// keep their order: the trajectory is the same bit for bit (see [`Engine`]). Runs every
+    /// [`EVENTS_PER_REORDER`] events per particle, O(N log N).
+    fn reorder(&mut self) {
+        self.events_since_order = 0;
+        let n = self.kin.len();
+        for (s, key) in self.order_keys.iter_mut().enumerate() {
+            *key = (u64::from(self.fine.cell_of[s]) << 32) | s as u64;
+        }
+        self.order_keys.sort_unstable();
+        for (new, &key) in self.order_keys.iter().enumerate() {
+            let old = key as u32;
+            self.old_of_new[new] = old;
+            self.new_of_old[old as usize] = new as u32;
+        }
+        let (order, done) = (&self.old_of_new[..], &mut self.order_done[..]);
+        permute(&mut self.kin, order, done);
+        permute(&mut self.omega, order, done);
+        permute(&mut self.mass, order, done);
+        permute(&mut self.label, order, done);
+        permute(&mut self.images, order, done);
+        permute(&mut self.count, order, done);
+        permute(&mut self.last_collision, order, done);
+        permute(&mut self.pending, order, done);
+        permute(&mut self.coll, order, done);
+        permute(&mut self.big, order, done);
+        self.fine.permute(order, &self.new_of_old, done);
+        self.coarse.permute(order, &self.new_of_old, done);
+        self.queue.permute(order, &self.new_of_old, done);
+        let rename = |p: &mut Pending, new_of_old: &[u32]| {
+            if p.partner != NONE {
+                p.partner = new_of_old[p.partner as usize];
+            }
+        };
+        for p in &mut self.pending {
+            rename(p, &self.new_of_old);
+        }
+        for c in &mut self.coll {
+            for p in &mut c.list {
+                rename(p, &self.new_of_old);
+            }
+        }
+        for s in 0..n {
+            self.slot[self.label[s] as usize] = s as u32;
+        }
     }
 
     /// Free flight of particle `i` from its own time to the current time.
@@ -914,22 +1017,26 @@ impl Engine {
                 let again = entered.is_some();
                 let cands = match (self.any_periodic, g != 0.0) {
                     (true, true) => {
-                        let mut search = PairSearch::<true, true> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<true, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
                     (true, false) => {
-                        let mut search = PairSearch::<true, false> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<true, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
                     (false, true) => {
-                        let mut search = PairSearch::<false, true> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<false, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
                     (false, false) => {
-                        let mut search = PairSearch::<false, false> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<false, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
@@ -1020,8 +1127,8 @@ impl Engine {
     fn overlap_error(&self, i: usize, worst: (f64, Option<usize>), kind: EventKind) -> EngineError {
         EngineError::Overlap {
             time: self.time,
-            particle: i,
-            partner: worst.1,
+            particle: self.label[i] as usize,
+            partner: worst.1.map(|j| self.label[j] as usize),
             relative_overlap: worst.0,
             last_event: kind,
         }
@@ -1047,7 +1154,8 @@ impl Engine {
 
     /// Check every particle for overlaps beyond [`OVERLAP_TOLERANCE`].
     pub fn check_all_overlaps(&self) -> Result<(), EngineError> {
-        for i in 0..self.kin.len() {
+        for &i in &self.slot {
+            let i = i as usize;
             let worst = self.worst_overlap(i);
             if worst.0 > OVERLAP_TOLERANCE {
                 return Err(self.overlap_error(i, worst, EventKind::None));
@@ -1061,7 +1169,8 @@ impl Engine {
     pub fn kinetic_energy(&self) -> (f64, f64) {
         let mut trans = 0.0;
         let mut rot = 0.0;
-        for i in 0..self.kin.len() {
+        for &i in &self.slot {
+            let i = i as usize;
             let k = &self.kin[i];
             let mut v = k.v;
             v.z -= self.gravity * (self.time - k.t);
@@ -1074,7 +1183,8 @@ impl Engine {
     /// Total momentum now, in kg m/s.
     pub fn momentum(&self) -> DVec3 {
         let mut p = DVec3::ZERO;
-        for i in 0..self.kin.len() {
+        for &i in &self.slot {
+            let i = i as usize;
             let k = &self.kin[i];
             let mut v = k.v;
             v.z -= self.gravity * (self.time - k.t);
@@ -1086,9 +1196,12 @@ impl Engine {
     /// A read-only view of the synchronised state (call after [`Engine::run_until`]).
     pub fn view(&mut self) -> StateView<'_> {
         self.synchronise();
-        for i in 0..self.kin.len() {
-            self.view_positions[i] = self.kin[i].r;
-            self.view_velocities[i] = self.kin[i].v;
+        for (l, &i) in self.slot.iter().enumerate() {
+            let i = i as usize;
+            self.view_positions[l] = self.kin[i].r;
+            self.view_velocities[l] = self.kin[i].v;
+            self.view_omega[l] = self.omega[i];
+            self.view_images[l] = self.images[i];
         }
         let phase = self.drive.phase(self.time).rem_euclid(2.0 * std::f64::consts::PI);
         let periodic_z = self.setup.boundary == Lateral::PeriodicBox;
@@ -1114,11 +1227,11 @@ impl Engine {
             },
             positions_m: &self.view_positions,
             velocities_m_s: &self.view_velocities,
-            angular_velocities_rad_s: &self.omega,
-            images: &self.images,
+            angular_velocities_rad_s: &self.view_omega,
+            images: &self.view_images,
             species: &self.species,
             radii_m: &self.radii,
-            masses_kg: &self.mass,
+            masses_kg: &self.masses,
         }
     }
 }

@@ -10,9 +10,11 @@
 //! the window is used up, or a bin has grown long, the window and the bin width are rebuilt from
 //! all finite times (O(N), amortised over many events).
 //!
-//! Which leaf is the minimum never depends on the bins: it is the least (time, leaf) pair of
-//! all entries, ties going to the lower leaf, so a queue refilled after a checkpoint pops in the
-//! same order as the one it replaces. Nothing allocates after construction.
+//! Which leaf is the minimum never depends on the bins: it is the least (time, rank) pair of
+//! all entries, ties going to the lower rank, so a queue refilled after a checkpoint pops in the
+//! same order as the one it replaces. A leaf's rank is its index until [`EventQueue::permute`]
+//! moves the leaves (the engine's particles keep their labels as ranks when their storage
+//! moves). Nothing allocates after construction.
 
 /// No leaf (end of a list).
 const NIL: u32 = u32::MAX;
@@ -22,6 +24,8 @@ const NIL: u32 = u32::MAX;
 pub struct EventQueue {
     /// Time of each leaf.
     time: Vec<f64>,
+    /// Rank of each leaf, which breaks ties.
+    rank: Vec<u32>,
     /// List of each leaf: a bin `0..bins`, [`EventQueue::overflow`] or [`EventQueue::infinite`].
     list: Vec<u32>,
     next: Vec<u32>,
@@ -57,6 +61,7 @@ impl EventQueue {
         let inf = bins + 1;
         let mut q = EventQueue {
             time: vec![f64::INFINITY; leaves],
+            rank: (0..leaves as u32).collect(),
             list: vec![inf as u32; leaves],
             next: vec![NIL; leaves],
             prev: vec![NIL; leaves],
@@ -124,10 +129,34 @@ impl EventQueue {
     }
 
     /// Whether (t, leaf) comes before (u, other): earlier time, or the same time and a lower
-    /// leaf; a NaN time comes first.
+    /// rank; a NaN time comes first.
     #[inline]
-    fn before(t: f64, leaf: u32, u: f64, other: u32) -> bool {
-        t < u || (t == u && leaf < other) || (t.is_nan() && !u.is_nan())
+    fn before(&self, t: f64, leaf: u32, u: f64, other: u32) -> bool {
+        t < u || (t == u && self.rank[leaf as usize] < self.rank[other as usize]) || (t.is_nan() && !u.is_nan())
+    }
+
+    /// Move leaf `old_of_new[new]` to index `new`, for the first `old_of_new.len()` leaves
+    /// (`new_of_old` the inverse; the others stay), with its time, list place and rank: the
+    /// same entries in the same order, under new indices. `done` is scratch of one entry per
+    /// moved leaf.
+    pub fn permute(&mut self, old_of_new: &[u32], new_of_old: &[u32], done: &mut [bool]) {
+        let n = old_of_new.len();
+        crate::engine::permute(&mut self.time[..n], old_of_new, done);
+        crate::engine::permute(&mut self.rank[..n], old_of_new, done);
+        crate::engine::permute(&mut self.list[..n], old_of_new, done);
+        crate::engine::permute(&mut self.next[..n], old_of_new, done);
+        crate::engine::permute(&mut self.prev[..n], old_of_new, done);
+        let map = |j: &mut u32| {
+            if *j != NIL && (*j as usize) < n {
+                *j = new_of_old[*j as usize];
+            }
+        };
+        self.next.iter_mut().for_each(map);
+        self.prev.iter_mut().for_each(map);
+        self.head.iter_mut().for_each(map);
+        if let Some((m, _)) = &mut self.cached {
+            map(m);
+        }
     }
 
     /// Set the time of `leaf`.
@@ -140,13 +169,13 @@ impl EventQueue {
         if let Some((m, t)) = self.cached {
             if m as usize == leaf {
                 self.cached = None;
-            } else if Self::before(time, leaf as u32, t, m) {
+            } else if self.before(time, leaf as u32, t, m) {
                 self.cached = Some((leaf as u32, time));
             }
         }
     }
 
-    /// The leaf with the earliest time and that time (ties: the lowest leaf).
+    /// The leaf with the earliest time and that time (ties: the lowest rank).
     #[inline]
     pub fn min(&mut self) -> (usize, f64) {
         if let Some((m, t)) = self.cached {
@@ -187,7 +216,7 @@ impl EventQueue {
         let (mut m, mut t) = (j, self.time[j as usize]);
         while j != NIL {
             let tj = self.time[j as usize];
-            if Self::before(tj, j, t, m) {
+            if self.before(tj, j, t, m) {
                 (m, t) = (j, tj);
             }
             j = self.next[j as usize];
@@ -255,6 +284,26 @@ mod tests {
         q.update(3, f64::INFINITY);
         assert_eq!(q.min(), (4, 9.0));
         assert_eq!(q.time(4), 9.0);
+    }
+
+    #[test]
+    fn permuted_leaves_keep_their_times_and_break_ties_by_rank() {
+        let mut q = EventQueue::new(4);
+        q.update(0, 2.0);
+        q.update(1, 1.0);
+        q.update(2, 1.0);
+        // Leaf 3 is not moved. Old 0, 1, 2 go to 2, 0, 1.
+        let old_of_new = [1, 2, 0];
+        let new_of_old = [2, 0, 1];
+        q.permute(&old_of_new, &new_of_old, &mut [false; 3]);
+        assert_eq!((q.time(0), q.time(1), q.time(2), q.time(3)), (1.0, 1.0, 2.0, f64::INFINITY));
+        // Old 1 (now 0) and old 2 (now 1) tie: the lower rank, old 1's, goes first.
+        assert_eq!(q.min(), (0, 1.0));
+        q.update(0, 3.0);
+        assert_eq!(q.min(), (1, 1.0));
+        // A tie the other way round: old 2 (now 1) against old 0 (now 2) at 2.0.
+        q.update(1, 2.0);
+        assert_eq!(q.min(), (2, 2.0));
     }
 
     #[test]

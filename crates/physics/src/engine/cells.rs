@@ -46,6 +46,29 @@ pub(super) struct Grid {
     shift_tables: [Vec<[f64; 2 * MAX_REACH as usize + 1]>; 3],
 }
 
+/// Reorder `v` in place so that `v[new]` becomes the old `v[old_of_new[new]]`, following the
+/// permutation's cycles; `done` is scratch of the same length.
+pub(crate) fn permute<T: Copy>(v: &mut [T], old_of_new: &[u32], done: &mut [bool]) {
+    done.fill(false);
+    for start in 0..v.len() {
+        if done[start] {
+            continue;
+        }
+        let first = v[start];
+        let mut at = start;
+        loop {
+            done[at] = true;
+            let from = old_of_new[at] as usize;
+            if from == start {
+                v[at] = first;
+                break;
+            }
+            v[at] = v[from];
+            at = from;
+        }
+    }
+}
+
 /// Largest integer not above `x`, without a libm call.
 #[inline]
 pub(super) fn floor_i(x: f64) -> i64 {
@@ -127,14 +150,46 @@ impl Grid {
         c
     }
 
-    /// Rebuild every cell list from the tracked coordinates, inserting in index order, so the
-    /// lists depend only on the coordinates (a checkpoint restores exactly these).
-    pub fn relink(&mut self) {
+    /// Rebuild every cell list from the tracked coordinates, inserting the particles in the
+    /// order `order` (the engine's slots in label order), so the lists depend only on the
+    /// coordinates and the labels (a checkpoint restores exactly these).
+    pub fn relink(&mut self, order: &[u32]) {
+        if self.coords.is_empty() {
+            return;
+        }
         self.head.fill(NONE);
-        for i in 0..self.coords.len() {
+        for &i in order {
+            let i = i as usize;
             self.cell_of[i] = self.index(self.coords[i]) as u32;
             if self.linked[i] {
                 self.insert(i, self.cell_of[i] as usize);
+            }
+        }
+    }
+
+    /// Move the tracking data of every particle from its old slot to its new one
+    /// (`old_of_new[new] = old`, `new_of_old` the inverse), keeping every list's order; `done` is
+    /// scratch of one entry per particle. Nothing else changes.
+    pub fn permute(&mut self, old_of_new: &[u32], new_of_old: &[u32], done: &mut [bool]) {
+        if self.coords.is_empty() {
+            return;
+        }
+        permute(&mut self.next, old_of_new, done);
+        permute(&mut self.prev, old_of_new, done);
+        permute(&mut self.cell_of, old_of_new, done);
+        permute(&mut self.coords, old_of_new, done);
+        permute(&mut self.linked, old_of_new, done);
+        let map = |j: &mut u32| {
+            if *j != NONE {
+                *j = new_of_old[*j as usize];
+            }
+        };
+        self.next.iter_mut().for_each(map);
+        self.prev.iter_mut().for_each(map);
+        // The heads of the occupied cells only (the tube holds far more cells than particles).
+        for s in 0..self.coords.len() {
+            if self.linked[s] && self.prev[s] == NONE {
+                self.head[self.cell_of[s] as usize] = s as u32;
             }
         }
     }
@@ -409,6 +464,41 @@ mod tests {
             up_z.runs,
             vec![Run { y: 3, z: 5, x0: 3, x1: 5 }, Run { y: 4, z: 5, x0: 3, x1: 5 }, Run { y: 5, z: 5, x0: 3, x1: 5 }]
         );
+    }
+
+    #[test]
+    fn permute_moves_each_entry_to_its_new_slot() {
+        // new slot 0 takes old 2, 1 takes old 0, 2 takes old 3, 3 takes old 1, 4 stays.
+        let old_of_new = [2, 0, 3, 1, 4];
+        let mut v = ['a', 'b', 'c', 'd', 'e'];
+        permute(&mut v, &old_of_new, &mut [false; 5]);
+        assert_eq!(v, ['c', 'a', 'd', 'b', 'e']);
+    }
+
+    #[test]
+    fn a_permuted_grid_keeps_every_list_in_order() {
+        let mut g = Grid::new([2, 1, 1], [1.0; 3], [0.0; 3], [false; 3], [0.0; 3], 4);
+        // Cell 0 holds 2 then 0 (inserted 0, 2); cell 1 holds 3 then 1.
+        for i in 0..4 {
+            g.track(i, [(i % 2) as u32, 0, 0], true);
+        }
+        let list = |g: &Grid, cell: usize| {
+            let mut out = Vec::new();
+            let mut j = g.head[cell];
+            while j != NONE {
+                out.push(j);
+                j = g.next[j as usize];
+            }
+            out
+        };
+        assert_eq!((list(&g, 0), list(&g, 1)), (vec![2, 0], vec![3, 1]));
+        // Old 0, 1, 2, 3 go to 3, 0, 1, 2.
+        let old_of_new = [1, 2, 3, 0];
+        let new_of_old = [3, 0, 1, 2];
+        g.permute(&old_of_new, &new_of_old, &mut [false; 4]);
+        assert_eq!((list(&g, 0), list(&g, 1)), (vec![1, 3], vec![2, 0]));
+        assert_eq!(g.coords[3], [0, 0, 0]);
+        assert_eq!(g.cell_of[0], 1);
     }
 
     #[test]

@@ -49,9 +49,9 @@ impl Engine {
     /// returns.
     pub fn rebuild(&mut self) {
         self.synchronise();
-        self.fine.relink();
+        self.fine.relink(&self.slot);
         if self.two_grid {
-            self.coarse.relink();
+            self.coarse.relink(&self.slot);
         }
         self.pending.fill(NO_EVENT);
         self.coll.fill(super::candidates::Candidates::EMPTY);
@@ -63,19 +63,20 @@ impl Engine {
     /// The complete dynamical state now (synchronises every particle).
     pub fn state(&mut self) -> EngineState {
         self.synchronise();
-        let n = self.kin.len();
+        // By label: the slots are the engine's storage order.
+        let slots = || self.slot.iter().map(|&i| i as usize);
         EngineState {
             time_s: self.time,
             drive: self.drive,
             tc_s: self.setup.tc_s,
-            positions_m: self.kin.iter().map(|k| k.r).collect(),
-            velocities_m_s: self.kin.iter().map(|k| k.v).collect(),
-            angular_velocities_rad_s: self.omega.clone(),
-            images: self.images.clone(),
-            collision_counts: self.count.clone(),
-            last_collision_s: self.last_collision.clone(),
-            fine_cells: self.fine.coords.clone(),
-            coarse_cells: (0..n).map(|i| if self.big[i] { self.coarse.coords[i] } else { [0; 3] }).collect(),
+            positions_m: slots().map(|i| self.kin[i].r).collect(),
+            velocities_m_s: slots().map(|i| self.kin[i].v).collect(),
+            angular_velocities_rad_s: slots().map(|i| self.omega[i]).collect(),
+            images: slots().map(|i| self.images[i]).collect(),
+            collision_counts: slots().map(|i| self.count[i]).collect(),
+            last_collision_s: slots().map(|i| self.last_collision[i]).collect(),
+            fine_cells: slots().map(|i| self.fine.coords[i]).collect(),
+            coarse_cells: slots().map(|i| if self.big[i] { self.coarse.coords[i] } else { [0; 3] }).collect(),
             counts: self.counts,
         }
     }
@@ -109,20 +110,18 @@ impl Engine {
         engine.time = state.time_s;
         engine.drive = state.drive;
         engine.setup.tc_s = state.tc_s;
-        for i in 0..n {
+        // A new engine stores label l in slot l; mapped anyway.
+        for l in 0..n {
+            let i = engine.slot[l] as usize;
             engine.kin[i].t = state.time_s;
-            engine.kin[i].v = state.velocities_m_s[i];
-        }
-        engine.omega.clone_from(&state.angular_velocities_rad_s);
-        engine.images.clone_from(&state.images);
-        engine.count.clone_from(&state.collision_counts);
-        engine.last_collision.clone_from(&state.last_collision_s);
-        engine.fine.coords.clone_from(&state.fine_cells);
-        if engine.two_grid {
-            for i in 0..n {
-                if engine.big[i] {
-                    engine.coarse.coords[i] = state.coarse_cells[i];
-                }
+            engine.kin[i].v = state.velocities_m_s[l];
+            engine.omega[i] = state.angular_velocities_rad_s[l];
+            engine.images[i] = state.images[l];
+            engine.count[i] = state.collision_counts[l];
+            engine.last_collision[i] = state.last_collision_s[l];
+            engine.fine.coords[i] = state.fine_cells[l];
+            if engine.two_grid && engine.big[i] {
+                engine.coarse.coords[i] = state.coarse_cells[l];
             }
         }
         engine.counts = state.counts;
