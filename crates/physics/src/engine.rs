@@ -1235,3 +1235,40 @@ impl Engine {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{RunConfig, run::build_engine};
+
+    /// Storage order is not physics: an engine whose particles are re-sorted after every
+    /// millisecond gives the same bits as one re-sorted only on its own schedule (two grids, side
+    /// walls, a shaken plate: the typical sample).
+    #[test]
+    fn reordering_the_storage_leaves_the_trajectory_bit_for_bit() {
+        let text = "seed = 3\n[sample]\nd_small_mm = 1.19\nlayers_large = 1.0\nlayers_small = 1.0\n\
+                    [[stage]]\nname = \"shake\"\nfrequency_hz = 15.0\ngamma = 4.5\ncycles = 10\n";
+        let (_, v) = RunConfig::parse(text).unwrap();
+        let mut a = build_engine(&v).unwrap();
+        assert!(a.two_grid);
+        let omega = 2.0 * std::f64::consts::PI * 15.0;
+        a.set_drive(Drive { amplitude_m: 4.5 * 9.81 / (omega * omega), frequency_hz: 15.0, origin_s: 0.0 }).unwrap();
+        let mut b = a.clone();
+        let mut t = 0.0;
+        for _ in 0..200 {
+            t += 1e-3;
+            a.run_until(t).unwrap();
+            b.run_until(t).unwrap();
+            b.reorder();
+        }
+        // The slots moved: labels are no longer in slot order.
+        assert!(b.label.iter().enumerate().any(|(s, &l)| s != l as usize));
+        assert_eq!(a.counts(), b.counts());
+        assert!(a.counts().pair > 10_000);
+        let (sa, sb) = (a.state(), b.state());
+        assert_eq!(sa, sb);
+        let bits =
+            |s: &EngineState| s.positions_m.iter().flat_map(|p| p.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&sa), bits(&sb));
+    }
+}
