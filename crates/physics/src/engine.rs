@@ -239,6 +239,11 @@ impl Visitor for OverlapSearch {
 /// [`Engine::reorder`]).
 const EVENTS_PER_REORDER: u64 = 8;
 
+/// Fewest particles whose storage is reordered: below, the particle data (about 300 bytes a
+/// particle) fit in the private cache of a core and the reordering costs more than it saves
+/// (measured: +2–3 % of CPU time at N = 1 152 and 1 372, ±0 at 10 976, −17 % at 87 808).
+const REORDER_FROM: usize = 16_384;
+
 /// The event-driven engine. See the module documentation for the phases of an event.
 ///
 /// Particles have two numbers: their *label*, the index the caller knows (the order of the
@@ -311,6 +316,8 @@ pub struct Engine {
     order_done: Vec<bool>,
     /// Events since the last reordering.
     events_since_order: u64,
+    /// Events between two reorderings (never, for fewer than [`REORDER_FROM`] particles).
+    reorder_every: u64,
     d_large: f64,
     m_large: f64,
     paranoid_countdown: u32,
@@ -451,6 +458,7 @@ impl Engine {
             order_done: vec![false; n],
             // The first event loop starts with a reordering.
             events_since_order: EVENTS_PER_REORDER * n as u64,
+            reorder_every: if n >= REORDER_FROM { EVENTS_PER_REORDER * n as u64 } else { u64::MAX },
             d_large,
             m_large,
             paranoid_countdown: 0,
@@ -543,7 +551,7 @@ impl Engine {
         let mut stall_time = self.time;
         let mut stall_events = 0u32;
         loop {
-            if self.events_since_order >= EVENTS_PER_REORDER * system as u64 {
+            if self.events_since_order >= self.reorder_every {
                 self.reorder();
             }
             let (leaf, t) = self.queue.min();
@@ -627,7 +635,7 @@ impl Engine {
     /// next to each other in memory and a scan reads few cache lines. Every per-particle array
     /// moves, the partners in pending events and kept candidates are renamed, and the cell lists
     /// keep their order: the trajectory is the same bit for bit (see [`Engine`]). Runs every
-    /// [`EVENTS_PER_REORDER`] events per particle, O(N log N).
+    /// [`EVENTS_PER_REORDER`] events per particle, O(N log N), from [`REORDER_FROM`] particles.
     fn reorder(&mut self) {
         self.events_since_order = 0;
         let n = self.kin.len();
