@@ -117,12 +117,48 @@ impl Drive {
 /// Kinematic state of a particle at its own time `t` (delayed states): 64 bytes, what the
 /// neighbour scan reads.
 #[derive(Debug, Clone, Copy)]
-#[repr(align(64))]
 struct Kin {
     r: DVec3,
     v: DVec3,
     t: f64,
     radius: f64,
+}
+
+/// A [`Kin`] in a 64-byte-aligned piece of storage, so that each state fills one cache line (a
+/// large `Vec` starts 16 bytes past a page, where every state would straddle two). The state's
+/// own type stays 8-aligned: copied to the stack, a 64-aligned type makes the compiler realign
+/// the stack (measured: +3–6 % of CPU time at N = 1 152).
+#[derive(Debug, Clone, Copy)]
+#[repr(align(64))]
+struct KinSlot(Kin);
+
+/// The particles' states, indexed by slot.
+#[derive(Debug, Clone)]
+struct Kins(Vec<KinSlot>);
+
+impl std::ops::Index<usize> for Kins {
+    type Output = Kin;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &Kin {
+        &self.0[i].0
+    }
+}
+
+impl std::ops::IndexMut<usize> for Kins {
+    #[inline(always)]
+    fn index_mut(&mut self, i: usize) -> &mut Kin {
+        &mut self.0[i].0
+    }
+}
+
+impl Kins {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
 }
 
 /// The one pending event of a particle.
@@ -170,8 +206,7 @@ trait Visitor {
 /// g = 0, the periodic box, the terms in g are skipped: they are exact zeros there, so the
 /// results are the same bits).
 struct PairSearch<const PERIODIC: bool, const GRAVITY: bool> {
-    /// The particle's centre, velocity and radius (not its [`Kin`], whose 64-byte alignment
-    /// would make the compiler realign the stack for the copy).
+    /// The particle's centre, velocity and radius.
     r: DVec3,
     v: DVec3,
     radius: f64,
@@ -258,7 +293,7 @@ pub struct Engine {
     gravity: f64,
     time: f64,
     drive: Drive,
-    kin: Vec<Kin>,
+    kin: Kins,
     omega: Vec<DVec3>,
     mass: Vec<f64>,
     /// Label of each slot.
@@ -417,10 +452,12 @@ impl Engine {
             gravity,
             time: 0.0,
             drive: Drive::REST,
-            kin: particles
-                .iter()
-                .map(|p| Kin { r: p.position_m, v: p.velocity_m_s, t: 0.0, radius: p.radius_m })
-                .collect(),
+            kin: Kins(
+                particles
+                    .iter()
+                    .map(|p| KinSlot(Kin { r: p.position_m, v: p.velocity_m_s, t: 0.0, radius: p.radius_m }))
+                    .collect(),
+            ),
             omega: particles.iter().map(|p| p.angular_velocity_rad_s).collect(),
             mass: particles.iter().map(|p| p.mass_kg).collect(),
             label: (0..n as u32).collect(),
@@ -649,7 +686,7 @@ impl Engine {
             self.new_of_old[old as usize] = new as u32;
         }
         let (order, done) = (&self.old_of_new[..], &mut self.order_done[..]);
-        permute(&mut self.kin, order, done);
+        permute(&mut self.kin.0, order, done);
         permute(&mut self.omega, order, done);
         permute(&mut self.mass, order, done);
         permute(&mut self.label, order, done);
