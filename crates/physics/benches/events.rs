@@ -52,18 +52,7 @@ fn drive() {
     let seconds = var("GS_SECONDS", 0.0);
     let (_, mut validated) = RunConfig::parse(&config).expect("config");
     validated.setup.paranoid = var("GS_PARANOID", 0.0) != 0.0;
-    let mut engine = if var("GS_SORT", 0.0) != 0.0 {
-        let mut ps = granseg_physics::init::place(&validated).expect("place");
-        let cell = 2.0 * ps.iter().map(|p| p.radius_m).fold(0.0, f64::max);
-        let key = |p: &granseg_physics::ParticleInit| {
-            let c = (p.position_m / cell).floor();
-            ((c.z as i64 * 10000 + c.y as i64) * 10000) + c.x as i64
-        };
-        ps.sort_by_key(key);
-        granseg_physics::Engine::new(validated.setup.clone(), &ps).expect("engine")
-    } else {
-        build_engine(&validated).expect("engine")
-    };
+    let mut engine = build_engine(&validated).expect("engine");
     if let Some((f, gamma)) = drive {
         let omega = 2.0 * std::f64::consts::PI * f;
         engine

@@ -276,7 +276,7 @@ const EVENTS_PER_REORDER: u64 = 8;
 
 /// Fewest particles whose storage is reordered: below, the particle data (about 300 bytes a
 /// particle) fit in the private cache of a core and the reordering costs more than it saves
-/// (measured: +2–3 % of CPU time at N = 1 152 and 1 372, ±0 at 10 976, −5 to −17 % at 87 808).
+/// (measured: +2–3 % of CPU time at N = 1 152 and 1 372, ±0 at 10 976, −4 to −17 % at 87 808).
 const REORDER_FROM: usize = 16_384;
 
 /// The event-driven engine. See the module documentation for the phases of an event.
