@@ -30,6 +30,7 @@ pub use state::EngineState;
 
 use crate::boundary::Lateral;
 use candidates::Candidates;
+pub(crate) use cells::permute;
 use cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE, Region, cross_ranges};
 
 /// Everything the engine needs to know about the system, in SI units.
@@ -126,6 +127,43 @@ struct Kin {
     radius: f64,
 }
 
+/// A [`Kin`] in a 64-byte-aligned piece of storage, so that each state fills one cache line (a
+/// large `Vec` starts 16 bytes past a page, where every state would straddle two). The state's
+/// own type stays 8-aligned: copied to the stack, a 64-aligned type makes the compiler realign
+/// the stack (measured: +3–6 % of CPU time at N = 1 152).
+#[derive(Debug, Clone, Copy)]
+#[repr(align(64))]
+struct KinSlot(Kin);
+
+/// The particles' states, indexed by slot.
+#[derive(Debug, Clone)]
+struct Kins(Vec<KinSlot>);
+
+impl std::ops::Index<usize> for Kins {
+    type Output = Kin;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &Kin {
+        &self.0[i].0
+    }
+}
+
+impl std::ops::IndexMut<usize> for Kins {
+    #[inline(always)]
+    fn index_mut(&mut self, i: usize) -> &mut Kin {
+        &mut self.0[i].0
+    }
+}
+
+impl Kins {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
 /// The one pending event of a particle.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
@@ -171,7 +209,10 @@ trait Visitor {
 /// g = 0, the periodic box, the terms in g are skipped: they are exact zeros there, so the
 /// results are the same bits).
 struct PairSearch<const PERIODIC: bool, const GRAVITY: bool> {
-    k: Kin,
+    /// The particle's centre, velocity and radius.
+    r: DVec3,
+    v: DVec3,
+    radius: f64,
     now: f64,
     g: f64,
     best: Candidates,
@@ -188,20 +229,20 @@ impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<PERIODIC,
         // Partner's state now.
         let (dv, rj) = if GRAVITY {
             (
-                DVec3::new(self.k.v.x - kj.v.x, self.k.v.y - kj.v.y, self.k.v.z - (kj.v.z - g * dt)),
+                DVec3::new(self.v.x - kj.v.x, self.v.y - kj.v.y, self.v.z - (kj.v.z - g * dt)),
                 DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt),
             )
         } else {
-            (self.k.v - kj.v, kj.r + kj.v * dt)
+            (self.v - kj.v, kj.r + kj.v * dt)
         };
         // The cell's image shift instead of a minimum-image search (the same image for every
         // pair that can reach contact).
-        let dr = if PERIODIC { (self.k.r - rj) + shift } else { self.k.r - rj };
+        let dr = if PERIODIC { (self.r - rj) + shift } else { self.r - rj };
         // The root without branches; then one branch, taken for a collision that can matter:
         // a candidate at or after the horizon is not needed (`engine/candidates.rs`: the kept
         // ones serve only before it, and a full scan finds it again). Offering those at the
         // horizon too (`<=`, and then `< ∞`) costs 4–8 % (measured).
-        let t = self.now + dynamics::pair_time_or_inf(dr, dv, self.k.radius + kj.radius);
+        let t = self.now + dynamics::pair_time_or_inf(dr, dv, self.radius + kj.radius);
         if t < self.best.horizon {
             let c = Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, face: 0 };
             if self.again { self.best.offer_again(c) } else { self.best.offer(c) }
@@ -232,18 +273,42 @@ impl Visitor for OverlapSearch {
     }
 }
 
+/// Events between two reorderings of the particle storage, per particle (see
+/// [`Engine::reorder`]).
+const EVENTS_PER_REORDER: u64 = 8;
+
+/// Fewest particles whose storage is reordered: below, the particle data (about 300 bytes a
+/// particle) fit in the private cache of a core and the reordering costs more than it saves
+/// (measured: +2–3 % of CPU time at N = 1 152 and 1 372, ±0 at 10 976, −4 to −17 % at 87 808).
+const REORDER_FROM: usize = 16_384;
+
 /// The event-driven engine. See the module documentation for the phases of an event.
+///
+/// Particles have two numbers: their *label*, the index the caller knows (the order of the
+/// particles given to [`Engine::new`], of [`StateView`] and [`EngineState`]), and their *slot*,
+/// where the engine stores them. The slots follow the cells (see [`Engine::reorder`]), so that
+/// neighbours lie close in memory; nothing that decides a trajectory depends on the slots: the
+/// queue breaks ties by label (its ranks), the cell lists are relinked in label order and keep
+/// their order when the slots change, and sums over particles run in label order.
 #[derive(Debug, Clone)]
 pub struct Engine {
     setup: Setup,
     gravity: f64,
     time: f64,
     drive: Drive,
-    kin: Vec<Kin>,
+    kin: Kins,
     omega: Vec<DVec3>,
     mass: Vec<f64>,
+    /// Label of each slot.
+    label: Vec<u32>,
+    /// Slot of each label.
+    slot: Vec<u32>,
+    /// Species, by label.
     species: Vec<Species>,
+    /// Radii, by label.
     radii: Vec<f64>,
+    /// Masses, by label.
+    masses: Vec<f64>,
     images: Vec<[i32; 3]>,
     count: Vec<u32>,
     last_collision: Vec<f64>,
@@ -277,9 +342,20 @@ pub struct Engine {
     image_half: [f64; 3],
     counts: EventCounts,
     box_len: [f64; 3],
-    // Scratch buffers for synchronised views.
+    // Scratch buffers for synchronised views (by label).
     view_positions: Vec<DVec3>,
     view_velocities: Vec<DVec3>,
+    view_omega: Vec<DVec3>,
+    view_images: Vec<[i32; 3]>,
+    // Scratch of a reordering: sort keys, the permutation both ways, cycle marks.
+    order_keys: Vec<u64>,
+    old_of_new: Vec<u32>,
+    new_of_old: Vec<u32>,
+    order_done: Vec<bool>,
+    /// Events since the last reordering.
+    events_since_order: u64,
+    /// Events between two reorderings (never, for fewer than [`REORDER_FROM`] particles).
+    reorder_every: u64,
     d_large: f64,
     m_large: f64,
     paranoid_countdown: u32,
@@ -379,14 +455,19 @@ impl Engine {
             gravity,
             time: 0.0,
             drive: Drive::REST,
-            kin: particles
-                .iter()
-                .map(|p| Kin { r: p.position_m, v: p.velocity_m_s, t: 0.0, radius: p.radius_m })
-                .collect(),
+            kin: Kins(
+                particles
+                    .iter()
+                    .map(|p| KinSlot(Kin { r: p.position_m, v: p.velocity_m_s, t: 0.0, radius: p.radius_m }))
+                    .collect(),
+            ),
             omega: particles.iter().map(|p| p.angular_velocity_rad_s).collect(),
             mass: particles.iter().map(|p| p.mass_kg).collect(),
+            label: (0..n as u32).collect(),
+            slot: (0..n as u32).collect(),
             species: particles.iter().map(|p| p.species).collect(),
             radii: particles.iter().map(|p| p.radius_m).collect(),
+            masses: particles.iter().map(|p| p.mass_kg).collect(),
             images: vec![[0; 3]; n],
             count: vec![0; n],
             last_collision: vec![f64::NEG_INFINITY; n],
@@ -409,6 +490,15 @@ impl Engine {
             box_len,
             view_positions: vec![DVec3::ZERO; n],
             view_velocities: vec![DVec3::ZERO; n],
+            view_omega: vec![DVec3::ZERO; n],
+            view_images: vec![[0; 3]; n],
+            order_keys: vec![0; n],
+            old_of_new: vec![0; n],
+            new_of_old: vec![0; n],
+            order_done: vec![false; n],
+            // The first event loop starts with a reordering.
+            events_since_order: EVENTS_PER_REORDER * n as u64,
+            reorder_every: if n >= REORDER_FROM { EVENTS_PER_REORDER * n as u64 } else { u64::MAX },
             d_large,
             m_large,
             paranoid_countdown: 0,
@@ -501,16 +591,24 @@ impl Engine {
         let mut stall_time = self.time;
         let mut stall_events = 0u32;
         loop {
+            if self.events_since_order >= self.reorder_every {
+                self.reorder();
+            }
             let (leaf, t) = self.queue.min();
             if leaf == system {
                 break;
             }
             // Written so that a NaN time fails too.
             if t.partial_cmp(&self.time).is_none_or(|o| o == std::cmp::Ordering::Less) {
-                return Err(EngineError::NonFiniteTime { time: self.time, particle: leaf, event_time: t });
+                return Err(EngineError::NonFiniteTime {
+                    time: self.time,
+                    particle: self.label[leaf] as usize,
+                    event_time: t,
+                });
             }
             self.time = t;
             self.process(leaf)?;
+            self.events_since_order += 1;
             stall_events += 1;
             if stall_events == 1 << 22 {
                 if self.time - stall_time <= 1e-12 * (1.0 + self.time.abs()) {
@@ -518,7 +616,7 @@ impl Engine {
                     return Err(EngineError::Stalled {
                         time: self.time,
                         events: stall_events as u64,
-                        particle: leaf,
+                        particle: self.label[leaf] as usize,
                         kind: ev.kind,
                     });
                 }
@@ -570,6 +668,56 @@ impl Engine {
             }
         }
         Ok(())
+    }
+
+    /// Store the particles in the order of their fine cells (z, then y, then x, as the cell
+    /// index runs; within a cell by slot), so that the particles of a run of cells along x lie
+    /// next to each other in memory and a scan reads few cache lines. Every per-particle array
+    /// moves, the partners in pending events and kept candidates are renamed, and the cell lists
+    /// keep their order: the trajectory is the same bit for bit (see [`Engine`]). Runs every
+    /// [`EVENTS_PER_REORDER`] events per particle, O(N log N), from [`REORDER_FROM`] particles.
+    fn reorder(&mut self) {
+        self.events_since_order = 0;
+        let n = self.kin.len();
+        for (s, key) in self.order_keys.iter_mut().enumerate() {
+            *key = (u64::from(self.fine.cell_of[s]) << 32) | s as u64;
+        }
+        self.order_keys.sort_unstable();
+        for (new, &key) in self.order_keys.iter().enumerate() {
+            let old = key as u32;
+            self.old_of_new[new] = old;
+            self.new_of_old[old as usize] = new as u32;
+        }
+        let (order, done) = (&self.old_of_new[..], &mut self.order_done[..]);
+        permute(&mut self.kin.0, order, done);
+        permute(&mut self.omega, order, done);
+        permute(&mut self.mass, order, done);
+        permute(&mut self.label, order, done);
+        permute(&mut self.images, order, done);
+        permute(&mut self.count, order, done);
+        permute(&mut self.last_collision, order, done);
+        permute(&mut self.pending, order, done);
+        permute(&mut self.coll, order, done);
+        permute(&mut self.big, order, done);
+        self.fine.permute(order, &self.new_of_old, done);
+        self.coarse.permute(order, &self.new_of_old, done);
+        self.queue.permute(order, &self.new_of_old, done);
+        let rename = |p: &mut Pending, new_of_old: &[u32]| {
+            if p.partner != NONE {
+                p.partner = new_of_old[p.partner as usize];
+            }
+        };
+        for p in &mut self.pending {
+            rename(p, &self.new_of_old);
+        }
+        for c in &mut self.coll {
+            for p in &mut c.list {
+                rename(p, &self.new_of_old);
+            }
+        }
+        for s in 0..n {
+            self.slot[self.label[s] as usize] = s as u32;
+        }
     }
 
     /// Free flight of particle `i` from its own time to the current time.
@@ -918,22 +1066,26 @@ impl Engine {
                 let again = entered.is_some();
                 let cands = match (self.any_periodic, g != 0.0) {
                     (true, true) => {
-                        let mut search = PairSearch::<true, true> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<true, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
                     (true, false) => {
-                        let mut search = PairSearch::<true, false> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<true, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
                     (false, true) => {
-                        let mut search = PairSearch::<false, true> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<false, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
                     (false, false) => {
-                        let mut search = PairSearch::<false, false> { k, now, g, best: kept, again };
+                        let mut search =
+                            PairSearch::<false, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
                         self.visit(i, entered, &mut search);
                         search.best
                     }
@@ -1024,8 +1176,8 @@ impl Engine {
     fn overlap_error(&self, i: usize, worst: (f64, Option<usize>), kind: EventKind) -> EngineError {
         EngineError::Overlap {
             time: self.time,
-            particle: i,
-            partner: worst.1,
+            particle: self.label[i] as usize,
+            partner: worst.1.map(|j| self.label[j] as usize),
             relative_overlap: worst.0,
             last_event: kind,
         }
@@ -1051,7 +1203,8 @@ impl Engine {
 
     /// Check every particle for overlaps beyond [`OVERLAP_TOLERANCE`].
     pub fn check_all_overlaps(&self) -> Result<(), EngineError> {
-        for i in 0..self.kin.len() {
+        for &i in &self.slot {
+            let i = i as usize;
             let worst = self.worst_overlap(i);
             if worst.0 > OVERLAP_TOLERANCE {
                 return Err(self.overlap_error(i, worst, EventKind::None));
@@ -1065,7 +1218,8 @@ impl Engine {
     pub fn kinetic_energy(&self) -> (f64, f64) {
         let mut trans = 0.0;
         let mut rot = 0.0;
-        for i in 0..self.kin.len() {
+        for &i in &self.slot {
+            let i = i as usize;
             let k = &self.kin[i];
             let mut v = k.v;
             v.z -= self.gravity * (self.time - k.t);
@@ -1078,7 +1232,8 @@ impl Engine {
     /// Total momentum now, in kg m/s.
     pub fn momentum(&self) -> DVec3 {
         let mut p = DVec3::ZERO;
-        for i in 0..self.kin.len() {
+        for &i in &self.slot {
+            let i = i as usize;
             let k = &self.kin[i];
             let mut v = k.v;
             v.z -= self.gravity * (self.time - k.t);
@@ -1090,9 +1245,12 @@ impl Engine {
     /// A read-only view of the synchronised state (call after [`Engine::run_until`]).
     pub fn view(&mut self) -> StateView<'_> {
         self.synchronise();
-        for i in 0..self.kin.len() {
-            self.view_positions[i] = self.kin[i].r;
-            self.view_velocities[i] = self.kin[i].v;
+        for (l, &i) in self.slot.iter().enumerate() {
+            let i = i as usize;
+            self.view_positions[l] = self.kin[i].r;
+            self.view_velocities[l] = self.kin[i].v;
+            self.view_omega[l] = self.omega[i];
+            self.view_images[l] = self.images[i];
         }
         let phase = self.drive.phase(self.time).rem_euclid(2.0 * std::f64::consts::PI);
         let periodic_z = self.setup.boundary == Lateral::PeriodicBox;
@@ -1118,11 +1276,48 @@ impl Engine {
             },
             positions_m: &self.view_positions,
             velocities_m_s: &self.view_velocities,
-            angular_velocities_rad_s: &self.omega,
-            images: &self.images,
+            angular_velocities_rad_s: &self.view_omega,
+            images: &self.view_images,
             species: &self.species,
             radii_m: &self.radii,
-            masses_kg: &self.mass,
+            masses_kg: &self.masses,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{RunConfig, run::build_engine};
+
+    /// Storage order is not physics: an engine whose particles are re-sorted after every
+    /// millisecond gives the same bits as one re-sorted only on its own schedule (two grids, side
+    /// walls, a shaken plate: the typical sample).
+    #[test]
+    fn reordering_the_storage_leaves_the_trajectory_bit_for_bit() {
+        let text = "seed = 3\n[sample]\nd_small_mm = 1.19\nlayers_large = 1.0\nlayers_small = 1.0\n\
+                    [[stage]]\nname = \"shake\"\nfrequency_hz = 15.0\ngamma = 4.5\ncycles = 10\n";
+        let (_, v) = RunConfig::parse(text).unwrap();
+        let mut a = build_engine(&v).unwrap();
+        assert!(a.two_grid);
+        let omega = 2.0 * std::f64::consts::PI * 15.0;
+        a.set_drive(Drive { amplitude_m: 4.5 * 9.81 / (omega * omega), frequency_hz: 15.0, origin_s: 0.0 }).unwrap();
+        let mut b = a.clone();
+        let mut t = 0.0;
+        for _ in 0..200 {
+            t += 1e-3;
+            a.run_until(t).unwrap();
+            b.run_until(t).unwrap();
+            b.reorder();
+        }
+        // The slots moved: labels are no longer in slot order.
+        assert!(b.label.iter().enumerate().any(|(s, &l)| s != l as usize));
+        assert_eq!(a.counts(), b.counts());
+        assert!(a.counts().pair > 10_000);
+        let (sa, sb) = (a.state(), b.state());
+        assert_eq!(sa, sb);
+        let bits =
+            |s: &EngineState| s.positions_m.iter().flat_map(|p| p.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&sa), bits(&sb));
     }
 }
