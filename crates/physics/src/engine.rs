@@ -29,8 +29,8 @@ mod state;
 pub use state::EngineState;
 
 use crate::boundary::Lateral;
+use crate::permutation::permute;
 use candidates::Candidates;
-pub(crate) use cells::permute;
 use cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE, Region, cross_ranges};
 
 /// Everything the engine needs to know about the system, in SI units.

@@ -10,7 +10,7 @@
 //!
 //! Layers, bottom up (each module uses only those before it): [`species`], [`boundary`],
 //! [`stage`] and [`event`] (plain enums and counts); [`dynamics`] (root finders) and
-//! [`collision`] (the Walton rule), pure primitives; [`error`]; [`queue`] (the event calendar);
+//! [`collision`] (the Walton rule), pure primitives; [`error`]; [`permutation`]; [`queue`] (the event calendar);
 //! [`observer`] (read-only views of the state); [`engine`], which schedules and applies the
 //! primitives; [`config`], a TOML text checked into an engine [`Setup`] and stages; [`init`], the
 //! starting state; [`run`], which drives stages and observers. The crate does no I/O.
@@ -25,6 +25,7 @@ pub mod error;
 pub mod event;
 pub mod init;
 pub mod observer;
+pub mod permutation;
 pub mod queue;
 pub mod run;
 pub mod species;

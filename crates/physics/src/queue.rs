@@ -141,11 +141,11 @@ impl EventQueue {
     /// moved leaf.
     pub fn permute(&mut self, old_of_new: &[u32], new_of_old: &[u32], done: &mut [bool]) {
         let n = old_of_new.len();
-        crate::engine::permute(&mut self.time[..n], old_of_new, done);
-        crate::engine::permute(&mut self.rank[..n], old_of_new, done);
-        crate::engine::permute(&mut self.list[..n], old_of_new, done);
-        crate::engine::permute(&mut self.next[..n], old_of_new, done);
-        crate::engine::permute(&mut self.prev[..n], old_of_new, done);
+        crate::permutation::permute(&mut self.time[..n], old_of_new, done);
+        crate::permutation::permute(&mut self.rank[..n], old_of_new, done);
+        crate::permutation::permute(&mut self.list[..n], old_of_new, done);
+        crate::permutation::permute(&mut self.next[..n], old_of_new, done);
+        crate::permutation::permute(&mut self.prev[..n], old_of_new, done);
         let map = |j: &mut u32| {
             if *j != NIL && (*j as usize) < n {
                 *j = new_of_old[*j as usize];

@@ -6,6 +6,7 @@
 //! when its cell coordinates there are kept up to date by cell-crossing events, and *linked* when
 //! it is also in that cell's list (so that others find it).
 
+use crate::permutation::permute;
 use glam::DVec3;
 
 /// No particle (end of a list); also marks a row past a closed end in a row table.
@@ -44,29 +45,6 @@ pub(super) struct Grid {
     /// For each row table entry, the image shift (0 or ±period) that brings a partner in that
     /// row next to a particle in the row of the table.
     shift_tables: [Vec<[f64; 2 * MAX_REACH as usize + 1]>; 3],
-}
-
-/// Reorder `v` in place so that `v[new]` becomes the old `v[old_of_new[new]]`, following the
-/// permutation's cycles; `done` is scratch of the same length.
-pub(crate) fn permute<T: Copy>(v: &mut [T], old_of_new: &[u32], done: &mut [bool]) {
-    done.fill(false);
-    for start in 0..v.len() {
-        if done[start] {
-            continue;
-        }
-        let first = v[start];
-        let mut at = start;
-        loop {
-            done[at] = true;
-            let from = old_of_new[at] as usize;
-            if from == start {
-                v[at] = first;
-                break;
-            }
-            v[at] = v[from];
-            at = from;
-        }
-    }
 }
 
 /// Largest integer not above `x`, without a libm call.
