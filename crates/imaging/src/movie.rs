@@ -252,9 +252,7 @@ pub fn render_frame(
             }
             let disk = raster.disks[k as usize];
             ids[px] = spheres[k as usize].id;
-            let nu = (i as f64 + 0.5 - disk.col) / disk.radius_px;
-            let nv = -(j as f64 + 0.5 - disk.row) / disk.radius_px;
-            let nd = (1.0 - nu * nu - nv * nv).max(0.0).sqrt();
+            let [nu, nv, nd] = disk.normal_at(i, j);
             let spot: f64 = halves
                 .iter()
                 .map(|hv| (nu * hv[0] + nv * hv[1] + nd * hv[2]).max(0.0).powf(light.shininess))

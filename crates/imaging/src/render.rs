@@ -369,6 +369,16 @@ pub(crate) struct Disk {
     pub(crate) radius_px: f64,
 }
 
+impl Disk {
+    /// The sphere's unit surface normal (u right, v up, towards the camera) seen at the centre
+    /// of pixel (`i`, `j`); 0 towards the camera outside the disk's rim.
+    pub(crate) fn normal_at(&self, i: usize, j: usize) -> [f64; 3] {
+        let nu = (i as f64 + 0.5 - self.col) / self.radius_px;
+        let nv = -(j as f64 + 0.5 - self.row) / self.radius_px;
+        [nu, nv, (1.0 - nu * nu - nv * nv).max(0.0).sqrt()]
+    }
+}
+
 /// Result of the geometric pass: for every pixel the index of the visible sphere and the depth
 /// of its surface (metres, towards the camera; −∞ for background).
 pub(crate) struct Raster {
@@ -634,9 +644,7 @@ pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> R
             }
             let disk = raster.disks[k as usize];
             ids[px] = spheres[k as usize].id;
-            let nu = (i as f64 + 0.5 - disk.col) / disk.radius_px;
-            let nv = -(j as f64 + 0.5 - disk.row) / disk.radius_px;
-            let nd = (1.0 - nu * nu - nv * nv).max(0.0).sqrt();
+            let [nu, nv, nd] = disk.normal_at(i, j);
             let n_l = (nu * l[0] + nv * l[1] + nd * l[2]).max(0.0);
             let n_h = (nu * hv[0] + nv * hv[1] + nd * hv[2]).max(0.0);
             let z = raster.depth[px];
