@@ -210,24 +210,31 @@ fn dump_writes_extended_xyz_frames() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
+/// The Python example `tests/python/NAME` of docs/hdf5-layout.md: checks that the docs embed it
+/// verbatim, then (unless `GRANSEG_SKIP_PY=1`) writes the short run `r.h5` into a scratch
+/// directory `what` and runs the script on it; `None` when skipped.
+fn docs_python_example(name: &str, what: &str) -> Option<(PathBuf, std::process::Output)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let script = std::fs::read_to_string(root.join("tests/python/run_example.py")).unwrap();
+    let script = std::fs::read_to_string(root.join("tests/python").join(name)).unwrap();
     let docs = std::fs::read_to_string(root.join("docs/hdf5-layout.md")).unwrap();
     assert!(
-        docs.contains(&format!("<!-- begin tests/python/run_example.py -->\n```python\n{script}```")),
+        docs.contains(&format!("<!-- begin tests/python/{name} -->\n```python\n{script}```")),
         "docs embed the script verbatim"
     );
     if std::env::var("GRANSEG_SKIP_PY").is_ok_and(|v| v == "1") {
-        eprintln!("GRANSEG_SKIP_PY=1: skipped the h5py check");
-        return;
+        eprintln!("GRANSEG_SKIP_PY=1: skipped the {what} check");
+        return None;
     }
-    let dir = scratch("h5py");
+    let dir = scratch(what);
     let o = run(&dir, SHORT, "r.h5");
     assert!(o.status.success());
-    let out =
-        Command::new("python3").arg(root.join("tests/python/run_example.py")).arg(dir.join("r.h5")).output().unwrap();
+    let out = Command::new("python3").arg(root.join("tests/python").join(name)).arg(dir.join("r.h5")).output().unwrap();
+    Some((dir, out))
+}
+
+#[test]
+fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
+    let Some((dir, out)) = docs_python_example("run_example.py", "h5py") else { return };
     assert!(
         out.status.success(),
         "python3 with h5py is needed (pip install h5py): {}",
@@ -261,25 +268,7 @@ fn the_h5py_run_file_example_of_the_docs_reads_what_rust_wrote() {
 
 #[test]
 fn pandas_loads_the_stage_log_and_the_series_in_one_line() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let script = std::fs::read_to_string(root.join("tests/python/pandas_example.py")).unwrap();
-    let docs = std::fs::read_to_string(root.join("docs/hdf5-layout.md")).unwrap();
-    assert!(
-        docs.contains(&format!("<!-- begin tests/python/pandas_example.py -->\n```python\n{script}```")),
-        "docs embed the script verbatim"
-    );
-    if std::env::var("GRANSEG_SKIP_PY").is_ok_and(|v| v == "1") {
-        eprintln!("GRANSEG_SKIP_PY=1: skipped the pandas check");
-        return;
-    }
-    let dir = scratch("pandas");
-    let o = run(&dir, SHORT, "r.h5");
-    assert!(o.status.success());
-    let out = Command::new("python3")
-        .arg(root.join("tests/python/pandas_example.py"))
-        .arg(dir.join("r.h5"))
-        .output()
-        .unwrap();
+    let Some((dir, out)) = docs_python_example("pandas_example.py", "pandas") else { return };
     if out.status.code() == Some(3) {
         eprintln!("skipped: {}", String::from_utf8_lossy(&out.stderr).trim());
         let _ = std::fs::remove_dir_all(&dir);
