@@ -104,9 +104,10 @@ impl Candidates {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::face::Face;
 
     fn pair(time: f64, partner: u32, count: u32) -> Pending {
-        Pending { time, partner, partner_count: count, kind: EventKind::Pair, face: 0 }
+        Pending { time, partner, partner_count: count, kind: EventKind::Pair, ..NO_EVENT }
     }
 
     fn times(c: &Candidates) -> Vec<f64> {
@@ -162,7 +163,7 @@ mod tests {
         for (t, j) in [(1.0, 1), (2.0, 2), (3.0, 3), (4.0, 4)] {
             c.offer(pair(t, j, 0));
         }
-        let wall = Pending { time: 2.5, kind: EventKind::Wall, face: 1, ..NO_EVENT };
+        let wall = Pending { time: 2.5, kind: EventKind::Wall, face: Face::new(0, true), ..NO_EVENT };
         c.offer(wall);
         assert_eq!(times(&c), [1.0, 2.0, 2.5]);
         assert_eq!(c.horizon, 3.0);

@@ -1,0 +1,268 @@
+//! Prediction: the earliest event of a particle (cell crossing, side wall, pair, plate, lid),
+//! entered in the queue as its one pending event.
+
+use glam::DVec3;
+
+use super::Engine;
+use super::candidates::Candidates;
+use super::cells::{Grid, NONE};
+use super::face::{Crossing, Face};
+use super::scan::Visitor;
+use super::storage::Kin;
+use crate::boundary::Lateral;
+use crate::dynamics::{self, Gap, SinusoidGap};
+use crate::event::EventKind;
+
+/// The one pending event of a particle.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Pending {
+    pub(super) time: f64,
+    pub(super) partner: u32,
+    pub(super) partner_count: u32,
+    pub(super) kind: EventKind,
+    /// The side wall hit, or the cell face left.
+    pub(super) face: Face,
+    /// A cell crossing in the coarse grid.
+    pub(super) coarse: bool,
+}
+
+pub(super) const NO_EVENT: Pending = Pending {
+    time: f64::INFINITY,
+    partner: NONE,
+    partner_count: 0,
+    kind: EventKind::None,
+    face: Face::NONE,
+    coarse: false,
+};
+
+/// Gap below which a sphere counts as touching the plate or lid, relative to its radius.
+pub(super) const TOUCH_TOLERANCE: f64 = 1e-12;
+
+/// Which partners a prediction scans.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Rescan {
+    /// All neighbours (after a collision, or when the kept candidates do not serve).
+    Full,
+    /// Right after this crossing: the cells that entered the region, if a kept
+    /// candidate is still valid.
+    Entered(Crossing),
+    /// After a stale pop: none, if a kept candidate is still valid.
+    Stale,
+}
+
+/// The earliest pair collisions of a particle with state `k` at time `now`; `PERIODIC` says
+/// whether image shifts apply (with none, the shift is skipped), `GRAVITY` whether g ≠ 0 (with
+/// g = 0, the periodic box, the terms in g are skipped: they are exact zeros there, so the
+/// results are the same bits).
+pub(super) struct PairSearch<const PERIODIC: bool, const GRAVITY: bool> {
+    /// The particle's centre, velocity and radius.
+    r: DVec3,
+    v: DVec3,
+    radius: f64,
+    now: f64,
+    g: f64,
+    best: Candidates,
+    /// Partners may be kept already (an incremental scan).
+    again: bool,
+}
+
+impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<PERIODIC, GRAVITY> {
+    #[inline(always)]
+    fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
+        let kj = &e.kin[j];
+        let dt = self.now - kj.t;
+        let g = self.g;
+        // Partner's state now.
+        let (dv, rj) = if GRAVITY {
+            (
+                DVec3::new(self.v.x - kj.v.x, self.v.y - kj.v.y, self.v.z - (kj.v.z - g * dt)),
+                DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt),
+            )
+        } else {
+            (self.v - kj.v, kj.r + kj.v * dt)
+        };
+        // The cell's image shift instead of a minimum-image search (the same image for every
+        // pair that can reach contact).
+        let dr = if PERIODIC { (self.r - rj) + shift } else { self.r - rj };
+        // The root without branches; then one branch, taken for a collision that can matter:
+        // a candidate at or after the horizon is not needed (`engine/candidates.rs`: the kept
+        // ones serve only before it, and a full scan finds it again). Offering those at the
+        // horizon too (`<=`, and then `< ∞`) costs 4–8 % (measured).
+        let t = self.now + dynamics::pair_time_or_inf(dr, dv, self.radius + kj.radius);
+        if t < self.best.horizon {
+            let c =
+                Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, ..NO_EVENT };
+            if self.again { self.best.offer_again(c) } else { self.best.offer(c) }
+        }
+    }
+}
+
+impl Engine {
+    /// Earliest exit of a centre with state `k` from the cell at coordinates `c` of `grid`:
+    /// (time from now, face), +∞ if none.
+    #[inline]
+    pub(super) fn exit(grid: &Grid, c: [u32; 3], k: &Kin, g: f64) -> (f64, Face) {
+        let mut best = (f64::INFINITY, Face::NONE);
+        for (axis, &ca) in c.iter().enumerate().take(2) {
+            let (lo, hi) = grid.bounds(ca, axis);
+            if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], lo, hi) {
+                let bound = if up { hi } else { lo };
+                if bound.is_finite() && tau < best.0 {
+                    best = (tau, Face::new(axis, up));
+                }
+            }
+        }
+        let (lo, hi) = grid.bounds(c[2], 2);
+        // A centre that rises to the upper face leaves through it before it could fall back to
+        // the lower one.
+        if hi.is_finite()
+            && let Some(tau) = dynamics::parabola_exit_up(k.r.z, k.v.z, g, hi)
+        {
+            if tau < best.0 {
+                best = (tau, Face::new(2, true));
+            }
+        } else if lo.is_finite()
+            && let Some(tau) = dynamics::parabola_exit_down(k.r.z, k.v.z, g, lo)
+            && tau < best.0
+        {
+            best = (tau, Face::new(2, false));
+        }
+        best
+    }
+
+    /// Predict the earliest event of particle `i` (whose state is at the current time) and
+    /// enter it in the queue.
+    pub(super) fn predict(&mut self, i: usize) {
+        self.predict_from(i, Rescan::Full);
+    }
+
+    /// As [`Engine::predict`], scanning for partners as `rescan` says: the kept candidates serve
+    /// while one is valid (see [`candidates`]); else all neighbours are scanned.
+    pub(super) fn predict_from(&mut self, i: usize, rescan: Rescan) {
+        let now = self.time;
+        let k = self.kin[i];
+        // The scan shows `i` to itself, which only a state at `now` rejects (zero separation).
+        debug_assert_eq!(k.t, now, "particle {i} predicted from a state not at the current time");
+        let g = self.gravity;
+
+        // Cell crossing (of either grid).
+        let mut x_coarse = false;
+        let (mut x_tau, mut x_face) = Self::exit(&self.fine, self.fine.coords[i], &k, g);
+        if self.big[i] {
+            let (tau, face) = Self::exit(&self.coarse, self.coarse.coords[i], &k, g);
+            if tau < x_tau {
+                x_tau = tau;
+                x_coarse = true;
+                x_face = face;
+            }
+        }
+
+        // Collisions: the kept candidates if one is still valid, else the side walls, then the
+        // pairs.
+        let mut kept = self.coll[i];
+        let reuse = match rescan {
+            Rescan::Full => None,
+            Rescan::Entered(_) | Rescan::Stale => {
+                let count = &self.count;
+                kept.earliest_valid(|e| count[e.partner as usize] == e.partner_count)
+            }
+        };
+        let (best, entered) = match (reuse, rescan) {
+            (Some(first), Rescan::Stale) => {
+                // No scan at all: every unchanged partner was seen, the kept ones are exact.
+                self.coll[i] = kept;
+                (Some(first), None)
+            }
+            (Some(_), Rescan::Entered(crossing)) => (None, Some(crossing)),
+            _ => {
+                kept = Candidates::EMPTY;
+                // Side walls: planar, moving only vertically, so the times are linear in x and y.
+                if self.setup.boundary == Lateral::Walls {
+                    let w = self.setup.width_m;
+                    for axis in 0..2 {
+                        if let Some((tau, up)) = dynamics::linear_exit(k.r[axis], k.v[axis], k.radius, w - k.radius) {
+                            kept.offer(Pending {
+                                time: now + tau,
+                                kind: EventKind::Wall,
+                                face: Face::new(axis, up),
+                                ..NO_EVENT
+                            });
+                        }
+                    }
+                }
+                (None, None)
+            }
+        };
+        let mut best = match best {
+            Some(first) => first,
+            None => {
+                let again = entered.is_some();
+                let cands = match (self.any_periodic, g != 0.0) {
+                    (true, true) => {
+                        let mut search =
+                            PairSearch::<true, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                    (true, false) => {
+                        let mut search =
+                            PairSearch::<true, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                    (false, true) => {
+                        let mut search =
+                            PairSearch::<false, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                    (false, false) => {
+                        let mut search =
+                            PairSearch::<false, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
+                        self.visit(i, entered, &mut search);
+                        search.best
+                    }
+                };
+                self.coll[i] = cands;
+                cands.list[0]
+            }
+        };
+        if now + x_tau <= best.time {
+            best = Pending { time: now + x_tau, kind: EventKind::Cell, face: x_face, coarse: x_coarse, ..NO_EVENT };
+        }
+
+        // Plate and lid, searched only up to the best event found so far.
+        if self.setup.boundary != Lateral::PeriodicBox {
+            let horizon = (best.time - now).min(1e3);
+            let mut gap = SinusoidGap {
+                z: k.r.z,
+                vz: k.v.z,
+                g,
+                radius: k.radius,
+                offset: 0.0,
+                amplitude: self.drive.amplitude_m,
+                omega: self.drive.omega(),
+                phase: self.drive.phase(now),
+                above: false,
+            };
+            let tol = TOUCH_TOLERANCE * k.radius;
+            if let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
+                && now + tau < best.time
+            {
+                best = Pending { time: now + tau, kind: EventKind::Plate, ..NO_EVENT };
+            }
+            gap.above = true;
+            gap.offset = self.setup.height_m;
+            let horizon = horizon.min(best.time - now);
+            if gap.lower_bound(horizon) <= tol
+                && let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
+                && now + tau < best.time
+            {
+                best = Pending { time: now + tau, kind: EventKind::Lid, ..NO_EVENT };
+            }
+        }
+
+        self.pending[i] = best;
+        self.queue.update(i, best.time);
+    }
+}

@@ -1,0 +1,121 @@
+//! The neighbour scan: every particle in the cells within reach of a particle, shown to a
+//! [`Visitor`] (the pair search of a prediction, the overlap search of the checks).
+
+use glam::DVec3;
+
+use super::Engine;
+use super::cells::{CellSet, Grid, MAX_REACH, NONE};
+use super::face::Crossing;
+
+/// Something shown every candidate partner of a particle by [`Engine::visit`], the particle
+/// itself included: the scan does not skip it, which would cost a branch per partner (a pair
+/// search rejects it anyway: with its state at the current time, zero separation is not an
+/// approach).
+pub(super) trait Visitor {
+    /// Partner `j` (possibly the particle itself), whose image next to the particle is shifted by
+    /// `shift`.
+    fn see(&mut self, engine: &Engine, j: usize, shift: DVec3);
+}
+
+impl Engine {
+    /// Walk the lists of the cells of `set` around `c` in `grid`, showing every particle in them
+    /// to `v`. Where the x rows neither wrap nor end within reach, each run of cells along x is
+    /// a stretch of `head`; elsewhere the cells go one by one through the row tables.
+    #[inline(always)]
+    pub(super) fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
+        let (rx, ry, rz) = (grid.rows(c[0], 0), grid.rows(c[1], 1), grid.rows(c[2], 2));
+        let (sx, sy, sz) = (grid.shifts(c[0], 0), grid.shifts(c[1], 1), grid.shifts(c[2], 2));
+        if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
+            // Offset x of a run is cell c[0] + x − MAX_REACH, at stride 1.
+            let x_base = c[0] as u64 - MAX_REACH as u64;
+            for run in &set.runs {
+                // A row past a closed end is NONE, which puts the sum past the end of `head`.
+                let row = ry[run.y as usize] as u64 + rz[run.z as usize] as u64 + x_base;
+                let Some(heads) = grid.head.get((row + run.x0 as u64) as usize..=(row + run.x1 as u64) as usize) else {
+                    continue;
+                };
+                let shift = DVec3::new(0.0, sy[run.y as usize], sz[run.z as usize]);
+                for &head in heads {
+                    let mut j = head;
+                    while j != NONE {
+                        let ju = j as usize;
+                        v.see(self, ju, shift);
+                        j = grid.next[ju];
+                    }
+                }
+            }
+            return;
+        }
+        for &[ox, oy, oz] in &set.offsets {
+            let cell = rx[ox as usize] as u64 + ry[oy as usize] as u64 + rz[oz as usize] as u64;
+            let Some(&head) = grid.head.get(cell as usize) else {
+                continue;
+            };
+            let shift = DVec3::new(sx[ox as usize], sy[oy as usize], sz[oz as usize]);
+            let mut j = head;
+            while j != NONE {
+                let ju = j as usize;
+                v.see(self, ju, shift);
+                j = grid.next[ju];
+            }
+        }
+    }
+
+    /// Show `v` every possible partner of particle `i`: all of them (`entered` = None), or,
+    /// right after the crossing `entered` of `i`, those in the cells that entered its region.
+    #[inline(always)]
+    pub(super) fn visit<V: Visitor>(&self, i: usize, entered: Option<Crossing>, v: &mut V) {
+        if !self.big[i] {
+            let c = self.fine.coords[i];
+            let offsets = match entered {
+                Some(crossing) => &self.region_ff.entering[crossing.face.index()],
+                None => &self.region_ff.all,
+            };
+            self.scan_region(&self.fine, c, offsets, v);
+            if self.two_grid {
+                // Large partners: the coarse cells within σ of the own fine cell.
+                let s2 = self.sigma_fb * self.sigma_fb;
+                let rx = &self.ranges_fb[0][c[0] as usize];
+                let ry = &self.ranges_fb[1][c[1] as usize];
+                let rz = &self.ranges_fb[2][c[2] as usize];
+                let (nx, ny, nz) = (rx.len as usize, ry.len as usize, rz.len as usize);
+                for z in 0..nz {
+                    for y in 0..ny {
+                        let gyz = rz.gap2[z] + ry.gap2[y];
+                        if gyz >= s2 {
+                            continue;
+                        }
+                        let row = (ry.rows[y] + rz.rows[z]) as usize;
+                        for x in 0..nx {
+                            if gyz + rx.gap2[x] >= s2 {
+                                continue;
+                            }
+                            let shift = DVec3::new(rx.shift[x], ry.shift[y], rz.shift[z]);
+                            let mut j = self.coarse.head[row + rx.rows[x] as usize];
+                            while j != NONE {
+                                v.see(self, j as usize, shift);
+                                j = self.coarse.next[j as usize];
+                            }
+                        }
+                    }
+                }
+            }
+        } else {
+            let cf = self.fine.coords[i];
+            let cc = self.coarse.coords[i];
+            let (bf, bb) = (&self.region_bf, &self.region_bb);
+            match entered {
+                None => {
+                    self.scan_region(&self.fine, cf, &bf.all, v);
+                    self.scan_region(&self.coarse, cc, &bb.all, v);
+                }
+                Some(Crossing { face, coarse: false }) => {
+                    self.scan_region(&self.fine, cf, &bf.entering[face.index()], v)
+                }
+                Some(Crossing { face, coarse: true }) => {
+                    self.scan_region(&self.coarse, cc, &bb.entering[face.index()], v)
+                }
+            }
+        }
+    }
+}
