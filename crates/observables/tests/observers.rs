@@ -10,6 +10,9 @@ use granseg_observables::{
     centres_of_mass_m, segregation_state, weighted_temperature_ratio,
 };
 use granseg_physics::{Observer, Sampling, Species};
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 const D_L: f64 = 2.38e-3;
 const M_L: f64 = 5.9e-5;
@@ -33,17 +36,17 @@ fn close(got: f64, expected: f64, rel: f64, what: &str) {
     assert!((got - expected).abs() <= rel * expected.abs().max(1e-300), "{what}: got {got}, expected {expected}");
 }
 
-/// Deterministic uniform numbers in [0, 1) (xorshift64*), so tests need no RNG crate.
-struct Uniform(u64);
+/// Seeded uniform numbers in [0, 1) and standard normal deviates, reproducible from the seed.
+struct Uniform(Xoshiro256PlusPlus);
 impl Uniform {
+    fn new(seed: u64) -> Uniform {
+        Uniform(Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
     fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        self.0.random()
     }
     fn normal(&mut self) -> f64 {
-        (-2.0 * (1.0 - self.next()).ln()).sqrt() * (2.0 * PI * self.next()).cos()
+        StandardNormal.sample(&mut self.0)
     }
 }
 
@@ -93,7 +96,7 @@ fn lattice_with_set_velocities_gives_hand_computed_temperatures() {
 #[test]
 fn density_integrates_to_the_particle_count_and_sparse_bins_are_missing() {
     let mut p = Profiles::with_default_bins(D_L, 20.0 * D_L, EVERY).unwrap();
-    let mut u = Uniform(7);
+    let mut u = Uniform::new(7);
     for sample in 0..20 {
         let mut s = tube();
         for _ in 0..30 {
@@ -133,7 +136,7 @@ fn uniform_maxwellian_gas_has_its_temperature_in_every_bin() {
     let t_set = 2.0 * M_L * G * D_L;
     let sd = (t_set / M_L).sqrt();
     let mut p = Profiles::new(D_L, 10.0 * D_L, EVERY).unwrap();
-    let mut u = Uniform(11);
+    let mut u = Uniform::new(11);
     for _ in 0..40 {
         let mut s = tube();
         for _ in 0..1000 {

@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 use rand::{Rng, RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::boundary::Lateral;
@@ -22,13 +23,6 @@ pub fn stream(seed: u64, stream: u32) -> Xoshiro256PlusPlus {
         rng.jump();
     }
     rng
-}
-
-/// Standard normal deviate (Box–Muller), so the stream alone fixes the result.
-fn normal(rng: &mut impl Rng) -> f64 {
-    let u: f64 = 1.0 - rng.random::<f64>();
-    let v: f64 = rng.random();
-    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
 }
 
 /// Place the particles of a validated config: large first in the index order, then small; their
@@ -77,7 +71,8 @@ pub fn place(config: &Validated) -> Result<Vec<ParticleInit>, ConfigError> {
     let mut particles: Vec<ParticleInit> = (0..n)
         .map(|i| {
             let d = 2.0 * radius(i);
-            let v = DVec3::new(normal(&mut rng), normal(&mut rng), normal(&mut rng)) * s.initial_speed_m_s;
+            let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
+            let v = DVec3::new(normal(), normal(), normal()) * s.initial_speed_m_s;
             ParticleInit {
                 position_m: placed[i].expect("every sphere placed"),
                 velocity_m_s: v,

@@ -10,7 +10,7 @@
 use granseg_physics::Engine;
 
 use super::stats::mean_and_error;
-use super::theory::barometric_mean_height;
+use super::theory::{barometric_mean_height, microcanonical_height_factor};
 use super::{Check, Criterion, Error, Quality, engine_error, engine_from_toml};
 
 const D_MM: f64 = 2.38;
@@ -103,13 +103,18 @@ pub fn run(quality: Quality, events: &mut u64) -> Result<Vec<Check>, Error> {
     let ratio: Vec<f64> = block_h.iter().zip(&block_kt).map(|(h, t)| h / (t / (mass * g))).collect();
     let area = (WIDTH_MM * 1e-3).powi(2);
     let lid_room = HEIGHT_MM * 1e-3 - sigma;
-    let expected = barometric_mean_height(n as f64, sigma, area, lambda, lid_room) / lambda;
-    let ideal = barometric_mean_height(n as f64, 1e-9 * sigma, area, lambda, lid_room) / lambda;
+    // The gas is isolated (elastic, floor at rest): its ensemble is microcanonical, with the
+    // kinetic degrees of freedom that kT is measured over.
+    let finite_n = microcanonical_height_factor(n, 3 * n - 2, lambda, lid_room);
+    let expected = barometric_mean_height(n as f64, sigma, area, lambda, lid_room) / lambda * finite_n;
+    let ideal = barometric_mean_height(n as f64, 1e-9 * sigma, area, lambda, lid_room) / lambda * finite_n;
     Ok(vec![Check {
         group: "barometric",
         quantity: format!("mean height above contact ⟨z − R⟩/λ, λ = kT/(mg) = {:.1} d", lambda / sigma),
         expected,
-        source: format!("hydrostatics with Carnahan–Starling (ideal gas: {ideal:.4})"),
+        source: format!(
+            "hydrostatics with Carnahan–Starling × the microcanonical finite-N factor {finite_n:.4} (ideal gas: {ideal:.4})"
+        ),
         measured: mean_and_error(&ratio),
         error_from: format!("{} blocks of {:.0} s, N = {n}, {seeds} seed(s)", ratio.len(), measure_s / blocks as f64),
         criterion: Criterion::Within { sigmas: 3.0, extra: 0.0 },

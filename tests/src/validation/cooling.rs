@@ -13,6 +13,7 @@ use granseg_physics::collision::{Q_SOLID_SPHERE, Surface};
 use granseg_physics::{Engine, ParticleInit};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_distr::Distribution;
 
 /// Relative tolerance of the Haff checks where the first-Sonine, Enskog rate is known to be
 /// approximate (e = 0.7; φ = 0.1).
@@ -204,10 +205,7 @@ fn rotational_temperature(engine: &mut Engine) -> f64 {
     2.0 * engine.kinetic_energy().1 / (3.0 * engine.len() as f64)
 }
 
-/// Standard normal deviate (Box–Muller).
+/// Standard normal deviate.
 fn gauss(rng: &mut Xoshiro256PlusPlus) -> f64 {
-    use rand::RngExt;
-    let u: f64 = 1.0 - rng.random::<f64>();
-    let v: f64 = rng.random();
-    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    rand_distr::StandardNormal.sample(rng)
 }
