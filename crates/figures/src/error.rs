@@ -36,6 +36,14 @@ pub enum Error {
         /// Dataset name.
         name: String,
     },
+    /// A dataset a figure reads as numbers holds bytes.
+    #[error("run {key}: dataset {name:?} holds bytes, not numbers")]
+    NotFloats {
+        /// Key of the run.
+        key: String,
+        /// Dataset name.
+        name: String,
+    },
     /// An unknown figure id.
     #[error("unknown figure id {0:?} (see docs/figures.md)")]
     UnknownFigure(String),

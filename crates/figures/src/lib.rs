@@ -39,7 +39,7 @@ pub mod spec;
 pub mod stats;
 
 pub use error::{Error, Result};
-pub use output::{Array, Attr, Data, FigureOutput};
+pub use output::{Attr, FigureOutput, rgb_image};
 pub use plan::{Plan, PlanEntry, PlanTask};
 pub use quality::{Preset, Quality};
 pub use registry::{Figure, all, find, select};

@@ -38,11 +38,12 @@ impl RunResult {
 
     /// The first value of a dataset (a scalar).
     pub fn scalar(&self, name: &str) -> Result<f64> {
-        Ok(self.dataset(name)?.values.first().copied().unwrap_or(f64::NAN))
+        Ok(self.values(name)?.first().copied().unwrap_or(f64::NAN))
     }
 
     /// The values of a dataset.
     pub fn values(&self, name: &str) -> Result<&[f64]> {
-        Ok(&self.dataset(name)?.values)
+        let d = self.dataset(name)?;
+        d.f64s().ok_or_else(|| Error::NotFloats { key: self.key.clone(), name: name.to_owned() })
     }
 }

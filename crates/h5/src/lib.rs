@@ -54,5 +54,5 @@ pub use checkpoint::{CHECKPOINT_FORMAT, read_checkpoint, write_checkpoint};
 pub use element::Element;
 pub use error::{Error, Result};
 pub use reader::{H5Reader, ObjectKind};
-pub use run_file::{Provenance, RUN_FORMAT, RUN_FORMAT_V1, read_stage_log, write_run_file};
+pub use run_file::{Provenance, RUN_FORMAT, RUN_FORMAT_V1, read_stage_log, write_dataset, write_run_file};
 pub use writer::{DatasetWriter, GroupWriter, H5Writer};

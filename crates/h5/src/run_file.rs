@@ -2,14 +2,14 @@
 
 use std::path::Path;
 
-use granseg_observables::Dataset;
 use granseg_observables::segregation::SegregationState;
+use granseg_observables::{Dataset, Values};
 use granseg_physics::config::StageKind;
 use granseg_physics::run::StageRecord;
 use granseg_physics::{EventCounts, RunOutput};
 use ndarray::ArrayView1;
 
-use crate::{Error, H5Reader, H5Writer, Result};
+use crate::{Error, GroupWriter, H5Reader, H5Writer, Result};
 
 /// Identifies the layout version of a run file (root attribute `format`): version 2 keeps the
 /// stage log and the event counts of the time series as parallel 1-D datasets (one per column,
@@ -262,8 +262,21 @@ pub fn write_run_file(
             Some((g, n)) => (format!("observers/{g}"), n),
             None => ("observers".to_string(), d.name.as_str()),
         };
-        let g = w.group(&group)?;
-        g.dataset_shaped(name, &d.values, &d.shape, &d.units)?.describe(&d.description)?;
+        write_dataset(&w.group(&group)?, name, d)?;
     }
     w.finish()
+}
+
+/// Write `d` as the dataset `name` of `g`: its values in their shape, its units and
+/// description, and the attribute `missing` where it says what a NaN means.
+pub fn write_dataset(g: &GroupWriter<'_>, name: &str, d: &Dataset) -> Result<()> {
+    let out = match &d.values {
+        Values::F64(a) => g.dataset(name, a.view(), &d.units)?,
+        Values::U8(a) => g.dataset(name, a.view(), &d.units)?,
+    };
+    out.describe(&d.description)?;
+    if let Some(m) = &d.missing {
+        out.attr_str("missing", m)?;
+    }
+    Ok(())
 }

@@ -80,13 +80,13 @@ impl Datasets for MostExpanded {
         let xyz = self.positions.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
         let name = |n: &str| join(prefix, n);
         vec![
-            Dataset {
-                name: name("position"),
-                units: "m".into(),
-                description: "particle centres in the most expanded sampled state of the measuring stage".into(),
-                shape: vec![n, 3],
-                values: xyz,
-            },
+            Dataset::shaped(
+                &name("position"),
+                "m",
+                "particle centres in the most expanded sampled state of the measuring stage",
+                vec![n, 3],
+                xyz,
+            ),
             Dataset::vector(&name("radius"), "m", "particle radii", self.radii.clone()),
             Dataset::vector(
                 &name("species"),

@@ -324,12 +324,9 @@ impl Datasets for FlowField {
             for (s, name) in SPECIES_NAMES.iter().enumerate() {
                 let (u, w) = p.means(s);
                 let shape = vec![self.rows, n];
-                let with = |field: &str, units: &str, description: String, values: Vec<f64>| Dataset {
-                    name: join(prefix, &format!("{plane}/{field}_{name}")),
-                    units: units.to_owned(),
-                    description,
-                    shape: shape.clone(),
-                    values,
+                let with = |field: &str, units: &str, description: String, values: Vec<f64>| {
+                    let at = join(prefix, &format!("{plane}/{field}_{name}"));
+                    Dataset::shaped(&at, units, &description, shape.clone(), values)
                 };
                 out.push(with(
                     &format!("v{axis}"),

@@ -32,7 +32,7 @@ mod state;
 pub mod theory;
 
 pub use convection::SidewallConvection;
-pub use dataset::{Dataset, Datasets};
+pub use dataset::{Dataset, Datasets, Values};
 pub use error::Error;
 pub use flow::FlowField;
 pub use frames::{FrameRecorder, RecordedFrame};

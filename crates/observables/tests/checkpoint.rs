@@ -81,7 +81,9 @@ impl Observers {
 }
 
 fn bits(d: &[Dataset]) -> Vec<(String, Vec<usize>, Vec<u64>)> {
-    d.iter().map(|d| (d.name.clone(), d.shape.clone(), d.values.iter().map(|x| x.to_bits()).collect())).collect()
+    d.iter()
+        .map(|d| (d.name.clone(), d.shape().to_vec(), d.f64s().unwrap().iter().map(|x| x.to_bits()).collect()))
+        .collect()
 }
 
 #[test]

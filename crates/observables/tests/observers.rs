@@ -250,7 +250,7 @@ fn segregation_series_records_one_state_per_sample() {
     assert_eq!(p, [(0, 1), (0, 0), (1, 0)]);
     let data = series.datasets("seg");
     let times = data.iter().find(|d| d.name == "seg/time").unwrap();
-    assert_eq!(times.values, [0.0, 0.1, 0.2]);
+    assert_eq!(times.f64s().unwrap(), [0.0, 0.1, 0.2]);
 }
 
 // ---------------------------------------------------------------- convection
@@ -316,7 +316,7 @@ fn flow_field_means_per_cell_by_hand() {
     // datasets carry the shape (rows × columns) and NaN where empty
     let data = f.datasets("flow");
     let vz = data.iter().find(|d| d.name == "flow/xz/vz_large").unwrap();
-    assert_eq!(vz.shape, vec![3, 5]);
+    assert_eq!(vz.shape(), [3, 5]);
     assert_eq!(vz.units, "m/s");
     // a saved state restores to the same datasets
     let mut g = FlowField::new(2.0 * D_L, 6.0 * D_L, EVERY).unwrap();
@@ -354,11 +354,11 @@ fn flow_field_vertical_transport_by_distance_to_the_sides_by_hand() {
     assert!(f.zone_mean_vz(1).unwrap()[2].is_nan(), "no small particle in the centre");
     let data = f.datasets("flow");
     let area = data.iter().find(|d| d.name == "flow/zones/area").unwrap();
-    for (got, expected) in area.values.iter().zip([64.0, 32.0, 4.0]) {
+    for (got, expected) in area.f64s().unwrap().iter().zip([64.0, 32.0, 4.0]) {
         close(*got, expected * D_L * D_L, 1e-12, "zone area");
     }
     let edges = data.iter().find(|d| d.name == "flow/zones/wall_distance").unwrap();
-    close(edges.values[2], 4.0 * D_L, 1e-12, "lower edge of the centre zone");
+    close(edges.f64s().unwrap()[2], 4.0 * D_L, 1e-12, "lower edge of the centre zone");
     let mut g = FlowField::new(2.0 * D_L, 6.0 * D_L, EVERY).unwrap();
     g.restore_state(&f.save_state().unwrap()).unwrap();
     assert_eq!(format!("{:?}", g.datasets("flow")), format!("{:?}", data));
@@ -510,7 +510,6 @@ fn built_observers_report_consistent_datasets() {
         assert!(!data.is_empty());
         for d in data {
             assert!(d.name.starts_with(&format!("{}/", o.name())), "{}", d.name);
-            assert_eq!(d.shape.iter().product::<usize>(), d.values.len(), "{}", d.name);
             assert!(!d.units.is_empty() && !d.description.is_empty(), "{}", d.name);
         }
     }
@@ -701,7 +700,8 @@ at_stop_ends = true
         granseg_physics::run(&validated, &mut refs, &mut |_| {}).unwrap()
     };
     let data = built[0].results();
-    let get = |name: &str| data.iter().find(|d| d.name == format!("segregation/{name}")).unwrap().values.clone();
+    let get =
+        |name: &str| data.iter().find(|d| d.name == format!("segregation/{name}")).unwrap().f64s().unwrap().to_vec();
     let stop_ends: Vec<f64> = out.stages.iter().filter(|s| s.name.starts_with("stop")).map(|s| s.end_s).collect();
     assert_eq!(get("time"), stop_ends);
     let last = segregation_state(

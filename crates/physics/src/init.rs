@@ -2,7 +2,7 @@
 //! (or in the whole periodic box), from one seeded stream.
 
 use glam::DVec3;
-use rand::{Rng, RngExt, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 

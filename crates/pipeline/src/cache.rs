@@ -70,13 +70,8 @@ fn walk(r: &H5Reader, group: &str, prefix: &str, out: &mut BTreeMap<String, Data
             Some(ObjectKind::Group) => walk(r, &at, &name, out)?,
             Some(ObjectKind::Dataset) => {
                 let values = r.read_vec::<f64>(&at)?;
-                let d = Dataset {
-                    name: name.clone(),
-                    units: r.units(&at)?,
-                    description: r.description(&at)?.unwrap_or_default(),
-                    shape: r.shape(&at)?,
-                    values,
-                };
+                let description = r.description(&at)?.unwrap_or_default();
+                let d = Dataset::shaped(&name, &r.units(&at)?, &description, r.shape(&at)?, values);
                 out.insert(name, d);
             }
             None => {}

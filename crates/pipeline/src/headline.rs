@@ -3,13 +3,10 @@
 
 use std::collections::BTreeMap;
 
-use granseg_figures::{Data, FigureOutput, RunResult};
+use granseg_figures::{FigureOutput, RunResult};
 
 fn values<'a>(out: &'a FigureOutput, name: &str) -> Option<&'a [f64]> {
-    match &out.array(name)?.data {
-        Data::F64(v) => Some(v),
-        Data::U8(_) => None,
-    }
+    out.array(name)?.f64s()
 }
 
 fn fmt(v: f64) -> String {

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use granseg_figures::{Attr, Data, FigureOutput};
-use granseg_h5::H5Writer;
+use granseg_figures::{Attr, FigureOutput};
+use granseg_h5::{H5Writer, write_dataset};
 
 /// Write `DIR/ID.h5` and `DIR/ID.png`.
 pub fn figure(dir: &Path, id: &str, out: &FigureOutput) -> Result<()> {
@@ -30,15 +30,7 @@ pub fn figure(dir: &Path, id: &str, out: &FigureOutput) -> Result<()> {
             Some(g) => w.group(g)?,
             None => w.root(),
         };
-        let d = match &a.data {
-            Data::F64(v) => g.dataset_shaped(name, v, &a.shape, &a.units),
-            Data::U8(v) => g.dataset_shaped(name, v, &a.shape, &a.units),
-        }
-        .with_context(|| format!("{}: dataset {}", h5.display(), a.name))?;
-        d.describe(&a.description)?;
-        if let Some(m) = &a.missing {
-            d.attr_str("missing", m)?;
-        }
+        write_dataset(&g, name, a).with_context(|| format!("{}: dataset {}", h5.display(), a.name))?;
     }
     drop(root);
     w.finish().with_context(|| format!("writing {}", h5.display()))?;

@@ -12,8 +12,8 @@ use glam::DVec3;
 use granseg_physics::collision::{Q_SOLID_SPHERE, Surface};
 use granseg_physics::{Engine, ParticleInit};
 use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_distr::Distribution;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Relative tolerance of the Haff checks where the first-Sonine, Enskog rate is known to be
 /// approximate (e = 0.7; φ = 0.1).

@@ -6,9 +6,11 @@ use granseg_observables::theory::barrat_trizac::{BinaryMixture, barrat_trizac_te
 use granseg_physics::config::Lateral;
 
 use super::{gammas, point, point_gamma, scalar_stats, vector_stats};
+use granseg_observables::Dataset;
+
 use crate::error::Result;
 use crate::figure::{Context, Figure};
-use crate::output::{Array, FigureOutput};
+use crate::output::FigureOutput;
 use crate::plot::{Marker, Panel, Plot, Series};
 use crate::quality::Quality;
 use crate::samples::SampleId;
@@ -44,8 +46,8 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
                 })
                 .collect();
             let prefix = format!("{name}/f{f}");
-            arrays.push(Array::vector(&format!("{prefix}/amplitude"), "d_L", "plate amplitude A", a.clone()));
-            arrays.push(Array::vector(&format!("{prefix}/gamma"), "1", "Γ", g.to_vec()));
+            arrays.push(Dataset::vector(&format!("{prefix}/amplitude"), "d_L", "plate amplitude A", a.clone()));
+            arrays.push(Dataset::vector(&format!("{prefix}/gamma"), "1", "Γ", g.to_vec()));
             for (species, marker_size_large) in [("small", false), ("large", true)] {
                 let mut m = Vec::new();
                 let mut e = Vec::new();
@@ -68,9 +70,9 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
                     )
                     .with_err(e.clone()),
                 );
-                arrays.push(Array::vector(&format!("{prefix}/v_{species}"), "mm/s", &format!("mean vertical velocity of {species} particles in the layer at the side walls, over all phases of the measuring cycles"), m).missing(V_MISSING));
+                arrays.push(Dataset::vector(&format!("{prefix}/v_{species}"), "mm/s", &format!("mean vertical velocity of {species} particles in the layer at the side walls, over all phases of the measuring cycles"), m).missing(V_MISSING));
                 arrays.push(
-                    Array::vector(&format!("{prefix}/v_{species}_std"), "mm/s", "spread over runs", e)
+                    Dataset::vector(&format!("{prefix}/v_{species}_std"), "mm/s", "spread over runs", e)
                         .missing(V_MISSING),
                 );
             }
@@ -151,10 +153,15 @@ fn fig12(ctx: &Context<'_>) -> Result<FigureOutput> {
             let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, 15.0, super::segregation::GAMMA_LARGE_A))?;
             for species in ["small", "large"] {
                 let (m, sd) = scalar_stats(&r, &format!("sidewall_convection/mean_vertical_velocity_{species}"))?;
-                out.arrays.push(Array::scalar(&format!("{name}/f15/v_{species}_gamma7"), "mm/s", "mean vertical velocity at the side walls at 15 Hz, Γ 7 (the one drive of this ratio at this preset)", m * 1e3).missing(V_MISSING));
+                out.arrays.push(Dataset::scalar(&format!("{name}/f15/v_{species}_gamma7"), "mm/s", "mean vertical velocity at the side walls at 15 Hz, Γ 7 (the one drive of this ratio at this preset)", m * 1e3).missing(V_MISSING));
                 out.arrays.push(
-                    Array::scalar(&format!("{name}/f15/v_{species}_gamma7_std"), "mm/s", "spread over runs", sd * 1e3)
-                        .missing(V_MISSING),
+                    Dataset::scalar(
+                        &format!("{name}/f15/v_{species}_gamma7_std"),
+                        "mm/s",
+                        "spread over runs",
+                        sd * 1e3,
+                    )
+                    .missing(V_MISSING),
                 );
             }
         }
@@ -208,14 +215,14 @@ fn fig09(ctx: &Context<'_>) -> Result<FigureOutput> {
             n.iter().zip(&height).map(|(n, z)| n * z).sum::<f64>() / t
         };
         let (com_l, com_s) = (com(&nl), com(&ns));
-        arrays.push(Array::vector(
+        arrays.push(Dataset::vector(
             &format!("{prefix}/height"),
             "d_L",
             "bin centre heights above the lowest plate position",
             h.clone(),
         ));
         arrays.push(
-            Array::scalar(
+            Dataset::scalar(
                 &format!("{prefix}/centre_of_mass_large"),
                 "d_L",
                 "mean height of the large particles from n(z)",
@@ -224,7 +231,7 @@ fn fig09(ctx: &Context<'_>) -> Result<FigureOutput> {
             .missing("NaN if the profile holds no sample"),
         );
         arrays.push(
-            Array::scalar(
+            Dataset::scalar(
                 &format!("{prefix}/centre_of_mass_small"),
                 "d_L",
                 "mean height of the small particles from n(z)",
@@ -254,7 +261,7 @@ fn fig09(ctx: &Context<'_>) -> Result<FigureOutput> {
             ]) {
                 let v = vals[..top].to_vec();
                 p.series.push(Series::new(species, v.clone(), h.clone(), k + 1, marker, k == 0).points_only());
-                let a = Array::vector(
+                let a = Dataset::vector(
                     &format!("{prefix}/{name}_{species}"),
                     units,
                     &format!("{desc} of the {species} particles, mean over runs"),
@@ -354,19 +361,19 @@ fn tab2(ctx: &Context<'_>) -> Result<FigureOutput> {
         panels: vec![panel],
     });
     out.arrays = vec![
-        Array::vector("diameter_ratio", "1", "d_L/d_S", x),
-        Array::vector("barrat_trizac", "1", "Barrat & Trizac 2002 for our samples' counts, e = 0.78, dilute", bt),
-        Array::vector("barrat_trizac_paper", "1", "Barrat & Trizac as printed in Table II", paper_bt),
-        Array::vector("md_horizontal", "1", "our T_L/T_S: Eq. 6 with horizontal temperatures in each of 20 phase bins, averaged over the cycle (§V D); mean over runs", h).missing(ratio_missing),
-        Array::vector("md_horizontal_std", "1", "spread over runs", h_sd).missing(ratio_missing),
-        Array::vector("md_horizontal_cycle_spread", "1", "standard deviation of the horizontal Eq. 6 over the phase bins (the paper's ± is of this kind); mean over runs", h_cycle).missing(ratio_missing),
-        Array::vector("md_horizontal_pooled", "1", "Eq. 6 of the horizontal profiles pooled over all phases; mean over runs", h_pooled).missing(ratio_missing),
-        Array::vector("md_vertical", "1", "our T_L/T_S from the vertical temperatures, phase bins averaged over the cycle", v).missing(ratio_missing),
-        Array::vector("md_vertical_std", "1", "spread over runs", v_sd).missing(ratio_missing),
-        Array::vector("md_vertical_pooled", "1", "Eq. 6 of the vertical profiles pooled over all phases", v_pooled).missing(ratio_missing),
-        Array::vector("md_horizontal_phase90", "1", "our T_L/T_S, horizontal, at plate phase 90° only", hp).missing(ratio_missing),
-        Array::vector("md_paper", "1", "the paper's MD values of Table II", paper_md),
-        Array::vector("md_paper_err", "1", "the paper's errors of those values", paper_err),
+        Dataset::vector("diameter_ratio", "1", "d_L/d_S", x),
+        Dataset::vector("barrat_trizac", "1", "Barrat & Trizac 2002 for our samples' counts, e = 0.78, dilute", bt),
+        Dataset::vector("barrat_trizac_paper", "1", "Barrat & Trizac as printed in Table II", paper_bt),
+        Dataset::vector("md_horizontal", "1", "our T_L/T_S: Eq. 6 with horizontal temperatures in each of 20 phase bins, averaged over the cycle (§V D); mean over runs", h).missing(ratio_missing),
+        Dataset::vector("md_horizontal_std", "1", "spread over runs", h_sd).missing(ratio_missing),
+        Dataset::vector("md_horizontal_cycle_spread", "1", "standard deviation of the horizontal Eq. 6 over the phase bins (the paper's ± is of this kind); mean over runs", h_cycle).missing(ratio_missing),
+        Dataset::vector("md_horizontal_pooled", "1", "Eq. 6 of the horizontal profiles pooled over all phases; mean over runs", h_pooled).missing(ratio_missing),
+        Dataset::vector("md_vertical", "1", "our T_L/T_S from the vertical temperatures, phase bins averaged over the cycle", v).missing(ratio_missing),
+        Dataset::vector("md_vertical_std", "1", "spread over runs", v_sd).missing(ratio_missing),
+        Dataset::vector("md_vertical_pooled", "1", "Eq. 6 of the vertical profiles pooled over all phases", v_pooled).missing(ratio_missing),
+        Dataset::vector("md_horizontal_phase90", "1", "our T_L/T_S, horizontal, at plate phase 90° only", hp).missing(ratio_missing),
+        Dataset::vector("md_paper", "1", "the paper's MD values of Table II", paper_md),
+        Dataset::vector("md_paper_err", "1", "the paper's errors of those values", paper_err),
     ];
     out.attr_f64("frequency_hz", 15.0);
     out.attr_f64("gamma", super::segregation::GAMMA_LARGE_A);
@@ -412,13 +419,13 @@ fn fig14(ctx: &Context<'_>) -> Result<FigureOutput> {
         let r = ctx.results(&fig14_point(q, a))?;
         let (lag, _) = vector_stats(&r, "msd/lag_time")?;
         let prefix = format!("a{a}");
-        arrays.push(Array::vector(&format!("{prefix}/lag_time"), "s", "lag time", lag.clone()).missing(missing));
+        arrays.push(Dataset::vector(&format!("{prefix}/lag_time"), "s", "lag time", lag.clone()).missing(missing));
         for (species, filled, marker) in [("large", true, Marker::Triangle), ("small", false, Marker::Circle)] {
             let (m, _) = vector_stats(&r, &format!("msd/msd_total_{species}"))?;
             let (mh, _) = vector_stats(&r, &format!("msd/msd_horizontal_{species}"))?;
             s.push(Series::new(&format!("A {a} d_L {species}"), lag.clone(), m.clone(), k, marker, filled));
             arrays.push(
-                Array::vector(
+                Dataset::vector(
                     &format!("{prefix}/msd_total_{species}"),
                     "d_L^2",
                     &format!("<|Δr|²> of the {species} particles, unwrapped, mean over runs"),
@@ -427,7 +434,7 @@ fn fig14(ctx: &Context<'_>) -> Result<FigureOutput> {
                 .missing(missing),
             );
             arrays.push(
-                Array::vector(
+                Dataset::vector(
                     &format!("{prefix}/msd_horizontal_{species}"),
                     "d_L^2",
                     &format!("<Δx² + Δy²> of the {species} particles"),

@@ -11,9 +11,11 @@ use granseg_physics::config::Lateral;
 use image::{DynamicImage, RgbImage};
 
 use super::{first, point_gamma};
+use granseg_observables::Dataset;
+
 use crate::error::Result;
 use crate::figure::{Context, Figure};
-use crate::output::{Array, FigureOutput};
+use crate::output::{FigureOutput, rgb_image};
 use crate::plot::Plot;
 use crate::quality::Quality;
 use crate::result::RunResult;
@@ -67,19 +69,20 @@ fn fig01(ctx: &Context<'_>) -> Result<FigureOutput> {
         ],
     });
     out.arrays = vec![
-        Array::image(
-            "annotated",
-            "diffuse-light bottom view with circles on the large particles found (RGB)",
-            &annotated,
-        ),
-        Array::image("point_light", "point-light bottom view (grey as RGB)", &point_rgb),
-        Array::vector("large_x", "px", "column of each large particle found", large.iter().map(|d| d.x).collect()),
-        Array::vector("large_y", "px", "row of each large particle found", large.iter().map(|d| d.y).collect()),
-        Array::scalar("found_large", "1", "large particles found by the counter", v.found_large as f64),
-        Array::scalar("visible_large", "1", "large particles visible (id buffer)", v.visible_large as f64),
-        Array::scalar("large_count_error", "1", "|found − visible| / visible, large particles", v.large_count_error())
-            .missing("NaN if no large particle is visible"),
-        Array::scalar("error_rate", "1", "counter errors per visible particle", v.error_rate())
+        rgb_image("annotated", "diffuse-light bottom view with circles on the large particles found (RGB)", &annotated),
+        rgb_image("point_light", "point-light bottom view (grey as RGB)", &point_rgb),
+        Dataset::vector("large_x", "px", "column of each large particle found", large.iter().map(|d| d.x).collect()),
+        Dataset::vector("large_y", "px", "row of each large particle found", large.iter().map(|d| d.y).collect()),
+        Dataset::scalar("found_large", "1", "large particles found by the counter", v.found_large as f64),
+        Dataset::scalar("visible_large", "1", "large particles visible (id buffer)", v.visible_large as f64),
+        Dataset::scalar(
+            "large_count_error",
+            "1",
+            "|found − visible| / visible, large particles",
+            v.large_count_error(),
+        )
+        .missing("NaN if no large particle is visible"),
+        Dataset::scalar("error_rate", "1", "counter errors per visible particle", v.error_rate())
             .missing("NaN if no particle is visible"),
     ];
     out.attr_f64("px_per_d_large", IMAGE_PX_PER_D_LARGE);
@@ -135,14 +138,14 @@ fn fig02(ctx: &Context<'_>) -> Result<FigureOutput> {
         let rgb: RgbImage = DynamicImage::ImageLuma8(frame.image).to_rgb8();
         let a = spec.amplitude_d_large();
         let name = format!("f{f}_gamma{g}");
-        arrays.push(Array::image(
+        arrays.push(rgb_image(
             &format!("{name}/side_view"),
             "high-speed camera frame of the wall y = 0 (granseg_imaging::movie, default options) in the most expanded sampled state (RGB)",
             &rgb,
         ));
-        arrays.push(Array::scalar(&format!("{name}/amplitude"), "d_L", "plate amplitude A", a));
-        arrays.push(Array::scalar(&format!("{name}/time"), "s", "time of the state", r.scalar("expansion/time")?));
-        arrays.push(Array::scalar(
+        arrays.push(Dataset::scalar(&format!("{name}/amplitude"), "d_L", "plate amplitude A", a));
+        arrays.push(Dataset::scalar(&format!("{name}/time"), "s", "time of the state", r.scalar("expansion/time")?));
+        arrays.push(Dataset::scalar(
             &format!("{name}/mean_height"),
             "m",
             "mean centre height of all particles in that state",

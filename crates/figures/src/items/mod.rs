@@ -10,12 +10,12 @@ use granseg_physics::config::Lateral;
 
 use crate::error::Result;
 use crate::figure::{Context, Figure};
-use crate::output::Array;
 use crate::quality::Quality;
 use crate::result::RunResult;
 use crate::samples::SampleId;
 use crate::spec::{Amplitude, RunSpec};
 use crate::stats::{mean, p_of, std};
+use granseg_observables::Dataset;
 
 /// Every figure and table of the paper, in its order.
 pub(crate) static FIGURES: &[Figure] = &[
@@ -145,33 +145,33 @@ pub(crate) fn sweep_arrays(
     x_description: &str,
     x: &[f64],
     points: &[SegStats],
-) -> Vec<Array> {
+) -> Vec<Dataset> {
     let name = |n: &str| if prefix.is_empty() { n.to_owned() } else { format!("{prefix}/{n}") };
     let col = |f: &dyn Fn(&SegStats) -> f64| points.iter().map(f).collect::<Vec<f64>>();
-    let mut out = vec![Array::vector(&name(x_name), x_units, x_description, x.to_vec())];
+    let mut out = vec![Dataset::vector(&name(x_name), x_units, x_description, x.to_vec())];
     for (method, images, what) in [
         ("heights", false, "by the height rule (simulation's method)"),
         ("images", true, "from synthetic top/bottom images (experiment's method)"),
     ] {
         let o = if images { 2 } else { 0 };
-        out.push(Array::vector(
+        out.push(Dataset::vector(
             &name(&format!("n_top_{method}")),
             "1",
             &format!("mean n_t over runs, {what}"),
             col(&|s| s.mean(o)),
         ));
         out.push(
-            Array::vector(&name(&format!("n_top_{method}_std")), "1", "spread of n_t over runs", col(&|s| s.std(o)))
+            Dataset::vector(&name(&format!("n_top_{method}_std")), "1", "spread of n_t over runs", col(&|s| s.std(o)))
                 .missing(STD_MISSING),
         );
-        out.push(Array::vector(
+        out.push(Dataset::vector(
             &name(&format!("n_bottom_{method}")),
             "1",
             &format!("mean n_b over runs, {what}"),
             col(&|s| s.mean(o + 1)),
         ));
         out.push(
-            Array::vector(
+            Dataset::vector(
                 &name(&format!("n_bottom_{method}_std")),
                 "1",
                 "spread of n_b over runs",
@@ -180,7 +180,7 @@ pub(crate) fn sweep_arrays(
             .missing(STD_MISSING),
         );
         out.push(
-            Array::vector(
+            Dataset::vector(
                 &name(&format!("p_{method}")),
                 "1",
                 &format!("p = n_t/(n_t+n_b) of the mean counts, {what}"),
@@ -189,7 +189,7 @@ pub(crate) fn sweep_arrays(
             .missing(P_MISSING),
         );
         out.push(
-            Array::vector(
+            Dataset::vector(
                 &name(&format!("p_{method}_std")),
                 "1",
                 "spread over runs of the per-run p",
@@ -198,7 +198,7 @@ pub(crate) fn sweep_arrays(
             .missing(P_MISSING),
         );
     }
-    out.push(Array::vector(&name("runs"), "1", "runs averaged per point", col(&|s| s.runs.len() as f64)));
+    out.push(Dataset::vector(&name("runs"), "1", "runs averaged per point", col(&|s| s.runs.len() as f64)));
     out
 }
 

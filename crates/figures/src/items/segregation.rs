@@ -12,9 +12,11 @@ use granseg_imaging::{
 };
 
 use super::{P_MISSING, SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
+use granseg_observables::Dataset;
+
 use crate::error::Result;
 use crate::figure::{Context, Figure};
-use crate::output::{Array, FigureOutput};
+use crate::output::FigureOutput;
 use crate::plot::{Marker, Panel, Plot, Series};
 use crate::quality::Quality;
 use crate::result::RunResult;
@@ -216,22 +218,22 @@ fn p_of_mean_counts(c: &[TopBottom]) -> f64 {
 }
 
 /// The calibration's arrays under `calibration/`.
-fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Array> {
+fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Dataset> {
     let (nb, nt) = (cal.grid.bottom.len(), cal.grid.top.len());
     vec![
-        Array::vector(
+        Dataset::vector(
             "calibration/cutoff_bottom",
             "d_L",
             "bottom cutoffs tried (large particle at the bottom if its centre is below)",
             cal.grid.bottom.clone(),
         ),
-        Array::vector(
+        Dataset::vector(
             "calibration/cutoff_top",
             "d_L",
             "top cutoffs tried (at the top if its centre is this far above the small particles' mean)",
             cal.grid.top.clone(),
         ),
-        Array::shaped(
+        Dataset::shaped(
             "calibration/mismatch",
             "1",
             "rms over runs of the count differences between height rule and images, both views; rows \
@@ -239,25 +241,25 @@ fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Array> {
             vec![nb, nt],
             cal.mismatch.clone(),
         ),
-        Array::vector(
+        Dataset::vector(
             "calibration/optimum",
             "d_L",
             "calibrated cutoffs (bottom, top) over every run of the preset with this diameter ratio",
             vec![cal.optimum.bottom_within_d_large, cal.optimum.top_above_small_d_large],
         ),
-        Array::vector(
+        Dataset::vector(
             "calibration/optimum_std",
             "d_L",
             "spread of the optimum (bottom, top) over bootstrap resamples of the runs",
             cal.optimum_std.to_vec(),
         ),
-        Array::vector(
+        Dataset::vector(
             "calibration/mismatch_optimum_paper",
             "1",
             "mismatch at the calibrated and at the paper's cutoffs (0.7, 0.3)",
             vec![cal.mismatch_optimum, cal.mismatch_paper],
         ),
-        Array::shaped(
+        Dataset::shaped(
             "calibration/p_mismatch",
             "1",
             "rms over drives of the difference of p by the height rule and by the images; rows \
@@ -265,19 +267,24 @@ fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Array> {
             vec![nb, nt],
             cal.p_mismatch.clone(),
         ),
-        Array::vector(
+        Dataset::vector(
             "calibration/dp_held_out",
             "1",
             "per drive of the calibration, |p_images - p_heights| with the cutoffs calibrated on the other drives",
             cal.groups.iter().map(|g| g.dp_held_out).collect(),
         )
         .missing(P_MISSING),
-        Array::scalar("calibration/runs", "1", "runs calibrated on", cal.counts.len() as f64),
-        Array::vector("calibration/p_images", "1", "p of the mean image counts per Γ", p3[0].clone())
+        Dataset::scalar("calibration/runs", "1", "runs calibrated on", cal.counts.len() as f64),
+        Dataset::vector("calibration/p_images", "1", "p of the mean image counts per Γ", p3[0].clone())
             .missing(P_MISSING),
-        Array::vector("calibration/p_paper", "1", "p of the mean height counts per Γ, paper's cutoffs", p3[1].clone())
-            .missing(P_MISSING),
-        Array::vector(
+        Dataset::vector(
+            "calibration/p_paper",
+            "1",
+            "p of the mean height counts per Γ, paper's cutoffs",
+            p3[1].clone(),
+        )
+        .missing(P_MISSING),
+        Dataset::vector(
             "calibration/p_calibrated",
             "1",
             "p of the mean height counts per Γ, calibrated cutoffs",
@@ -345,16 +352,16 @@ fn fig04(ctx: &Context<'_>) -> Result<FigureOutput> {
         panels: vec![panel],
     });
     out.arrays = vec![
-        Array::vector(
+        Dataset::vector(
             "time",
             "s",
             "shaking time since the end of mixing at each stop (the shaker is stopped, the bed comes to rest, the heights are counted, shaking resumes)",
             t,
         ),
-        Array::vector("n_top", "1", "mean n_t over runs by the height rule, bed at rest after each stop", nt),
-        Array::vector("n_top_std", "1", "spread of n_t over runs", nt_s).missing(super::STD_MISSING),
-        Array::vector("n_bottom", "1", "mean n_b over runs by the height rule, bed at rest after each stop", nb),
-        Array::vector("n_bottom_std", "1", "spread of n_b over runs", nb_s).missing(super::STD_MISSING),
+        Dataset::vector("n_top", "1", "mean n_t over runs by the height rule, bed at rest after each stop", nt),
+        Dataset::vector("n_top_std", "1", "spread of n_t over runs", nt_s).missing(super::STD_MISSING),
+        Dataset::vector("n_bottom", "1", "mean n_b over runs by the height rule, bed at rest after each stop", nb),
+        Dataset::vector("n_bottom_std", "1", "spread of n_b over runs", nb_s).missing(super::STD_MISSING),
     ];
     out.arrays.extend(sweep_arrays("final", "gamma", "1", "Γ of the shake", &[FIG04_GAMMA], &[final_stats]));
     out.attr_f64("frequency_hz", 15.0);
@@ -409,9 +416,9 @@ fn curves(ctx: &Context<'_>, sample: SampleId, lateral: Lateral, freqs: &[f64]) 
         .collect()
 }
 
-fn curve_arrays(prefix: &str, c: &Curve) -> Vec<Array> {
+fn curve_arrays(prefix: &str, c: &Curve) -> Vec<Dataset> {
     let mut a = sweep_arrays(prefix, "gamma", "1", "dimensionless acceleration Γ", &c.gamma, &c.points);
-    a.push(Array::vector(&format!("{prefix}/amplitude"), "d_L", "plate amplitude A", c.amplitude.clone()));
+    a.push(Dataset::vector(&format!("{prefix}/amplitude"), "d_L", "plate amplitude A", c.amplitude.clone()));
     a
 }
 
@@ -828,7 +835,7 @@ fn fig15(ctx: &Context<'_>) -> Result<FigureOutput> {
                 .collect::<Result<_>>()?;
             s.extend(count_series(&format!("{layers} layers"), &a, &pts, true, k + 1, MARKERS[k]));
             let mut arr = sweep_arrays(&format!("ratio{ratio}/layers{layers}"), "gamma", "1", "Γ at 15 Hz", g, &pts);
-            arr.push(Array::vector(
+            arr.push(Dataset::vector(
                 &format!("ratio{ratio}/layers{layers}/amplitude"),
                 "d_L",
                 "plate amplitude A",

@@ -3,9 +3,11 @@
 
 use granseg_observables::theory::{SegregationPrediction, epsilon_cond, epsilon_vf, hong_prediction};
 
+use granseg_observables::Dataset;
+
 use crate::error::{Error, Result};
 use crate::figure::{Context, Figure};
-use crate::output::{Array, FigureOutput};
+use crate::output::FigureOutput;
 use crate::plot::Plot;
 use crate::quality::Quality;
 use crate::samples::SampleId;
@@ -79,11 +81,11 @@ fn tab1(_: &Context<'_>) -> Result<FigureOutput> {
         rows,
     });
     out.arrays = vec![
-        Array::vector("diameter_ratio", "1", "d_L/d_S of each sample (order: attribute `samples`)", ratio),
-        Array::vector("volume_ratio", "1", "V_L/V_S of each sample", volume),
-        Array::vector("epsilon_vf", "1", "ε_vf = (d_L/d_S)³, Eq. 4", vf),
-        Array::vector("epsilon_cond", "1", "ε_cond = (d_L/d_S)³ (ρ_L/ρ_S)(h_L/h_S), Eq. 2, same material", cond),
-        Array::vector(
+        Dataset::vector("diameter_ratio", "1", "d_L/d_S of each sample (order: attribute `samples`)", ratio),
+        Dataset::vector("volume_ratio", "1", "V_L/V_S of each sample", volume),
+        Dataset::vector("epsilon_vf", "1", "ε_vf = (d_L/d_S)³, Eq. 4", vf),
+        Dataset::vector("epsilon_cond", "1", "ε_cond = (d_L/d_S)³ (ρ_L/ρ_S)(h_L/h_S), Eq. 2, same material", cond),
+        Dataset::vector(
             "hong_prediction",
             "1",
             "1 = BNE (void filling wins), -1 = RBNE (condensation wins), 0 = on the boundary",
