@@ -25,8 +25,8 @@ pub const DEFAULT_OUT: &str = "out/figures";
 #[derive(Debug, clap::Args)]
 pub struct FiguresArgs {
     /// Quality preset.
-    #[arg(long, value_enum, default_value_t = QualityArg(Quality::Quick))]
-    pub quality: QualityArg,
+    #[arg(long, value_enum, default_value_t = Quality::Quick)]
+    pub quality: Quality,
     /// Only these items (comma-separated ids, see docs/figures.md).
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
@@ -69,22 +69,6 @@ pub struct FiguresArgs {
     pub quiet: bool,
 }
 
-/// A quality preset on the command line: clap lists and checks the names of [`Quality::ALL`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct QualityArg(pub Quality);
-
-impl clap::ValueEnum for QualityArg {
-    fn value_variants<'a>() -> &'a [Self] {
-        const ALL: [QualityArg; 3] =
-            [QualityArg(Quality::ALL[0]), QualityArg(Quality::ALL[1]), QualityArg(Quality::ALL[2])];
-        &ALL
-    }
-
-    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
-        Some(clap::builder::PossibleValue::new(self.0.name()))
-    }
-}
-
 /// `--shard I/N`: the plan's runs with index ≡ I mod N, 0 ≤ I < N.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -115,7 +99,7 @@ impl std::fmt::Display for Shard {
 
 /// Run the command.
 pub fn run(args: &FiguresArgs) -> Result<()> {
-    let quality = args.quality.0;
+    let quality = args.quality;
     let figures = granseg_figures::select(&args.only)?;
     let plan = Plan::new(&figures, quality)?;
     if let Some(path) = &args.plan {
@@ -288,8 +272,8 @@ mod tests {
     #[test]
     fn every_quality_preset_is_a_value_of_the_option() {
         let names: Vec<String> =
-            QualityArg::value_variants().iter().map(|q| q.to_possible_value().unwrap().get_name().to_owned()).collect();
+            Quality::value_variants().iter().map(|q| q.to_possible_value().unwrap().get_name().to_owned()).collect();
         assert_eq!(names, Quality::ALL.map(|q| q.name().to_owned()));
-        assert_eq!(QualityArg::from_str("paper", false), Ok(QualityArg(Quality::Paper)));
+        assert_eq!(Quality::from_str("paper", false), Ok(Quality::Paper));
     }
 }

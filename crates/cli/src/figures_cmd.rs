@@ -31,9 +31,9 @@ pub enum FiguresCommand {
 /// Which figures, at which quality.
 #[derive(clap::Args)]
 pub struct Selection {
-    /// Quality preset: smoke, quick or paper.
-    #[arg(long, default_value = "quick")]
-    quality: String,
+    /// Quality preset.
+    #[arg(long, value_enum, default_value_t = Quality::Quick)]
+    quality: Quality,
     /// Only these items (comma-separated ids, docs/figures.md).
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
@@ -41,9 +41,8 @@ pub struct Selection {
 
 impl Selection {
     fn plan(&self) -> Result<Plan> {
-        let quality: Quality = self.quality.parse().map_err(|e| input_error(format!("--quality: {e}")))?;
         let figures = granseg_figures::select(&self.only).map_err(|e| input_error(format!("--only: {e}")))?;
-        Ok(Plan::new(&figures, quality)?)
+        Ok(Plan::new(&figures, self.quality)?)
     }
 }
 

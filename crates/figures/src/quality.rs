@@ -7,8 +7,10 @@ use std::str::FromStr;
 
 use crate::error::Error;
 
-/// The three presets of `cargo xtask figures --quality`.
+/// The three presets of `cargo xtask figures --quality` (with the `clap` feature, a
+/// `clap::ValueEnum` whose values are the preset names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Quality {
     /// Every figure end to end in a few minutes on 2 cores (CI).
     Smoke,

@@ -3,6 +3,10 @@
 //! Parsing is `serde` with unknown fields rejected; [`RunConfig::validate`] then checks every
 //! value and names the field, the value and what is allowed. Nothing here reads files: callers
 //! pass the TOML text.
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "a limit written `!(x <= MAX)` rejects NaN as well, which `x > MAX` would let through"
+)]
 
 use serde::{Deserialize, Serialize};
 
