@@ -4,6 +4,11 @@
 //! Sphere CSV: a header naming the columns `x_m,y_m,z_m,radius_m,id` (any order; extra columns
 //! are ignored), one sphere per line, SI units; blank lines and lines starting with `#` are
 //! skipped.
+//!
+//! The CSV read here is a minimal one, the files this crate writes and what a spreadsheet or
+//! `pandas.to_csv(index=False)` writes from numbers: fields separated by commas and trimmed of
+//! spaces, no quoting. Errors name the source, the line (1-based, counting every line) and the
+//! field.
 
 use std::io::Write;
 use std::path::Path;
@@ -24,25 +29,27 @@ fn img_err(path: &Path) -> impl FnOnce(image::ImageError) -> Error + '_ {
     move |source| Error::Image { path: path.display().to_string(), source }
 }
 
-/// A CSV text split into its header's column names and its data rows (1-based line number, fields).
-type CsvLines<'a> = (Vec<&'a str>, Vec<(usize, Vec<&'a str>)>);
+/// A CSV text split into its header (1-based line number, column names) and its data rows
+/// (1-based line number, fields).
+type CsvLines<'a> = ((usize, Vec<&'a str>), Vec<(usize, Vec<&'a str>)>);
 
 /// Data lines of a CSV text with their 1-based line numbers, and the header's column names.
 fn csv_lines<'a>(text: &'a str, source_name: &str) -> Result<CsvLines<'a>> {
     let mut lines =
         text.lines().enumerate().map(|(k, l)| (k + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let Some((_, header)) = lines.next() else {
+    let Some((at, header)) = lines.next() else {
         return Err(Error::Csv { source_name: source_name.into(), line: 0, message: "no header".into() });
     };
-    let header = header.split(',').map(str::trim).collect();
+    let header = (at, header.split(',').map(str::trim).collect());
     let rows = lines.map(|(k, l)| (k, l.split(',').map(str::trim).collect())).collect();
     Ok((header, rows))
 }
 
-fn column(header: &[&str], name: &str, source_name: &str) -> Result<usize> {
+fn column(header: &(usize, Vec<&str>), name: &str, source_name: &str) -> Result<usize> {
+    let (line, header) = header;
     header.iter().position(|h| *h == name).ok_or_else(|| Error::Csv {
         source_name: source_name.into(),
-        line: 1,
+        line: *line,
         message: format!("header lacks column `{name}` (has {})", header.join(",")),
     })
 }
@@ -210,4 +217,54 @@ pub fn parse_truth_csv(text: &str, source_name: &str) -> Result<Vec<TruthParticl
 pub fn read_truth_csv(path: &Path) -> Result<Vec<TruthParticle>> {
     let text = std::fs::read_to_string(path).map_err(io_err(path))?;
     parse_truth_csv(&text, &path.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spheres_are_read_in_any_column_order_with_comments_and_extra_columns() {
+        let text = "# a packing\n\n id , radius_m,z_m,y_m,x_m,species\n3,0.001,0.5,0.25,0.125,large\n# end\n7,0.0005,1,2,3,small\n";
+        let s = parse_spheres_csv(text, "t.csv").unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!((s[0].id, s[0].center, s[0].radius), (3, [0.125, 0.25, 0.5], 0.001));
+        assert_eq!((s[1].id, s[1].center, s[1].radius), (7, [3.0, 2.0, 1.0], 0.0005));
+    }
+
+    #[test]
+    fn what_is_written_is_read_back() {
+        let spheres = vec![
+            Sphere { center: [0.1, 0.2, 0.3], radius: 0.00119, id: 0 },
+            Sphere { center: [1e-3, 2.5e-2, 7.0], radius: 0.000595, id: 41 },
+        ];
+        let mut text = Vec::new();
+        write_spheres_csv(&mut text, &spheres).unwrap();
+        let back = parse_spheres_csv(std::str::from_utf8(&text).unwrap(), "mem").unwrap();
+        assert_eq!(back.len(), 2);
+        for (a, b) in spheres.iter().zip(&back) {
+            assert_eq!((a.center, a.radius, a.id), (b.center, b.radius, b.id));
+        }
+        let truth = vec![TruthParticle { id: 5, x: 10.25, y: 3.5, radius_px: 20.0, class: SizeClass::Large }];
+        let mut text = Vec::new();
+        write_truth_csv(&mut text, &truth).unwrap();
+        let back = parse_truth_csv(std::str::from_utf8(&text).unwrap(), "mem").unwrap();
+        assert_eq!((back[0].id, back[0].x, back[0].y, back[0].radius_px), (5, 10.25, 3.5, 20.0));
+        assert_eq!(back[0].class, SizeClass::Large);
+    }
+
+    #[test]
+    fn errors_name_the_source_the_line_and_the_field() {
+        let message = |text: &str| parse_spheres_csv(text, "s.csv").unwrap_err().to_string();
+        let e = message("# header below\nx_m,y_m,z_m,radius_m\n");
+        assert!(e.contains("s.csv") && e.contains("line 2") && e.contains("`id`"), "{e}");
+        let e = message("x_m,y_m,z_m,radius_m,id\n0,0,0,0.001,1\n0,abc,0,0.001,2\n");
+        assert!(e.contains("line 3") && e.contains("y_m = `abc`"), "{e}");
+        // A row with a field missing names the field.
+        let e = message("x_m,y_m,z_m,radius_m,id\n0,0,0,0.001\n");
+        assert!(e.contains("line 2") && e.contains("id = ``"), "{e}");
+        assert!(message("").contains("no header"));
+        let e = parse_truth_csv("id,x_px,y_px,radius_px,class\n1,2,3,4,medium\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("medium"), "{e}");
+    }
 }
