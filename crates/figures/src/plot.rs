@@ -543,15 +543,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel, figure: &
         legend_place(p, [x0, x1, y0, y1], plot_px, (lw + 50, lh + 20))
     };
     let mut chart = builder(&area).build_cartesian_2d(x0..x1, y0..y1).map_err(|e| plot_err(figure, e))?;
-    let fmt = |log: bool| {
-        move |v: &f64| {
-            if log {
-                format!("{:.2e}", 10f64.powf(*v))
-            } else {
-                format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string()
-            }
-        }
-    };
+    let fmt = |log: bool| move |v: &f64| tick_label(*v, log);
     chart
         .configure_mesh()
         .disable_mesh()
@@ -702,9 +694,31 @@ fn draw_table(
     Ok(())
 }
 
+/// The label of an axis tick at `v` (its log₁₀ on a log axis): three decimals at most, trailing
+/// zeros dropped, and no "-0" where a tick near zero rounds to it.
+fn tick_label(v: f64, log: bool) -> String {
+    if log {
+        return format!("{:.2e}", 10f64.powf(v));
+    }
+    let text = format!("{v:.3}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".to_owned() } else { text.to_owned() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_are_short_and_never_negative_zero() {
+        assert_eq!(tick_label(0.25, false), "0.25");
+        assert_eq!(tick_label(2.0, false), "2");
+        assert_eq!(tick_label(-1.5, false), "-1.5");
+        assert_eq!(tick_label(-0.0, false), "0");
+        assert_eq!(tick_label(-1e-17, false), "0");
+        assert_eq!(tick_label(-0.0004, false), "0");
+        assert_eq!(tick_label(2.0, true), "1.00e2");
+    }
 
     #[test]
     fn a_panel_renders_with_text_and_is_not_blank() {
