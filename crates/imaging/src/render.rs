@@ -11,6 +11,7 @@
 
 use image::{GrayImage, ImageBuffer, Luma};
 use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::error::{Error, Result, non_negative, positive};
@@ -705,7 +706,6 @@ pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng:
     let (gu, gv) = (angle.cos(), angle.sin());
     let diag = ((w as f64).powi(2) + (h as f64).powi(2)).sqrt().max(1.0);
     let mut out = GrayImage::new(w, h);
-    let mut spare: Option<f64> = None;
     for (i, j, px) in img.enumerate_pixels() {
         let mut v = px[0] as f64;
         if im.uneven > 0.0 {
@@ -718,22 +718,10 @@ pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng:
             v *= 1.0 - im.uneven * g;
         }
         if im.noise_sigma > 0.0 {
-            v += im.noise_sigma * gaussian(rng, &mut spare);
+            let z: f64 = StandardNormal.sample(&mut *rng);
+            v += im.noise_sigma * z;
         }
         out.put_pixel(i, j, Luma([(v * 255.0).round().clamp(0.0, 255.0) as u8]));
     }
     out
-}
-
-/// Standard normal deviate by the Box–Muller transform (pairs; the second is kept in `spare`).
-fn gaussian(rng: &mut Xoshiro256PlusPlus, spare: &mut Option<f64>) -> f64 {
-    if let Some(z) = spare.take() {
-        return z;
-    }
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2: f64 = rng.random::<f64>();
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-    *spare = Some(r * s);
-    r * c
 }
