@@ -17,9 +17,9 @@ use granseg_h5::H5Reader;
 use granseg_h5::H5Writer;
 use granseg_imaging::{
     Calibration, CalibrationState, Camera, Container, Counter, CutoffGrid, HeightRule, Imperfections,
-    MAX_LARGE_MONOLAYERS, Objective, RenderOptions, SizeClass, Sizes, Sphere, annotate, calibrate as calibrate_cutoffs,
-    class_counts, io, large_monolayers, render as render_view, validate_detections, validate_state_by_disk,
-    visible_truth,
+    MAX_LARGE_MONOLAYERS, Objective, RenderOptions, SizeClass, Sizes, Sphere, TopRule, annotate,
+    calibrate as calibrate_cutoffs, class_counts, io, large_monolayers, render as render_view, validate_detections,
+    validate_state_by_disk, visible_truth,
 };
 
 use crate::UsageError;
@@ -144,6 +144,11 @@ pub struct CountArgs {
     /// `p`, the rms over drives of the difference of the two methods' p (docs/imaging.md).
     #[arg(long, value_enum, default_value_t = CalibrationObjective::Counts)]
     pub objective: CalibrationObjective,
+    /// `--calibrate`: how the calibrated rule counts at the top: `small-mean`, the paper's (centre
+    /// more than the top cutoff above the small spheres' mean height), or `cover` (the spheres
+    /// above rise at most the top cutoff above the apex over the central disk; docs/imaging.md).
+    #[arg(long, value_enum, default_value_t = CalibrationTopRule::SmallMean)]
+    pub top_rule: CalibrationTopRule,
     /// `--calibrate`: keep runs whose large spheres fill more than one layer of the view
     /// (`granseg_imaging::MAX_LARGE_MONOLAYERS`); by default they are left out, because the
     /// height rule counts the large spheres hidden under the layer a view shows.
@@ -580,6 +585,8 @@ struct CalibrationRun {
     container: Container,
     seed: u64,
     drive: String,
+    /// Lateral sides of a periodic box, metres; `None` for walls.
+    period: Option<[f64; 2]>,
 }
 
 fn read_calibration_run(path: &Path, args: &CountArgs) -> anyhow::Result<CalibrationRun> {
@@ -594,7 +601,8 @@ fn read_calibration_run(path: &Path, args: &CountArgs) -> anyhow::Result<Calibra
         .map_err(|e| UsageError(format!("{}: its config_toml does not parse: {e}", path.display())))?;
     let sizes = args.imaging.sizes(input.diameters)?;
     let container = container(args.width_mm, &input);
-    if validated.setup.boundary != granseg_physics::Lateral::Walls {
+    let periodic = validated.setup.boundary != granseg_physics::Lateral::Walls;
+    if periodic {
         for s in &mut input.spheres {
             s.center[0] = s.center[0].rem_euclid(container.lx);
             s.center[1] = s.center[1].rem_euclid(container.ly);
@@ -611,7 +619,16 @@ fn read_calibration_run(path: &Path, args: &CountArgs) -> anyhow::Result<Calibra
             let gamma = (std::f64::consts::TAU * s.frequency_hz).powi(2) * s.amplitude_m / g;
             format!("{:.0} Hz, Γ {gamma:.1}", s.frequency_hz)
         });
-    Ok(CalibrationRun { path: path.to_path_buf(), spheres: input.spheres, sizes, container, seed: config.seed, drive })
+    let period = periodic.then_some([container.lx, container.ly]);
+    Ok(CalibrationRun {
+        path: path.to_path_buf(),
+        spheres: input.spheres,
+        sizes,
+        container,
+        seed: config.seed,
+        drive,
+        period,
+    })
 }
 
 /// The calibration's objective on the command line ([`Objective`]).
@@ -628,6 +645,24 @@ impl From<CalibrationObjective> for Objective {
         match o {
             CalibrationObjective::P => Objective::P,
             CalibrationObjective::Counts => Objective::Counts,
+        }
+    }
+}
+
+/// The calibration's top rule on the command line ([`TopRule`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CalibrationTopRule {
+    /// The paper's: centre above the small spheres' mean height plus the cutoff.
+    SmallMean,
+    /// Covered by at most the cutoff over the central disk.
+    Cover,
+}
+
+impl From<CalibrationTopRule> for TopRule {
+    fn from(o: CalibrationTopRule) -> TopRule {
+        match o {
+            CalibrationTopRule::SmallMean => TopRule::SmallMean,
+            CalibrationTopRule::Cover => TopRule::Cover,
         }
     }
 }
@@ -725,6 +760,7 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
             &run.spheres,
             &run.sizes,
             0.0,
+            run.period,
             if args.truth_counts {
                 granseg_imaging::TopBottom { n_t: v.top.visible_large, n_b: v.bottom.visible_large }
             } else {
@@ -748,8 +784,15 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let cal = calibrate_cutoffs(&states, &CutoffGrid::default(), args.objective.into(), args.bootstrap, 1)
-        .map_err(|e| UsageError(e.to_string()))?;
+    let cal = calibrate_cutoffs(
+        &states,
+        &CutoffGrid::default(),
+        args.objective.into(),
+        args.top_rule.into(),
+        args.bootstrap,
+        1,
+    )
+    .map_err(|e| UsageError(e.to_string()))?;
     let f = |p: f64| if p.is_finite() { format!("{p:.3}") } else { "n/a".into() };
     println!("drive            runs  p_images  p_paper  p_calibrated  |Δp| paper  |Δp| calibrated  |Δp| held out");
     for g in &cal.groups {
@@ -767,10 +810,11 @@ fn calibrate(args: &CountArgs) -> anyhow::Result<()> {
     }
     let (held_mean, held_max) = cal.held_out_dp();
     println!(
-        "objective {}; mismatch (rms count difference per run, both views): {:.2} calibrated, {:.2} paper cutoffs; \
+        "objective {}, top rule {}; mismatch (rms count difference per run, both views): {:.2} calibrated, {:.2} paper cutoffs; \
          bootstrap ({} resamples) σ: bottom {:.3} d_L, top {:.3} d_L; max |Δp| {} calibrated, {} paper; \
          each drive held out of the calibration: mean |Δp| {}, max {}",
         cal.objective.as_str(),
+        cal.top_rule.as_str(),
         cal.mismatch_optimum,
         cal.mismatch_paper,
         cal.bootstrap.len(),
@@ -814,12 +858,16 @@ fn write_calibration(
     root.dataset("cutoff_bottom", &cal.grid.bottom[..], "d_L")?
         .describe("bottom cutoffs tried: a large particle is at the bottom if its centre is below this height")?;
     root.dataset("cutoff_top", &cal.grid.top[..], "d_L")?
-        .describe("top cutoffs tried: at the top if its centre is this far above the small particles' mean height")?;
+        .describe(match cal.top_rule {
+            TopRule::SmallMean => "top cutoffs tried: at the top if its centre is this far above the small particles' mean height",
+            TopRule::Cover => "top cutoffs tried: at the top if the spheres above rise at most this far above its apex over its central disk",
+        })?;
     root.dataset_shaped("mismatch", &cal.mismatch, &[nb, nt], "1")?.describe(
         "rms over runs of the count differences, sqrt(mean[(n_b - n_b_img)^2 + (n_t - n_t_img)^2]), \
          rows: cutoff_bottom, columns: cutoff_top (particles)",
     )?;
     root.attr_str("objective", cal.objective.as_str())?;
+    root.attr_str("top_rule", cal.top_rule.as_str())?;
     root.dataset_shaped("p_mismatch", &cal.p_mismatch, &[nb, nt], "1")?.describe(
         "rms over drives of p by the height rule minus p by the images (p of each drive's mean counts), \
          rows: cutoff_bottom, columns: cutoff_top",

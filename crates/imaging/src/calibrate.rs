@@ -24,6 +24,12 @@
 //! axes, so the optimum is the grid point of least `D`, ties broken by the least `M`. Agreement
 //! in p alone can come from errors that cancel between the views (docs/imaging.md measures it).
 //!
+//! The top count has two forms ([`TopRule`]): the paper's, a large sphere whose centre is more
+//! than `t` above the small spheres' mean height, and the **cover rule**, a large sphere over
+//! whose central disk (radius R_L/2 about its axis) the spheres above it rise at most `t` above
+//! its apex ([`CalibrationState::cover_depths`]). The paper's bottom rule (a centre within `b` of
+//! the base) is the same in both.
+//!
 //! Its uncertainty is the spread of the optimum over bootstrap resamples of the states (runs drawn
 //! with replacement). Whether it carries over to drives it was not fitted on is measured by
 //! leaving each group out in turn: the cutoffs calibrated on the other groups give the held-out
@@ -50,16 +56,75 @@ pub struct CalibrationState {
     pub small_mean: Option<f64>,
     /// n_t, n_b found by the counter in the top and bottom views.
     pub images: TopBottom,
+    /// Per large sphere (in the order of `large_heights`), how far the spheres above it rise
+    /// above its apex over its central disk, units of d_L ([`cover_depth`]; −∞ where nothing
+    /// lies above that disk).
+    pub cover_depths: Vec<f64>,
+}
+
+/// Which large spheres the height rule counts at the top (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TopRule {
+    /// The paper's: centre more than `t` above the small spheres' mean height.
+    #[default]
+    SmallMean,
+    /// The cover rule: the spheres above rise at most `t` above the apex over the central disk
+    /// ([`CalibrationState::cover_depths`]).
+    Cover,
+}
+
+impl TopRule {
+    /// The name used on the command line and in files: `small-mean` or `cover`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TopRule::SmallMean => "small-mean",
+            TopRule::Cover => "cover",
+        }
+    }
+}
+
+/// How far the spheres of `spheres` that lie higher than `sphere` rise above its apex over its
+/// central disk (radius R/2 about its vertical axis), metres: the largest over those spheres of
+/// their upper surface's height at the point of that disk nearest their own axis, less the apex
+/// z + R. −∞ when no higher sphere reaches over the disk. `period` (the box's lateral sides,
+/// metres) takes the nearest periodic image of each neighbour; `None` for walls. The sphere itself
+/// (same id) is skipped.
+///
+/// What it measures: a large sphere of the top layer with a small one resting on its apex is
+/// covered by one small diameter (d_S); buried under a layer of small ones, by more; the top view
+/// shows most of the disk of a sphere covered by less than about d_S.
+pub fn cover_depth(sphere: &Sphere, spheres: &[Sphere], period: Option<[f64; 2]>) -> f64 {
+    let half = 0.5 * sphere.radius;
+    let apex = sphere.center[2] + sphere.radius;
+    let mut depth = f64::NEG_INFINITY;
+    for o in spheres {
+        if o.id == sphere.id || o.center[2] <= sphere.center[2] {
+            continue;
+        }
+        let mut d = [o.center[0] - sphere.center[0], o.center[1] - sphere.center[1]];
+        if let Some(p) = period {
+            for k in 0..2 {
+                d[k] -= p[k] * (d[k] / p[k]).round();
+            }
+        }
+        let u = (d[0].hypot(d[1]) - half).max(0.0);
+        if u < o.radius {
+            depth = depth.max(o.center[2] + (o.radius * o.radius - u * u).sqrt() - apex);
+        }
+    }
+    depth
 }
 
 impl CalibrationState {
-    /// The state of `spheres` (classes from the diameters), heights above `base_z` (metres).
+    /// The state of `spheres` (classes from the diameters), heights above `base_z` (metres);
+    /// `period` the lateral sides of a periodic box (metres), `None` for walls ([`cover_depth`]).
     pub fn from_spheres(
         name: &str,
         group: &str,
         spheres: &[Sphere],
         sizes: &Sizes,
         base_z: f64,
+        period: Option<[f64; 2]>,
         images: TopBottom,
     ) -> CalibrationState {
         let h = |s: &Sphere| (s.center[2] - base_z) / sizes.d_large;
@@ -72,6 +137,24 @@ impl CalibrationState {
             large_heights: spheres.iter().filter(|s| class(s) == SizeClass::Large).map(h).collect(),
             small_mean,
             images,
+            cover_depths: spheres
+                .iter()
+                .filter(|s| class(s) == SizeClass::Large)
+                .map(|s| cover_depth(s, spheres, period) / sizes.d_large)
+                .collect(),
+        }
+    }
+
+    /// n_t, n_b with the bottom cutoff of `rule` and its top cutoff read by `top` (with
+    /// [`TopRule::Cover`]: the large spheres whose cover depth is at most the top cutoff).
+    pub fn heights_by(&self, rule: &HeightRule, top: TopRule) -> TopBottom {
+        let tb = self.heights(rule);
+        match top {
+            TopRule::SmallMean => tb,
+            TopRule::Cover => TopBottom {
+                n_t: self.cover_depths.iter().filter(|&&c| c <= rule.top_above_small_d_large).count(),
+                n_b: tb.n_b,
+            },
         }
     }
 
@@ -168,6 +251,8 @@ pub struct GroupComparison {
 pub struct Calibration {
     /// What was minimised.
     pub objective: Objective,
+    /// How the calibrated rule counts at the top.
+    pub top_rule: TopRule,
     /// The grid searched.
     pub grid: CutoffGrid,
     /// The count mismatch `M(b, t)` (module doc), particles, row-major: `mismatch[i · top.len()
@@ -175,7 +260,8 @@ pub struct Calibration {
     pub mismatch: Vec<f64>,
     /// The p mismatch `D(b, t)` (module doc), laid out as `mismatch`.
     pub p_mismatch: Vec<f64>,
-    /// The calibrated cutoffs.
+    /// The calibrated cutoffs (with [`TopRule::Cover`] the top field holds the cover-depth
+    /// cutoff, d_L).
     pub optimum: HeightRule,
     /// `M` at the optimum.
     pub mismatch_optimum: f64,
@@ -222,7 +308,7 @@ fn mean_finite(values: impl Iterator<Item = f64>) -> f64 {
 
 /// The height rule's count of each state along one axis of the grid: `n[k][i]` for state `k` and
 /// cutoff `i` (n_b for `bottom`, n_t otherwise).
-fn height_counts(states: &[CalibrationState], cutoffs: &[f64], bottom: bool) -> Vec<Vec<f64>> {
+fn height_counts(states: &[CalibrationState], cutoffs: &[f64], bottom: bool, top: TopRule) -> Vec<Vec<f64>> {
     states
         .iter()
         .map(|s| {
@@ -234,7 +320,7 @@ fn height_counts(states: &[CalibrationState], cutoffs: &[f64], bottom: bool) -> 
                     } else {
                         HeightRule { bottom_within_d_large: 0.0, top_above_small_d_large: c }
                     };
-                    let tb = s.heights(&rule);
+                    let tb = s.heights_by(&rule, top);
                     (if bottom { tb.n_b } else { tb.n_t }) as f64
                 })
                 .collect()
@@ -342,7 +428,8 @@ impl Tables<'_> {
     }
 }
 
-/// Calibrates the cutoffs on `states` over `grid` by minimising `objective` (module doc), with
+/// Calibrates the cutoffs on `states` over `grid` by minimising `objective` with the top count
+/// of `top` (module doc; the paper's cutoffs are always judged with the paper's rule), with
 /// `resamples` bootstrap resamples of the states drawn from a xoshiro256++ stream seeded with
 /// `seed`.
 ///
@@ -351,6 +438,7 @@ pub fn calibrate(
     states: &[CalibrationState],
     grid: &CutoffGrid,
     objective: Objective,
+    top: TopRule,
     resamples: usize,
     seed: u64,
 ) -> Result<Calibration> {
@@ -376,8 +464,8 @@ pub fn calibrate(
     }
     let tables = Tables {
         states,
-        n_b: height_counts(states, &grid.bottom, true),
-        n_t: height_counts(states, &grid.top, false),
+        n_b: height_counts(states, &grid.bottom, true, top),
+        n_t: height_counts(states, &grid.top, false, top),
         groups: names.iter().map(|g| (0..states.len()).filter(|&k| states[k].group == *g).collect()).collect(),
     };
     let all = vec![1.0; states.len()];
@@ -390,11 +478,11 @@ pub fn calibrate(
         top_above_small_d_large: grid.top[j],
     };
     let optimum = rule_at(tables.optimum(objective, &all));
-    let mismatch_at = |rule: &HeightRule| {
+    let mismatch_at = |rule: &HeightRule, top: TopRule| {
         let s: f64 = states
             .iter()
             .map(|s| {
-                let h = s.heights(rule);
+                let h = s.heights_by(rule, top);
                 (h.n_b as f64 - s.images.n_b as f64).powi(2) + (h.n_t as f64 - s.images.n_t as f64).powi(2)
             })
             .sum();
@@ -421,7 +509,7 @@ pub fn calibrate(
     };
     let paper = HeightRule::default();
     let counts: Vec<[TopBottom; 3]> =
-        states.iter().map(|s| [s.images, s.heights(&paper), s.heights(&optimum)]).collect();
+        states.iter().map(|s| [s.images, s.heights(&paper), s.heights_by(&optimum, top)]).collect();
     let groups = names
         .iter()
         .zip(&tables.groups)
@@ -432,7 +520,7 @@ pub fn calibrate(
                 let mut others = all.clone();
                 members.iter().for_each(|&m| others[m] = 0.0);
                 let rule = rule_at(tables.optimum(objective, &others));
-                let held: Vec<TopBottom> = members.iter().map(|&m| states[m].heights(&rule)).collect();
+                let held: Vec<TopBottom> = members.iter().map(|&m| states[m].heights_by(&rule, top)).collect();
                 (p_of_means(&held) - p_images).abs()
             } else {
                 f64::NAN
@@ -449,11 +537,12 @@ pub fn calibrate(
         .collect();
     Ok(Calibration {
         objective,
+        top_rule: top,
         grid: grid.clone(),
         mismatch,
         p_mismatch,
-        mismatch_optimum: mismatch_at(&optimum),
-        mismatch_paper: mismatch_at(&paper),
+        mismatch_optimum: mismatch_at(&optimum, top),
+        mismatch_paper: mismatch_at(&paper, TopRule::SmallMean),
         optimum,
         optimum_std: [spread(0), spread(1)],
         bootstrap,
@@ -477,7 +566,44 @@ mod tests {
             large_heights: large.to_vec(),
             small_mean: Some(small_mean),
             images: TopBottom { n_t, n_b },
+            cover_depths: vec![f64::NEG_INFINITY; large.len()],
         }
+    }
+
+    #[test]
+    fn cover_depth_by_hand() {
+        // a large sphere (R = 1) on the base, apex at z = 2
+        let big = Sphere { center: [0.0, 0.0, 1.0], radius: 1.0, id: 0 };
+        // nothing above: −∞; a sphere beside it and lower does not cover it
+        let low = Sphere { center: [3.0, 0.0, 0.5], radius: 0.5, id: 1 };
+        assert_eq!(cover_depth(&big, &[big, low], None), f64::NEG_INFINITY);
+        // a small sphere (r = 0.5) resting on the apex: its top at 3, one small diameter above
+        let on_apex = Sphere { center: [0.0, 0.0, 2.5], radius: 0.5, id: 2 };
+        assert!((cover_depth(&big, &[big, on_apex], None) - 1.0).abs() < 1e-12);
+        // a sphere of r = 0.5 centred at z = 2.2, 1.0 off the axis: nearest point of the central
+        // disk (radius 0.5) is 0.5 from its axis, where its surface is at 2.2 + sqrt(0.25 − 0.25)
+        // = 2.2, 0.2 above the apex
+        let aside = Sphere { center: [1.0, 0.0, 2.2], radius: 0.5, id: 3 };
+        assert!((cover_depth(&big, &[big, aside], None) - 0.2).abs() < 1e-12);
+        // 1.1 off the axis it misses the central disk
+        let far = Sphere { center: [1.1, 0.0, 2.2], radius: 0.5, id: 4 };
+        assert_eq!(cover_depth(&big, &[big, far], None), f64::NEG_INFINITY);
+        // periodic box of side 10: a sphere at x = 9.0 is 1.0 away through the boundary
+        let wrapped = Sphere { center: [9.0, 0.0, 2.2], radius: 0.5, id: 5 };
+        assert_eq!(cover_depth(&big, &[big, wrapped], None), f64::NEG_INFINITY);
+        assert!((cover_depth(&big, &[big, wrapped], Some([10.0, 10.0])) - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cover_rule_counts_the_top_by_cover_depth() {
+        let mut s = state("a", &[0.5, 1.5, 2.5], 1.0, 0, 0);
+        s.cover_depths = vec![2.0, 0.6, f64::NEG_INFINITY];
+        let rule = HeightRule { bottom_within_d_large: 0.7, top_above_small_d_large: 0.5 };
+        // paper's top: centre above 1.5 → one (2.5); cover ≤ 0.5 → one (−∞); bottom the same
+        assert_eq!(s.heights_by(&rule, TopRule::SmallMean), TopBottom { n_t: 1, n_b: 1 });
+        assert_eq!(s.heights_by(&rule, TopRule::Cover), TopBottom { n_t: 1, n_b: 1 });
+        let loose = HeightRule { top_above_small_d_large: 0.6, ..rule };
+        assert_eq!(s.heights_by(&loose, TopRule::Cover).n_t, 2);
     }
 
     #[test]
@@ -494,7 +620,7 @@ mod tests {
         let sizes = Sizes { d_large: 2.0e-3, d_small: 1.0e-3 };
         let sp = |z: f64, r: f64, id| Sphere { center: [0.0, 0.0, z], radius: r, id };
         let spheres = [sp(1.1e-3, 1e-3, 0), sp(0.6e-3, 0.5e-3, 1), sp(1.6e-3, 0.5e-3, 2), sp(5.1e-3, 1e-3, 3)];
-        let s = CalibrationState::from_spheres("x", "g", &spheres, &sizes, 0.1e-3, TopBottom { n_t: 1, n_b: 1 });
+        let s = CalibrationState::from_spheres("x", "g", &spheres, &sizes, 0.1e-3, None, TopBottom { n_t: 1, n_b: 1 });
         assert_eq!(s.large_heights.len(), 2);
         assert!((s.large_heights[0] - 0.5).abs() < 1e-12 && (s.large_heights[1] - 2.5).abs() < 1e-12);
         // small centres 0.5 and 1.5 mm above the base: mean 1.0 mm = 0.5 d_L
@@ -524,7 +650,7 @@ mod tests {
         // top: small mean 2.0, large at 2.5 and 3.0; the images see 1 → t in [0.5, 1.0)
         let large = [0.5, 0.6, 0.9, 1.0, 2.5, 3.0];
         let states = [state("a", &large, 2.0, 1, 3), state("b", &large, 2.0, 1, 3)];
-        let cal = calibrate(&states, &CutoffGrid::default(), Objective::Counts, 50, 7).unwrap();
+        let cal = calibrate(&states, &CutoffGrid::default(), Objective::Counts, TopRule::SmallMean, 50, 7).unwrap();
         assert!((cal.optimum.bottom_within_d_large - 0.95).abs() < 1e-9, "{:?}", cal.optimum);
         // n_t(t) = 1 for t in [0.50, 0.99]: midpoint index of 50 values → 0.74
         assert!((cal.optimum.top_above_small_d_large - 0.74).abs() < 1e-9, "{:?}", cal.optimum);
@@ -548,7 +674,8 @@ mod tests {
     fn bootstrap_spreads_when_states_disagree() {
         let a = state("a", &[0.5, 0.9], 2.0, 0, 1);
         let b = state("b", &[0.5, 0.9], 2.0, 0, 2);
-        let cal = calibrate(&[a.clone(), b, a], &CutoffGrid::default(), Objective::Counts, 200, 3).unwrap();
+        let cal = calibrate(&[a.clone(), b, a], &CutoffGrid::default(), Objective::Counts, TopRule::SmallMean, 200, 3)
+            .unwrap();
         assert!(cal.optimum_std[0] > 0.0, "{:?}", cal.optimum_std);
     }
 
@@ -556,7 +683,7 @@ mod tests {
     fn one_state_is_refused() {
         let a = state("a", &[0.5], 2.0, 0, 1);
         assert!(matches!(
-            calibrate(&[a], &CutoffGrid::default(), Objective::P, 10, 1),
+            calibrate(&[a], &CutoffGrid::default(), Objective::P, TopRule::SmallMean, 10, 1),
             Err(Error::InvalidParameter { .. })
         ));
     }
@@ -569,10 +696,10 @@ mod tests {
         // objective takes n_t = 1 (t in [0.6, 0.7)) with n_b = 1: p = 0.5 exactly.
         let large = [0.5, 2.5, 2.6, 2.7];
         let states = [state("a", &large, 2.0, 2, 2), state("b", &large, 2.0, 2, 2)];
-        let counts = calibrate(&states, &CutoffGrid::default(), Objective::Counts, 20, 1).unwrap();
+        let counts = calibrate(&states, &CutoffGrid::default(), Objective::Counts, TopRule::SmallMean, 20, 1).unwrap();
         assert!((counts.groups[0].p_calibrated - 2.0 / 3.0).abs() < 1e-12, "{:?}", counts.groups);
         assert!(counts.optimum.top_above_small_d_large >= 0.5 - 1e-9 && counts.optimum.top_above_small_d_large < 0.6);
-        let p = calibrate(&states, &CutoffGrid::default(), Objective::P, 20, 1).unwrap();
+        let p = calibrate(&states, &CutoffGrid::default(), Objective::P, TopRule::SmallMean, 20, 1).unwrap();
         assert_eq!(p.objective, Objective::P);
         assert!((p.groups[0].p_calibrated - 0.5).abs() < 1e-12, "{:?}", p.groups);
         let t = p.optimum.top_above_small_d_large;
@@ -596,7 +723,9 @@ mod tests {
         // p = 1/3 against 1/2; fitted on A, B gets n_b = 1: p = 1/2 against 1/3.
         let a = in_group("a", "A", &[0.5, 0.9, 2.5], 2.0, 1, 1);
         let b = in_group("b", "B", &[0.5, 0.95, 2.5], 2.0, 1, 2);
-        let cal = calibrate(&[a.clone(), a, b.clone(), b], &CutoffGrid::default(), Objective::P, 20, 1).unwrap();
+        let cal =
+            calibrate(&[a.clone(), a, b.clone(), b], &CutoffGrid::default(), Objective::P, TopRule::SmallMean, 20, 1)
+                .unwrap();
         assert_eq!(cal.groups.len(), 2);
         for g in &cal.groups {
             assert!((g.dp_held_out - 1.0 / 6.0).abs() < 1e-12, "{g:?}");

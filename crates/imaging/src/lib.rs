@@ -38,8 +38,8 @@ pub mod track;
 pub mod validate;
 
 pub use calibrate::{
-    Calibration, CalibrationState, CutoffGrid, GroupComparison, MAX_LARGE_MONOLAYERS, Objective, calibrate,
-    large_monolayers,
+    Calibration, CalibrationState, CutoffGrid, GroupComparison, MAX_LARGE_MONOLAYERS, Objective, TopRule, calibrate,
+    cover_depth, large_monolayers,
 };
 pub use counter::{
     CorrelationMethod, Counter, CounterConfig, DISK_CALIBRATION_EDGE, Detection, SMALL_SPOT_THRESHOLD_FRACTION,

@@ -8,7 +8,7 @@ use granseg_physics::config::Lateral;
 
 use granseg_imaging::{
     Calibration, CalibrationState, CutoffGrid, HeightRule, MAX_LARGE_MONOLAYERS, Objective, Sizes, Sphere, TopBottom,
-    calibrate, large_monolayers,
+    TopRule, calibrate, large_monolayers,
 };
 
 use super::{P_MISSING, SegStats, frequencies, gammas, point_gamma, ratio_drives, sweep_arrays};
@@ -85,14 +85,17 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         g.iter().map(|&gamma| point_gamma(q, SampleId::Repro, Lateral::Walls, 15.0, gamma)).collect();
     let ratio = diameter_ratio(ctx.result(&specs[0][0])?);
     // each run's drive, the group whose p the calibration compares (p of the mean counts of the
-    // drive's runs, as the figures average them), and the area of its views
-    let mut drives: BTreeMap<String, (String, f64)> = BTreeMap::new();
+    // drive's runs, as the figures average them), the area of its views and its period (a
+    // periodic box's sides)
+    let mut drives: BTreeMap<String, (String, f64, Option<[f64; 2]>)> = BTreeMap::new();
     for figure in super::FIGURES {
         for spec in (figure.runs)(ctx.quality) {
-            let width_m = spec.config()?.container.width_mm * 1e-3;
+            let container = spec.config()?.container;
+            let width_m = container.width_mm * 1e-3;
+            let period = (container.lateral == Lateral::PeriodicBox).then_some([width_m, width_m]);
             drives.insert(
                 spec.key()?,
-                (format!("{:.0} Hz, Γ {:.1}", spec.frequency_hz, spec.gamma()), width_m * width_m),
+                (format!("{:.0} Hz, Γ {:.1}", spec.frequency_hz, spec.gamma()), width_m * width_m, period),
             );
         }
     }
@@ -102,16 +105,23 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         .values()
         .filter(|r| (diameter_ratio(r) / ratio - 1.0).abs() < 0.01)
         .filter_map(|r| {
-            let (drive, area) = drives.get(&r.key)?;
+            let (drive, area, period) = drives.get(&r.key)?;
             let (spheres, sizes) = run_spheres(r)?;
             (large_monolayers(&spheres, &sizes, *area) <= MAX_LARGE_MONOLAYERS)
-                .then(|| calibration_state(r, drive))
+                .then(|| calibration_state(r, drive, *period))
                 .flatten()
         })
         .collect();
     // fewer than two runs: no calibration (its uncertainty is a bootstrap over runs)
     let cal = if states.len() >= 2 {
-        Some(calibrate(&states, &CutoffGrid::default(), Objective::Counts, CALIBRATION_BOOTSTRAP, CALIBRATION_SEED)?)
+        Some(calibrate(
+            &states,
+            &CutoffGrid::default(),
+            Objective::Counts,
+            TopRule::SmallMean,
+            CALIBRATION_BOOTSTRAP,
+            CALIBRATION_SEED,
+        )?)
     } else {
         None
     };
@@ -121,7 +131,7 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         // p per Γ: images, paper's cutoffs, calibrated cutoffs (p of the mean counts over the runs)
         for point_specs in &specs {
             let point_states: Vec<CalibrationState> =
-                ctx.results(point_specs)?.iter().filter_map(|r| calibration_state(r, &r.key)).collect();
+                ctx.results(point_specs)?.iter().filter_map(|r| calibration_state(r, &r.key, None)).collect();
             let counts = |k: usize| -> Vec<TopBottom> {
                 point_states
                     .iter()
@@ -183,12 +193,12 @@ fn diameter_ratio(r: &RunResult) -> f64 {
 }
 
 /// The calibration's view of a run: large heights, the small mean, the image counts; `None` if
-/// the run has no image counts or no species of one kind.
-fn calibration_state(r: &RunResult, group: &str) -> Option<CalibrationState> {
+/// the run has no image counts or no species of one kind. `period`: a periodic box's sides.
+fn calibration_state(r: &RunResult, group: &str, period: Option<[f64; 2]>) -> Option<CalibrationState> {
     let (spheres, sizes) = run_spheres(r)?;
     let images =
         TopBottom { n_t: r.scalar("imaging/n_top").ok()? as usize, n_b: r.scalar("imaging/n_bottom").ok()? as usize };
-    Some(CalibrationState::from_spheres(&r.key, group, &spheres, &sizes, 0.0, images))
+    Some(CalibrationState::from_spheres(&r.key, group, &spheres, &sizes, 0.0, period, images))
 }
 
 /// The final state's spheres and sizes; `None` without both species.
