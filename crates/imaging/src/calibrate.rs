@@ -580,18 +580,19 @@ mod tests {
         // a small sphere (r = 0.5) resting on the apex: its top at 3, one small diameter above
         let on_apex = Sphere { center: [0.0, 0.0, 2.5], radius: 0.5, id: 2 };
         assert!((cover_depth(&big, &[big, on_apex], None) - 1.0).abs() < 1e-12);
-        // a sphere of r = 0.5 centred at z = 2.2, 1.0 off the axis: nearest point of the central
-        // disk (radius 0.5) is 0.5 from its axis, where its surface is at 2.2 + sqrt(0.25 − 0.25)
-        // = 2.2, 0.2 above the apex
-        let aside = Sphere { center: [1.0, 0.0, 2.2], radius: 0.5, id: 3 };
-        assert!((cover_depth(&big, &[big, aside], None) - 0.2).abs() < 1e-12);
-        // 1.1 off the axis it misses the central disk
-        let far = Sphere { center: [1.1, 0.0, 2.2], radius: 0.5, id: 4 };
-        assert_eq!(cover_depth(&big, &[big, far], None), f64::NEG_INFINITY);
-        // periodic box of side 10: a sphere at x = 9.0 is 1.0 away through the boundary
-        let wrapped = Sphere { center: [9.0, 0.0, 2.2], radius: 0.5, id: 5 };
+        // a sphere of r = 0.5 centred at z = 2.2, 0.8 off the axis: the nearest point of the
+        // central disk (radius 0.5) is 0.3 from its axis, where its surface is at
+        // 2.2 + sqrt(0.25 − 0.09) = 2.6, 0.6 above the apex
+        let aside = Sphere { center: [0.8, 0.0, 2.2], radius: 0.5, id: 3 };
+        assert!((cover_depth(&big, &[big, aside], None) - 0.6).abs() < 1e-12);
+        // 1.0 off the axis it only touches the central disk's rim, 1.1 off it misses it
+        let touching = Sphere { center: [1.0, 0.0, 2.2], radius: 0.5, id: 4 };
+        let far = Sphere { center: [1.1, 0.0, 2.2], radius: 0.5, id: 5 };
+        assert_eq!(cover_depth(&big, &[big, touching, far], None), f64::NEG_INFINITY);
+        // periodic box of side 10: a sphere at x = 9.2 is 0.8 away through the boundary
+        let wrapped = Sphere { center: [9.2, 0.0, 2.2], radius: 0.5, id: 6 };
         assert_eq!(cover_depth(&big, &[big, wrapped], None), f64::NEG_INFINITY);
-        assert!((cover_depth(&big, &[big, wrapped], Some([10.0, 10.0])) - 0.2).abs() < 1e-12);
+        assert!((cover_depth(&big, &[big, wrapped], Some([10.0, 10.0])) - 0.6).abs() < 1e-12);
     }
 
     #[test]
