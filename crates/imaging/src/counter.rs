@@ -39,7 +39,8 @@
 //!    spot.
 //!
 //! With [`CounterConfig::min_disk_fraction`] set (off by default) a candidate is also dropped
-//! when the region that rays from its spot reach covers less than that fraction of its disk
+//! when the region that rays from its spot reach, each ray ending
+//! [`CounterConfig::disk_margin_px`] before its stop, covers less than that fraction of its disk
 //! ([`Detection::disk_fraction`], calibrated by [`Templates::half_disk_fraction`]), the counter's
 //! side of the ground truth's disk rule; docs/imaging.md measures how well it does.
 //!
@@ -119,6 +120,12 @@ pub struct CounterConfig {
     /// sphere seen from below through the gaps of a layer of small ones, or only its cap among
     /// small ones) cannot be told by its size.
     pub min_disk_fraction: f64,
+    /// With `min_disk_fraction`: the measured region ends this far inside the point where each
+    /// ray stopped, pixels. A ray stops only once the rise at a seam exceeds `region_tolerance`,
+    /// a pixel or two into the blurred seam, and where the sphere in front is dim at its rim it
+    /// runs on into it: without a margin the counter over-counts the bottom views' large spheres
+    /// seen through the first layer (docs/imaging.md).
+    pub disk_margin_px: f64,
     /// A candidate classified small whose spot is brighter than this multiple of a whole small
     /// spot is the uncovered edge of a large sphere's spot, and is dropped.
     pub small_spot_light_max: f64,
@@ -161,7 +168,7 @@ impl CounterConfig {
     /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
     /// 1.2 times a small one's, its large score not above its small one and its diffuse curvature
     /// (fitted within R_S) not nearer the large template's; local illumination from the candidates
-    /// within 4 R_L.
+    /// within 4 R_L; no disk rule, and with one the disk region ending 2 px inside the seam.
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
         let d_small_px = sizes.d_small * px_per_metre;
         CounterConfig {
@@ -182,6 +189,7 @@ impl CounterConfig {
             ambiguous_spot_max: 1.15,
             min_spot_light: 0.5,
             min_disk_fraction: 0.0,
+            disk_margin_px: 2.0,
             small_spot_light_max: 1.2,
             large_veto_margin: 0.0,
             curvature_radius: 1.0,
@@ -198,6 +206,7 @@ impl CounterConfig {
         non_negative("region_tolerance", self.region_tolerance)?;
         non_negative("rim_margin_px", self.rim_margin_px)?;
         non_negative("min_disk_fraction", self.min_disk_fraction)?;
+        non_negative("disk_margin_px", self.disk_margin_px)?;
         if self.nms_radius_px == 0 {
             return Err(Error::InvalidParameter { field: "nms_radius_px", value: 0.0, reason: "must be at least 1" });
         }
@@ -931,10 +940,12 @@ fn ray_stops(c: &CounterConfig, smooth: &GrayImage, x: f64, y: f64) -> Vec<f64> 
 /// in `smooth` (see [`disk_fraction`]): the rays from the spot, and rays again from
 /// [`DISK_SEEDS`] points of that first region (half-way along every `RAYS / DISK_SEEDS`-th ray),
 /// so that the region reaches around a sphere lying on this one (an annulus, which no single
-/// star from the spot covers).
+/// star from the spot covers); every ray ends `disk_margin_px` before its stop (the seeds are
+/// placed on the unshortened first rays).
 fn seen_disk_fraction(c: &CounterConfig, smooth: &GrayImage, spot: [f64; 2], centre: [f64; 2], radius: f64) -> f64 {
     let first = ray_stops(c, smooth, spot[0], spot[1]);
-    let mut stars = vec![(spot, first.clone())];
+    let shrink = |v: Vec<f64>| v.into_iter().map(|r| (r - c.disk_margin_px).max(0.0)).collect::<Vec<f64>>();
+    let mut stars = vec![(spot, shrink(first.clone()))];
     for k in (0..RAYS).step_by(RAYS / DISK_SEEDS) {
         let (sin, cos) = (std::f64::consts::TAU * k as f64 / RAYS as f64).sin_cos();
         let r = 0.5 * first[k];
@@ -942,7 +953,7 @@ fn seen_disk_fraction(c: &CounterConfig, smooth: &GrayImage, spot: [f64; 2], cen
             continue;
         }
         let seed = [spot[0] + r * cos, spot[1] + r * sin];
-        stars.push((seed, ray_stops(c, smooth, seed[0], seed[1])));
+        stars.push((seed, shrink(ray_stops(c, smooth, seed[0], seed[1]))));
     }
     disk_fraction(&stars, centre, radius, smooth.dimensions())
 }
