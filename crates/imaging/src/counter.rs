@@ -1060,3 +1060,36 @@ pub fn annotate(diffuse: &GrayImage, detections: &[Detection], radius_px: f64) -
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dark disk of radius 20 px (grey 100) on a bright ground (200), centred at (60, 60).
+    fn dark_disk() -> GrayImage {
+        GrayImage::from_fn(120, 120, |i, j| {
+            let r = (f64::from(i) + 0.5 - 60.0).hypot(f64::from(j) + 0.5 - 60.0);
+            Luma([if r < 20.0 { 100 } else { 200 }])
+        })
+    }
+
+    #[test]
+    fn the_disk_margin_shrinks_the_measured_region_by_about_its_width() {
+        // 40 px per d_L: R_L = 20 px, the disk's radius; the rays stop at the step to the
+        // bright ground, so without a margin the region is the whole disk, and with a margin m
+        // it holds the disk of radius 20 − m, (18/20)² = 0.81 of it for m = 2, and no more than
+        // a ring of the margin's width short of the whole (seeds' rays end m short of the edge
+        // along their own direction, at most m from it)
+        let sizes = Sizes { d_large: 2.38e-3, d_small: 1.19e-3 };
+        let c = CounterConfig::new(sizes, 40.0 / 2.38e-3);
+        assert_eq!(c.disk_margin_px, 2.0);
+        let img = dark_disk();
+        let f = |m: f64| {
+            let c = CounterConfig { disk_margin_px: m, ..c };
+            seen_disk_fraction(&c, &img, [60.0, 60.0], [60.0, 60.0], 20.0)
+        };
+        let (whole, margin) = (f(0.0), f(2.0));
+        assert!(whole > 0.97, "{whole}");
+        assert!((0.79..0.95).contains(&margin), "{margin}");
+    }
+}
