@@ -19,8 +19,9 @@ use granseg_imaging::movie::{
     BarLight, DEFAULT_APERTURE_NA, DEFAULT_FPS, DEFAULT_PX_PER_D_LARGE, Movie, MovieOptions, render_movie,
 };
 use granseg_imaging::track::{
-    DEFAULT_MEMORY, DEFAULT_SEARCH_RANGE_SMALL_RADII, FrameTruth, LinkParams, TrackPoint, track_classes, track_frames,
-    validate_tracks, wall_velocities,
+    DEFAULT_MEMORY, DEFAULT_NET_CYCLES, DEFAULT_SEARCH_RANGE_SMALL_RADII, FrameTruth, LinkParams, NetVelocities,
+    TrackPoint, match_point, net_velocities, track_classes, track_frames, track_series, validate_tracks,
+    wall_velocities,
 };
 use granseg_imaging::{Camera, Container, IdBuffer, Imperfections, SizeClass, Sizes, Sphere, View};
 use granseg_observables::FrameRecorder;
@@ -598,6 +599,18 @@ pub fn track(args: &TrackArgs) -> Result<()> {
             m.images.len()
         )));
     }
+    let span_s = DEFAULT_NET_CYCLES / m.frequency_hz;
+    let series = track_series(&points, s);
+    let net = net_velocities(series.iter().map(|(c, p)| (*c, p.as_slice())), dt, span_s);
+    if net.windows.iter().sum::<u64>() == 0 {
+        return Err(usage(format!(
+            "{}: no track spans {DEFAULT_NET_CYCLES} cycles ({:.0} frames) in {} frames: the net velocity needs \
+             a movie of more than {DEFAULT_NET_CYCLES} cycles",
+            args.movie.display(),
+            span_s * m.fps,
+            m.images.len()
+        )));
+    }
     eprintln!(
         "{} frames tracked in {tracked_in:.1} s: {} track points, {} + {} tracks (small + large) with {} + {} links",
         m.images.len(),
@@ -608,12 +621,19 @@ pub fn track(args: &TrackArgs) -> Result<()> {
         v.links[1]
     );
     if let Some(out) = &args.output {
-        write_tracks(out, &points, &m, &v, layer_width_m).with_context(|| format!("writing {}", out.display()))?;
+        write_tracks(out, &points, &m, &v, &net, layer_width_m)
+            .with_context(|| format!("writing {}", out.display()))?;
     }
     if args.validate {
-        validate(&reader, &m, &points, &v, layer_width_m, &args.movie)?;
+        validate(&reader, &m, &points, &v, &net, layer_width_m, &args.movie)?;
     } else {
-        println!("wall layer: v_small {:.2} mm/s, v_large {:.2} mm/s", v.mean_m_s[0] * 1e3, v.mean_m_s[1] * 1e3);
+        println!(
+            "wall layer: v_small {:.2} ± {:.2} mm/s, v_large {:.2} ± {:.2} mm/s",
+            net.mean_m_s[0] * 1e3,
+            net.std_err_m_s[0] * 1e3,
+            net.mean_m_s[1] * 1e3,
+            net.std_err_m_s[1] * 1e3
+        );
     }
     Ok(())
 }
@@ -623,6 +643,7 @@ fn write_tracks(
     points: &[TrackPoint],
     m: &MovieFile,
     v: &granseg_imaging::track::WallVelocities,
+    net: &NetVelocities,
     layer_width_m: f64,
 ) -> Result<()> {
     let classes = track_classes(points);
@@ -645,10 +666,18 @@ fn write_tracks(
     g.dataset("species_detected", detected.as_slice(), "1")?
         .describe("species of the point as detected in its frame: 0 large, 1 small")?;
     let w = file.group("wall_layer")?;
-    w.dataset("mean_vertical_velocity_small", &[v.mean_m_s[0]][..], "m/s")?
-        .describe("mean v_z over the links of small tracks (all phases of the filmed cycles)")?;
-    w.dataset("mean_vertical_velocity_large", &[v.mean_m_s[1]][..], "m/s")?
-        .describe("mean v_z over the links of large tracks")?;
+    w.dataset("mean_vertical_velocity_small", &[net.mean_m_s[0]][..], "m/s")?
+        .describe("net vertical velocity of the small tracks: mean over every window of two cycles of Δz / (2 / f)")?;
+    w.dataset("mean_vertical_velocity_large", &[net.mean_m_s[1]][..], "m/s")?
+        .describe("the same for the large tracks")?;
+    w.dataset("mean_vertical_velocity_small_std_err", &[net.std_err_m_s[0]][..], "m/s")?
+        .describe("standard error of the small mean, tracks taken as independent")?;
+    w.dataset("mean_vertical_velocity_large_std_err", &[net.std_err_m_s[1]][..], "m/s")?
+        .describe("standard error of the large mean")?;
+    w.dataset("link_mean_vertical_velocity_small", &[v.mean_m_s[0]][..], "m/s")?
+        .describe("mean Δz / Δt over the links of small tracks (frame to frame, all phases)")?;
+    w.dataset("link_mean_vertical_velocity_large", &[v.mean_m_s[1]][..], "m/s")?
+        .describe("the same for the large tracks")?;
     w.dataset("links_small", &[v.links[0]][..], "1")?.describe("links in the small mean")?;
     w.dataset("links_large", &[v.links[1]][..], "1")?.describe("links in the large mean")?;
     w.dataset("layer_width", &[layer_width_m][..], "m")?.describe("wall layer the detector was calibrated for")?;
@@ -663,6 +692,7 @@ fn validate(
     m: &MovieFile,
     points: &[TrackPoint],
     v: &granseg_imaging::track::WallVelocities,
+    net: &NetVelocities,
     layer_width_m: f64,
     path: &Path,
 ) -> Result<()> {
@@ -705,6 +735,83 @@ fn validate(
     let scalar = |name: &str| -> Result<f64> {
         Ok(r.read_vec::<f64>(name).map_err(|_| bad(name))?.first().copied().unwrap_or(f64::NAN))
     };
+    // the net estimator's truths: over the spheres the tracks show (each track's majority
+    // sphere, its true heights at the track's frames), over every stay of a sphere in the
+    // layer of the filmed wall, and over every stay in the layer of any of the four walls
+    let z_of = |k: usize, i: usize| pos[(k * np + i) * 3 + 2];
+    let class_of = |i: usize| usize::from(species[i] == 0);
+    let mut shown: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
+    let mut current: Option<(u32, HashMap<u32, u32>, Vec<u32>)> = None;
+    let flush = |c: Option<(u32, HashMap<u32, u32>, Vec<u32>)>, out: &mut Vec<(usize, Vec<(u32, f64)>)>| {
+        if let Some((_, votes, frames)) = c
+            && let Some((&id, _)) = votes.iter().max_by_key(|(id, n)| (**n, std::cmp::Reverse(**id)))
+        {
+            let i = id as usize;
+            out.push((class_of(i), frames.iter().map(|&k| (k, z_of(k as usize, i))).collect()));
+        }
+    };
+    for p in points {
+        if current.as_ref().is_none_or(|c| c.0 != p.track) {
+            flush(current.take(), &mut shown);
+            current = Some((p.track, HashMap::new(), Vec::new()));
+        }
+        let c = current.as_mut().expect("set");
+        if let Some(id) = match_point(&truth[p.frame as usize], p.x, p.y) {
+            *c.1.entry(id).or_default() += 1;
+        }
+        c.2.push(p.frame);
+    }
+    flush(current.take(), &mut shown);
+    let stays = |in_layer: &dyn Fn(usize, usize) -> bool| {
+        let mut out: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
+        for i in 0..np {
+            let mut run: Vec<(u32, f64)> = Vec::new();
+            for k in 0..n {
+                if in_layer(k, i) {
+                    run.push((k as u32, z_of(k, i)));
+                } else if !run.is_empty() {
+                    out.push((class_of(i), std::mem::take(&mut run)));
+                }
+            }
+            if !run.is_empty() {
+                out.push((class_of(i), run));
+            }
+        }
+        out
+    };
+    let (lx, ly) = (m.container.lx, m.container.ly);
+    let filmed = stays(&|k, i| pos[(k * np + i) * 3 + 1] - radius[i] <= layer_width_m);
+    let four = stays(&|k, i| {
+        let (x, y) = (pos[(k * np + i) * 3], pos[(k * np + i) * 3 + 1]);
+        x.min(lx - x).min(y).min(ly - y) - radius[i] <= layer_width_m
+    });
+    let dt = 1.0 / m.fps;
+    let span_s = DEFAULT_NET_CYCLES / m.frequency_hz;
+    let netv = |series: &[(usize, Vec<(u32, f64)>)]| {
+        net_velocities(series.iter().map(|(c, p)| (*c, p.as_slice())), dt, span_s)
+    };
+    let (t_shown, t_filmed, t_four) = (netv(&shown), netv(&filmed), netv(&four));
+    let show = |label: &str, x: &NetVelocities| {
+        println!(
+            "  {label}: v_small {:.2} ± {:.2} mm/s ({} windows), v_large {:.2} ± {:.2} mm/s ({} windows)",
+            x.mean_m_s[0] * 1e3,
+            x.std_err_m_s[0] * 1e3,
+            x.windows[0],
+            x.mean_m_s[1] * 1e3,
+            x.std_err_m_s[1] * 1e3,
+            x.windows[1]
+        )
+    };
+    println!("net velocities over {DEFAULT_NET_CYCLES} cycles (mean Δz / (2 / f) over every window):");
+    show("tracked", net);
+    show("truth, the spheres the tracks show (true heights, true species)", &t_shown);
+    show("truth, every stay in the layer of the filmed wall", &t_filmed);
+    show("truth, every stay in the layer of the four walls", &t_four);
+    println!(
+        "link means (Δz / Δt frame to frame, all phases): v_small {:.2} mm/s, v_large {:.2} mm/s",
+        v.mean_m_s[0] * 1e3,
+        v.mean_m_s[1] * 1e3
+    );
     let t_small = scalar("truth/sidewall_convection/mean_vertical_velocity_small")?;
     let t_large = scalar("truth/sidewall_convection/mean_vertical_velocity_large")?;
     let _ = m.container;
@@ -719,16 +826,21 @@ fn validate(
         100.0 * tv.class_accuracy()
     );
     println!(
-        "filmed wall only (truth over the particles within the layer of y = 0): v_small {:.2} mm/s, v_large {:.2} mm/s",
+        "per-sample means (the sidewall-convection observer's definition), filmed wall only: v_small {:.2} mm/s, v_large {:.2} mm/s",
         wall.0[0] / wall.1[0] as f64 * 1e3,
         wall.0[1] / wall.1[1] as f64 * 1e3
     );
     println!(
-        "wall layer: v_small {:.2} mm/s (truth {:.2}), v_large {:.2} mm/s (truth {:.2}); track purity {:.1} %, completeness {:.1} %",
-        v.mean_m_s[0] * 1e3,
+        "per-sample means, four walls (the observer): v_small {:.2} mm/s, v_large {:.2} mm/s",
         t_small * 1e3,
-        v.mean_m_s[1] * 1e3,
-        t_large * 1e3,
+        t_large * 1e3
+    );
+    println!(
+        "wall layer: v_small {:.2} mm/s (truth {:.2}), v_large {:.2} mm/s (truth {:.2}); track purity {:.1} %, completeness {:.1} %",
+        net.mean_m_s[0] * 1e3,
+        t_filmed.mean_m_s[0] * 1e3,
+        net.mean_m_s[1] * 1e3,
+        t_filmed.mean_m_s[1] * 1e3,
         100.0 * tv.purity(),
         100.0 * tv.completeness()
     );

@@ -627,6 +627,104 @@ pub fn wall_velocities(points: &[TrackPoint], frame_dt_s: f64, px_per_metre: f64
     WallVelocities { mean_m_s: [0, 1].map(|c| sum[c] / links[c] as f64), links, tracks }
 }
 
+/// Cycles over which [`net_velocities`] takes each displacement by default: two, the period of a
+/// bed whose flights alternate (period doubling, seen at 15 Hz from Γ ≈ 4), so the oscillation
+/// with the plate cancels in every window, for a period-1 bed as well.
+pub const DEFAULT_NET_CYCLES: f64 = 2.0;
+
+/// Mean vertical velocity per class from net displacements over a fixed span (a whole number
+/// of drive cycles), insensitive to which phases a track covers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NetVelocities {
+    /// Mean of Δz / span over every window, per class (index 0 small, 1 large), m/s; NaN
+    /// without a window.
+    pub mean_m_s: [f64; 2],
+    /// Standard error of that mean, tracks taken as independent, m/s (NaN below two tracks).
+    pub std_err_m_s: [f64; 2],
+    /// Windows (start frames) that entered each mean.
+    pub windows: [u64; 2],
+    /// Tracks with at least one window, per class.
+    pub tracks: [u64; 2],
+}
+
+/// Net vertical velocities from position series: each series is (class index 0 small / 1 large,
+/// points (frame, z in m) in frame order, possibly with gaps). A series is interpolated linearly
+/// to every frame it spans; every frame k of it from which the time `span_s` later still lies
+/// within it gives one window, (z(t_k + span) − z(t_k)) / span, z(t_k + span) interpolated
+/// between frames. The mean over all windows of a class is its velocity: for a span of whole
+/// cycles of a periodic motion the plate's oscillation cancels in every window, so the result
+/// depends neither on the phases a series covers nor on where its gaps fall.
+pub fn net_velocities<'a>(
+    series: impl IntoIterator<Item = (usize, &'a [(u32, f64)])>,
+    frame_dt_s: f64,
+    span_s: f64,
+) -> NetVelocities {
+    let span_frames = span_s / frame_dt_s;
+    let k0 = span_frames.floor() as usize;
+    let a = span_frames - k0 as f64;
+    let need = k0 + usize::from(a > 1e-9);
+    let mut per_track: [Vec<(f64, u64)>; 2] = [Vec::new(), Vec::new()];
+    for (c, pts) in series {
+        let (Some(first), Some(last)) = (pts.first(), pts.last()) else { continue };
+        let len = (last.0 - first.0) as usize + 1;
+        if len <= need {
+            continue;
+        }
+        let mut z = Vec::with_capacity(len);
+        for w in pts.windows(2) {
+            let (f0, z0) = w[0];
+            let (f1, z1) = w[1];
+            for j in 0..(f1 - f0) {
+                z.push(z0 + (z1 - z0) * f64::from(j) / f64::from(f1 - f0));
+            }
+        }
+        z.push(last.1);
+        let mut sum = 0.0;
+        let mut n = 0u64;
+        for k in 0..len - need {
+            let end = if a > 1e-9 { z[k + k0] * (1.0 - a) + z[k + k0 + 1] * a } else { z[k + k0] };
+            sum += (end - z[k]) / span_s;
+            n += 1;
+        }
+        per_track[c].push((sum / n as f64, n));
+    }
+    let mut out =
+        NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
+    for c in 0..2 {
+        let t = &per_track[c];
+        let n: u64 = t.iter().map(|x| x.1).sum();
+        out.windows[c] = n;
+        out.tracks[c] = t.len() as u64;
+        if n == 0 {
+            continue;
+        }
+        let mean = t.iter().map(|x| x.0 * x.1 as f64).sum::<f64>() / n as f64;
+        out.mean_m_s[c] = mean;
+        if t.len() >= 2 {
+            let k = t.len() as f64;
+            let var: f64 = t.iter().map(|x| (x.1 as f64 * (x.0 - mean)).powi(2)).sum::<f64>() * k / (k - 1.0);
+            out.std_err_m_s[c] = var.sqrt() / n as f64;
+        }
+    }
+    out
+}
+
+/// The tracks of `points` (sorted by track, then frame) as series for [`net_velocities`]:
+/// (class of the track, (frame, z in m)), z from the row at `px_per_metre` (rows point down).
+pub fn track_series(points: &[TrackPoint], px_per_metre: f64) -> Vec<(usize, Vec<(u32, f64)>)> {
+    let classes = track_classes(points);
+    let mut out: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
+    let mut current = None;
+    for p in points {
+        if current != Some(p.track) {
+            current = Some(p.track);
+            out.push((class_index(classes[&p.track]), Vec::new()));
+        }
+        out.last_mut().expect("pushed").1.push((p.frame, -p.y / px_per_metre));
+    }
+    out
+}
+
 /// The ground truth of one frame for validation: where each sphere is, whether it lies in the
 /// wall layer, and its class.
 #[derive(Debug, Clone, PartialEq)]
