@@ -20,7 +20,7 @@ use granseg_imaging::movie::{
 };
 use granseg_imaging::track::{
     DEFAULT_MEMORY, DEFAULT_NET_CYCLES, DEFAULT_SEARCH_RANGE_SMALL_RADII, FrameTruth, LinkParams, NetVelocities,
-    TrackPoint, match_point, net_velocities, track_classes, track_frames, track_series, validate_tracks,
+    TrackPoint, layer_stays, match_point, net_velocities, track_classes, track_frames, track_series, validate_tracks,
     wall_velocities,
 };
 use granseg_imaging::{Camera, Container, IdBuffer, Imperfections, SizeClass, Sizes, Sphere, View};
@@ -762,23 +762,8 @@ fn validate(
         c.2.push(p.frame);
     }
     flush(current.take(), &mut shown);
-    let stays = |in_layer: &dyn Fn(usize, usize) -> bool| {
-        let mut out: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
-        for i in 0..np {
-            let mut run: Vec<(u32, f64)> = Vec::new();
-            for k in 0..n {
-                if in_layer(k, i) {
-                    run.push((k as u32, z_of(k, i)));
-                } else if !run.is_empty() {
-                    out.push((class_of(i), std::mem::take(&mut run)));
-                }
-            }
-            if !run.is_empty() {
-                out.push((class_of(i), run));
-            }
-        }
-        out
-    };
+    let is_large: Vec<bool> = species.iter().map(|&s| s == 0).collect();
+    let stays = |in_layer: &dyn Fn(usize, usize) -> bool| layer_stays(n, &is_large, &z_of, in_layer);
     let (lx, ly) = (m.container.lx, m.container.ly);
     let filmed = stays(&|k, i| pos[(k * np + i) * 3 + 1] - radius[i] <= layer_width_m);
     let four = stays(&|k, i| {

@@ -4,15 +4,28 @@
 //! experiment's method) beside those of the height rule (the simulation's), computed when the
 //! figures are assembled.
 //!
+//! `film`: the high-speed movie of a run's `movie` observer — a replica continues the filmed
+//! stage's drive from its final state for the movie's cycles (the run itself is not sampled
+//! any more often, so its trajectory is untouched), the frames are rendered as the sidewall
+//! camera sees them, tracked, and reduced to the wall layer's net velocities beside the same
+//! estimator's truth (docs/imaging.md, "Movies and tracking").
+//!
 //! Pure computation: no files. The caller stores the result (the run cache).
 
-use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, validate_state};
+use granseg_imaging::movie::{MovieOptions, render_movie};
+use granseg_imaging::track::{
+    CALIBRATION_GAP_FACTOR, DEFAULT_MEMORY, DEFAULT_NET_CYCLES, DEFAULT_SEARCH_RANGE_SMALL_RADII, LinkParams,
+    NetVelocities, layer_stays, net_velocities, track_frames, track_series, wall_velocities,
+};
+use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, View, validate_state};
+use granseg_observables::FrameRecorder;
 use granseg_observables::dataset::Datasets;
 use granseg_observables::expansion::MostExpanded;
+use granseg_observables::frames::FilmStart;
 use granseg_observables::spec::BuiltObserver;
 use granseg_observables::{Dataset, HeightRule, SegregationState, segregation_state};
 use granseg_physics::run::{CheckpointSink, NoCheckpoints, RunCheckpoint, build_engine, restore_engine, run_engine};
-use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Validated};
+use granseg_physics::{Engine, Observer, Progress, RunConfig, RunOutput, Validated};
 
 use crate::error::{Error, Result};
 use crate::result::RunResult;
@@ -186,8 +199,151 @@ pub fn execute_resumable(
     let owned = granseg_observables::OwnedState::from_snapshot(&output.final_state, &validated);
     let segregation = segregation_state(&owned.view(), &HeightRule::default());
     let mut datasets: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
+    for o in &observers {
+        if let Some(start) = o.film_start() {
+            datasets.extend(film(o.name(), start, &validated, config.seed).map_err(|e| match e {
+                Error::Run { source, .. } => Error::Run { key: key.clone(), source },
+                other => other,
+            })?);
+        }
+    }
     if !expansion.is_empty() {
         datasets.extend(expansion.datasets("expansion"));
     }
     Ok(RunArtifacts { key, config, output, segregation, datasets })
+}
+
+/// The datasets of the movie shot from `start` (a `movie` observer named `name` of a run of
+/// `validated` with seed `seed`), under `name/…`: the tracked net velocities of the wall layer
+/// and their standard errors, the same estimator's truth over every stay in the layer of the
+/// four walls and of the filmed wall, and the sidewall-convection observer's per-sample means
+/// over the movie's frames. Nothing if the stage never ended.
+pub fn film(name: &str, start: &FilmStart, validated: &Validated, seed: u64) -> Result<Vec<Dataset>> {
+    let Some(particles) = start.particles() else { return Ok(Vec::new()) };
+    let mut stage = validated
+        .stages
+        .iter()
+        .find(|s| s.name == start.stage())
+        .cloned()
+        .ok_or_else(|| Error::Observer(format!("movie: no stage named {:?}", start.stage())))?;
+    let f = stage.frequency_hz;
+    let d_large = validated.sample.d_large_m;
+    let step = 2.0 * std::f64::consts::PI * f * stage.amplitude_m / start.fps;
+    if step > 0.5 * d_large {
+        return Err(Error::Observer(format!(
+            "movie: fps = {}: the plate moves {:.3} mm per frame, more than a large radius; at least {:.0} fps",
+            start.fps,
+            step * 1e3,
+            (start.fps * step / (0.5 * d_large)).ceil()
+        )));
+    }
+    stage.name = "film".into();
+    stage.duration_s = start.cycles / f;
+    let replica = Validated { stages: vec![stage.clone()], ..validated.clone() };
+    let run_error = |source| Error::Run { key: String::new(), source };
+    let mut engine = Engine::new(replica.setup.clone(), &particles)
+        .map_err(|source| run_error(granseg_physics::RunError::Engine { stage: "film".into(), source }))?;
+    let mut recorder = FrameRecorder::new(&stage, start.fps, start.cycles, start.layer_width_m)
+        .map_err(|e| Error::Observer(e.to_string()))?;
+    run_engine(&mut engine, &replica, &mut [&mut recorder], &mut |_| {}, None, &mut NoCheckpoints)
+        .map_err(run_error)?;
+    let frames = recorder.frames();
+    let radii = recorder.radii_m();
+    let large: Vec<bool> = recorder.species().iter().map(|&s| s == 0).collect();
+    let sizes = Sizes { d_large, d_small: validated.sample.d_small_m };
+    let width = validated.setup.width_m;
+    let spheres: Vec<Vec<Sphere>> = frames
+        .iter()
+        .map(|fr| {
+            fr.positions_m
+                .iter()
+                .zip(radii)
+                .enumerate()
+                .map(|(i, (p, r))| Sphere { center: *p, radius: *r, id: i as u32 })
+                .collect()
+        })
+        .collect();
+    let plate: Vec<f64> = frames.iter().map(|fr| fr.plate_z_m).collect();
+    let mut options = MovieOptions::default();
+    options.imperfections.seed = seed;
+    let movie = render_movie(
+        &spheres,
+        &plate,
+        View::Side,
+        Container { lx: width, ly: width },
+        sizes,
+        start.px_per_d_large,
+        &options,
+    )?;
+    drop(spheres);
+    let s = movie.camera.px_per_metre;
+    let images: Vec<_> = movie.frames.into_iter().map(|fr| fr.image).collect();
+    let params = LinkParams {
+        search_range_px: DEFAULT_SEARCH_RANGE_SMALL_RADII * 0.5 * sizes.d_small * s,
+        memory: DEFAULT_MEMORY,
+    };
+    let w = start.layer_width_m;
+    let points = track_frames(&images, sizes, s, &options, CALIBRATION_GAP_FACTOR * w, &params)?;
+    let dt = 1.0 / start.fps;
+    let span = DEFAULT_NET_CYCLES / f;
+    let series = track_series(&points, s);
+    let tracked = net_velocities(series.iter().map(|(c, p)| (*c, p.as_slice())), dt, span);
+    let links = wall_velocities(&points, dt, s);
+    let height = |k: usize, i: usize| frames[k].positions_m[i][2];
+    let gap = |k: usize, i: usize, walls: bool| {
+        let [x, y, _] = frames[k].positions_m[i];
+        let d = if walls { x.min(width - x).min(y).min(width - y) } else { y };
+        d - radii[i]
+    };
+    let truth_of = |walls: bool| {
+        let stays = layer_stays(frames.len(), &large, &height, &|k, i| gap(k, i, walls) <= w);
+        net_velocities(stays.iter().map(|(c, p)| (*c, p.as_slice())), dt, span)
+    };
+    let (four, filmed) = (truth_of(true), truth_of(false));
+    let per_sample = recorder.truth().mean_vertical_velocity_m_s();
+    let sc = |n: &str, units: &str, d: &str, x: f64| Dataset::scalar(&format!("{name}/{n}"), units, d, x);
+    let mut out = vec![
+        sc("frames", "1", "frames of the movie (side view of the wall y = 0)", frames.len() as f64),
+        sc("net_cycles", "1", "span of each net displacement, drive cycles", DEFAULT_NET_CYCLES),
+    ];
+    let both = |out: &mut Vec<Dataset>, prefix: &str, what: &str, v: &NetVelocities| {
+        for (c, species) in ["small", "large"].into_iter().enumerate() {
+            out.push(sc(
+                &format!("{prefix}_{species}"),
+                "m/s",
+                &format!("{what}, {species} particles: mean Δz over every window of two cycles / (2 / f)"),
+                v.mean_m_s[c],
+            ));
+            out.push(sc(
+                &format!("{prefix}_{species}_std_err"),
+                "m/s",
+                "standard error of that mean (tracks or stays taken as independent)",
+                v.std_err_m_s[c],
+            ));
+            out.push(sc(&format!("{prefix}_{species}_windows"), "1", "windows in that mean", v.windows[c] as f64));
+        }
+    };
+    both(&mut out, "tracked_net_vertical_velocity", "tracked in the movie", &tracked);
+    both(&mut out, "truth_net_vertical_velocity", "truth over every stay in the layer of the four walls", &four);
+    both(
+        &mut out,
+        "truth_net_vertical_velocity_filmed_wall",
+        "truth over every stay in the layer of the filmed wall",
+        &filmed,
+    );
+    for (c, species) in ["small", "large"].into_iter().enumerate() {
+        out.push(sc(
+            &format!("tracked_link_vertical_velocity_{species}"),
+            "m/s",
+            "mean Δz / Δt over the links of the tracks, frame to frame (all phases)",
+            links.mean_m_s[c],
+        ));
+        out.push(sc(
+            &format!("truth_mean_vertical_velocity_{species}"),
+            "m/s",
+            "sidewall-convection observer over the movie's frames (per-sample mean v_z, four walls)",
+            per_sample[1 - c],
+        ));
+    }
+    Ok(out)
 }

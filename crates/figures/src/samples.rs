@@ -33,6 +33,12 @@ pub enum SampleId {
 }
 
 impl SampleId {
+    /// Whether its runs with side walls are filmed by the sidewall camera (the samples of
+    /// Figs. 8 and 12).
+    pub fn filmed(self) -> bool {
+        matches!(self, SampleId::Typical | SampleId::TypicalRatio15 | SampleId::TypicalRatio3)
+    }
+
     /// Every sample.
     pub const ALL: [SampleId; 11] = [
         SampleId::Typical,

@@ -252,6 +252,11 @@ impl RunSpec {
                 ("samples_per_cycle", int(20)),
                 ("stages", stages(&["measure"])),
             ]));
+            if self.sample.filmed() {
+                // Figs. 8 and 12 as measured: the sidewall camera films the drive of the
+                // measuring stage from its final state (the runner's `film`)
+                obs.push(table(&[("kind", "movie".into()), ("stages", stages(&["measure"]))]));
+            }
         }
         if self.msd {
             obs.push(table(&[("kind", "msd".into()), ("samples_per_cycle", int(4)), ("stages", stages(&["measure"]))]));

@@ -725,6 +725,34 @@ pub fn track_series(points: &[TrackPoint], px_per_metre: f64) -> Vec<(usize, Vec
     out
 }
 
+/// Every stay of a sphere in a layer, as series for [`net_velocities`]: `positions(k, i)` the
+/// centre of sphere i in frame k (of `frames`), `large[i]` its species, `in_layer(k, i)` whether
+/// it lies in the layer then. One series per unbroken run of frames in the layer: what a
+/// tracker that saw the whole layer and nothing else would record.
+pub fn layer_stays(
+    frames: usize,
+    large: &[bool],
+    height: &dyn Fn(usize, usize) -> f64,
+    in_layer: &dyn Fn(usize, usize) -> bool,
+) -> Vec<(usize, Vec<(u32, f64)>)> {
+    let mut out = Vec::new();
+    for (i, &l) in large.iter().enumerate() {
+        let c = usize::from(l);
+        let mut run: Vec<(u32, f64)> = Vec::new();
+        for k in 0..frames {
+            if in_layer(k, i) {
+                run.push((k as u32, height(k, i)));
+            } else if !run.is_empty() {
+                out.push((c, std::mem::take(&mut run)));
+            }
+        }
+        if !run.is_empty() {
+            out.push((c, run));
+        }
+    }
+    out
+}
+
 /// The ground truth of one frame for validation: where each sphere is, whether it lies in the
 /// wall layer, and its class.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,12 +7,140 @@
 //! only the samples of the last `cycles` cycles: the first sample of a stage arrives one interval
 //! after the stage starts (the driver's `Sampling::Interval`), which fixes the start, and the
 //! stage's length in cycles is known from its config.
+//!
+//! [`FilmStart`] (the `movie` observer of a run config) keeps the whole state at the end of the
+//! stage it films from: the figures shoot their movie from it in a replica that continues the
+//! stage's drive for the movie's cycles, so the run itself is sampled no more often than without
+//! a movie and its trajectory is untouched.
 
+use glam::DVec3;
 use granseg_physics::config::Stage;
-use granseg_physics::{Observer, Sampling, StateView};
+use granseg_physics::stage::StageKind;
+use granseg_physics::{Observer, ParticleInit, Sampling, Species, StateView};
 
 use crate::convection::SidewallConvection;
+use crate::dataset::{Dataset, Datasets, join};
 use crate::error::{Error, positive};
+
+/// Default frame rate of a movie: the paper's Phantom camera, frames per second.
+pub const DEFAULT_MOVIE_FPS: f64 = 1077.0;
+
+/// Default cycles of a movie at `frequency_hz`: the paper's 6 cycles (15 Hz) or 30 (80 Hz),
+/// switching at 40 Hz.
+pub fn default_movie_cycles(frequency_hz: f64) -> f64 {
+    if frequency_hz < 40.0 { 6.0 } else { 30.0 }
+}
+
+/// The settings of a movie shot from the end of a stage, and that stage's final state once it
+/// has ended (the `movie` observer).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct FilmStart {
+    stage: String,
+    /// Frames per second.
+    pub fps: f64,
+    /// Cycles filmed.
+    pub cycles: f64,
+    /// Pixels per d_L.
+    pub px_per_d_large: f64,
+    /// Wall layer of the truth and of the detector's calibration (surface-to-wall gap), m.
+    pub layer_width_m: f64,
+    state: Option<FinalState>,
+}
+
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct FinalState {
+    time_s: f64,
+    positions_m: Vec<DVec3>,
+    velocities_m_s: Vec<DVec3>,
+    angular_velocities_rad_s: Vec<DVec3>,
+    radii_m: Vec<f64>,
+    masses_kg: Vec<f64>,
+    large: Vec<bool>,
+}
+
+impl FilmStart {
+    /// Keep the final state of the stage named `stage`, for a movie of `cycles` cycles at `fps`
+    /// and `px_per_d_large`, its truth over a layer of `layer_width_m`.
+    pub fn new(stage: &str, fps: f64, cycles: f64, px_per_d_large: f64, layer_width_m: f64) -> Result<Self, Error> {
+        positive("movie", "fps", fps)?;
+        positive("movie", "cycles", cycles)?;
+        positive("movie", "px_per_d_large", px_per_d_large)?;
+        crate::error::non_negative("movie", "layer_width_d_large", layer_width_m)?;
+        Ok(FilmStart { stage: stage.to_owned(), fps, cycles, px_per_d_large, layer_width_m, state: None })
+    }
+
+    /// The stage filmed from.
+    pub fn stage(&self) -> &str {
+        &self.stage
+    }
+
+    /// The particles at the end of the stage, as an engine takes them (`None` before it ended).
+    pub fn particles(&self) -> Option<Vec<ParticleInit>> {
+        let s = self.state.as_ref()?;
+        Some(
+            (0..s.positions_m.len())
+                .map(|i| ParticleInit {
+                    position_m: s.positions_m[i],
+                    velocity_m_s: s.velocities_m_s[i],
+                    angular_velocity_rad_s: s.angular_velocities_rad_s[i],
+                    radius_m: s.radii_m[i],
+                    mass_kg: s.masses_kg[i],
+                    species: if s.large[i] { Species::Large } else { Species::Small },
+                })
+                .collect(),
+        )
+    }
+
+    /// Time at which the stage ended, s (`None` before).
+    pub fn end_time_s(&self) -> Option<f64> {
+        self.state.as_ref().map(|s| s.time_s)
+    }
+}
+
+impl Observer for FilmStart {
+    fn sampling(&self) -> Sampling {
+        Sampling::StageEnds
+    }
+
+    fn observes_stage(&self, stage: &str) -> bool {
+        stage == self.stage
+    }
+
+    fn observe(&mut self, _view: &StateView<'_>) {}
+
+    fn stage_ended(&mut self, stage: &str, _kind: StageKind, view: &StateView<'_>) {
+        if stage != self.stage {
+            return;
+        }
+        self.state = Some(FinalState {
+            time_s: view.time_s,
+            positions_m: view.positions_m.to_vec(),
+            velocities_m_s: view.velocities_m_s.to_vec(),
+            angular_velocities_rad_s: view.angular_velocities_rad_s.to_vec(),
+            radii_m: view.radii_m.to_vec(),
+            masses_kg: view.masses_kg.to_vec(),
+            large: view.species.iter().map(|s| *s == Species::Large).collect(),
+        });
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        crate::state::save(self)
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        crate::state::restore(self, state)
+    }
+}
+
+impl Datasets for FilmStart {
+    fn datasets(&self, prefix: &str) -> Vec<Dataset> {
+        vec![
+            Dataset::scalar(&join(prefix, "fps"), "1/s", "frame rate of the movie", self.fps),
+            Dataset::scalar(&join(prefix, "cycles"), "1", "cycles filmed", self.cycles),
+            Dataset::scalar(&join(prefix, "px_per_d_large"), "1", "pixels per d_L", self.px_per_d_large),
+        ]
+    }
+}
 
 /// One recorded frame.
 #[derive(Debug, Clone, PartialEq)]

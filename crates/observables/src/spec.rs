@@ -22,6 +22,12 @@
 //! samples_per_cycle = 20
 //! ```
 //!
+//! `kind = "movie"` keeps the final state of the one stage it names (`stages = ["measure"]`)
+//! and the settings of a high-speed movie shot from there (`fps`, default 1077; `cycles`,
+//! default 6 below 40 Hz, 30 above; `px_per_d_large`, default 24; `layer_width_d_large`, default
+//! 0.5): `granseg figures` films and tracks it ([`crate::frames::FilmStart`]); other runs only
+//! keep the state.
+//!
 //! `kind = "segregation"` also takes `at_stop_ends = true`: one state at the end of every stop
 //! stage (the bed at rest), instead of a sampling.
 //!
@@ -41,6 +47,7 @@ use crate::convection::SidewallConvection;
 use crate::dataset::{Dataset, Datasets};
 use crate::error::{Error, non_negative, positive};
 use crate::flow::FlowField;
+use crate::frames::FilmStart;
 use crate::msd::Msd;
 use crate::phase::PhaseProfiles;
 use crate::profiles::Profiles;
@@ -62,6 +69,8 @@ pub enum ObserverSpec {
     Msd(MsdSpec),
     /// Mean velocity field per species in the x–z and y–z planes ([`FlowField`]).
     FlowField(FlowSpec),
+    /// The final state of a stage and the settings of a movie shot from it ([`FilmStart`]).
+    Movie(MovieSpec),
 }
 
 /// When to sample; exactly one of the three ways.
@@ -176,6 +185,24 @@ pub struct FlowSpec {
     pub sampling: SamplingSpec,
 }
 
+/// Fields of `kind = "movie"`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovieSpec {
+    /// Dataset group name (default: the kind).
+    pub name: Option<String>,
+    /// Frames per second (default 1077).
+    pub fps: Option<f64>,
+    /// Cycles filmed (default 6 below 40 Hz, 30 above).
+    pub cycles: Option<f64>,
+    /// Pixels per d_L (default 24).
+    pub px_per_d_large: Option<f64>,
+    /// Wall layer (surface-to-wall gap) in d_L (default 0.5).
+    pub layer_width_d_large: Option<f64>,
+    /// The one shaking stage whose final state the movie starts from.
+    pub stages: Option<Vec<String>>,
+}
+
 /// What a spec needs to know about the run to become an observer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BuildContext {
@@ -242,6 +269,7 @@ impl ObserverSpec {
             ObserverSpec::SidewallConvection(s) => Some(&s.sampling),
             ObserverSpec::Msd(s) => Some(&s.sampling),
             ObserverSpec::FlowField(s) => Some(&s.sampling),
+            ObserverSpec::Movie(_) => None,
         }
     }
 
@@ -249,6 +277,7 @@ impl ObserverSpec {
     pub fn stages(&self) -> Option<&Vec<String>> {
         match self {
             ObserverSpec::PhaseProfiles(s) => s.stages.as_ref(),
+            ObserverSpec::Movie(s) => s.stages.as_ref(),
             other => other.sampling().and_then(|s| s.stages.as_ref()),
         }
     }
@@ -262,6 +291,7 @@ impl ObserverSpec {
             ObserverSpec::SidewallConvection(_) => "sidewall_convection",
             ObserverSpec::Msd(_) => "msd",
             ObserverSpec::FlowField(_) => "flow_field",
+            ObserverSpec::Movie(_) => "movie",
         }
     }
 
@@ -348,6 +378,44 @@ impl ObserverSpec {
                 }
                 (&s.name, Inner::Flow(Box::new(FlowField::new(cell * d, height * d, sampling)?)))
             }
+            ObserverSpec::Movie(s) => {
+                let stage = match s.stages.as_deref() {
+                    Some([one]) => one.clone(),
+                    other => {
+                        return Err(Error::invalid(
+                            kind,
+                            "stages",
+                            format!("{other:?}"),
+                            "exactly one stage name (the shaking stage filmed from)",
+                        ));
+                    }
+                };
+                let f = match ctx.frequency_hz {
+                    Some(f) if f.is_finite() && f > 0.0 => f,
+                    other => {
+                        return Err(Error::invalid(
+                            kind,
+                            "stages",
+                            format!("[{stage:?}] (drive frequency {other:?})"),
+                            "a shaking stage (frequency > 0)",
+                        ));
+                    }
+                };
+                let fps = s.fps.unwrap_or(crate::frames::DEFAULT_MOVIE_FPS);
+                if !(fps.is_finite() && fps > 0.0 && fps <= 1e6) {
+                    return Err(Error::invalid(kind, "fps", fps, "in (0, 1e6]"));
+                }
+                let cycles = s.cycles.unwrap_or_else(|| crate::frames::default_movie_cycles(f));
+                if !(cycles.is_finite() && cycles > 0.0 && cycles / f * fps <= 20_000.0) {
+                    return Err(Error::invalid(kind, "cycles", cycles, "> 0 and at most 20000 frames at `fps`"));
+                }
+                let px = s.px_per_d_large.unwrap_or(24.0);
+                if !(px.is_finite() && (4.0..=200.0).contains(&px)) {
+                    return Err(Error::invalid(kind, "px_per_d_large", px, "in [4, 200]"));
+                }
+                let w = non_negative(kind, "layer_width_d_large", s.layer_width_d_large.unwrap_or(0.5))?;
+                (&s.name, Inner::Film(Box::new(FilmStart::new(&stage, fps, cycles, px, w * d)?)))
+            }
         };
         let name = name.clone().unwrap_or_else(|| kind.to_owned());
         if name.is_empty() || name.contains('/') {
@@ -376,6 +444,7 @@ enum Inner {
     Convection(SidewallConvection),
     Msd(Box<Msd>),
     Flow(Box<FlowField>),
+    Film(Box<FilmStart>),
 }
 
 /// An observer built from a spec: observes, and reports datasets under its name.
@@ -396,6 +465,14 @@ impl BuiltObserver {
     pub fn results(&self) -> Vec<Dataset> {
         self.datasets(&self.name)
     }
+
+    /// The movie's start, if this is a `movie` observer.
+    pub fn film_start(&self) -> Option<&FilmStart> {
+        match &self.inner {
+            Inner::Film(f) => Some(f),
+            _ => None,
+        }
+    }
 }
 
 impl Observer for BuiltObserver {
@@ -407,6 +484,7 @@ impl Observer for BuiltObserver {
             Inner::Convection(o) => o.sampling(),
             Inner::Msd(o) => o.sampling(),
             Inner::Flow(o) => o.sampling(),
+            Inner::Film(o) => o.sampling(),
         }
     }
 
@@ -422,6 +500,7 @@ impl Observer for BuiltObserver {
             Inner::Convection(o) => o.stage_ended(stage, kind, view),
             Inner::Msd(o) => o.stage_ended(stage, kind, view),
             Inner::Flow(o) => o.stage_ended(stage, kind, view),
+            Inner::Film(o) => o.stage_ended(stage, kind, view),
         }
     }
 
@@ -433,6 +512,7 @@ impl Observer for BuiltObserver {
             Inner::Convection(o) => o.observe(view),
             Inner::Msd(o) => o.observe(view),
             Inner::Flow(o) => o.observe(view),
+            Inner::Film(o) => o.observe(view),
         }
     }
 
@@ -461,6 +541,7 @@ impl Datasets for BuiltObserver {
             Inner::Convection(o) => o.datasets(prefix),
             Inner::Msd(o) => o.datasets(prefix),
             Inner::Flow(o) => o.datasets(prefix),
+            Inner::Film(o) => o.datasets(prefix),
         }
     }
 }

@@ -30,9 +30,12 @@ fn convection_runs(q: Quality, samples: &[SampleId]) -> Vec<RunSpec> {
     v
 }
 
+const TRACKED_MISSING: &str = "NaN where no track (or stay) spanned two cycles; std: NaN with fewer than two runs";
+
 fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> Result<FigureOutput> {
     let q = ctx.quality;
     let mut s = Vec::new();
+    let mut measured = Vec::new();
     let mut arrays = Vec::new();
     for (k, &(sample, name)) in samples.iter().enumerate() {
         for (fi, f) in [15.0, 80.0].into_iter().enumerate() {
@@ -47,44 +50,88 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
             arrays.push(Array::vector(&format!("{prefix}/amplitude"), "d_L", "plate amplitude A", a.clone()));
             arrays.push(Array::vector(&format!("{prefix}/gamma"), "1", "Γ", g.to_vec()));
             for (species, marker_size_large) in [("small", false), ("large", true)] {
-                let mut m = Vec::new();
-                let mut e = Vec::new();
-                for &gamma in g {
-                    let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, f, gamma))?;
-                    let (mean, std) =
-                        scalar_stats(&r, &format!("sidewall_convection/mean_vertical_velocity_{species}"))?;
-                    m.push(mean * 1e3);
-                    e.push(std * 1e3);
+                // (dataset of each run, array name, description, missing)
+                let quantities = [
+                    (
+                        format!("sidewall_convection/mean_vertical_velocity_{species}"),
+                        format!("v_{species}"),
+                        format!(
+                            "mean vertical velocity of {species} particles in the layer at the side walls, over all phases of the measuring cycles (ground truth, per-sample mean)"
+                        ),
+                        V_MISSING,
+                    ),
+                    (
+                        format!("movie/tracked_net_vertical_velocity_{species}"),
+                        format!("v_{species}_tracked"),
+                        format!(
+                            "net vertical velocity of the {species} particles tracked in the sidewall movie (mean Δz over every window of two cycles / (2 / f))"
+                        ),
+                        TRACKED_MISSING,
+                    ),
+                    (
+                        format!("movie/truth_net_vertical_velocity_{species}"),
+                        format!("v_{species}_tracked_truth"),
+                        format!(
+                            "the same estimator's ground truth over the movie: every stay of a {species} particle in the layer of the four walls"
+                        ),
+                        TRACKED_MISSING,
+                    ),
+                ];
+                let mut columns = Vec::new();
+                for (dataset, array, description, missing) in &quantities {
+                    let mut m = Vec::new();
+                    let mut e = Vec::new();
+                    for &gamma in g {
+                        let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, f, gamma))?;
+                        let (mean, std) = scalar_stats(&r, dataset)?;
+                        m.push(mean * 1e3);
+                        e.push(std * 1e3);
+                    }
+                    arrays.push(
+                        Array::vector(&format!("{prefix}/{array}"), "mm/s", description, m.clone()).missing(missing),
+                    );
+                    arrays.push(
+                        Array::vector(&format!("{prefix}/{array}_std"), "mm/s", "spread over runs", e.clone())
+                            .missing(missing),
+                    );
+                    columns.push((m, e));
                 }
                 let marker = if marker_size_large { Marker::Triangle } else { Marker::Circle };
-                s.push(
-                    Series::new(
-                        &format!("{name} {f} Hz {species}"),
-                        a.clone(),
-                        m.clone(),
-                        k * 2 + fi,
-                        marker,
-                        marker_size_large,
-                    )
-                    .with_err(e.clone()),
+                let color = k * 2 + fi;
+                let label = format!("{name} {f} Hz {species}");
+                let [(truth, truth_e), (tracked, tracked_e), (net, net_e)] =
+                    <[(Vec<f64>, Vec<f64>); 3]>::try_from(columns).expect("three quantities");
+                s.push(Series::new(&label, a.clone(), truth, color, marker, marker_size_large).with_err(truth_e));
+                measured.push(
+                    Series::new(&format!("{label} tracked"), a.clone(), tracked, color, marker, false)
+                        .with_err(tracked_e),
                 );
-                arrays.push(Array::vector(&format!("{prefix}/v_{species}"), "mm/s", &format!("mean vertical velocity of {species} particles in the layer at the side walls, over all phases of the measuring cycles"), m).missing(V_MISSING));
-                arrays.push(
-                    Array::vector(&format!("{prefix}/v_{species}_std"), "mm/s", "spread over runs", e)
-                        .missing(V_MISSING),
+                measured.push(
+                    Series::new(&format!("{label} truth"), a.clone(), net, color, marker, true)
+                        .with_err(net_e)
+                        .points_only(),
                 );
             }
         }
     }
     let panel = Panel {
-        title: "layer adjacent to the side walls".into(),
+        title: "layer adjacent to the side walls (ground truth)".into(),
         x_label: "A / d_L".into(),
         y_label: "mean vertical velocity (mm/s)".into(),
         h_lines: vec![0.0],
         series: s,
         ..Panel::default()
     };
-    let mut out = FigureOutput::new(Plot::Panels { title: title.into(), columns: 1, panels: vec![panel] });
+    let tracked = Panel {
+        title: "as measured: sidewall movie, net velocity over two cycles".into(),
+        x_label: "A / d_L".into(),
+        y_label: "net vertical velocity (mm/s)".into(),
+        h_lines: vec![0.0],
+        series: measured,
+        note: "open: tracked in the movie; filled: the same estimator's truth".into(),
+        ..Panel::default()
+    };
+    let mut out = FigureOutput::new(Plot::Panels { title: title.into(), columns: 2, panels: vec![panel, tracked] });
     out.arrays = arrays;
     out.attr_f64("layer_width_d_large", 0.5);
     Ok(out)
@@ -140,22 +187,57 @@ fn fig12(ctx: &Context<'_>) -> Result<FigureOutput> {
     if q != Quality::Paper {
         if let Plot::Panels { panels, .. } = &mut out.plot {
             for p in panels.iter_mut() {
-                p.note = if samples.len() > 1 {
+                let preset = if samples.len() > 1 {
                     format!("{q} preset: plotted d_L/d_S = 1.5; ratio 3 at 15 Hz, Γ 7 only (ratio3/f15 in the .h5)")
                 } else {
                     format!("{q} preset: d_L/d_S = 1.5 only (ratio 3 at the paper preset)")
                 };
+                p.note = if p.note.is_empty() { preset } else { format!("{}; {preset}", p.note) };
             }
         }
         for &(sample, name) in &samples[1..] {
             let r = ctx.results(&point_gamma(q, sample, Lateral::Walls, 15.0, super::segregation::GAMMA_LARGE_A))?;
             for species in ["small", "large"] {
-                let (m, sd) = scalar_stats(&r, &format!("sidewall_convection/mean_vertical_velocity_{species}"))?;
-                out.arrays.push(Array::scalar(&format!("{name}/f15/v_{species}_gamma7"), "mm/s", "mean vertical velocity at the side walls at 15 Hz, Γ 7 (the one drive of this ratio at this preset)", m * 1e3).missing(V_MISSING));
-                out.arrays.push(
-                    Array::scalar(&format!("{name}/f15/v_{species}_gamma7_std"), "mm/s", "spread over runs", sd * 1e3)
-                        .missing(V_MISSING),
-                );
+                for (dataset, suffix, what, missing) in [
+                    (
+                        "sidewall_convection/mean_vertical_velocity",
+                        "",
+                        "mean vertical velocity at the side walls (ground truth, per-sample mean)",
+                        V_MISSING,
+                    ),
+                    (
+                        "movie/tracked_net_vertical_velocity",
+                        "_tracked",
+                        "net vertical velocity tracked in the sidewall movie (two-cycle windows)",
+                        TRACKED_MISSING,
+                    ),
+                    (
+                        "movie/truth_net_vertical_velocity",
+                        "_tracked_truth",
+                        "the same estimator's ground truth over the movie (four walls)",
+                        TRACKED_MISSING,
+                    ),
+                ] {
+                    let (m, sd) = scalar_stats(&r, &format!("{dataset}_{species}"))?;
+                    out.arrays.push(
+                        Array::scalar(
+                            &format!("{name}/f15/v_{species}{suffix}_gamma7"),
+                            "mm/s",
+                            &format!("{what} at 15 Hz, Γ 7 (the one drive of this ratio at this preset)"),
+                            m * 1e3,
+                        )
+                        .missing(missing),
+                    );
+                    out.arrays.push(
+                        Array::scalar(
+                            &format!("{name}/f15/v_{species}{suffix}_gamma7_std"),
+                            "mm/s",
+                            "spread over runs",
+                            sd * 1e3,
+                        )
+                        .missing(missing),
+                    );
+                }
             }
         }
     }
