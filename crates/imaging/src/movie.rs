@@ -330,7 +330,9 @@ pub fn render_movie(
 /// Depth of field in layers: levels of the circle-of-confusion radius a factor √2 apart from
 /// 0.5 px up to [`MAX_COC_PX`] (below 0.35 px a pixel stays sharp); each level's light blurred
 /// with σ = r/√2 (the uniform disk's second moment) and the layers added (light is conserved:
-/// the haze of the spheres behind adds to the sharp image of the wall layer).
+/// the haze of the spheres behind adds to the sharp image of the wall layer). Levels of σ ≥ 2 px
+/// (surfaces at least 0.27 d_L behind the focus at the default aperture and 24 px per d_L) are
+/// blurred on a grid coarser by a power of two ([`blur_coarse`]).
 fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> {
     let levels: Vec<f32> = {
         let mut v = Vec::new();
@@ -359,12 +361,56 @@ fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> 
         if layer_v[l].is_empty() {
             continue;
         }
-        let bv = blur(std::mem::take(&mut layer_v[l]), w, h, r / std::f32::consts::SQRT_2);
+        let bv = blur_coarse(std::mem::take(&mut layer_v[l]), w, h, r / std::f32::consts::SQRT_2);
         for (s, b) in sum.iter_mut().zip(&bv) {
             *s += b;
         }
     }
     sum
+}
+
+/// A Gaussian blur of σ px, for σ ≥ 2 on a grid coarser by f = 2^⌊log2 σ⌋ (at most 8): block
+/// means of f × f pixels, blurred by σ_c with f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks'
+/// and the bilinear interpolation's own spread counted), interpolated back bilinearly. Light is
+/// conserved up to the edges; the blur's cost falls by about f³.
+fn blur_coarse(values: Vec<f32>, w: usize, h: usize, sigma: f32) -> Vec<f32> {
+    if sigma < 2.0 {
+        return blur(values, w, h, sigma);
+    }
+    let f = (1usize << (sigma.log2().floor() as u32)).min(8);
+    let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
+    let mut coarse = vec![0.0f32; cw * ch];
+    let mut count = vec![0u32; cw * ch];
+    for j in 0..h {
+        for i in 0..w {
+            let c = (j / f) * cw + i / f;
+            coarse[c] += values[j * w + i];
+            count[c] += 1;
+        }
+    }
+    for (v, n) in coarse.iter_mut().zip(&count) {
+        *v /= *n as f32;
+    }
+    let ff = (f * f) as f32;
+    let sc = ((sigma * sigma - (ff - 1.0) / 12.0 - ff / 12.0) / ff).max(0.25).sqrt();
+    let coarse = blur(coarse, cw, ch, sc);
+    let mut out = vec![0.0f32; w * h];
+    let at = |ci: isize, cj: isize| {
+        coarse[(cj.clamp(0, ch as isize - 1) as usize) * cw + ci.clamp(0, cw as isize - 1) as usize]
+    };
+    for j in 0..h {
+        let y = (j as f32 + 0.5) / f as f32 - 0.5;
+        let (y0, ty) = (y.floor(), y - y.floor());
+        for i in 0..w {
+            let x = (i as f32 + 0.5) / f as f32 - 0.5;
+            let (x0, tx) = (x.floor(), x - x.floor());
+            let (x0, y0i) = (x0 as isize, y0 as isize);
+            let top = at(x0, y0i) * (1.0 - tx) + at(x0 + 1, y0i) * tx;
+            let bottom = at(x0, y0i + 1) * (1.0 - tx) + at(x0 + 1, y0i + 1) * tx;
+            out[j * w + i] = top * (1.0 - ty) + bottom * ty;
+        }
+    }
+    out
 }
 
 fn blur(values: Vec<f32>, w: usize, h: usize, sigma: f32) -> Vec<f32> {
