@@ -46,7 +46,7 @@ fn a_short_run_is_filmed_tracked_and_validated() {
         "-o",
         movie.to_str().unwrap(),
         "--cycles",
-        "1",
+        "3",
         "--png",
         png.to_str().unwrap(),
         "-q",
@@ -54,8 +54,8 @@ fn a_short_run_is_filmed_tracked_and_validated() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let r = H5Reader::open(&movie).unwrap();
     let shape = r.shape("frames").unwrap();
-    // one cycle at 15 Hz and 1077 fps: 71 or 72 frames
-    assert!((71..=72).contains(&shape[0]), "{shape:?}");
+    // three cycles at 15 Hz and 1077 fps (the net velocity's windows span two): 215 or 216 frames
+    assert!((215..=216).contains(&shape[0]), "{shape:?}");
     assert_eq!(r.shape("truth/ids").unwrap(), shape);
     assert_eq!(r.read_vec::<f64>("time").unwrap().len(), shape[0]);
     assert_eq!(r.units("time").unwrap(), "s");
@@ -73,7 +73,10 @@ fn a_short_run_is_filmed_tracked_and_validated() {
         let v: f64 = truth.split(')').next().unwrap().parse().unwrap();
         assert!(v.is_finite() && v.abs() < 1000.0, "{last}");
     }
+    assert!(stdout.contains("truth, every stay in the layer of the four walls: v_small "), "{stdout}");
     let t = H5Reader::open(&tracks).unwrap();
+    let v = t.read_vec::<f64>("wall_layer/mean_vertical_velocity_small").unwrap();
+    assert!(v[0].is_finite() && v[0].abs() < 1.0, "{v:?} m/s");
     let n = t.read_vec::<u32>("tracks/id").unwrap().len();
     assert!(n > 100, "{n} track points");
     for name in ["tracks/frame", "tracks/x", "tracks/z", "tracks/species"] {

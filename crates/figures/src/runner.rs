@@ -14,8 +14,8 @@
 
 use granseg_imaging::movie::{MovieOptions, render_movie};
 use granseg_imaging::track::{
-    CALIBRATION_GAP_FACTOR, DEFAULT_MEMORY, DEFAULT_NET_CYCLES, DEFAULT_SEARCH_RANGE_SMALL_RADII, LinkParams,
-    NetVelocities, layer_stays, net_velocities, track_frames, track_series, wall_velocities,
+    CALIBRATION_GAP_FACTOR, DEFAULT_NET_CYCLES, LinkParams, NetVelocities, layer_stays, net_velocities, track_frames,
+    track_series, wall_velocities,
 };
 use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, View, validate_state};
 use granseg_observables::FrameRecorder;
@@ -278,10 +278,8 @@ pub fn film(name: &str, start: &FilmStart, validated: &Validated, seed: u64) -> 
     drop(spheres);
     let s = movie.camera.px_per_metre;
     let images: Vec<_> = movie.frames.into_iter().map(|fr| fr.image).collect();
-    let params = LinkParams {
-        search_range_px: DEFAULT_SEARCH_RANGE_SMALL_RADII * 0.5 * sizes.d_small * s,
-        memory: DEFAULT_MEMORY,
-    };
+    let params =
+        LinkParams { search_range_px: start.search_range_small_radii * 0.5 * sizes.d_small * s, memory: start.memory };
     let w = start.layer_width_m;
     let points = track_frames(&images, sizes, s, &options, CALIBRATION_GAP_FACTOR * w, &params)?;
     let dt = 1.0 / start.fps;

@@ -14,8 +14,8 @@ use crate::quality::Preset;
 use crate::samples::SampleId;
 
 /// Changes whenever the runner computes something different from the same config (the
-/// most-expanded snapshot, observers outside the config): part of every key, so a stale cache is
-/// never reused. Image counts are not part of a run (they are computed when figures are
+/// most-expanded snapshot, observers outside the config, the movie's renderer and tracker): part
+/// of every key, so a stale cache is never reused. Image counts are not part of a run (they are computed when figures are
 /// assembled), so the counter can change without new runs.
 pub const RUNNER_VERSION: &str = "granseg-figures-runner/1";
 
@@ -254,8 +254,18 @@ impl RunSpec {
             ]));
             if self.sample.filmed() {
                 // Figs. 8 and 12 as measured: the sidewall camera films the drive of the
-                // measuring stage from its final state (the runner's `film`)
-                obs.push(table(&[("kind", "movie".into()), ("stages", stages(&["measure"]))]));
+                // measuring stage from its final state (the runner's `film`), the paper's 6
+                // or 30 cycles, no more than the measuring stage's own cycles (at least 3: the
+                // net velocity's windows span 2)
+                let paper = granseg_observables::frames::default_movie_cycles(self.frequency_hz);
+                let cycles = paper.min(f64::from(self.measure_cycles.max(3)));
+                obs.push(table(&[
+                    ("kind", "movie".into()),
+                    ("cycles", cycles.into()),
+                    ("search_range_small_radii", 2.0.into()),
+                    ("memory", int(5)),
+                    ("stages", stages(&["measure"])),
+                ]));
             }
         }
         if self.msd {
@@ -347,7 +357,11 @@ mod tests {
             v.stages.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
             ["mix", "shake", "measure", "reduce", "stop"]
         );
-        assert_eq!(c.observers.len(), 4);
+        // walls, typical sample: segregation, two profiles, the sidewall convection and the movie
+        let kinds: Vec<&str> = c.observers.iter().map(|t| t["kind"].as_str().unwrap()).collect();
+        assert_eq!(kinds, ["segregation", "profiles", "profiles", "sidewall_convection", "movie"]);
+        let repro = RunSpec { sample: SampleId::Repro, ..spec(0) }.config().unwrap();
+        assert_eq!(repro.observers.len(), 4, "only the samples of Figs. 8 and 12 are filmed");
         let periodic = RunSpec { lateral: Lateral::Periodic, ..spec(0) }.config().unwrap();
         let kinds: Vec<&str> = periodic.observers.iter().map(|t| t["kind"].as_str().unwrap()).collect();
         assert_eq!(kinds, ["segregation", "profiles", "profiles", "phase_profiles"]);

@@ -558,12 +558,15 @@ fn search(
     search(tracks, cands, i + 1, cost + null_cost, null_cost, used, current, best);
 }
 
-/// The default search range of the linker, in radii of the small spheres: a small sphere's
-/// prediction may be off by up to its own radius.
-pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 1.0;
+/// The default search range of the linker, in radii of the small spheres: at the plate's
+/// impact a sphere's velocity turns within a frame, and a prediction from the previous velocity
+/// misses by up to about a small diameter (docs/imaging.md, "Movies and tracking": one radius
+/// broke most tracks there; two keep the purity above 96 %).
+pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 2.0;
 
-/// The default memory of the linker, frames (the paper's "gaps of a frame or two").
-pub const DEFAULT_MEMORY: u32 = 2;
+/// The default memory of the linker, frames: a sphere hidden by the haze or by a neighbour's
+/// glare at the impact reappears within a few frames.
+pub const DEFAULT_MEMORY: u32 = 5;
 
 /// Detects the features of every frame of a side-view movie rendered with `options` at
 /// `px_per_metre` and links them (the detector calibrated for a wall layer of `layer_width_m`).
@@ -945,6 +948,60 @@ mod tests {
         let cands = vec![vec![(0usize, 4.0)], vec![(0usize, 1.0), (1usize, 4.0)]];
         let a = solve(&cands, 2, 9.0);
         assert_eq!(a, vec![Some(0), Some(1)]);
+    }
+
+    #[test]
+    fn net_velocity_cancels_the_oscillation_and_bridges_gaps() {
+        // z = 2 mm · sin(2π f t) + v t, f = 10 Hz, 100 frames per cycle (dt 1 ms), v = −3 mm/s:
+        // every window of two cycles (200 frames) sees the sine return, so Δz / 0.2 s = v,
+        // though the sine's slope reaches 2 mm · 2π · 10 Hz = 0.13 m/s
+        let (f, dt, v) = (10.0, 1e-3, -3e-3);
+        let z = |k: u32| 2e-3 * (std::f64::consts::TAU * f * f64::from(k) * dt).sin() + v * f64::from(k) * dt;
+        let pts: Vec<(u32, f64)> = (0..250).filter(|k| k % 7 != 3).map(|k| (k, z(k))).collect();
+        let net = net_velocities([(0usize, pts.as_slice())], dt, 2.0 / f);
+        // every 7th frame is missing and bridged linearly: the sine's curvature over the gap,
+        // at most 2 mm · (2π · 10 Hz · 2 ms)² / 8 = 4e-6 m at a window's end, 2e-5 m/s over 0.2 s
+        assert!((net.mean_m_s[0] - v).abs() < 2e-5, "{net:?}");
+        assert_eq!(net.windows, [50, 0]);
+        assert_eq!(net.tracks, [1, 0]);
+        assert!(net.mean_m_s[1].is_nan() && net.std_err_m_s[0].is_nan());
+        // a span that is not a whole number of frames (21.5) is interpolated between frames
+        let lin: Vec<(u32, f64)> = (0..60).map(|k| (k, 1e-3 * f64::from(k))).collect();
+        let n = net_velocities([(1usize, lin.as_slice())], 1e-3, 0.0215);
+        assert!((n.mean_m_s[1] - 1.0).abs() < 1e-12, "{n:?}");
+        // windows 0..=37: frame k + 21.5 must lie within frame 59
+        assert_eq!(n.windows[1], 38);
+        // too short a track gives no window
+        let short: Vec<(u32, f64)> = (0..21).map(|k| (k, 0.0)).collect();
+        assert_eq!(net_velocities([(0usize, short.as_slice())], 1e-3, 0.0215).windows, [0, 0]);
+    }
+
+    #[test]
+    fn net_velocity_weighs_windows_and_its_error_spreads_over_tracks() {
+        // two tracks at constant speeds 1 and 4 m/s (span 1 frame): 3 windows and 1 window;
+        // mean (3·1 + 1·4) / 4 = 1.75; standard error √(k/(k−1) Σ (n_i (m_i − M))²) / N with
+        // k = 2: √(2 · (3·0.75)² + 2 · (1·2.25)²) / 4 = √20.25 / 4 = 1.125
+        let a: Vec<(u32, f64)> = (0..4).map(|k| (k, f64::from(k))).collect();
+        let b: Vec<(u32, f64)> = (0..2).map(|k| (k, 4.0 * f64::from(k))).collect();
+        let n = net_velocities([(0usize, a.as_slice()), (0usize, b.as_slice())], 1.0, 1.0);
+        assert_eq!(n.windows[0], 4);
+        assert!((n.mean_m_s[0] - 1.75).abs() < 1e-12, "{n:?}");
+        assert!((n.std_err_m_s[0] - 1.125).abs() < 1e-12, "{n:?}");
+    }
+
+    #[test]
+    fn layer_stays_split_at_every_exit() {
+        // sphere 0 (small) in the layer in frames 0-2 and 5, sphere 1 (large) in 1-3
+        let inside = |k: usize, i: usize| if i == 0 { k <= 2 || k == 5 } else { (1..=3).contains(&k) };
+        let stays = layer_stays(6, &[false, true], &|k, i| (10 * i + k) as f64, &inside);
+        assert_eq!(
+            stays,
+            vec![
+                (0, vec![(0, 0.0), (1, 1.0), (2, 2.0)]),
+                (0, vec![(5, 5.0)]),
+                (1, vec![(1, 11.0), (2, 12.0), (3, 13.0)]),
+            ]
+        );
     }
 
     #[test]

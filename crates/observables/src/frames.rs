@@ -44,6 +44,10 @@ pub struct FilmStart {
     pub px_per_d_large: f64,
     /// Wall layer of the truth and of the detector's calibration (surface-to-wall gap), m.
     pub layer_width_m: f64,
+    /// Search range of the tracker's linker, in small radii.
+    pub search_range_small_radii: f64,
+    /// Frames a track may miss and still be continued.
+    pub memory: u32,
     state: Option<FinalState>,
 }
 
@@ -60,13 +64,23 @@ struct FinalState {
 
 impl FilmStart {
     /// Keep the final state of the stage named `stage`, for a movie of `cycles` cycles at `fps`
-    /// and `px_per_d_large`, its truth over a layer of `layer_width_m`.
+    /// and `px_per_d_large`, its truth over a layer of `layer_width_m` (tracked with a search
+    /// range of 2 small radii and a memory of 5 frames unless the fields are set).
     pub fn new(stage: &str, fps: f64, cycles: f64, px_per_d_large: f64, layer_width_m: f64) -> Result<Self, Error> {
         positive("movie", "fps", fps)?;
         positive("movie", "cycles", cycles)?;
         positive("movie", "px_per_d_large", px_per_d_large)?;
         crate::error::non_negative("movie", "layer_width_d_large", layer_width_m)?;
-        Ok(FilmStart { stage: stage.to_owned(), fps, cycles, px_per_d_large, layer_width_m, state: None })
+        Ok(FilmStart {
+            stage: stage.to_owned(),
+            fps,
+            cycles,
+            px_per_d_large,
+            layer_width_m,
+            search_range_small_radii: 2.0,
+            memory: 5,
+            state: None,
+        })
     }
 
     /// The stage filmed from.

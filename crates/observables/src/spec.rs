@@ -25,7 +25,8 @@
 //! `kind = "movie"` keeps the final state of the one stage it names (`stages = ["measure"]`)
 //! and the settings of a high-speed movie shot from there (`fps`, default 1077; `cycles`,
 //! default 6 below 40 Hz, 30 above; `px_per_d_large`, default 24; `layer_width_d_large`, default
-//! 0.5): `granseg figures` films and tracks it ([`crate::frames::FilmStart`]); other runs only
+//! 0.5; the tracker's `search_range_small_radii`, default 2, and `memory`, default 5): `granseg
+//! figures` films and tracks it ([`crate::frames::FilmStart`]); other runs only
 //! keep the state.
 //!
 //! `kind = "segregation"` also takes `at_stop_ends = true`: one state at the end of every stop
@@ -199,6 +200,10 @@ pub struct MovieSpec {
     pub px_per_d_large: Option<f64>,
     /// Wall layer (surface-to-wall gap) in d_L (default 0.5).
     pub layer_width_d_large: Option<f64>,
+    /// Search range of the tracker's linker, in small radii (default 2).
+    pub search_range_small_radii: Option<f64>,
+    /// Frames a track may miss and still be continued (default 5).
+    pub memory: Option<u32>,
     /// The one shaking stage whose final state the movie starts from.
     pub stages: Option<Vec<String>>,
 }
@@ -414,7 +419,18 @@ impl ObserverSpec {
                     return Err(Error::invalid(kind, "px_per_d_large", px, "in [4, 200]"));
                 }
                 let w = non_negative(kind, "layer_width_d_large", s.layer_width_d_large.unwrap_or(0.5))?;
-                (&s.name, Inner::Film(Box::new(FilmStart::new(&stage, fps, cycles, px, w * d)?)))
+                let sr = s.search_range_small_radii.unwrap_or(2.0);
+                if !(sr.is_finite() && sr > 0.0 && sr <= 4.0) {
+                    return Err(Error::invalid(kind, "search_range_small_radii", sr, "in (0, 4]"));
+                }
+                let memory = s.memory.unwrap_or(5);
+                if memory > 10 {
+                    return Err(Error::invalid(kind, "memory", memory, "at most 10 frames"));
+                }
+                let mut film = FilmStart::new(&stage, fps, cycles, px, w * d)?;
+                film.search_range_small_radii = sr;
+                film.memory = memory;
+                (&s.name, Inner::Film(Box::new(film)))
             }
         };
         let name = name.clone().unwrap_or_else(|| kind.to_owned());

@@ -483,6 +483,65 @@ fn observer_specs_build_or_name_the_bad_field() {
         "[[observer]]\nkind = \"segregation\"\ninterval_s = 1.0\ntop_above_small_d_large = -0.3",
         Err(&["top_above_small_d_large", "-0.3"]),
     );
+    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"measure\"]", Ok(Sampling::StageEnds));
+    check_spec("[[observer]]\nkind = \"movie\"", Err(&["stages", "exactly one"]));
+    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"a\", \"b\"]", Err(&["stages", "exactly one"]));
+    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nfps = 0.0", Err(&["fps", "0"]));
+    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nmemory = 11", Err(&["memory", "11"]));
+    // 6 cycles at 15 Hz and 1e6 fps: 4e5 frames, above the 20000 of a movie
+    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nfps = 1e6", Err(&["cycles", "6"]));
+    check_spec(
+        "[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nsearch_range_small_radii = 5.0",
+        Err(&["search_range_small_radii", "5"]),
+    );
+}
+
+#[test]
+fn movie_observer_keeps_the_final_state_of_its_stage_only() {
+    // two shaking stages; the movie starts from the end of the first: its particles are the
+    // state at that stage's end (the time of the first stage record), not the run's final state
+    let text = r#"
+seed = 3
+[sample]
+d_small_mm = 1.19
+layers_large = 0.25
+layers_small = 0.25
+[container]
+lateral = "walls"
+[[stage]]
+name = "measure"
+frequency_hz = 15.0
+gamma = 3.0
+cycles = 2
+[[stage]]
+name = "after"
+frequency_hz = 15.0
+gamma = 3.0
+cycles = 1
+[[observer]]
+kind = "movie"
+stages = ["measure"]
+"#;
+    let (config, validated) = granseg_physics::RunConfig::parse(text).unwrap();
+    let mut built = granseg_observables::spec::build_all(&config.observers, &validated).unwrap();
+    assert!(built[0].film_start().unwrap().particles().is_none());
+    let out = {
+        let mut refs: Vec<&mut dyn granseg_physics::Observer> = built.iter_mut().map(|o| o as _).collect();
+        granseg_physics::run(&validated, &mut refs, &mut |_| {}).unwrap()
+    };
+    let film = built[0].film_start().unwrap();
+    assert_eq!(film.stage(), "measure");
+    assert_eq!((film.fps, film.cycles, film.memory), (1077.0, 6.0, 5));
+    assert_eq!(film.end_time_s(), Some(out.stages[0].end_s));
+    let p = film.particles().unwrap();
+    assert_eq!(p.len(), out.final_state.positions_m.len());
+    assert_ne!(p[0].position_m, out.final_state.positions_m[0]);
+    // the state survives a checkpoint
+    let bytes = granseg_physics::Observer::save_state(&built[0]).unwrap();
+    let (_, validated2) = granseg_physics::RunConfig::parse(text).unwrap();
+    let mut again = granseg_observables::spec::build_all(&config.observers, &validated2).unwrap();
+    granseg_physics::Observer::restore_state(&mut again[0], &bytes).unwrap();
+    assert_eq!(again[0].film_start().unwrap().particles().unwrap()[0].position_m, p[0].position_m);
 }
 
 #[test]
