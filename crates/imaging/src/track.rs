@@ -558,12 +558,15 @@ fn search(
     search(tracks, cands, i + 1, cost + null_cost, null_cost, used, current, best);
 }
 
-/// The default search range of the linker, in radii of the small spheres: a small sphere's
-/// prediction may be off by up to its own radius.
-pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 1.0;
+/// The default search range of the linker, in radii of the small spheres: at the plate's
+/// impact a sphere's velocity turns within a frame, and a prediction from the previous velocity
+/// misses by up to about a small diameter (docs/imaging.md, "Movies and tracking": one radius
+/// broke most tracks there; two keep the purity above 96 %).
+pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 2.0;
 
-/// The default memory of the linker, frames (the paper's "gaps of a frame or two").
-pub const DEFAULT_MEMORY: u32 = 2;
+/// The default memory of the linker, frames: a sphere hidden by the haze or by a neighbour's
+/// glare at the impact reappears within a few frames.
+pub const DEFAULT_MEMORY: u32 = 5;
 
 /// Detects the features of every frame of a side-view movie rendered with `options` at
 /// `px_per_metre` and links them (the detector calibrated for a wall layer of `layer_width_m`).
@@ -625,6 +628,132 @@ pub fn wall_velocities(points: &[TrackPoint], frame_dt_s: f64, px_per_metre: f64
         }
     }
     WallVelocities { mean_m_s: [0, 1].map(|c| sum[c] / links[c] as f64), links, tracks }
+}
+
+/// Cycles over which [`net_velocities`] takes each displacement by default: two, the period of a
+/// bed whose flights alternate (period doubling, seen at 15 Hz from Γ ≈ 4), so the oscillation
+/// with the plate cancels in every window, for a period-1 bed as well.
+pub const DEFAULT_NET_CYCLES: f64 = 2.0;
+
+/// Mean vertical velocity per class from net displacements over a fixed span (a whole number
+/// of drive cycles), insensitive to which phases a track covers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NetVelocities {
+    /// Mean of Δz / span over every window, per class (index 0 small, 1 large), m/s; NaN
+    /// without a window.
+    pub mean_m_s: [f64; 2],
+    /// Standard error of that mean, tracks taken as independent, m/s (NaN below two tracks).
+    pub std_err_m_s: [f64; 2],
+    /// Windows (start frames) that entered each mean.
+    pub windows: [u64; 2],
+    /// Tracks with at least one window, per class.
+    pub tracks: [u64; 2],
+}
+
+/// Net vertical velocities from position series: each series is (class index 0 small / 1 large,
+/// points (frame, z in m) in frame order, possibly with gaps). A series is interpolated linearly
+/// to every frame it spans; every frame k of it from which the time `span_s` later still lies
+/// within it gives one window, (z(t_k + span) − z(t_k)) / span, z(t_k + span) interpolated
+/// between frames. The mean over all windows of a class is its velocity: for a span of whole
+/// cycles of a periodic motion the plate's oscillation cancels in every window, so the result
+/// depends neither on the phases a series covers nor on where its gaps fall.
+pub fn net_velocities<'a>(
+    series: impl IntoIterator<Item = (usize, &'a [(u32, f64)])>,
+    frame_dt_s: f64,
+    span_s: f64,
+) -> NetVelocities {
+    let span_frames = span_s / frame_dt_s;
+    let k0 = span_frames.floor() as usize;
+    let a = span_frames - k0 as f64;
+    let need = k0 + usize::from(a > 1e-9);
+    let mut per_track: [Vec<(f64, u64)>; 2] = [Vec::new(), Vec::new()];
+    for (c, pts) in series {
+        let (Some(first), Some(last)) = (pts.first(), pts.last()) else { continue };
+        let len = (last.0 - first.0) as usize + 1;
+        if len <= need {
+            continue;
+        }
+        let mut z = Vec::with_capacity(len);
+        for w in pts.windows(2) {
+            let (f0, z0) = w[0];
+            let (f1, z1) = w[1];
+            for j in 0..(f1 - f0) {
+                z.push(z0 + (z1 - z0) * f64::from(j) / f64::from(f1 - f0));
+            }
+        }
+        z.push(last.1);
+        let mut sum = 0.0;
+        let mut n = 0u64;
+        for k in 0..len - need {
+            let end = if a > 1e-9 { z[k + k0] * (1.0 - a) + z[k + k0 + 1] * a } else { z[k + k0] };
+            sum += (end - z[k]) / span_s;
+            n += 1;
+        }
+        per_track[c].push((sum / n as f64, n));
+    }
+    let mut out =
+        NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
+    for c in 0..2 {
+        let t = &per_track[c];
+        let n: u64 = t.iter().map(|x| x.1).sum();
+        out.windows[c] = n;
+        out.tracks[c] = t.len() as u64;
+        if n == 0 {
+            continue;
+        }
+        let mean = t.iter().map(|x| x.0 * x.1 as f64).sum::<f64>() / n as f64;
+        out.mean_m_s[c] = mean;
+        if t.len() >= 2 {
+            let k = t.len() as f64;
+            let var: f64 = t.iter().map(|x| (x.1 as f64 * (x.0 - mean)).powi(2)).sum::<f64>() * k / (k - 1.0);
+            out.std_err_m_s[c] = var.sqrt() / n as f64;
+        }
+    }
+    out
+}
+
+/// The tracks of `points` (sorted by track, then frame) as series for [`net_velocities`]:
+/// (class of the track, (frame, z in m)), z from the row at `px_per_metre` (rows point down).
+pub fn track_series(points: &[TrackPoint], px_per_metre: f64) -> Vec<(usize, Vec<(u32, f64)>)> {
+    let classes = track_classes(points);
+    let mut out: Vec<(usize, Vec<(u32, f64)>)> = Vec::new();
+    let mut current = None;
+    for p in points {
+        if current != Some(p.track) {
+            current = Some(p.track);
+            out.push((class_index(classes[&p.track]), Vec::new()));
+        }
+        out.last_mut().expect("pushed").1.push((p.frame, -p.y / px_per_metre));
+    }
+    out
+}
+
+/// Every stay of a sphere in a layer, as series for [`net_velocities`]: `positions(k, i)` the
+/// centre of sphere i in frame k (of `frames`), `large[i]` its species, `in_layer(k, i)` whether
+/// it lies in the layer then. One series per unbroken run of frames in the layer: what a
+/// tracker that saw the whole layer and nothing else would record.
+pub fn layer_stays(
+    frames: usize,
+    large: &[bool],
+    height: &dyn Fn(usize, usize) -> f64,
+    in_layer: &dyn Fn(usize, usize) -> bool,
+) -> Vec<(usize, Vec<(u32, f64)>)> {
+    let mut out = Vec::new();
+    for (i, &l) in large.iter().enumerate() {
+        let c = usize::from(l);
+        let mut run: Vec<(u32, f64)> = Vec::new();
+        for k in 0..frames {
+            if in_layer(k, i) {
+                run.push((k as u32, height(k, i)));
+            } else if !run.is_empty() {
+                out.push((c, std::mem::take(&mut run)));
+            }
+        }
+        if !run.is_empty() {
+            out.push((c, run));
+        }
+    }
+    out
 }
 
 /// The ground truth of one frame for validation: where each sphere is, whether it lies in the
@@ -819,6 +948,60 @@ mod tests {
         let cands = vec![vec![(0usize, 4.0)], vec![(0usize, 1.0), (1usize, 4.0)]];
         let a = solve(&cands, 2, 9.0);
         assert_eq!(a, vec![Some(0), Some(1)]);
+    }
+
+    #[test]
+    fn net_velocity_cancels_the_oscillation_and_bridges_gaps() {
+        // z = 2 mm · sin(2π f t) + v t, f = 10 Hz, 100 frames per cycle (dt 1 ms), v = −3 mm/s:
+        // every window of two cycles (200 frames) sees the sine return, so Δz / 0.2 s = v,
+        // though the sine's slope reaches 2 mm · 2π · 10 Hz = 0.13 m/s
+        let (f, dt, v) = (10.0, 1e-3, -3e-3);
+        let z = |k: u32| 2e-3 * (std::f64::consts::TAU * f * f64::from(k) * dt).sin() + v * f64::from(k) * dt;
+        let pts: Vec<(u32, f64)> = (0..250).filter(|k| k % 7 != 3).map(|k| (k, z(k))).collect();
+        let net = net_velocities([(0usize, pts.as_slice())], dt, 2.0 / f);
+        // every 7th frame is missing and bridged linearly: the sine's curvature over the gap,
+        // at most 2 mm · (2π · 10 Hz · 2 ms)² / 8 = 4e-6 m at a window's end, 2e-5 m/s over 0.2 s
+        assert!((net.mean_m_s[0] - v).abs() < 2e-5, "{net:?}");
+        assert_eq!(net.windows, [50, 0]);
+        assert_eq!(net.tracks, [1, 0]);
+        assert!(net.mean_m_s[1].is_nan() && net.std_err_m_s[0].is_nan());
+        // a span that is not a whole number of frames (21.5) is interpolated between frames
+        let lin: Vec<(u32, f64)> = (0..60).map(|k| (k, 1e-3 * f64::from(k))).collect();
+        let n = net_velocities([(1usize, lin.as_slice())], 1e-3, 0.0215);
+        assert!((n.mean_m_s[1] - 1.0).abs() < 1e-12, "{n:?}");
+        // windows 0..=37: frame k + 21.5 must lie within frame 59
+        assert_eq!(n.windows[1], 38);
+        // too short a track gives no window
+        let short: Vec<(u32, f64)> = (0..21).map(|k| (k, 0.0)).collect();
+        assert_eq!(net_velocities([(0usize, short.as_slice())], 1e-3, 0.0215).windows, [0, 0]);
+    }
+
+    #[test]
+    fn net_velocity_weighs_windows_and_its_error_spreads_over_tracks() {
+        // two tracks at constant speeds 1 and 4 m/s (span 1 frame): 3 windows and 1 window;
+        // mean (3·1 + 1·4) / 4 = 1.75; standard error √(k/(k−1) Σ (n_i (m_i − M))²) / N with
+        // k = 2: √(2 · (3·0.75)² + 2 · (1·2.25)²) / 4 = √20.25 / 4 = 1.125
+        let a: Vec<(u32, f64)> = (0..4).map(|k| (k, f64::from(k))).collect();
+        let b: Vec<(u32, f64)> = (0..2).map(|k| (k, 4.0 * f64::from(k))).collect();
+        let n = net_velocities([(0usize, a.as_slice()), (0usize, b.as_slice())], 1.0, 1.0);
+        assert_eq!(n.windows[0], 4);
+        assert!((n.mean_m_s[0] - 1.75).abs() < 1e-12, "{n:?}");
+        assert!((n.std_err_m_s[0] - 1.125).abs() < 1e-12, "{n:?}");
+    }
+
+    #[test]
+    fn layer_stays_split_at_every_exit() {
+        // sphere 0 (small) in the layer in frames 0-2 and 5, sphere 1 (large) in 1-3
+        let inside = |k: usize, i: usize| if i == 0 { k <= 2 || k == 5 } else { (1..=3).contains(&k) };
+        let stays = layer_stays(6, &[false, true], &|k, i| (10 * i + k) as f64, &inside);
+        assert_eq!(
+            stays,
+            vec![
+                (0, vec![(0, 0.0), (1, 1.0), (2, 2.0)]),
+                (0, vec![(5, 5.0)]),
+                (1, vec![(1, 11.0), (2, 12.0), (3, 13.0)]),
+            ]
+        );
     }
 
     #[test]
