@@ -7,11 +7,12 @@
 //!    particle is re-predicted instead (lazy invalidation by per-particle collision counters),
 //!    from its kept collision candidates while one is valid (see `engine/candidates.rs`);
 //! 3. advance only the particles involved to the event time (delayed states);
-//! 4. apply the rule (collision, or a cell move);
-//! 5. re-predict only the particles involved against their 27 neighbouring cells, the walls,
-//!    the plate and the lid.
+//! 4. apply the rule (collision, a cell move, or in list mode a new box and list);
+//! 5. re-predict only the particles involved against their neighbouring cells (or, in list
+//!    mode, their neighbour list: `engine/neighbours.rs`), the walls, the plate and the lid;
+//! 6. every 64 events per particle, choose between the cell scan and the lists.
 //!
-//! Nothing here allocates after construction.
+//! Nothing here allocates after construction (the lists have a fixed capacity).
 
 use glam::DVec3;
 
@@ -28,6 +29,7 @@ mod candidates;
 mod cells;
 mod checks;
 mod face;
+mod neighbours;
 mod predict;
 mod scan;
 mod setup;
@@ -40,7 +42,8 @@ pub use state::EngineState;
 
 use candidates::Candidates;
 use cells::{AxisRange, Grid, Region};
-use face::Crossing;
+use face::{Crossing, Level};
+use neighbours::Neighbours;
 use predict::{NO_EVENT, Pending, Rescan};
 use storage::Kins;
 
@@ -123,6 +126,19 @@ pub struct Engine {
     paranoid_countdown: u32,
     /// Σ r_ij · J_ij over all pair collisions, in J (collisional virial).
     virial: f64,
+    /// Neighbour lists with a shell (`engine/neighbours.rs`), if the engine's grids allow them.
+    nbr: Option<Neighbours>,
+    /// List mode: the grids track the box centres and predictions scan the lists (else the cell
+    /// scan). Chosen by [`Engine::mode_step`].
+    lists_on: bool,
+    /// Events until the mode is chosen again.
+    mode_countdown: u64,
+    /// Cell events and collisions at the start of the window of the mode choice.
+    mode_mark: (u64, u64),
+    /// Windows in a row below the threshold of list mode, in the cell scan.
+    mode_low: u32,
+    /// Scratch of list making.
+    nbr_scratch: Vec<u32>,
 }
 
 impl Engine {
@@ -212,6 +228,9 @@ impl Engine {
             }
             self.time = t;
             self.process(leaf)?;
+            if self.nbr.is_some() {
+                self.mode_step();
+            }
             self.events_since_order += 1;
             stall_events += 1;
             if stall_events == 1 << 22 {
@@ -260,9 +279,15 @@ impl Engine {
                 self.predict(i);
                 self.paranoid_check(i, None, ev.kind)?;
             }
+            EventKind::Cell if ev.level == Level::Box => {
+                self.advance(i);
+                self.relist(i);
+                self.counts.cell += 1;
+                self.predict(i);
+            }
             EventKind::Cell => {
                 self.advance(i);
-                let crossing = Crossing { face: ev.face, coarse: ev.coarse };
+                let crossing = Crossing { face: ev.face, level: ev.level };
                 let full = self.cross_cell(i, crossing);
                 self.counts.cell += 1;
                 self.predict_from(i, if full { Rescan::Full } else { Rescan::Entered(crossing) });
@@ -334,6 +359,22 @@ impl Engine {
             self.view_velocities[l] = self.kin[i].v;
             self.view_omega[l] = self.omega[i];
             self.view_images[l] = self.images[i];
+            // In list mode a centre is wrapped only when it leaves its box, so it may lie up to
+            // the shell outside the periodic box: the view wraps it (the cell scan wraps at the
+            // crossings, and its views stay as they were).
+            for axis in 0..3 {
+                let len = self.image_len[axis];
+                if self.lists_on && len > 0.0 {
+                    let x = self.view_positions[l][axis];
+                    if x >= len {
+                        self.view_positions[l][axis] = x - len;
+                        self.view_images[l][axis] += 1;
+                    } else if x < 0.0 {
+                        self.view_positions[l][axis] = x + len;
+                        self.view_images[l][axis] -= 1;
+                    }
+                }
+            }
         }
         let phase = self.drive.phase(self.time).rem_euclid(2.0 * std::f64::consts::PI);
         let periodic_z = self.setup.boundary == Lateral::PeriodicBox;

@@ -2,7 +2,7 @@
 //! lid) and the move of a centre into the next cell.
 
 use super::Engine;
-use super::face::{Crossing, Face};
+use super::face::{Crossing, Face, Level};
 use crate::collision::{self, Body};
 use crate::event::EventKind;
 use glam::DVec3;
@@ -107,12 +107,13 @@ impl Engine {
         self.last_collision[i] = self.time;
     }
 
-    /// Move particle `i` into the next cell of the grid of `crossing`. Returns true when the whole region must be scanned again: after a coarse crossing
-    /// (small spheres test a large one by its coarse cell, so those that came into range while
+    /// Move particle `i` into the next cell of the grid of `crossing`. Returns true when the whole
+    /// region must be scanned again: after a coarse crossing (small spheres test a large one by its coarse cell, so those that came into range while
     /// it was in the old coarse cell have not tested it in the new one), and when both grids
     /// changed (a large particle wrapping around a periodic axis).
     pub(super) fn cross_cell(&mut self, i: usize, crossing: Crossing) -> bool {
-        let Crossing { face, coarse } = crossing;
+        let Crossing { face, level } = crossing;
+        let coarse = level == Level::Coarse;
         let (axis, up) = (face.axis(), face.up());
         let wrap = if coarse { self.coarse.step(i, axis, up) } else { self.fine.step(i, axis, up) };
         if wrap != 0 {

@@ -53,7 +53,10 @@ impl Engine {
         let rad = self.kin[i].radius;
         let mut worst = (0.0, None);
         let mut search = OverlapSearch { me: i, r: ri, radius: rad, worst };
-        self.visit(i, None, &mut search);
+        match self.lists() {
+            Some(nb) => self.visit_list(i, nb, &mut search),
+            None => self.visit(i, None, &mut search),
+        }
         worst = search.worst;
         let mut boundary = |gap: f64| {
             let overlap = -gap / (2.0 * rad);

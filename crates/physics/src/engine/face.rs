@@ -44,13 +44,24 @@ impl Face {
     }
 }
 
-/// A move of a centre into the next cell: through which face, of which grid.
+/// What a centre leaves in a crossing event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Level {
+    /// A cell of the fine grid (every particle is tracked there).
+    Fine,
+    /// A cell of the coarse grid of the large spheres (two-grid mode).
+    Coarse,
+    /// Its neighbour-list box (list mode, `engine/neighbours.rs`); the face is not used.
+    Box,
+}
+
+/// A move of a centre out of its cell or its neighbour-list box: through which face, of what.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct Crossing {
     /// The face of the cell left.
     pub(super) face: Face,
-    /// In the coarse grid of the large spheres (two-grid mode), else the fine grid.
-    pub(super) coarse: bool,
+    /// What it leaves.
+    pub(super) level: Level,
 }
 
 #[cfg(test)]

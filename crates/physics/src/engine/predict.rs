@@ -6,7 +6,7 @@ use glam::DVec3;
 use super::Engine;
 use super::candidates::Candidates;
 use super::cells::{Grid, NONE};
-use super::face::{Crossing, Face};
+use super::face::{Crossing, Face, Level};
 use super::scan::Visitor;
 use super::storage::Kin;
 use crate::boundary::Lateral;
@@ -22,8 +22,8 @@ pub(super) struct Pending {
     pub(super) kind: EventKind,
     /// The side wall hit, or the cell face left.
     pub(super) face: Face,
-    /// A cell crossing in the coarse grid.
-    pub(super) coarse: bool,
+    /// What a crossing leaves (fine cell, coarse cell or box).
+    pub(super) level: Level,
 }
 
 pub(super) const NO_EVENT: Pending = Pending {
@@ -32,7 +32,7 @@ pub(super) const NO_EVENT: Pending = Pending {
     partner_count: 0,
     kind: EventKind::None,
     face: Face::NONE,
-    coarse: false,
+    level: Level::Fine,
 };
 
 /// Gap below which a sphere counts as touching the plate or lid, relative to its radius.
@@ -145,14 +145,25 @@ impl Engine {
         debug_assert_eq!(k.t, now, "particle {i} predicted from a state not at the current time");
         let g = self.gravity;
 
-        // Cell crossing (of either grid).
-        let mut x_coarse = false;
-        let (mut x_tau, mut x_face) = Self::exit(&self.fine, self.fine.coords[i], &k, g);
-        if self.big[i] {
+        // Cell crossing (of either grid), or in list mode the box exit (the grids track the
+        // boxes, and a crossing changes no list: it re-predicts as a stale pop does).
+        let listed = self.lists().is_some();
+        let rescan = match rescan {
+            Rescan::Entered(_) if listed => Rescan::Stale,
+            r => r,
+        };
+        let (mut x_tau, mut x_face, mut x_level) = match self.lists() {
+            Some(nb) => (nb.exit(nb.centre[i], &k, g), Face::NONE, Level::Box),
+            None => {
+                let (tau, face) = Self::exit(&self.fine, self.fine.coords[i], &k, g);
+                (tau, face, Level::Fine)
+            }
+        };
+        if self.big[i] && !listed {
             let (tau, face) = Self::exit(&self.coarse, self.coarse.coords[i], &k, g);
             if tau < x_tau {
                 x_tau = tau;
-                x_coarse = true;
+                x_level = Level::Coarse;
                 x_face = face;
             }
         }
@@ -201,25 +212,37 @@ impl Engine {
                     (true, true) => {
                         let mut search =
                             PairSearch::<true, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                     (true, false) => {
                         let mut search =
                             PairSearch::<true, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                     (false, true) => {
                         let mut search =
                             PairSearch::<false, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                     (false, false) => {
                         let mut search =
                             PairSearch::<false, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                 };
@@ -228,7 +251,7 @@ impl Engine {
             }
         };
         if now + x_tau <= best.time {
-            best = Pending { time: now + x_tau, kind: EventKind::Cell, face: x_face, coarse: x_coarse, ..NO_EVENT };
+            best = Pending { time: now + x_tau, kind: EventKind::Cell, face: x_face, level: x_level, ..NO_EVENT };
         }
 
         // Plate and lid, searched only up to the best event found so far.

@@ -5,7 +5,8 @@ use glam::DVec3;
 
 use super::Engine;
 use super::cells::{CellSet, Grid, MAX_REACH, NONE};
-use super::face::Crossing;
+use super::face::{Crossing, Level};
+use super::neighbours::WideRegions;
 
 /// Something shown every candidate partner of a particle by [`Engine::visit`], the particle
 /// itself included: the scan does not skip it, which would cost a branch per partner (a pair
@@ -65,19 +66,35 @@ impl Engine {
     /// right after the crossing `entered` of `i`, those in the cells that entered its region.
     #[inline(always)]
     pub(super) fn visit<V: Visitor>(&self, i: usize, entered: Option<Crossing>, v: &mut V) {
+        self.visit_with(i, entered, v, None);
+    }
+
+    /// As [`Engine::visit`], in the wide regions of list making if `wide` is given.
+    #[inline(always)]
+    pub(super) fn visit_with<V: Visitor>(
+        &self,
+        i: usize,
+        entered: Option<Crossing>,
+        v: &mut V,
+        wide: Option<&WideRegions>,
+    ) {
+        let (region_ff, region_bf, region_bb, ranges_fb, sigma_fb) = match wide {
+            Some(w) => (&w.ff, &w.bf, &w.bb, &w.ranges_fb, w.sigma_fb),
+            None => (&self.region_ff, &self.region_bf, &self.region_bb, &self.ranges_fb, self.sigma_fb),
+        };
         if !self.big[i] {
             let c = self.fine.coords[i];
             let offsets = match entered {
-                Some(crossing) => &self.region_ff.entering[crossing.face.index()],
-                None => &self.region_ff.all,
+                Some(crossing) => &region_ff.entering[crossing.face.index()],
+                None => &region_ff.all,
             };
             self.scan_region(&self.fine, c, offsets, v);
             if self.two_grid {
                 // Large partners: the coarse cells within σ of the own fine cell.
-                let s2 = self.sigma_fb * self.sigma_fb;
-                let rx = &self.ranges_fb[0][c[0] as usize];
-                let ry = &self.ranges_fb[1][c[1] as usize];
-                let rz = &self.ranges_fb[2][c[2] as usize];
+                let s2 = sigma_fb * sigma_fb;
+                let rx = &ranges_fb[0][c[0] as usize];
+                let ry = &ranges_fb[1][c[1] as usize];
+                let rz = &ranges_fb[2][c[2] as usize];
                 let (nx, ny, nz) = (rx.len as usize, ry.len as usize, rz.len as usize);
                 for z in 0..nz {
                     for y in 0..ny {
@@ -103,16 +120,16 @@ impl Engine {
         } else {
             let cf = self.fine.coords[i];
             let cc = self.coarse.coords[i];
-            let (bf, bb) = (&self.region_bf, &self.region_bb);
+            let (bf, bb) = (region_bf, region_bb);
             match entered {
                 None => {
                     self.scan_region(&self.fine, cf, &bf.all, v);
                     self.scan_region(&self.coarse, cc, &bb.all, v);
                 }
-                Some(Crossing { face, coarse: false }) => {
+                Some(Crossing { face, level: Level::Fine | Level::Box }) => {
                     self.scan_region(&self.fine, cf, &bf.entering[face.index()], v)
                 }
-                Some(Crossing { face, coarse: true }) => {
+                Some(Crossing { face, level: Level::Coarse }) => {
                     self.scan_region(&self.coarse, cc, &bb.entering[face.index()], v)
                 }
             }

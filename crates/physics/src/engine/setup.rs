@@ -7,6 +7,7 @@ use glam::DVec3;
 use super::Engine;
 use super::candidates::Candidates;
 use super::cells::{Grid, MAX_REACH, Region, cross_ranges};
+use super::neighbours::{self, Neighbours};
 use super::predict::NO_EVENT;
 use super::storage::{EVENTS_PER_REORDER, Kin, KinSlot, Kins, REORDER_FROM};
 use crate::boundary::Lateral;
@@ -240,6 +241,12 @@ impl Engine {
             m_large,
             paranoid_countdown: 0,
             virial: 0.0,
+            nbr: None,
+            lists_on: false,
+            mode_countdown: neighbours::WINDOW * n as u64,
+            mode_mark: (0, 0),
+            mode_low: 0,
+            nbr_scratch: Vec::new(),
             setup,
         };
         for i in 0..n {
@@ -253,6 +260,20 @@ impl Engine {
             }
         }
         engine.check_all_overlaps()?;
+        let min_d = particles.iter().map(|p| 2.0 * p.radius_m).fold(f64::INFINITY, f64::min);
+        let sigma_ff = if two_grid { 2.0 * r_small } else { max_d };
+        engine.nbr = Neighbours::new(
+            n,
+            neighbours::SHELL * min_d,
+            &engine.fine,
+            &engine.coarse,
+            two_grid,
+            sigma_ff,
+            sigma_fb,
+            max_d,
+            period,
+        );
+        engine.nbr_scratch = Vec::with_capacity(4 * neighbours::CAP);
         for i in 0..n {
             engine.predict(i);
         }

@@ -97,6 +97,11 @@ impl Engine {
         self.fine.permute(order, &self.new_of_old, done);
         self.coarse.permute(order, &self.new_of_old, done);
         self.queue.permute(order, &self.new_of_old, done);
+        if self.lists_on
+            && let Some(nb) = &mut self.nbr
+        {
+            nb.permute(order, &self.new_of_old, done);
+        }
         let rename = |p: &mut Pending, new_of_old: &[u32]| {
             if p.partner != NONE {
                 p.partner = new_of_old[p.partner as usize];
