@@ -2,7 +2,7 @@
 //!
 //! Runs as a test so it needs no harness settings: `cargo bench -p granseg-physics --bench events
 //! --no-run`, then run the binary with `--ignored --nocapture drive` and these variables:
-//! `GS_CASE` (`hs`, `mix`, `15`, `80`), `GS_N` (particles of `hs` and `mix`, default 10976, FCC needs
+//! `GS_CASE` (`hs`, `mix`, `15`, `80`, `bne`), `GS_N` (particles of `hs` and `mix`, default 10976, FCC needs
 //! 4k³), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
 //! or `GS_SECONDS` (simulated seconds timed), `GS_PARANOID` (1 to check overlaps after every
 //! event). It prints the rate, the event mix and a checksum of the final state.
@@ -32,6 +32,15 @@ fn typical(f: f64, gamma: f64) -> String {
     )
 }
 
+/// The bed of the 10⁵-cycle sample (`data/samples/bne_80Hz_1e5_cycles.toml`): 1.2 + 0.8 layers,
+/// d_L/d_S = 2, walls, shaken at 80 Hz, Γ 4.29 (A = 0.07 d_L) from placement, without the mix.
+fn bne() -> String {
+    "seed = 1\n[sample]\nd_large_mm = 2.38\nd_small_mm = 1.19\nlayers_large = 1.2\nlayers_small = 0.8\n\
+     [container]\nlateral = \"walls\"\n[[stage]]\nname = \"shake\"\nfrequency_hz = 80.0\namplitude_dl = 0.07\n\
+     cycles = 100\n"
+        .into()
+}
+
 fn var(name: &str, default: f64) -> f64 {
     std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
@@ -45,6 +54,7 @@ fn drive() {
         // Binary mixture (half the spheres 1.19 mm) in the periodic box: both grids, with wraps.
         "mix" => (hard_spheres(5488), None, 0.002),
         "80" => (typical(80.0, 20.0), Some((80.0, 20.0)), 1.0),
+        "bne" => (bne(), Some((80.0, 0.07 * 2.38e-3 * (2.0 * std::f64::consts::PI * 80.0).powi(2) / 9.81)), 1.0),
         _ => (typical(15.0, 4.5), Some((15.0, 4.5)), 2.0),
     };
     let warm = var("GS_WARM", warm);

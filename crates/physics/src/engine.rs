@@ -24,6 +24,7 @@ use crate::species::Species;
 
 mod candidates;
 mod cells;
+mod neighbours;
 mod state;
 
 pub use state::EngineState;
@@ -32,6 +33,7 @@ use crate::boundary::Lateral;
 use crate::permutation::permute;
 use candidates::Candidates;
 use cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE, Region, cross_ranges};
+use neighbours::{BOX_FACE, Neighbours, WideRegions};
 
 /// Everything the engine needs to know about the system, in SI units.
 #[derive(Debug, Clone, PartialEq)]
@@ -361,6 +363,17 @@ pub struct Engine {
     paranoid_countdown: u32,
     /// Σ r_ij · J_ij over all pair collisions, in J (collisional virial).
     virial: f64,
+    /// Neighbour lists with a shell (`engine/neighbours.rs`), if the engine's grids allow them.
+    nbr: Option<Neighbours>,
+    /// List mode: the grids track the box centres and predictions scan the lists (else the cell
+    /// scan). Chosen by [`Engine::mode_step`].
+    lists_on: bool,
+    /// Events until the mode is chosen again.
+    mode_countdown: u64,
+    /// Cell events and collisions at the start of the window of the mode choice.
+    mode_mark: (u64, u64),
+    /// Scratch of list making.
+    nbr_scratch: Vec<u32>,
 }
 
 impl Engine {
@@ -503,6 +516,11 @@ impl Engine {
             m_large,
             paranoid_countdown: 0,
             virial: 0.0,
+            nbr: None,
+            lists_on: false,
+            mode_countdown: neighbours::WINDOW * n as u64,
+            mode_mark: (0, 0),
+            nbr_scratch: Vec::new(),
             setup,
         };
         for i in 0..n {
@@ -516,6 +534,20 @@ impl Engine {
             }
         }
         engine.check_all_overlaps()?;
+        let min_d = particles.iter().map(|p| 2.0 * p.radius_m).fold(f64::INFINITY, f64::min);
+        let sigma_ff = if two_grid { 2.0 * r_small } else { max_d };
+        engine.nbr = Neighbours::new(
+            n,
+            neighbours::SHELL * min_d,
+            &engine.fine,
+            &engine.coarse,
+            two_grid,
+            sigma_ff,
+            sigma_fb,
+            max_d,
+            period,
+        );
+        engine.nbr_scratch = Vec::with_capacity(4 * neighbours::CAP);
         for i in 0..n {
             engine.predict(i);
         }
@@ -608,6 +640,9 @@ impl Engine {
             }
             self.time = t;
             self.process(leaf)?;
+            if self.nbr.is_some() {
+                self.mode_step();
+            }
             self.events_since_order += 1;
             stall_events += 1;
             if stall_events == 1 << 22 {
@@ -656,6 +691,12 @@ impl Engine {
                 self.predict(i);
                 self.paranoid_check(i, None, ev.kind)?;
             }
+            EventKind::Cell if ev.face == BOX_FACE => {
+                self.advance(i);
+                self.relist(i);
+                self.counts.cell += 1;
+                self.predict(i);
+            }
             EventKind::Cell => {
                 self.advance(i);
                 let full = self.cross_cell(i, ev.face);
@@ -702,6 +743,11 @@ impl Engine {
         self.fine.permute(order, &self.new_of_old, done);
         self.coarse.permute(order, &self.new_of_old, done);
         self.queue.permute(order, &self.new_of_old, done);
+        if self.lists_on
+            && let Some(nb) = &mut self.nbr
+        {
+            nb.permute(order, &self.new_of_old, done);
+        }
         let rename = |p: &mut Pending, new_of_old: &[u32]| {
             if p.partner != NONE {
                 p.partner = new_of_old[p.partner as usize];
@@ -949,19 +995,29 @@ impl Engine {
     /// right after `i` crossed face `entered`, those in the cells that entered its region.
     #[inline(always)]
     fn visit<V: Visitor>(&self, i: usize, entered: Option<u8>, v: &mut V) {
+        self.visit_with(i, entered, v, None);
+    }
+
+    /// As [`Engine::visit`], in the wide regions of list making if `wide` is given.
+    #[inline(always)]
+    fn visit_with<V: Visitor>(&self, i: usize, entered: Option<u8>, v: &mut V, wide: Option<&WideRegions>) {
+        let (region_ff, region_bf, region_bb, ranges_fb, sigma_fb) = match wide {
+            Some(w) => (&w.ff, &w.bf, &w.bb, &w.ranges_fb, w.sigma_fb),
+            None => (&self.region_ff, &self.region_bf, &self.region_bb, &self.ranges_fb, self.sigma_fb),
+        };
         if !self.big[i] {
             let c = self.fine.coords[i];
             let offsets = match entered {
-                Some(face) => &self.region_ff.entering[face as usize],
-                None => &self.region_ff.all,
+                Some(face) => &region_ff.entering[face as usize],
+                None => &region_ff.all,
             };
             self.scan_region(&self.fine, c, offsets, v);
             if self.two_grid {
                 // Large partners: the coarse cells within σ of the own fine cell.
-                let s2 = self.sigma_fb * self.sigma_fb;
-                let rx = &self.ranges_fb[0][c[0] as usize];
-                let ry = &self.ranges_fb[1][c[1] as usize];
-                let rz = &self.ranges_fb[2][c[2] as usize];
+                let s2 = sigma_fb * sigma_fb;
+                let rx = &ranges_fb[0][c[0] as usize];
+                let ry = &ranges_fb[1][c[1] as usize];
+                let rz = &ranges_fb[2][c[2] as usize];
                 let (nx, ny, nz) = (rx.len as usize, ry.len as usize, rz.len as usize);
                 for z in 0..nz {
                     for y in 0..ny {
@@ -987,7 +1043,7 @@ impl Engine {
         } else {
             let cf = self.fine.coords[i];
             let cc = self.coarse.coords[i];
-            let (bf, bb) = (&self.region_bf, &self.region_bb);
+            let (bf, bb) = (region_bf, region_bb);
             match entered {
                 None => {
                     self.scan_region(&self.fine, cf, &bf.all, v);
@@ -1014,9 +1070,17 @@ impl Engine {
         debug_assert_eq!(k.t, now, "particle {i} predicted from a state not at the current time");
         let g = self.gravity;
 
-        // Cell crossing (of either grid).
-        let (mut x_tau, mut x_face) = Self::exit(&self.fine, self.fine.coords[i], &k, g);
-        if self.big[i] {
+        // Cell crossing (of either grid), or in list mode the box exit (the grids track the
+        // boxes, and a crossing changes no list: it re-predicts as a stale pop does).
+        let rescan = match rescan {
+            Rescan::Entered(_) if self.lists_on => Rescan::Stale,
+            r => r,
+        };
+        let (mut x_tau, mut x_face) = match self.lists() {
+            Some(nb) => (nb.exit(nb.centre[i], &k, g), BOX_FACE),
+            None => Self::exit(&self.fine, self.fine.coords[i], &k, g),
+        };
+        if self.big[i] && !self.lists_on {
             let (tau, face) = Self::exit(&self.coarse, self.coarse.coords[i], &k, g);
             if tau < x_tau {
                 x_tau = tau;
@@ -1068,25 +1132,37 @@ impl Engine {
                     (true, true) => {
                         let mut search =
                             PairSearch::<true, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                     (true, false) => {
                         let mut search =
                             PairSearch::<true, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                     (false, true) => {
                         let mut search =
                             PairSearch::<false, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                     (false, false) => {
                         let mut search =
                             PairSearch::<false, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        self.visit(i, entered, &mut search);
+                        match self.lists() {
+                            Some(nb) => self.visit_list(i, nb, &mut search),
+                            None => self.visit(i, entered, &mut search),
+                        }
                         search.best
                     }
                 };
@@ -1150,7 +1226,10 @@ impl Engine {
         let rad = self.kin[i].radius;
         let mut worst = (0.0, None);
         let mut search = OverlapSearch { me: i, r: ri, radius: rad, worst };
-        self.visit(i, None, &mut search);
+        match self.lists() {
+            Some(nb) => self.visit_list(i, nb, &mut search),
+            None => self.visit(i, None, &mut search),
+        }
         worst = search.worst;
         let mut boundary = |gap: f64| {
             let overlap = -gap / (2.0 * rad);
@@ -1251,6 +1330,21 @@ impl Engine {
             self.view_velocities[l] = self.kin[i].v;
             self.view_omega[l] = self.omega[i];
             self.view_images[l] = self.images[i];
+            // In list mode a centre is wrapped only when it leaves its box, so it may lie up to
+            // the shell outside the periodic box: the view wraps it.
+            for axis in 0..3 {
+                let len = self.image_len[axis];
+                if len > 0.0 {
+                    let x = self.view_positions[l][axis];
+                    if x >= len {
+                        self.view_positions[l][axis] = x - len;
+                        self.view_images[l][axis] += 1;
+                    } else if x < 0.0 {
+                        self.view_positions[l][axis] = x + len;
+                        self.view_images[l][axis] -= 1;
+                    }
+                }
+            }
         }
         let phase = self.drive.phase(self.time).rem_euclid(2.0 * std::f64::consts::PI);
         let periodic_z = self.setup.boundary == Lateral::PeriodicBox;

@@ -49,6 +49,8 @@ impl Engine {
     /// returns.
     pub fn rebuild(&mut self) {
         self.synchronise();
+        // Back to the cell scan, as a restored engine starts (the mode is chosen again).
+        self.reset_mode();
         self.fine.relink(&self.slot);
         if self.two_grid {
             self.coarse.relink(&self.slot);
@@ -116,7 +118,8 @@ impl Engine {
             engine.kin[i].t = state.time_s;
             engine.kin[i].v = state.velocities_m_s[l];
             engine.omega[i] = state.angular_velocities_rad_s[l];
-            engine.images[i] = state.images[l];
+            // Plus any image the new engine's list making wrapped the centre through.
+            engine.images[i] = std::array::from_fn(|k| state.images[l][k] + engine.images[i][k]);
             engine.count[i] = state.collision_counts[l];
             engine.last_collision[i] = state.last_collision_s[l];
             engine.fine.coords[i] = state.fine_cells[l];
