@@ -372,6 +372,8 @@ pub struct Engine {
     mode_countdown: u64,
     /// Cell events and collisions at the start of the window of the mode choice.
     mode_mark: (u64, u64),
+    /// Windows in a row below the threshold of list mode, in the cell scan.
+    mode_low: u32,
     /// Scratch of list making.
     nbr_scratch: Vec<u32>,
 }
@@ -520,6 +522,7 @@ impl Engine {
             lists_on: false,
             mode_countdown: neighbours::WINDOW * n as u64,
             mode_mark: (0, 0),
+            mode_low: 0,
             nbr_scratch: Vec::new(),
             setup,
         };

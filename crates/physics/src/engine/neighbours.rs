@@ -44,6 +44,10 @@ pub(super) const WINDOW: u64 = 64;
 /// The cell scan switches to lists below this many cell crossings per collision.
 pub(super) const LISTS_ON: f64 = 0.1;
 
+/// Windows in a row below [`LISTS_ON`] before the lists go on (a bed that rests on the plate
+/// for part of a window and flies for the next does not switch).
+pub(super) const LOW_WINDOWS: u32 = 2;
+
 /// List mode switches back to the cell scan above this many box exits per collision.
 pub(super) const LISTS_OFF: f64 = 0.2;
 
@@ -138,7 +142,7 @@ impl Neighbours {
     }
 
     /// Whether the boxes around centres `a` and `b` come within `sigma` of each other.
-    #[inline]
+    #[inline(always)]
     pub fn boxes_touch(&self, a: DVec3, b: DVec3, sigma: f64) -> bool {
         let d = a - b;
         let mut gap2 = 0.0;
@@ -222,6 +226,7 @@ impl Neighbours {
 
 /// Collects the partners of a particle whose boxes come within contact of its box.
 struct ListBuild<'a> {
+    nb: &'a Neighbours,
     me: usize,
     centre: DVec3,
     radius: f64,
@@ -229,9 +234,9 @@ struct ListBuild<'a> {
 }
 
 impl Visitor for ListBuild<'_> {
-    #[inline]
+    #[inline(always)]
     fn see(&mut self, e: &Engine, j: usize, _shift: DVec3) {
-        let nb = e.nbr.as_ref().expect("list mode");
+        let nb = self.nb;
         if j != self.me && nb.boxes_touch(self.centre, nb.centre[j], self.radius + e.kin[j].radius) {
             self.found.push(j as u32);
         }
@@ -279,7 +284,7 @@ impl Engine {
     /// The partners whose boxes touch the box of `i`, appended to `found` in scan order.
     fn find_partners(&self, i: usize, found: &mut Vec<u32>) {
         let nb = self.nbr.as_ref().expect("list mode");
-        let mut build = ListBuild { me: i, centre: nb.centre[i], radius: self.kin[i].radius, found };
+        let mut build = ListBuild { nb, me: i, centre: nb.centre[i], radius: self.kin[i].radius, found };
         self.visit_with(i, None, &mut build, Some(&nb.wide));
     }
 
@@ -362,7 +367,9 @@ impl Engine {
     }
 
     /// After every event: every [`WINDOW`] events per particle (or at once after an overflow),
-    /// choose the mode by the cell events per collision of the window.
+    /// choose the mode by the cell events per collision of the window: lists on after
+    /// [`LOW_WINDOWS`] windows in a row below [`LISTS_ON`] crossings per collision, off after one
+    /// above [`LISTS_OFF`] box exits per collision.
     #[inline]
     pub(super) fn mode_step(&mut self) {
         self.mode_countdown -= 1;
@@ -375,8 +382,11 @@ impl Engine {
         let rate = cells as f64 / collisions.max(1) as f64;
         if overflow || (self.lists_on && rate > LISTS_OFF) {
             self.set_lists(false);
-        } else if !self.lists_on && rate < LISTS_ON {
-            self.set_lists(true);
+        } else if !self.lists_on {
+            self.mode_low = if rate < LISTS_ON { self.mode_low + 1 } else { 0 };
+            if self.mode_low >= LOW_WINDOWS {
+                self.set_lists(true);
+            }
         }
         self.mark_window();
     }
@@ -425,6 +435,7 @@ impl Engine {
         if let Some(nb) = &mut self.nbr {
             nb.overflow = false;
         }
+        self.mode_low = 0;
         self.mark_window();
     }
 }
@@ -478,7 +489,7 @@ mod tests {
         assert!(a.lists_on);
         a.rebuild();
         let mut b = Engine::from_state(a.setup().clone(), &crate::init::place(&v).unwrap(), &a.state()).unwrap();
-        for t in [0.35, 0.4] {
+        for t in [0.4, 0.5, 0.6] {
             a.run_until(t).unwrap();
             b.run_until(t).unwrap();
         }
