@@ -1075,15 +1075,16 @@ impl Engine {
 
         // Cell crossing (of either grid), or in list mode the box exit (the grids track the
         // boxes, and a crossing changes no list: it re-predicts as a stale pop does).
+        let listed = self.lists().is_some();
         let rescan = match rescan {
-            Rescan::Entered(_) if self.lists_on => Rescan::Stale,
+            Rescan::Entered(_) if listed => Rescan::Stale,
             r => r,
         };
         let (mut x_tau, mut x_face) = match self.lists() {
             Some(nb) => (nb.exit(nb.centre[i], &k, g), BOX_FACE),
             None => Self::exit(&self.fine, self.fine.coords[i], &k, g),
         };
-        if self.big[i] && !self.lists_on {
+        if self.big[i] && !listed {
             let (tau, face) = Self::exit(&self.coarse, self.coarse.coords[i], &k, g);
             if tau < x_tau {
                 x_tau = tau;
@@ -1334,10 +1335,11 @@ impl Engine {
             self.view_omega[l] = self.omega[i];
             self.view_images[l] = self.images[i];
             // In list mode a centre is wrapped only when it leaves its box, so it may lie up to
-            // the shell outside the periodic box: the view wraps it.
+            // the shell outside the periodic box: the view wraps it (the cell scan wraps at the
+            // crossings, and its views stay as they were).
             for axis in 0..3 {
                 let len = self.image_len[axis];
-                if len > 0.0 {
+                if self.lists_on && len > 0.0 {
                     let x = self.view_positions[l][axis];
                     if x >= len {
                         self.view_positions[l][axis] = x - len;

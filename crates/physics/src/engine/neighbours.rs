@@ -306,6 +306,10 @@ impl Engine {
                 nb.push(j as usize, i as u32);
             }
         }
+        if nb.overflow {
+            // The mode is chosen after this event.
+            self.mode_countdown = 1;
+        }
         self.nbr_scratch = found;
     }
 
@@ -366,17 +370,22 @@ impl Engine {
         if self.lists_on { self.nbr.as_ref() } else { None }
     }
 
-    /// After every event: every [`WINDOW`] events per particle (or at once after an overflow),
+    /// After every event: every [`WINDOW`] events per particle (or right after an overflow),
     /// choose the mode by the cell events per collision of the window: lists on after
     /// [`LOW_WINDOWS`] windows in a row below [`LISTS_ON`] crossings per collision, off after one
     /// above [`LISTS_OFF`] box exits per collision.
-    #[inline]
+    #[inline(always)]
     pub(super) fn mode_step(&mut self) {
         self.mode_countdown -= 1;
-        let overflow = self.nbr.as_ref().is_some_and(|nb| nb.overflow);
-        if self.mode_countdown > 0 && !overflow {
-            return;
+        if self.mode_countdown == 0 {
+            self.choose_mode();
         }
+    }
+
+    /// The choice of [`Engine::mode_step`], at the end of a window.
+    #[inline(never)]
+    fn choose_mode(&mut self) {
+        let overflow = self.nbr.as_ref().is_some_and(|nb| nb.overflow);
         let cells = self.counts.cell - self.mode_mark.0;
         let collisions = self.counts.collisions() - self.mode_mark.1;
         let rate = cells as f64 / collisions.max(1) as f64;
@@ -386,6 +395,9 @@ impl Engine {
             self.mode_low = if rate < LISTS_ON { self.mode_low + 1 } else { 0 };
             if self.mode_low >= LOW_WINDOWS {
                 self.set_lists(true);
+                if self.nbr.as_ref().is_some_and(|nb| nb.overflow) {
+                    self.set_lists(false);
+                }
             }
         }
         self.mark_window();
