@@ -14,7 +14,8 @@ pub enum EventKind {
     Plate,
     /// Collision with the lid (which moves with the container).
     Lid,
-    /// The centre crosses a cell face (face index 0..6: −x, +x, −y, +y, −z, +z).
+    /// The centre crosses a cell face (face index 0..6: −x, +x, −y, +y, −z, +z; 6..12 the same
+    /// in the coarse grid), or, with neighbour lists, leaves its list's box (face 12).
     Cell,
     /// A system event: the end of a `run_until` interval (sampling, stage change).
     System,
@@ -48,7 +49,7 @@ pub struct EventCounts {
     pub plate_resting: u64,
     /// Lid collisions.
     pub lid: u64,
-    /// Cell crossings.
+    /// Cell crossings (and, with neighbour lists, box exits).
     pub cell: u64,
     /// Popped events found stale (a partner changed since the prediction) and re-predicted.
     pub stale: u64,

@@ -1,5 +1,6 @@
 //! Neighbour lists with a shell: each particle keeps the partners it can reach while both stay
-//! in their boxes, so that a prediction tests the partners in its list instead of scanning the cells.
+//! in their boxes, so that a prediction tests the partners in its list instead of scanning the
+//! cells.
 //!
 //! Every particle has a *box*: the cube of half-width `s` (the shell) around its centre at the
 //! last time its list was made. While the centre stays in the box, particles i and j can touch
@@ -18,9 +19,11 @@
 //! particle's unchanged path, and the particle now holds any collision with them that comes
 //! first for it (the argument of `engine/candidates.rs`).
 //!
-//! A list holds at most [`CAP`] partners; if one would overflow, the engine drops the lists and
-//! goes back to the cell scan for the rest of its life (deterministic: the same state overflows
-//! at the same event).
+//! The engine chooses the mode itself ([`Engine::mode_step`]): the lists pay where particles
+//! make many collisions per box (dense beds), the cell scan where they fly (gases, a bed in
+//! flight). A list holds at most [`CAP`] partners; if one would overflow, the engine goes back to
+//! the cell scan right after that event (deterministic: the same state overflows at the same
+//! event). [`Engine::rebuild`] always returns to the cell scan, as a restored engine starts.
 
 use glam::DVec3;
 
