@@ -98,6 +98,27 @@ impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<PERIODIC,
 }
 
 impl Engine {
+    /// The earliest pair candidates of particle `i` with state `k` at the current time, added to
+    /// `best`: every possible partner shown to a [`PairSearch`] (its neighbour list in list mode,
+    /// else the cells, only those that entered its region after the crossing `entered`).
+    #[inline(always)]
+    fn pair_search<const PERIODIC: bool, const GRAVITY: bool>(
+        &self,
+        i: usize,
+        k: &Kin,
+        best: Candidates,
+        again: bool,
+        entered: Option<Crossing>,
+    ) -> Candidates {
+        let (now, g) = (self.time, self.gravity);
+        let mut search = PairSearch::<PERIODIC, GRAVITY> { r: k.r, v: k.v, radius: k.radius, now, g, best, again };
+        match self.lists() {
+            Some(nb) => self.visit_list(i, nb, &mut search),
+            None => self.visit(i, entered, &mut search),
+        }
+        search.best
+    }
+
     /// Earliest exit of a centre with state `k` from the cell at coordinates `c` of `grid`:
     /// (time from now, face), +∞ if none.
     #[inline]
@@ -209,42 +230,10 @@ impl Engine {
             None => {
                 let again = entered.is_some();
                 let cands = match (self.any_periodic, g != 0.0) {
-                    (true, true) => {
-                        let mut search =
-                            PairSearch::<true, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        match self.lists() {
-                            Some(nb) => self.visit_list(i, nb, &mut search),
-                            None => self.visit(i, entered, &mut search),
-                        }
-                        search.best
-                    }
-                    (true, false) => {
-                        let mut search =
-                            PairSearch::<true, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        match self.lists() {
-                            Some(nb) => self.visit_list(i, nb, &mut search),
-                            None => self.visit(i, entered, &mut search),
-                        }
-                        search.best
-                    }
-                    (false, true) => {
-                        let mut search =
-                            PairSearch::<false, true> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        match self.lists() {
-                            Some(nb) => self.visit_list(i, nb, &mut search),
-                            None => self.visit(i, entered, &mut search),
-                        }
-                        search.best
-                    }
-                    (false, false) => {
-                        let mut search =
-                            PairSearch::<false, false> { r: k.r, v: k.v, radius: k.radius, now, g, best: kept, again };
-                        match self.lists() {
-                            Some(nb) => self.visit_list(i, nb, &mut search),
-                            None => self.visit(i, entered, &mut search),
-                        }
-                        search.best
-                    }
+                    (true, true) => self.pair_search::<true, true>(i, &k, kept, again, entered),
+                    (true, false) => self.pair_search::<true, false>(i, &k, kept, again, entered),
+                    (false, true) => self.pair_search::<false, true>(i, &k, kept, again, entered),
+                    (false, false) => self.pair_search::<false, false>(i, &k, kept, again, entered),
                 };
                 self.coll[i] = cands;
                 cands.list[0]
