@@ -284,7 +284,18 @@ fn pandas_loads_the_stage_log_and_the_series_in_one_line() {
     let pair = *r.read_vec::<u64>("series/events_pair").unwrap().last().unwrap();
     assert!(pair > 0);
     let events = ["cell", "lid", "pair", "plate", "plate_resting", "stale", "wall"];
-    let stage_columns: Vec<String> = [
+    // The sorted, quoted column names: these plus one per event kind.
+    let columns = |names: &[&str]| -> Vec<String> {
+        names
+            .iter()
+            .map(|c| c.to_string())
+            .chain(events.iter().map(|e| format!("events_{e}")))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .map(|c| format!("\"{c}\""))
+            .collect()
+    };
+    let stage_columns = columns(&[
         "amplitude_m",
         "came_to_rest",
         "end_s",
@@ -293,22 +304,8 @@ fn pandas_loads_the_stage_log_and_the_series_in_one_line() {
         "kind",
         "name",
         "start_s",
-    ]
-    .iter()
-    .map(|c| c.to_string())
-    .chain(events.iter().map(|e| format!("events_{e}")))
-    .collect::<std::collections::BTreeSet<_>>()
-    .into_iter()
-    .map(|c| format!("\"{c}\""))
-    .collect();
-    let series_columns: Vec<String> = ["energy_rotational", "energy_translational", "time"]
-        .iter()
-        .map(|c| c.to_string())
-        .chain(events.iter().map(|e| format!("events_{e}")))
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .map(|c| format!("\"{c}\""))
-        .collect();
+    ]);
+    let series_columns = columns(&["energy_rotational", "energy_translational", "time"]);
     for expected in [
         "\"stage_rows\": 2".to_string(),
         format!("\"stage_columns\": [{}]", stage_columns.join(", ")),
