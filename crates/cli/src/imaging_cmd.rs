@@ -144,10 +144,11 @@ pub struct CountArgs {
     /// `p`, the rms over drives of the difference of the two methods' p (docs/imaging.md).
     #[arg(long, value_enum, default_value_t = CalibrationObjective::Counts)]
     pub objective: CalibrationObjective,
-    /// `--calibrate`: how the calibrated rule counts at the top: `small-mean`, the paper's (centre
-    /// more than the top cutoff above the small spheres' mean height), or `cover` (the spheres
-    /// above rise at most the top cutoff above the apex over the central disk; docs/imaging.md).
-    #[arg(long, value_enum, default_value_t = CalibrationTopRule::SmallMean)]
+    /// `--calibrate`: how the calibrated rule counts at the top: `cover`, the default and the
+    /// figures' (the spheres above rise at most the top cutoff above the apex over the central
+    /// disk; docs/imaging.md), or `small-mean`, the paper's (centre more than the top cutoff
+    /// above the small spheres' mean height).
+    #[arg(long, value_enum, default_value_t = CalibrationTopRule::Cover)]
     pub top_rule: CalibrationTopRule,
     /// `--calibrate`: keep runs whose large spheres fill more than one layer of the view
     /// (`granseg_imaging::MAX_LARGE_MONOLAYERS`); by default they are left out, because the
@@ -162,9 +163,9 @@ pub struct CountArgs {
     #[arg(long, value_name = "NA")]
     pub aperture: Option<f64>,
     /// `--validate`, `--calibrate`: count a sphere as visible only when at least this fraction
-    /// of its disk shows, in the ground truth and in the counter alike (0 = by the spot alone,
-    /// the default; 0.5 is the disk rule of docs/imaging.md).
-    #[arg(long, value_name = "FRACTION", default_value_t = 0.0, value_parser = fraction)]
+    /// of its disk shows, in the ground truth and in the counter alike (0 = by the spot alone;
+    /// the default, 0.5, is the disk rule of docs/imaging.md, which the figures count by).
+    #[arg(long, value_name = "FRACTION", default_value_t = granseg_imaging::DISK_VISIBLE_FRACTION, value_parser = fraction)]
     pub min_disk: f64,
     /// `--calibrate`: calibrate against the id buffers' counts of visible large spheres (the
     /// ground truth of the visibility rule) instead of the counter's: the calibration as it

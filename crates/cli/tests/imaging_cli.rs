@@ -226,10 +226,11 @@ fn count_calibrate_end_to_end_and_its_bad_input() {
     let dp = |out: &str| decimal(out.lines().last().unwrap(), "mean |p_images - p_heights| ");
     let by_p = calibrate("p", None);
     assert!(dp(&by_p) <= dp(&out) + 1e-12, "{by_p}\n{out}");
-    // the cover rule: recorded in the file; the paper's cutoffs are judged by the paper's rule,
-    // so their mismatch is the same as with the small-mean rule
-    let cover_file = dir.join("cover.h5");
-    let cover = ok(granseg(&[
+    // the paper's top rule (the default is the cover rule): recorded in the file; the paper's
+    // cutoffs are judged by the paper's rule whichever rule is calibrated, so their mismatch is
+    // the same
+    let paper_file = dir.join("small_mean.h5");
+    let paper = ok(granseg(&[
         "count",
         "--calibrate",
         s(&runs[0]),
@@ -237,15 +238,16 @@ fn count_calibrate_end_to_end_and_its_bad_input() {
         "--bootstrap",
         "20",
         "--top-rule",
-        "cover",
+        "small-mean",
         "-o",
-        s(&cover_file),
+        s(&paper_file),
     ]));
-    assert!(cover.contains("top rule cover"), "{cover}");
-    let rc = H5Reader::open(&cover_file).unwrap();
-    assert_eq!(rc.attr_str("/", "top_rule").unwrap(), "cover");
-    assert_eq!(r.attr_str("/", "top_rule").unwrap(), "small-mean");
-    assert_eq!(rc.read_vec::<f64>("mismatch_paper").unwrap(), r.read_vec::<f64>("mismatch_paper").unwrap());
+    assert!(paper.contains("top rule small-mean"), "{paper}");
+    assert!(out.contains("top rule cover"), "{out}");
+    let rp = H5Reader::open(&paper_file).unwrap();
+    assert_eq!(rp.attr_str("/", "top_rule").unwrap(), "small-mean");
+    assert_eq!(r.attr_str("/", "top_rule").unwrap(), "cover");
+    assert_eq!(rp.read_vec::<f64>("mismatch_paper").unwrap(), r.read_vec::<f64>("mismatch_paper").unwrap());
     let bad_rule = granseg(&["count", "--calibrate", s(&runs[0]), s(&runs[1]), "--top-rule", "middle"]);
     assert_eq!(bad_rule.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad_rule.stderr).contains("middle"));

@@ -17,7 +17,7 @@ use granseg_imaging::track::{
     CALIBRATION_GAP_FACTOR, DEFAULT_NET_CYCLES, LinkParams, NetVelocities, layer_stays, net_velocities, track_frames,
     track_series, wall_velocities,
 };
-use granseg_imaging::{Container, RenderOptions, Sizes, Sphere, View, validate_state};
+use granseg_imaging::{DISK_VISIBLE_FRACTION, Container, RenderOptions, Sizes, Sphere, View, validate_state_by_disk};
 use granseg_observables::FrameRecorder;
 use granseg_observables::dataset::Datasets;
 use granseg_observables::expansion::MostExpanded;
@@ -102,11 +102,13 @@ pub fn add_image_counts(result: &mut RunResult, config_toml: &str) -> Result<()>
 }
 
 /// Image counts of a final state: render the top and bottom views (noisy, seeded by the run's
-/// seed), count with the paper's counter, and compare with the id buffers and the height rule.
+/// seed), count with the paper's counter, a sphere counted where at least half its spot and half
+/// its disk show (the disk rule, [`DISK_VISIBLE_FRACTION`]), and compare with the id buffers
+/// under the same rule and with the height rule.
 fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere]) -> Result<Vec<Dataset>> {
     let width = config.container.width_mm * 1e-3;
     let sizes = Sizes { d_large: validated.sample.d_large_m, d_small: validated.sample.d_small_m };
-    let v = validate_state(
+    let v = validate_state_by_disk(
         spheres,
         Container { lx: width, ly: width },
         sizes,
@@ -114,6 +116,7 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
         IMAGE_PX_PER_D_LARGE,
         &RenderOptions::noisy(config.seed),
         &HeightRule::default(),
+        DISK_VISIBLE_FRACTION,
     )?;
     let sc = |name: &str, units: &str, d: &str, x: f64| Dataset::scalar(&format!("imaging/{name}"), units, d, x);
     Ok(vec![
@@ -124,11 +127,11 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
             v.images.n_t as f64,
         ),
         sc("n_bottom", "1", "large particles found by the counter in the bottom view (n_b)", v.images.n_b as f64),
-        sc("visible_large_top", "1", "large particles visible in the top view (id buffer)", v.top.visible_large as f64),
+        sc("visible_large_top", "1", "large particles visible in the top view (id buffer; half the spot and half the disk shown)", v.top.visible_large as f64),
         sc(
             "visible_large_bottom",
             "1",
-            "large particles visible in the bottom view (id buffer)",
+            "large particles visible in the bottom view (id buffer; half the spot and half the disk shown)",
             v.bottom.visible_large as f64,
         ),
         sc(

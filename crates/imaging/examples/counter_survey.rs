@@ -5,7 +5,10 @@
 //!
 //! INDEX lists one state per line: `NAME D_LARGE_MM D_SMALL_MM WIDTH_MM LATERAL`, the sphere CSV
 //! `NAME.csv` beside it (header `x_m,y_m,z_m,radius_m,id`). Noise seeds 1000 + 2k (top) and
-//! 1001 + 2k (bottom) for the k-th line.
+//! 1001 + 2k (bottom) for the k-th line. `MIN_DISK=F` sets [`CounterConfig::min_disk_fraction`]
+//! and judges against the disk rule's truth (`visible_truth_by_disk` with the same F);
+//! `DISK_EROSION`, `DISK_TOLERANCE`, `MIN_SPOT_LIGHT`, `NO_CURV_VETO`, `NO_SCORE_VETO`, `NO_BRIGHT_VETO` change the counter's
+//! other thresholds.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -13,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use granseg_imaging::{
     Camera, Container, Counter, CounterConfig, ImageValidation, RenderOptions, SizeClass, Sizes, Templates, io, render,
-    spot_visible_fraction, validate_detections, visible_truth,
+    disk_visible_fraction, spot_visible_fraction, validate_detections, visible_truth_by_disk,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -23,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(f) = features.as_mut() {
         writeln!(
             f,
-            "name\tview\tratio\ttruth\tclass\tarea_rel\tfraction\tcurv_rel\tscore_small\tscore_large\ttrue_class\ttrue_fraction\tdist_rel"
+            "name\tview\tratio\ttruth\tclass\tarea_rel\tfraction\tcurv_rel\tscore_small\tscore_large\ttrue_class\ttrue_fraction\tdist_rel\tx\ty\tdisk_fraction\ttrue_disk_fraction"
         )?;
     }
     let dir = index.parent().unwrap_or(std::path::Path::new("."));
@@ -54,6 +57,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if std::env::var("NO_BRIGHT_VETO").is_ok() {
                 config.small_spot_light_max = f64::INFINITY;
             }
+            if let Ok(v) = std::env::var("MIN_DISK") {
+                config.min_disk_fraction = v.parse()?;
+            }
+            if let Ok(v) = std::env::var("DISK_EROSION") {
+                config.disk_erosion_px = v.parse()?;
+            }
+            if let Ok(v) = std::env::var("DISK_TOLERANCE") {
+                config.disk_tolerance = v.parse()?;
+            }
             let reference = Counter::for_rendering(sizes, s, &opts)?;
             config.spot_threshold = reference.config().spot_threshold;
             let counter = Counter::new(config, Templates::render(&config, &opts)?)?;
@@ -64,7 +76,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let det = counter.count(&r.point, &r.diffuse)?;
             t_count += t1.elapsed();
             images += 1;
-            let truth = visible_truth(&spheres, &camera, &r.ids, &sizes, &opts.illumination.point);
+            let truth = visible_truth_by_disk(
+                &spheres,
+                &camera,
+                &r.ids,
+                &sizes,
+                &opts.illumination.point,
+                config.min_disk_fraction,
+            );
             let iv = validate_detections(&det, &truth, &r.ids);
             let view = ["top", "bottom"][v];
             if features.is_some() {
@@ -75,7 +94,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     if !found {
                         let sp = spheres.iter().find(|s| s.id == t.id).expect("truth from spheres");
                         let f = spot_visible_fraction(sp, &camera, &r.ids, &opts.illumination.point);
-                        println!("MISS {name} {view} x {:.1} y {:.1} true fraction {f:.3}", t.x, t.y);
+                        let disk = disk_visible_fraction(sp, &camera, &r.ids);
+                        println!("MISS {name} {view} x {:.1} y {:.1} true fraction {f:.3} disk {disk:.3}", t.x, t.y);
                     }
                 }
             }
@@ -109,25 +129,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         .map_or("fp", |t| t.class.as_str());
                     // the sphere under the detection, visible or not
                     let under = r.ids.at(d.x, d.y).and_then(|id| spheres.iter().find(|s| s.id == id));
-                    let (uc, uf, ud) = under.map_or(("none", f64::NAN, f64::NAN), |s| {
+                    let (uc, uf, ud, udisk) = under.map_or(("none", f64::NAN, f64::NAN, f64::NAN), |s| {
                         let [x, y, _] = camera.project(s.center);
                         (
                             sizes.classify_diameter(2.0 * s.radius).as_str(),
                             spot_visible_fraction(s, &camera, &r.ids, &opts.illumination.point),
                             (d.x - x).hypot(d.y - y) / (s.radius * camera.px_per_metre),
+                            disk_visible_fraction(s, &camera, &r.ids),
                         )
                     });
                     writeln!(
                         f,
-                        "{name}\t{view}\t{ratio:.2}\t{tc}\t{}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{uc}\t{uf:.3}\t{ud:.3}\t{:.1}\t{:.1}",
+                        "{name}\t{view}\t{ratio:.2}\t{tc}\t{}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{uc}\t{uf:.3}\t{ud:.3}\t{:.1}\t{:.1}\t{:.3}\t{udisk:.3}",
                         d.class.as_str(),
                         d.spot_area_px / t.spot_large.0,
                         d.spot_fraction,
                         d.curvature / flat,
+                        d.score_small,
+                        d.score_large,
                         d.x,
                         d.y,
-                        d.score_small,
-                        d.score_large
+                        d.disk_fraction
                     )?;
                 }
             }

@@ -39,10 +39,10 @@
 //!    spot.
 //!
 //! With [`CounterConfig::min_disk_fraction`] set (off by default) a candidate is also dropped
-//! when the region that rays from its spot reach, each ray ending
-//! [`CounterConfig::disk_margin_px`] before its stop, covers less than that fraction of its disk
-//! ([`Detection::disk_fraction`], calibrated by [`Templates::half_disk_fraction`]), the counter's
-//! side of the ground truth's disk rule; docs/imaging.md measures how well it does.
+//! when the region that rays from its spot reach ([`CounterConfig::disk_tolerance`]), eroded by
+//! [`CounterConfig::disk_erosion_px`], covers less than that fraction of its disk
+//! ([`Detection::disk_fraction`]), the counter's side of the ground truth's disk rule;
+//! docs/imaging.md measures how well it does.
 //!
 //! Why the spot decides the class by default. The spot's width scales with the sphere's radius
 //! (half maximum at `0.24 R`) and the spot is, by the definition of visible, at least half
@@ -111,21 +111,28 @@ pub struct CounterConfig {
     /// fraction being calibrated by [`Templates::half_hidden_fraction`] (0 keeps all). The
     /// default, 0.5, is the fraction the ground truth's definition of visible uses too.
     pub min_spot_light: f64,
-    /// A candidate is kept only if its visible region (the rays of step 3, without the rim
-    /// margin) covers at least this fraction of the disk of its class around the centre its spot
-    /// implies, the measured fraction being calibrated by [`Templates::half_disk_fraction`]
-    /// (0, the default, keeps all). With the ground truth's disk rule
+    /// A candidate is kept only if the region its rays reach (step 3's rays, stopping at a rise
+    /// of `disk_tolerance`, seeded again inside that region, and eroded by `disk_erosion_px`)
+    /// covers at least this fraction of the disk of its class around the centre its spot
+    /// implies ([`Detection::disk_fraction`]; 0, the default, keeps all). With the ground truth's disk rule
     /// ([`crate::visible_truth_by_disk`]) it is set to the same fraction, usually
     /// [`crate::DISK_VISIBLE_FRACTION`]: a sphere of which less than half the disk shows (a large
     /// sphere seen from below through the gaps of a layer of small ones, or only its cap among
     /// small ones) cannot be told by its size.
     pub min_disk_fraction: f64,
-    /// With `min_disk_fraction`: the measured region ends this far inside the point where each
-    /// ray stopped, pixels. A ray stops only once the rise at a seam exceeds `region_tolerance`,
-    /// a pixel or two into the blurred seam, and where the sphere in front is dim at its rim it
-    /// runs on into it: without a margin the counter over-counts the bottom views' large spheres
-    /// seen through the first layer (docs/imaging.md).
-    pub disk_margin_px: f64,
+    /// With `min_disk_fraction`: the rise (grey levels of the smoothed diffuse image) above
+    /// its least value so far at which a ray of the disk's region stops. Larger than
+    /// `region_tolerance`: a sphere shadowed on one side by its neighbours is brighter on the
+    /// other, and rays at step 3's tolerance stop on that slope of its own dome (in the top views
+    /// they found less than half of many a disk that was 60 % shown, docs/imaging.md).
+    pub disk_tolerance: f64,
+    /// With `min_disk_fraction`: pixels closer than this to the edge of the rays' region are not
+    /// counted as shown. A ray stops only once the rise at a seam exceeds `disk_tolerance`, a
+    /// few pixels into the blurred seam and the dim rim of the sphere in front; the erosion takes
+    /// that band off along the whole edge of the region, whose length (a large sphere seen
+    /// through the gaps of a layer of small ones shows a star-shaped region) a margin along each
+    /// ray would not follow.
+    pub disk_erosion_px: f64,
     /// A candidate classified small whose spot is brighter than this multiple of a whole small
     /// spot is the uncovered edge of a large sphere's spot, and is dropped.
     pub small_spot_light_max: f64,
@@ -168,7 +175,9 @@ impl CounterConfig {
     /// area); kept if the spot shows at least half a whole spot's light and, if small, at most
     /// 1.2 times a small one's, its large score not above its small one and its diffuse curvature
     /// (fitted within R_S) not nearer the large template's; local illumination from the candidates
-    /// within 4 R_L; no disk rule, and with one the disk region ending 2 px inside the seam.
+    /// within 4 R_L; no disk rule, and with one the disk's rays stopping at a rise of 20 grey
+    /// levels and their region eroded by 3 px (both chosen on the final states of the quick
+    /// preset's runs, docs/imaging.md).
     pub fn new(sizes: Sizes, px_per_metre: f64) -> CounterConfig {
         let d_small_px = sizes.d_small * px_per_metre;
         CounterConfig {
@@ -189,7 +198,8 @@ impl CounterConfig {
             ambiguous_spot_max: 1.15,
             min_spot_light: 0.5,
             min_disk_fraction: 0.0,
-            disk_margin_px: 2.0,
+            disk_tolerance: 20.0,
+            disk_erosion_px: 3.0,
             small_spot_light_max: 1.2,
             large_veto_margin: 0.0,
             curvature_radius: 1.0,
@@ -206,7 +216,8 @@ impl CounterConfig {
         non_negative("region_tolerance", self.region_tolerance)?;
         non_negative("rim_margin_px", self.rim_margin_px)?;
         non_negative("min_disk_fraction", self.min_disk_fraction)?;
-        non_negative("disk_margin_px", self.disk_margin_px)?;
+        non_negative("disk_tolerance", self.disk_tolerance)?;
+        non_negative("disk_erosion_px", self.disk_erosion_px)?;
         if self.nms_radius_px == 0 {
             return Err(Error::InvalidParameter { field: "nms_radius_px", value: 0.0, reason: "must be at least 1" });
         }
@@ -253,12 +264,6 @@ pub struct Templates {
     /// spots whose peak lies within [`EDGE_PX`] of the edge. With periodic lateral boundaries many
     /// spheres straddle the window's edge; at walls none does.
     pub half_cut_fraction: [f64; 2],
-    /// The disk fraction the counter measures ([`Detection::disk_fraction`]) on a sphere whose
-    /// disk is exactly half hidden (small, large): measured on a rendering of each template
-    /// sphere under a sphere three times its size whose disk's rim passes just beyond the
-    /// template's centre ([`DISK_CALIBRATION_EDGE`]), scaled by the shown fraction that the
-    /// geometry of the two circles gives ([`circle_overlap`]) to a true fraction of one half.
-    pub half_disk_fraction: [f64; 2],
     /// Relative curvature of the diffuse templates (small, large), see [`Detection::curvature`].
     pub curvature: [f64; 2],
     /// The brightest a sphere's surface gets outside its spot under the point light, grey levels:
@@ -335,19 +340,6 @@ impl Templates {
             let (_, _, cat) = spot_area(&cs, 0.5, (half - peak_uv[1]) * s, 2.0, DIM_FRACTION);
             let half_cut =
                 spot_light(&cs, cat, disk, dim_level) / ideal_light.max(1e-9) * HALF_VISIBLE / f_cut.max(1e-9);
-            // the disk: a sphere three times as large in front, the rim of its disk a tenth of the
-            // radius beyond the centre (the spot stays shown); the region the rays find there,
-            // scaled to a true shown fraction of one half (the geometry of two circles), is what
-            // a half-shown disk measures
-            let (r_t, r_o) = (0.5 * d, 1.5 * d);
-            let gap = r_o + DISK_CALIBRATION_EDGE * r_t;
-            let front = Sphere { center: [gap, 0.0, r_t + r_o + 0.1 * d], radius: r_o, id: 1 };
-            let covered = smoothed(&render(&[sphere, front], &camera, &ideal)?.diffuse, config.region_smoothing_px);
-            let spot = [centre + offset[0], centre + offset[1]];
-            let measured = seen_disk_fraction(config, &covered, spot, [centre, centre], r_t * s);
-            let shown = 1.0 - circle_overlap(r_t, r_o, gap) / (std::f64::consts::PI * r_t * r_t);
-            let half_disk = measured * HALF_VISIBLE / shown;
-
             // as in a packing: rays stop at the seam just beyond the rim
             let rim = [0.5 * d * s + 1.0; RAYS];
             let curv = relative_curvature(
@@ -357,7 +349,7 @@ impl Templates {
                 config.curvature_radius * config.radius_px(SizeClass::Small),
                 Some((&rim, config.rim_margin_px)),
             );
-            Ok((r.diffuse, r.point, offset, (area, peak, light), [half_hidden, half_cut, half_disk], curv))
+            Ok((r.diffuse, r.point, offset, (area, peak, light), [half_hidden, half_cut], curv))
         };
         let (small, point_small, spot_offset_small, spot_small, half_small, curv_small) = one(config.sizes.d_small)?;
         let (large, point_large, spot_offset_large, spot_large, half_large, curv_large) = one(config.sizes.d_large)?;
@@ -372,7 +364,6 @@ impl Templates {
             spot_large,
             half_hidden_fraction: [half_small[0], half_large[0]],
             half_cut_fraction: [half_small[1], half_large[1]],
-            half_disk_fraction: [half_small[2], half_large[2]],
             curvature: [curv_small, curv_large],
             dim_level,
         })
@@ -380,9 +371,8 @@ impl Templates {
 }
 
 /// Diffuse image, point-light image, spot offset, spot (area, peak, light), the measured fractions
-/// of a half-hidden and a half-cut spot and of a half-hidden disk, and the curvature of one
-/// template.
-type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), [f64; 3], f64);
+/// of a half-hidden and a half-cut spot, and the curvature of one template.
+type OneTemplate = (GrayImage, GrayImage, [f64; 2], (f64, f64, f64), [f64; 2], f64);
 
 /// One particle found by the counter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -408,7 +398,7 @@ pub struct Detection {
     /// inside the visible region within `curvature_radius · R_S` (1/px²).
     pub curvature: f64,
     /// Fraction of the disk of the detected class, around the centre the spot implies, that the
-    /// candidate's visible region (the rays from the spot) covers: the counter's estimate of the
+    /// region its rays reach covers ([`CounterConfig::min_disk_fraction`]): the counter's estimate of the
     /// visible fraction of the disk that the ground truth's disk rule uses
     /// ([`crate::visible_truth_by_disk`]). `NaN` unless [`CounterConfig::min_disk_fraction`] is
     /// set (the measure costs nine ray casts per candidate).
@@ -648,8 +638,7 @@ impl Counter {
             let at_edge = at[0].min(at[1]).min(w - at[0]).min(h - at[1]) <= EDGE_PX;
             let half = if at_edge { t.half_cut_fraction[k] } else { t.half_hidden_fraction[k] };
             let threshold = c.min_spot_light * half / HALF_VISIBLE;
-            let disk_shown = c.min_disk_fraction <= 0.0
-                || d.disk_fraction >= c.min_disk_fraction * t.half_disk_fraction[k] / HALF_VISIBLE;
+            let disk_shown = c.min_disk_fraction <= 0.0 || d.disk_fraction >= c.min_disk_fraction;
             if d.spot_fraction >= threshold && !too_bright && disk_shown {
                 out.push(d);
             }
@@ -940,12 +929,12 @@ fn ray_stops(c: &CounterConfig, smooth: &GrayImage, x: f64, y: f64) -> Vec<f64> 
 /// in `smooth` (see [`disk_fraction`]): the rays from the spot, and rays again from
 /// [`DISK_SEEDS`] points of that first region (half-way along every `RAYS / DISK_SEEDS`-th ray),
 /// so that the region reaches around a sphere lying on this one (an annulus, which no single
-/// star from the spot covers); every ray ends `disk_margin_px` before its stop (the seeds are
-/// placed on the unshortened first rays).
+/// star from the spot covers). The rays stop at a rise of `disk_tolerance`, and the region is
+/// eroded by `disk_erosion_px` before it is measured.
 fn seen_disk_fraction(c: &CounterConfig, smooth: &GrayImage, spot: [f64; 2], centre: [f64; 2], radius: f64) -> f64 {
-    let first = ray_stops(c, smooth, spot[0], spot[1]);
-    let shrink = |v: Vec<f64>| v.into_iter().map(|r| (r - c.disk_margin_px).max(0.0)).collect::<Vec<f64>>();
-    let mut stars = vec![(spot, shrink(first.clone()))];
+    let rays = CounterConfig { region_tolerance: c.disk_tolerance, ..*c };
+    let first = ray_stops(&rays, smooth, spot[0], spot[1]);
+    let mut stars = vec![(spot, first.clone())];
     for k in (0..RAYS).step_by(RAYS / DISK_SEEDS) {
         let (sin, cos) = (std::f64::consts::TAU * k as f64 / RAYS as f64).sin_cos();
         let r = 0.5 * first[k];
@@ -953,62 +942,62 @@ fn seen_disk_fraction(c: &CounterConfig, smooth: &GrayImage, spot: [f64; 2], cen
             continue;
         }
         let seed = [spot[0] + r * cos, spot[1] + r * sin];
-        stars.push((seed, shrink(ray_stops(c, smooth, seed[0], seed[1]))));
+        stars.push((seed, ray_stops(&rays, smooth, seed[0], seed[1])));
     }
-    disk_fraction(&stars, centre, radius, smooth.dimensions())
+    disk_fraction(&stars, centre, radius, smooth.dimensions(), c.disk_erosion_px)
 }
 
 /// Seeds of the second generation of rays in [`seen_disk_fraction`].
 const DISK_SEEDS: usize = 8;
 
 /// Fraction of the pixel centres of the disk of radius `radius` about `centre` that lie inside
-/// the image (`dims`) and inside the region of the rays from any of `stars` (origin, [`RAYS`]
-/// stop lengths).
-fn disk_fraction(stars: &[([f64; 2], Vec<f64>)], centre: [f64; 2], radius: f64, dims: (u32, u32)) -> f64 {
-    let (w, h) = (f64::from(dims.0), f64::from(dims.1));
-    let (mut all, mut inside) = (0usize, 0usize);
-    let (j0, j1) = ((centre[1] - radius).floor() as i64, (centre[1] + radius).ceil() as i64);
-    let (i0, i1) = ((centre[0] - radius).floor() as i64, (centre[0] + radius).ceil() as i64);
+/// the image (`dims`), inside the region of the rays from any of `stars` (origin, [`RAYS`]
+/// stop lengths) and more than `erode` pixels from the region's complement (pixel centres, by
+/// the exact Euclidean distance transform; beyond the image's edge is not the complement, so a
+/// sphere cut by the edge is not eroded along it).
+fn disk_fraction(stars: &[([f64; 2], Vec<f64>)], centre: [f64; 2], radius: f64, dims: (u32, u32), erode: f64) -> f64 {
+    let (w, h) = (i64::from(dims.0), i64::from(dims.1));
+    let pad = erode.ceil() as i64 + 1;
+    let (j0, j1) = ((centre[1] - radius).floor() as i64 - pad, (centre[1] + radius).ceil() as i64 + pad);
+    let (i0, i1) = ((centre[0] - radius).floor() as i64 - pad, (centre[0] + radius).ceil() as i64 + pad);
+    let seen = |i: i64, j: i64| {
+        let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
+        stars.iter().any(|(o, stops)| {
+            let (dx, dy) = (px - o[0], py - o[1]);
+            let k = ((dy.atan2(dx) / std::f64::consts::TAU * RAYS as f64).round() as i64).rem_euclid(RAYS as i64);
+            dx.hypot(dy) < stops[k as usize]
+        })
+    };
+    let inside_image = |i: i64, j: i64| i >= 0 && j >= 0 && i < w && j < h;
+    // the region's complement within the image, whose distance transform says how deep inside
+    // the region each pixel lies
+    let (bw, bh) = ((i1 - i0 + 1) as u32, (j1 - j0 + 1) as u32);
+    let mut outside = GrayImage::new(bw, bh);
     for j in j0..=j1 {
         for i in i0..=i1 {
+            if inside_image(i, j) && !seen(i, j) {
+                outside.put_pixel((i - i0) as u32, (j - j0) as u32, Luma([255]));
+            }
+        }
+    }
+    let depth2 = imageproc::distance_transform::euclidean_squared_distance_transform(&outside);
+    let (mut all, mut inside) = (0usize, 0usize);
+    for j in j0 + pad..=j1 - pad {
+        for i in i0 + pad..=i1 - pad {
             let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
             if (px - centre[0]).hypot(py - centre[1]) > radius {
                 continue;
             }
             all += 1;
-            if px < 0.0 || py < 0.0 || px >= w || py >= h {
-                continue;
-            }
-            let seen = stars.iter().any(|(o, stops)| {
-                let (dx, dy) = (px - o[0], py - o[1]);
-                let k = ((dy.atan2(dx) / std::f64::consts::TAU * RAYS as f64).round() as i64).rem_euclid(RAYS as i64);
-                dx.hypot(dy) < stops[k as usize]
-            });
-            if seen {
+            if inside_image(i, j)
+                && outside.get_pixel((i - i0) as u32, (j - j0) as u32)[0] == 0
+                && depth2.get_pixel((i - i0) as u32, (j - j0) as u32)[0] > erode * erode
+            {
                 inside += 1;
             }
         }
     }
     if all > 0 { inside as f64 / all as f64 } else { 0.0 }
-}
-
-/// In the disk calibration ([`Templates::half_disk_fraction`]) the occluder's rim passes this
-/// fraction of the template's radius beyond its centre, so that the spot at the centre shows.
-pub const DISK_CALIBRATION_EDGE: f64 = 0.3;
-
-/// Area of the overlap of two circles of radii `r1`, `r2` whose centres are `d` apart.
-pub fn circle_overlap(r1: f64, r2: f64, d: f64) -> f64 {
-    use std::f64::consts::PI;
-    if d >= r1 + r2 {
-        return 0.0;
-    }
-    if d <= (r1 - r2).abs() {
-        return PI * r1.min(r2).powi(2);
-    }
-    let a1 = ((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1)).clamp(-1.0, 1.0).acos();
-    let a2 = ((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2)).clamp(-1.0, 1.0).acos();
-    let k = ((-d + r1 + r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2)).max(0.0).sqrt();
-    r1 * r1 * a1 + r2 * r2 * a2 - 0.5 * k
 }
 
 /// Rays cast per candidate to find its visible region.
@@ -1073,23 +1062,51 @@ mod tests {
         })
     }
 
+    /// The fraction of pixel centres of the disk of radius 20 px about `centre` in pixel columns
+    /// from `first_column` on and within `inner` px of the centre, by counting.
+    fn disk_share(centre: [f64; 2], inner: f64, first_column: i32) -> f64 {
+        let (mut all, mut kept) = (0, 0);
+        for j in 0..120 {
+            for i in -40..120 {
+                let r = (f64::from(i) + 0.5 - centre[0]).hypot(f64::from(j) + 0.5 - centre[1]);
+                if r <= 20.0 {
+                    all += 1;
+                    if i >= first_column && r < inner {
+                        kept += 1;
+                    }
+                }
+            }
+        }
+        f64::from(kept) / f64::from(all)
+    }
+
     #[test]
-    fn the_disk_margin_shrinks_the_measured_region_by_about_its_width() {
+    fn the_disk_erosion_takes_a_band_of_its_width_off_the_region_but_not_at_the_image_edge() {
         // 40 px per d_L: R_L = 20 px, the disk's radius; the rays stop at the step to the
-        // bright ground, so without a margin the region is the whole disk, and with a margin m
-        // it holds the disk of radius 20 − m, (18/20)² = 0.81 of it for m = 2, and no more than
-        // a ring of the margin's width short of the whole (seeds' rays end m short of the edge
-        // along their own direction, at most m from it)
+        // bright ground (a rise of 100 grey levels), so without erosion the region is the whole
+        // disk, and eroded by e it holds the disk of radius 20 − e: (17/20)² = 0.72 for e = 3
         let sizes = Sizes { d_large: 2.38e-3, d_small: 1.19e-3 };
         let c = CounterConfig::new(sizes, 40.0 / 2.38e-3);
-        assert_eq!(c.disk_margin_px, 2.0);
+        assert_eq!((c.disk_tolerance, c.disk_erosion_px), (20.0, 3.0));
         let img = dark_disk();
-        let f = |m: f64| {
-            let c = CounterConfig { disk_margin_px: m, ..c };
-            seen_disk_fraction(&c, &img, [60.0, 60.0], [60.0, 60.0], 20.0)
+        let f = |e: f64, spot: [f64; 2], centre: [f64; 2], img: &GrayImage| {
+            let c = CounterConfig { disk_erosion_px: e, ..c };
+            seen_disk_fraction(&c, img, spot, centre, 20.0)
         };
-        let (whole, margin) = (f(0.0), f(2.0));
+        let (whole, eroded) = (f(0.0, [60.0; 2], [60.0; 2], &img), f(3.0, [60.0; 2], [60.0; 2], &img));
         assert!(whole > 0.97, "{whole}");
-        assert!((0.79..0.95).contains(&margin), "{margin}");
+        assert!((eroded - 0.7225).abs() < 0.04, "{eroded}");
+        // the same disk cut by the image's left edge 5 px left of its centre: the edge is not an
+        // edge of the region, so only the arc is eroded (the image's columns from 0 on within
+        // 17 px of the centre), not a band along the edge too (columns from 3 on)
+        let cut = GrayImage::from_fn(120, 120, |i, j| {
+            let r = (f64::from(i) + 0.5 - 5.0).hypot(f64::from(j) + 0.5 - 60.0);
+            Luma([if r < 20.0 { 100 } else { 200 }])
+        });
+        let centre = [5.0, 60.0];
+        let shown = f(3.0, centre, centre, &cut);
+        let (expected, eroded_at_edge) = (disk_share(centre, 17.0, 0), disk_share(centre, 17.0, 3));
+        assert!((shown - expected).abs() < 0.02, "{shown} vs {expected}");
+        assert!(expected - eroded_at_edge > 0.05, "{expected} vs {eroded_at_edge}");
     }
 }

@@ -42,8 +42,8 @@ pub use calibrate::{
     cover_depth, large_monolayers,
 };
 pub use counter::{
-    CorrelationMethod, Counter, CounterConfig, DISK_CALIBRATION_EDGE, Detection, SMALL_SPOT_THRESHOLD_FRACTION,
-    Templates, annotate, circle_overlap, class_counts,
+    CorrelationMethod, Counter, CounterConfig, Detection, SMALL_SPOT_THRESHOLD_FRACTION,
+    Templates, annotate, class_counts,
 };
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};

@@ -187,20 +187,6 @@ fn visibility_is_decided_by_the_spot_and_optionally_the_disk() {
 }
 
 #[test]
-fn circle_overlap_matches_hand_computed_areas() {
-    use granseg_imaging::circle_overlap;
-    // disjoint, touching, contained
-    assert_eq!(circle_overlap(1.0, 1.0, 2.5), 0.0);
-    assert_eq!(circle_overlap(1.0, 1.0, 2.0), 0.0);
-    assert!((circle_overlap(1.0, 3.0, 0.5) - PI).abs() < 1e-12);
-    // two unit circles one radius apart: 2π/3 − √3/2
-    assert!((circle_overlap(1.0, 1.0, 1.0) - (2.0 * PI / 3.0 - 3f64.sqrt() / 2.0)).abs() < 1e-12);
-    // concentric equal circles: the whole area; symmetric in the radii
-    assert!((circle_overlap(2.0, 2.0, 0.0) - 4.0 * PI).abs() < 1e-12);
-    assert!((circle_overlap(1.0, 3.0, 3.0) - circle_overlap(3.0, 1.0, 3.0)).abs() < 1e-12);
-}
-
-#[test]
 fn spheres_cut_by_the_image_edge_are_handled() {
     // a window that cuts spheres: centres inside near the edge count, centres outside do not
     let s = scale();
@@ -376,8 +362,8 @@ fn engine_packings_error_rates_below_two_percent() {
 
 /// Deposited packings (no rolling: loose, with holes through which deeper spheres show), a harder
 /// secondary case. Measured 0.47 % of large particles (1 false positive in 212), 2.52 % of all
-/// particles (9 false positives, 32 misses in 1625 visible; was 11 % with the counter of commit
-/// 144de5b and its visibility rule); fails if the counter gets worse.
+/// particles (9 false positives, 32 misses in 1625 visible; was 11 % with an earlier counter and
+/// its visibility rule); fails if the counter gets worse.
 #[test]
 fn deposit_packing_error_rates_do_not_regress() {
     let packings: Vec<_> = (0..2).map(|seed| (format!("deposit{seed}"), typical_packing(seed))).collect();
@@ -600,4 +586,57 @@ fn the_renderer_refuses_unbounded_work() {
     assert!(matches!(render(&[ok], &cam, &blurred), Err(Error::InvalidParameter { field: "blur_sigma_px", .. })));
     blurred.imperfections.blur_sigma_px = granseg_imaging::MAX_BLUR_SIGMA_PX;
     assert!(render(&[ok], &cam, &blurred).is_ok());
+}
+
+/// The figures' counter: the disk rule on ([`DISK_VISIBLE_FRACTION`], counter and truth alike),
+/// the experiment's camera, on every engine packing and figures state of the fixtures (tuning and
+/// held out: the disk rule's tolerance and erosion were chosen on the quick preset's final states,
+/// none of which is a fixture). Per diameter ratio and boundary the large count is within 2 % of
+/// the id buffer's at d_L/d_S = 1.5 and 2; at 3 the counter misses large spheres whose disk is
+/// just over half shown (measured 0.70 % and 0.93 % at 1.5, walls and periodic; 1.60 % and
+/// 1.03 % at 2; 4.24 % and 4.17 % at 3, 7 and 3 misses in 165 and 72; docs/imaging.md), and the
+/// bar there is that it gets no worse.
+#[test]
+fn disk_rule_large_counts_per_ratio_and_boundary() {
+    use std::collections::BTreeMap;
+    let sets: Vec<(&str, f64, &str, &str)> = ENGINE_TUNING
+        .iter()
+        .chain(&ENGINE_HELD_OUT)
+        .map(|(n, c)| (*n, 1.19, "walls", *c))
+        .chain(PERIODIC_HELD_OUT.iter().map(|(n, c)| (*n, 1.19, "periodic", *c)))
+        .chain(RATIO15_HELD_OUT.iter().map(|(n, c)| (*n, 1.59, "walls", *c)))
+        .chain(RATIO3_HELD_OUT.iter().map(|(n, c)| (*n, 0.79, "walls", *c)))
+        .chain(FIGURES_TUNING.iter().map(|(n, d, c)| (*n, *d, if n.contains("periodic") { "periodic" } else { "walls" }, *c)))
+        .collect();
+    let mut pooled: BTreeMap<(u64, &str), ImageValidation> = BTreeMap::new();
+    let mut all = ImageValidation::default();
+    for (k, (name, d_small_mm, lateral, csv)) in sets.iter().enumerate() {
+        let sizes = sizes_with_small(*d_small_mm);
+        let spheres = engine_packing(csv, name);
+        let s = sizes.px_per_metre(40.0);
+        for (v, cam) in [Camera::top(Container::PAPER, s).unwrap(), Camera::bottom(Container::PAPER, s).unwrap()]
+            .iter()
+            .enumerate()
+        {
+            let options = RenderOptions::noisy(1000 + 2 * k as u64 + v as u64);
+            let counter = Counter::for_rendering_by_disk(sizes, s, &options, DISK_VISIBLE_FRACTION).unwrap();
+            let r = render(&spheres, cam, &options).unwrap();
+            let det = counter.count(&r.point, &r.diffuse).unwrap();
+            let truth =
+                visible_truth_by_disk(&spheres, cam, &r.ids, &sizes, &options.illumination.point, DISK_VISIBLE_FRACTION);
+            let iv = validate_detections(&det, &truth, &r.ids);
+            println!("{name} {}: {iv}", ["top", "bottom"][v]);
+            pooled.entry(((100.0 * 2.38 / d_small_mm).round() as u64, lateral)).or_default().add(&iv);
+            all.add(&iv);
+        }
+    }
+    for ((ratio, lateral), v) in &pooled {
+        println!("ratio {:.2} {lateral}: {v}", *ratio as f64 / 100.0);
+        let bar = if *ratio > 250 { 0.06 } else { 0.02 };
+        assert!(v.visible_large > 60, "ratio {ratio} {lateral}: {v}");
+        assert!(v.large_count_error() < bar, "ratio {ratio} {lateral}: {v}");
+    }
+    println!("all: {all}");
+    assert!(all.large_error_rate() < 0.025, "{all}");
+    assert!(all.large_count_error() < 0.02, "{all}");
 }

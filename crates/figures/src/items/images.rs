@@ -4,8 +4,8 @@
 
 use granseg_imaging::movie::{Focus, MovieOptions, render_frame};
 use granseg_imaging::{
-    Camera, Container, Counter, RenderOptions, SizeClass, Sizes, Sphere, annotate, render, validate_detections,
-    visible_truth,
+    Camera, Container, Counter, DISK_VISIBLE_FRACTION, RenderOptions, SizeClass, Sizes, Sphere, annotate, render,
+    validate_detections, visible_truth_by_disk,
 };
 use granseg_physics::config::Lateral;
 use image::{DynamicImage, RgbImage};
@@ -45,14 +45,16 @@ fn fig01(ctx: &Context<'_>) -> Result<FigureOutput> {
     let options = RenderOptions::noisy(1);
     let camera = Camera::bottom(Container::PAPER, s)?;
     let rendered = render(&spheres(&r.positions_m, &r.radii_m), &camera, &options)?;
-    let counter = Counter::for_rendering(sizes, s, &options)?;
+    // the figures' counter: the disk rule on, as for every figure's image counts
+    let counter = Counter::for_rendering_by_disk(sizes, s, &options, DISK_VISIBLE_FRACTION)?;
     let detections = counter.count(&rendered.point, &rendered.diffuse)?;
-    let truth = visible_truth(
+    let truth = visible_truth_by_disk(
         &spheres(&r.positions_m, &r.radii_m),
         &camera,
         &rendered.ids,
         &sizes,
         &options.illumination.point,
+        DISK_VISIBLE_FRACTION,
     );
     let v = validate_detections(&detections, &truth, &rendered.ids);
     let annotated = annotate(&rendered.diffuse, &detections, 0.5 * sizes.d_large * s);
@@ -74,7 +76,7 @@ fn fig01(ctx: &Context<'_>) -> Result<FigureOutput> {
         Dataset::vector("large_x", "px", "column of each large particle found", large.iter().map(|d| d.x).collect()),
         Dataset::vector("large_y", "px", "row of each large particle found", large.iter().map(|d| d.y).collect()),
         Dataset::scalar("found_large", "1", "large particles found by the counter", v.found_large as f64),
-        Dataset::scalar("visible_large", "1", "large particles visible (id buffer)", v.visible_large as f64),
+        Dataset::scalar("visible_large", "1", "large particles visible (id buffer; half the spot and half the disk shown)", v.visible_large as f64),
         Dataset::scalar(
             "large_count_error",
             "1",

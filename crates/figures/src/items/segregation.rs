@@ -120,7 +120,7 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
             &states,
             &CutoffGrid::default(),
             Objective::Counts,
-            TopRule::SmallMean,
+            CALIBRATION_TOP_RULE,
             CALIBRATION_BOOTSTRAP,
             CALIBRATION_SEED,
         )?)
@@ -140,7 +140,7 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
                     .map(|s| match k {
                         0 => s.images,
                         1 => s.heights(&HeightRule::default()),
-                        _ => s.heights(&cal.optimum),
+                        _ => s.heights_by(&cal.optimum, CALIBRATION_TOP_RULE),
                     })
                     .collect()
             };
@@ -150,7 +150,7 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
         }
         let p_panel = Panel {
             title: format!(
-                "p by images and by heights; calibrated cutoffs {:.2}, {:.2} d_L ({} runs of ratio {ratio:.1})",
+                "p by images and by heights; calibrated cutoffs {:.2}, {:.2} d_L (cover rule; {} runs of ratio {ratio:.1})",
                 cal.optimum.bottom_within_d_large,
                 cal.optimum.top_above_small_d_large,
                 states.len()
@@ -179,6 +179,11 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
     out.attr_str("sample", "repro_64L_1540S.toml");
     Ok(out)
 }
+
+/// The calibration's top rule: the cover rule (docs/imaging.md, "The cutoff calibration"), which
+/// with the disk counter the figures count with matches the images within 0.03 in p at every
+/// drive where the paper's rule does not.
+const CALIBRATION_TOP_RULE: TopRule = TopRule::Cover;
 
 /// Bootstrap resamples of the cutoff calibration.
 const CALIBRATION_BOOTSTRAP: usize = 1000;
@@ -240,7 +245,7 @@ fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Dataset> {
         Dataset::vector(
             "calibration/cutoff_top",
             "d_L",
-            "top cutoffs tried (at the top if its centre is this far above the small particles' mean)",
+            "top cutoffs tried (cover rule: at the top if the spheres above it rise at most this far above its apex over its central disk)",
             cal.grid.top.clone(),
         ),
         Dataset::shaped(
