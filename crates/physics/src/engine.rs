@@ -29,6 +29,7 @@ mod candidates;
 mod cells;
 mod checks;
 mod face;
+mod lanes;
 mod neighbours;
 mod predict;
 mod scan;
@@ -139,6 +140,8 @@ pub struct Engine {
     mode_low: u32,
     /// Scratch of list making.
     nbr_scratch: Vec<u32>,
+    /// Scratch of the pair search: one batch of lanes its pair tests are gathered in.
+    pair_lanes: Vec<lanes::Batch>,
 }
 
 impl Engine {

@@ -7,6 +7,7 @@ use super::Engine;
 use super::candidates::Candidates;
 use super::cells::{Grid, NONE};
 use super::face::{Crossing, Face, Level};
+use super::lanes::{self, Batch, LANES, Tester};
 use super::scan::Visitor;
 use super::storage::Kin;
 use crate::boundary::Lateral;
@@ -50,50 +51,78 @@ pub(super) enum Rescan {
     Stale,
 }
 
-/// The earliest pair collisions of a particle with state `k` at time `now`; `PERIODIC` says
-/// whether image shifts apply (with none, the shift is skipped), `GRAVITY` whether g ≠ 0 (with
-/// g = 0, the periodic box, the terms in g are skipped: they are exact zeros there, so the
-/// results are the same bits).
-pub(super) struct PairSearch<const PERIODIC: bool, const GRAVITY: bool> {
-    /// The particle's centre, velocity and radius.
-    r: DVec3,
-    v: DVec3,
-    radius: f64,
-    now: f64,
-    g: f64,
+/// The earliest pair collisions of a particle at time `now`; `PERIODIC` says whether image
+/// shifts apply (with none, the shift is skipped), `GRAVITY` whether g ≠ 0 (with g = 0, the
+/// periodic box, the terms in g are skipped: they are exact zeros there, so the results are the
+/// same bits).
+///
+/// The partners shown are gathered (`batch`, up to [`lanes::CAPACITY`] at a time) and their
+/// roots computed together (`engine/lanes.rs`, in SIMD lanes where the CPU has them); then the
+/// candidates are offered in the order the partners were shown, so the kept candidates are the
+/// same bits as one root at a time gives.
+pub(super) struct PairSearch<'b, const PERIODIC: bool, const GRAVITY: bool> {
+    me: Tester,
     best: Candidates,
     /// Partners may be kept already (an incremental scan).
     again: bool,
+    /// Gathered partners, `n` of them.
+    batch: &'b mut Batch,
+    n: usize,
+    /// Whether the AVX2 lanes serve ([`lanes::simd`]).
+    simd: bool,
 }
 
-impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<PERIODIC, GRAVITY> {
+impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<'_, PERIODIC, GRAVITY> {
     #[inline(always)]
     fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
-        let kj = &e.kin[j];
-        let dt = self.now - kj.t;
-        let g = self.g;
-        // Partner's state now.
-        let (dv, rj) = if GRAVITY {
-            (
-                DVec3::new(self.v.x - kj.v.x, self.v.y - kj.v.y, self.v.z - (kj.v.z - g * dt)),
-                DVec3::new(kj.r.x + kj.v.x * dt, kj.r.y + kj.v.y * dt, kj.r.z + kj.v.z * dt - 0.5 * g * dt * dt),
-            )
-        } else {
-            (self.v - kj.v, kj.r + kj.v * dt)
-        };
-        // The cell's image shift instead of a minimum-image search (the same image for every
-        // pair that can reach contact).
-        let dr = if PERIODIC { (self.r - rj) + shift } else { self.r - rj };
-        // The root without branches; then one branch, taken for a collision that can matter:
-        // a candidate at or after the horizon is not needed (`engine/candidates.rs`: the kept
-        // ones serve only before it, and a full scan finds it again). Offering those at the
-        // horizon too (`<=`, and then `< ∞`) costs 4–8 % (measured).
-        let t = self.now + dynamics::pair_time_or_inf(dr, dv, self.radius + kj.radius);
-        if t < self.best.horizon {
-            let c =
-                Pending { time: t, partner: j as u32, partner_count: e.count[j], kind: EventKind::Pair, ..NO_EVENT };
-            if self.again { self.best.offer_again(c) } else { self.best.offer(c) }
+        let n = self.n;
+        let (c, l) = (&mut self.batch[(n / LANES) % lanes::CHUNKS], n % LANES);
+        c.j[l] = j as u32;
+        if PERIODIC {
+            for axis in 0..3 {
+                c.shift[axis][l] = shift[axis];
+            }
         }
+        self.n = n + 1;
+        if self.n == lanes::CAPACITY {
+            self.flush(e);
+        }
+    }
+}
+
+impl<const PERIODIC: bool, const GRAVITY: bool> PairSearch<'_, PERIODIC, GRAVITY> {
+    /// The roots of the gathered pairs, offered in order: the roots carry no branch on the data,
+    /// and only a collision that can matter is offered: a candidate at or after the horizon is
+    /// not needed (`engine/candidates.rs`: the kept ones serve only before it, and a full scan
+    /// finds it again). Offering those at the horizon too (`<=`, and then `< ∞`) costs 4–8 %
+    /// (measured). The lanes say which pairs come before the horizon as it was at the start of
+    /// the chunk; offers only lower it, so each of those is checked against it again.
+    #[inline(always)]
+    fn flush(&mut self, e: &Engine) {
+        let n = self.n;
+        for ci in 0..n.div_ceil(LANES) {
+            let c = &mut self.batch[ci % lanes::CHUNKS];
+            let valid = (1u32 << (n - ci * LANES).min(LANES)) - 1;
+            let mut hits =
+                lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, c, self.best.horizon) & valid;
+            while hits != 0 {
+                let l = hits.trailing_zeros() as usize % LANES;
+                hits &= hits - 1;
+                let t = c.time[l];
+                if t < self.best.horizon {
+                    let j = c.j[l];
+                    let p = Pending {
+                        time: t,
+                        partner: j,
+                        partner_count: e.count[j as usize],
+                        kind: EventKind::Pair,
+                        ..NO_EVENT
+                    };
+                    if self.again { self.best.offer_again(p) } else { self.best.offer(p) }
+                }
+            }
+        }
+        self.n = 0;
     }
 }
 
@@ -109,13 +138,16 @@ impl Engine {
         best: Candidates,
         again: bool,
         entered: Option<Crossing>,
+        batch: &mut Batch,
     ) -> Candidates {
         let (now, g) = (self.time, self.gravity);
-        let mut search = PairSearch::<PERIODIC, GRAVITY> { r: k.r, v: k.v, radius: k.radius, now, g, best, again };
+        let me = Tester { r: k.r, v: k.v, radius: k.radius, now, g };
+        let mut search = PairSearch::<PERIODIC, GRAVITY> { me, best, again, batch, n: 0, simd: lanes::simd() };
         match self.lists() {
             Some(nb) => self.visit_list(i, nb, &mut search),
             None => self.visit(i, entered, &mut search),
         }
+        search.flush(self);
         search.best
     }
 
@@ -229,12 +261,15 @@ impl Engine {
             Some(first) => first,
             None => {
                 let again = entered.is_some();
+                let mut lanes = std::mem::take(&mut self.pair_lanes);
+                let b = &mut lanes[0];
                 let cands = match (self.any_periodic, g != 0.0) {
-                    (true, true) => self.pair_search::<true, true>(i, &k, kept, again, entered),
-                    (true, false) => self.pair_search::<true, false>(i, &k, kept, again, entered),
-                    (false, true) => self.pair_search::<false, true>(i, &k, kept, again, entered),
-                    (false, false) => self.pair_search::<false, false>(i, &k, kept, again, entered),
+                    (true, true) => self.pair_search::<true, true>(i, &k, kept, again, entered, b),
+                    (true, false) => self.pair_search::<true, false>(i, &k, kept, again, entered, b),
+                    (false, true) => self.pair_search::<false, true>(i, &k, kept, again, entered, b),
+                    (false, false) => self.pair_search::<false, false>(i, &k, kept, again, entered, b),
                 };
+                self.pair_lanes = lanes;
                 self.coll[i] = cands;
                 cands.list[0]
             }

@@ -247,6 +247,7 @@ impl Engine {
             mode_mark: (0, 0),
             mode_low: 0,
             nbr_scratch: Vec::new(),
+            pair_lanes: vec![Default::default()],
             setup,
         };
         for i in 0..n {
