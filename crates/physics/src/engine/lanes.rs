@@ -55,51 +55,60 @@ pub(super) fn simd() -> bool {
     }
 }
 
-/// Collision times of the lanes of `c` (absolute, +∞ for none; see the module documentation),
-/// and a mask with bit l set where lane l's time is before `horizon`. `PERIODIC`: the shifts
-/// apply; `GRAVITY`: g ≠ 0 (with g = 0 the terms in g are skipped, exact zeros). `simd` as
-/// [`simd`] gives it.
+/// Collision times of the lanes of `chunks` (absolute, +∞ for none; see the module
+/// documentation), and for each chunk a mask in `masks` with bit l set where lane l's time is
+/// before `horizon`. `PERIODIC`: the shifts apply; `GRAVITY`: g ≠ 0 (with g = 0 the terms in g
+/// are skipped, exact zeros). `simd` as [`simd`] gives it.
 #[inline(always)]
 pub(super) fn pair_times<const PERIODIC: bool, const GRAVITY: bool>(
     simd: bool,
     kin: &Kins,
     me: &Tester,
-    c: &mut Lanes,
+    chunks: &mut [Lanes],
     horizon: f64,
-) -> u32 {
+    masks: &mut [u32; CHUNKS],
+) {
     #[cfg(target_arch = "x86_64")]
     if simd {
         // SAFETY: `simd` says the CPU has AVX2, the one feature the function is compiled for.
         #[allow(unsafe_code)]
-        return unsafe { lanes_avx2::<PERIODIC, GRAVITY>(kin, me, c, horizon) };
+        unsafe {
+            lanes_avx2::<PERIODIC, GRAVITY>(kin, me, chunks, horizon, masks)
+        };
+        return;
     }
     let _ = simd;
-    lanes_baseline::<PERIODIC, GRAVITY>(kin, me, c, horizon)
+    lanes_baseline::<PERIODIC, GRAVITY>(kin, me, chunks, horizon, masks)
 }
 
-/// One [`Lanes`] for the baseline CPU. One chunk per call: the lanes are vectorised within the
-/// chunk, not across chunks.
+/// [`pair_times`] for the baseline CPU.
 #[inline(never)]
 pub(super) fn lanes_baseline<const PERIODIC: bool, const GRAVITY: bool>(
     kin: &Kins,
     me: &Tester,
-    c: &mut Lanes,
+    chunks: &mut [Lanes],
     horizon: f64,
-) -> u32 {
-    lanes_body::<PERIODIC, GRAVITY>(kin, me, c, horizon)
+    masks: &mut [u32; CHUNKS],
+) {
+    for (c, m) in chunks.iter_mut().zip(masks.iter_mut()) {
+        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, c, horizon);
+    }
 }
 
-/// [`lanes_baseline`] compiled for AVX2 (the four lanes in one register).
+/// [`lanes_baseline`] compiled for AVX2 (the four lanes of a chunk in one register).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline(never)]
 pub(super) fn lanes_avx2<const PERIODIC: bool, const GRAVITY: bool>(
     kin: &Kins,
     me: &Tester,
-    c: &mut Lanes,
+    chunks: &mut [Lanes],
     horizon: f64,
-) -> u32 {
-    lanes_body::<PERIODIC, GRAVITY>(kin, me, c, horizon)
+    masks: &mut [u32; CHUNKS],
+) {
+    for (c, m) in chunks.iter_mut().zip(masks.iter_mut()) {
+        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, c, horizon);
+    }
 }
 
 /// The partner's state now, the separation with the cell's image shift (the same image for
@@ -176,7 +185,9 @@ mod tests {
                 }
             }
             let horizon = me.now + rng(&mut seed);
-            let mask = pair_times::<P, G>(simd, &kin, &me, &mut c, horizon);
+            let mut masks = [0; CHUNKS];
+            pair_times::<P, G>(simd, &kin, &me, std::slice::from_mut(&mut c), horizon, &mut masks);
+            let mask = masks[0];
             for l in 0..LANES {
                 let kj = &kin[c.j[l] as usize];
                 let dt = me.now - kj.t;

@@ -96,15 +96,16 @@ impl<const PERIODIC: bool, const GRAVITY: bool> PairSearch<'_, PERIODIC, GRAVITY
     /// not needed (`engine/candidates.rs`: the kept ones serve only before it, and a full scan
     /// finds it again). Offering those at the horizon too (`<=`, and then `< ∞`) costs 4–8 %
     /// (measured). The lanes say which pairs come before the horizon as it was at the start of
-    /// the chunk; offers only lower it, so each of those is checked against it again.
+    /// the flush; offers only lower it, so each of those is checked against it again.
     #[inline(always)]
     fn flush(&mut self, e: &Engine) {
         let n = self.n;
-        for ci in 0..n.div_ceil(LANES) {
-            let c = &mut self.batch[ci % lanes::CHUNKS];
+        let chunks = &mut self.batch[..n.div_ceil(LANES)];
+        let mut masks = [0; lanes::CHUNKS];
+        lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, chunks, self.best.horizon, &mut masks);
+        for (ci, (c, &mask)) in chunks.iter().zip(&masks).enumerate() {
             let valid = (1u32 << (n - ci * LANES).min(LANES)) - 1;
-            let mut hits =
-                lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, c, self.best.horizon) & valid;
+            let mut hits = mask & valid;
             while hits != 0 {
                 let l = hits.trailing_zeros() as usize % LANES;
                 hits &= hits - 1;
