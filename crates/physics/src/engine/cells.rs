@@ -45,6 +45,8 @@ pub(super) struct Grid {
     /// For each row table entry, the image shift (0 or ±period) that brings a partner in that
     /// row next to a particle in the row of the table.
     shift_tables: [Vec<[f64; 2 * MAX_REACH as usize + 1]>; 3],
+    /// Lower and upper face of every row along each axis ([`Grid::bounds`]), computed once.
+    bounds_tables: [Vec<[f64; 2]>; 3],
 }
 
 /// Largest integer not above `x`, without a libm call.
@@ -107,6 +109,17 @@ impl Grid {
                                 -period[k]
                             }
                         })
+                    })
+                    .collect()
+            }),
+            bounds_tables: std::array::from_fn(|k| {
+                (0..n[k])
+                    .map(|c| {
+                        let lo = origin[k] + c as f64 * size[k];
+                        let hi = lo + size[k];
+                        let lo = if c == 0 && !periodic[k] { f64::NEG_INFINITY } else { lo };
+                        let hi = if c + 1 == n[k] && !periodic[k] { f64::INFINITY } else { hi };
+                        [lo, hi]
                     })
                     .collect()
             }),
@@ -240,10 +253,7 @@ impl Grid {
     /// periodicity.
     #[inline]
     pub fn bounds(&self, c: u32, k: usize) -> (f64, f64) {
-        let lo = self.origin[k] + c as f64 * self.size[k];
-        let hi = lo + self.size[k];
-        let lo = if c == 0 && !self.periodic[k] { f64::NEG_INFINITY } else { lo };
-        let hi = if c as usize + 1 == self.n[k] && !self.periodic[k] { f64::INFINITY } else { hi };
+        let [lo, hi] = self.bounds_tables[k][c as usize];
         (lo, hi)
     }
 
