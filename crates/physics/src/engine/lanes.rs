@@ -207,6 +207,43 @@ mod tests {
         assert!(found > 400 && found < 7600, "{found}");
     }
 
+    /// Four pairs computed by hand, under gravity and with an image shift: the particle at the
+    /// origin, v = (1, 0, −g), radius ½, at t = 2; partners of radius ½ last updated at t = 1
+    /// (so they have fallen g/2 and sped up by g: relative motion without gravity).
+    fn hand_computed(simd: bool) {
+        let g = 9.81;
+        let me = Tester { r: DVec3::ZERO, v: DVec3::new(1.0, 0.0, -g), radius: 0.5, now: 2.0, g };
+        let at = |x: f64, y: f64, vx: f64, vy: f64| {
+            KinSlot(Kin { r: DVec3::new(x, y, 0.5 * g), v: DVec3::new(vx, vy, 0.0), t: 1.0, radius: 0.5 })
+        };
+        let kin = Kins(vec![
+            // Now at (3, 0, 0) closing at 2: contact (gap 1 of 3) after 1.
+            at(4.0, 0.0, -1.0, 0.0),
+            // Now at (7, 0, 0) and faster in +x: receding, never.
+            at(4.0, 0.0, 3.0, 0.0),
+            // Now at (13, 0, 0); its image r − shift, with shift (10, 0, 0), at (3, 0, 0): as the
+            // first, after 1.
+            at(14.0, 0.0, -1.0, 0.0),
+            // Now at (1, 2, 0), relative velocity (0, 1, 0): tangent at (−1, 0, 0) after 2.
+            at(0.0, 3.0, 1.0, -1.0),
+        ]);
+        let mut c = Lanes { j: [0, 1, 2, 3], ..Lanes::default() };
+        c.shift[0][2] = 10.0;
+        let mut masks = [0; CHUNKS];
+        pair_times::<true, true>(simd, &kin, &me, std::slice::from_mut(&mut c), 3.5, &mut masks);
+        assert_eq!(c.time, [3.0, f64::INFINITY, 3.0, 4.0]);
+        // Before the horizon 3.5: lanes 0 and 2.
+        assert_eq!(masks[0], 0b0101);
+    }
+
+    #[test]
+    fn lanes_give_the_hand_computed_times() {
+        hand_computed(false);
+        if simd() {
+            hand_computed(true);
+        }
+    }
+
     #[test]
     fn lanes_give_the_bits_of_one_pair_at_a_time_on_the_baseline_cpu() {
         check::<true, false>(false);
