@@ -32,11 +32,18 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::error::{Error, Result, non_negative, positive};
 use crate::geometry::{Camera, Container, Sizes, Sphere, View};
-use crate::render::{IdBuffer, Imperfections, NO_ID, check_spheres, finish, focus_depth, rasterise};
+use crate::render::{
+    IdBuffer, Imperfections, NO_ID, check_spheres, finish, focus_depth, gaussian_blur, gaussian_blur_band_add,
+    rasterise,
+};
 
 /// Largest circle of confusion drawn, pixels: light from farther behind the focus plane is
 /// spread over this radius (a haze without structure either way).
 pub const MAX_COC_PX: f64 = 16.0;
+
+/// A bar direction's share of the highlight below which the movie renderer does not compute it:
+/// 1e-9 of full scale, far below a grey level (1/255) and the camera noise.
+const SPOT_NEGLIGIBLE: f64 = 1e-9;
 
 /// The default frame rate of the high-speed camera, frames per second (paper §III).
 pub const DEFAULT_FPS: f64 = 1077.0;
@@ -240,6 +247,11 @@ pub fn render_frame(
     };
     let light = &options.light;
     let halves = light.half_vectors();
+    // a bar direction whose n·h lies below this adds less than 1e-9 of full scale (n·h)^s to
+    // the highlight: not computed
+    let spot_floor = SPOT_NEGLIGIBLE.powf(1.0 / light.shininess);
+    // a whole exponent by multiplications (the default 25), the same value to rounding
+    let whole_shininess = (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as i32);
     let mut values = vec![light.background as f32; w * h];
     let mut coc = vec![0.0f32; w * h];
     let mut ids = vec![NO_ID; w * h];
@@ -255,7 +267,16 @@ pub fn render_frame(
             let [nu, nv, nd] = disk.normal_at(i, j);
             let spot: f64 = halves
                 .iter()
-                .map(|hv| (nu * hv[0] + nv * hv[1] + nd * hv[2]).max(0.0).powf(light.shininess))
+                .map(|hv| {
+                    let c = nu * hv[0] + nv * hv[1] + nd * hv[2];
+                    if c <= spot_floor {
+                        0.0
+                    } else if let Some(n) = whole_shininess {
+                        c.powi(n)
+                    } else {
+                        c.powf(light.shininess)
+                    }
+                })
                 .sum::<f64>()
                 / halves.len() as f64;
             values[px] = (light.ambient + light.lambert_gain * nd + light.spot_gain * spot) as f32;
@@ -332,7 +353,8 @@ pub fn render_movie(
 /// with σ = r/√2 (the uniform disk's second moment) and the layers added (light is conserved:
 /// the haze of the spheres behind adds to the sharp image of the wall layer). Levels of σ ≥ 2 px
 /// (surfaces at least 0.27 d_L behind the focus at the default aperture and 24 px per d_L) are
-/// blurred on a grid coarser by a power of two ([`blur_coarse`]).
+/// blurred on a grid coarser by a power of two ([`blur_on_coarse_grid`]), the levels of one grid
+/// summed there and interpolated back once.
 fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> {
     let levels: Vec<f32> = {
         let mut v = Vec::new();
@@ -343,80 +365,103 @@ fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> 
         }
         v
     };
+    // the nearest level in log r: level l + 1 from r = 0.5 · 2^((l + ½)/2) on
+    let bounds: Vec<f32> = (0..levels.len() - 1).map(|l| 0.5 * 2f32.powf((l as f32 + 0.5) / 2.0)).collect();
+    const SHARP: u8 = u8::MAX;
     let mut sum = vec![0.0f32; w * h];
-    let mut layer_v: Vec<Vec<f32>> = vec![Vec::new(); levels.len()];
+    let mut level = vec![SHARP; w * h];
+    let mut rows = vec![(usize::MAX, 0usize); levels.len()];
     for (k, (&v, &r)) in values.iter().zip(coc).enumerate() {
         if r < 0.35 {
             sum[k] += v;
             continue;
         }
-        // nearest level in log r
-        let l = ((r / 0.5).log2() * 2.0).round().clamp(0.0, (levels.len() - 1) as f32) as usize;
-        if layer_v[l].is_empty() {
-            layer_v[l] = vec![0.0; w * h];
-        }
-        layer_v[l][k] = v;
+        let l = bounds.partition_point(|&b| b <= r);
+        level[k] = l as u8;
+        let (lo, hi) = &mut rows[l];
+        (*lo, *hi) = ((*lo).min(k / w), (*hi).max(k / w));
     }
+    // levels blurred at full resolution are added straight into the sum; the coarse ones of
+    // the same grid are blurred there and summed before they are interpolated back once
+    let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
     for (l, &r) in levels.iter().enumerate() {
-        if layer_v[l].is_empty() {
+        let (lo, hi) = rows[l];
+        if lo > hi {
             continue;
         }
-        let bv = blur_coarse(std::mem::take(&mut layer_v[l]), w, h, r / std::f32::consts::SQRT_2);
-        for (s, b) in sum.iter_mut().zip(&bv) {
-            *s += b;
+        let mut band = vec![0.0f32; (hi - lo + 1) * w];
+        for ((b, &v), &lv) in band.iter_mut().zip(&values[lo * w..(hi + 1) * w]).zip(&level[lo * w..(hi + 1) * w]) {
+            if lv as usize == l {
+                *b = v;
+            }
         }
+        let sigma = r / std::f32::consts::SQRT_2;
+        if sigma < 2.0 {
+            gaussian_blur_band_add(&band, lo, w, h, sigma, &mut sum);
+            continue;
+        }
+        let f = coarse_factor(sigma);
+        let blurred = blur_on_coarse_grid(&band, lo, w, h, f, sigma);
+        match coarse.iter_mut().find(|(g, _)| *g == f) {
+            Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
+            None => coarse.push((f, blurred)),
+        }
+    }
+    for (f, grid) in coarse {
+        add_interpolated(&grid, w, h, f, &mut sum);
     }
     sum
 }
 
-/// A Gaussian blur of σ px, for σ ≥ 2 on a grid coarser by f = 2^⌊log2 σ⌋ (at most 8): block
-/// means of f × f pixels, blurred by σ_c with f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks'
-/// and the bilinear interpolation's own spread counted), interpolated back bilinearly. Light is
-/// conserved up to the edges; the blur's cost falls by about f³.
-fn blur_coarse(values: Vec<f32>, w: usize, h: usize, sigma: f32) -> Vec<f32> {
-    if sigma < 2.0 {
-        return blur(values, w, h, sigma);
-    }
-    let f = (1usize << (sigma.log2().floor() as u32)).min(8);
+/// The grid factor of a blur of σ ≥ 2 px: f = 2^⌊log2 σ⌋, at most 8.
+fn coarse_factor(sigma: f32) -> usize {
+    (1usize << (sigma.log2().floor() as u32)).min(8)
+}
+
+/// A Gaussian blur of σ px (σ ≥ 2) on a grid coarser by `f`: block means of f × f pixels,
+/// blurred by σ_c with f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear
+/// interpolation's own spread counted); [`add_interpolated`] takes it back to the pixels.
+/// Light is conserved up to the edges; the blur's cost falls by about f³.
+fn blur_on_coarse_grid(band: &[f32], row0: usize, w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
     let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
     let mut coarse = vec![0.0f32; cw * ch];
-    let mut count = vec![0u32; cw * ch];
-    for j in 0..h {
-        for i in 0..w {
-            let c = (j / f) * cw + i / f;
-            coarse[c] += values[j * w + i];
-            count[c] += 1;
+    for (jb, row) in band.chunks_exact(w).enumerate() {
+        let c_row = ((row0 + jb) / f) * cw;
+        for (i, &v) in row.iter().enumerate() {
+            coarse[c_row + i / f] += v;
         }
     }
-    for (v, n) in coarse.iter_mut().zip(&count) {
-        *v /= *n as f32;
+    // pixels per block (fewer at the right and bottom edges)
+    for (c, v) in coarse.iter_mut().enumerate() {
+        let (ci, cj) = (c % cw, c / cw);
+        *v /= (f.min(w - ci * f) * f.min(h - cj * f)) as f32;
     }
     let ff = (f * f) as f32;
     let sc = ((sigma * sigma - (ff - 1.0) / 12.0 - ff / 12.0) / ff).max(0.25).sqrt();
-    let coarse = blur(coarse, cw, ch, sc);
-    let mut out = vec![0.0f32; w * h];
-    let at = |ci: isize, cj: isize| {
-        coarse[(cj.clamp(0, ch as isize - 1) as usize) * cw + ci.clamp(0, cw as isize - 1) as usize]
-    };
-    for j in 0..h {
-        let y = (j as f32 + 0.5) / f as f32 - 0.5;
-        let (y0, ty) = (y.floor(), y - y.floor());
-        for i in 0..w {
-            let x = (i as f32 + 0.5) / f as f32 - 0.5;
-            let (x0, tx) = (x.floor(), x - x.floor());
-            let (x0, y0i) = (x0 as isize, y0 as isize);
-            let top = at(x0, y0i) * (1.0 - tx) + at(x0 + 1, y0i) * tx;
-            let bottom = at(x0, y0i + 1) * (1.0 - tx) + at(x0 + 1, y0i + 1) * tx;
-            out[j * w + i] = top * (1.0 - ty) + bottom * ty;
-        }
-    }
-    out
+    gaussian_blur(&coarse, cw, ch, sc)
 }
 
-fn blur(values: Vec<f32>, w: usize, h: usize, sigma: f32) -> Vec<f32> {
-    let img: image::ImageBuffer<image::Luma<f32>, Vec<f32>> =
-        image::ImageBuffer::from_raw(w as u32, h as u32, values).expect("w*h values");
-    imageproc::filter::gaussian_blur_f32(&img, sigma).into_raw()
+/// Adds the coarse grid `coarse` (factor `f`, of a `w` × `h` image) to `out`, interpolated
+/// bilinearly between the blocks' centres (clamped at the edges).
+fn add_interpolated(coarse: &[f32], w: usize, h: usize, f: usize, out: &mut [f32]) {
+    let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
+    // the neighbouring block centres and the weight of the second, clamped at the edges
+    let neighbours = |p: usize, n: usize| {
+        let x = (p as f32 + 0.5) / f as f32 - 0.5;
+        let x0 = x.floor();
+        let c = |q: f32| (q as isize).clamp(0, n as isize - 1) as usize;
+        (c(x0), c(x0 + 1.0), x - x0)
+    };
+    let cols: Vec<(usize, usize, f32)> = (0..w).map(|i| neighbours(i, cw)).collect();
+    for j in 0..h {
+        let (y0, y1, ty) = neighbours(j, ch);
+        let (r0, r1) = (&coarse[y0 * cw..(y0 + 1) * cw], &coarse[y1 * cw..(y1 + 1) * cw]);
+        for (o, &(x0, x1, tx)) in out[j * w..(j + 1) * w].iter_mut().zip(&cols) {
+            let top = r0[x0] * (1.0 - tx) + r0[x1] * tx;
+            let bottom = r1[x0] * (1.0 - tx) + r1[x1] * tx;
+            *o += top * (1.0 - ty) + bottom * ty;
+        }
+    }
 }
 
 #[cfg(test)]

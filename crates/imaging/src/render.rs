@@ -694,10 +694,12 @@ fn normalise(a: [f64; 3]) -> [f64; 3] {
 /// Blur, uneven illumination, noise, quantisation.
 pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng: &mut Xoshiro256PlusPlus) -> GrayImage {
     let (w, h) = (camera.width, camera.height);
-    let mut img: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_raw(w, h, values).expect("buffer has w*h values");
-    if im.blur_sigma_px > 0.0 {
-        img = imageproc::filter::gaussian_blur_f32(&img, im.blur_sigma_px as f32);
-    }
+    let values = if im.blur_sigma_px > 0.0 {
+        gaussian_blur(&values, w as usize, h as usize, im.blur_sigma_px as f32)
+    } else {
+        values
+    };
+    let img: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_raw(w, h, values).expect("buffer has w*h values");
     // illumination field parameters are drawn even when unused, so that the noise stream does not
     // depend on whether `uneven` is zero
     let angle: f64 = rng.random::<f64>() * std::f64::consts::TAU;
@@ -724,4 +726,129 @@ pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng:
         out.put_pixel(i, j, Luma([(v * 255.0).round().clamp(0.0, 255.0) as u8]));
     }
     out
+}
+
+/// imageproc's Gaussian kernel for σ (`imageproc::filter::gaussian_blur_f32`): radius ⌈2σ⌉,
+/// normalised to unit sum, computed the same way.
+fn gaussian_kernel(sigma: f32) -> Vec<f32> {
+    let radius = (2.0 * sigma).ceil() as usize;
+    let pdf =
+        |x: f32| (sigma * (2.0 * std::f32::consts::PI).sqrt()).recip() * (-x.powi(2) / (2.0 * sigma.powi(2))).exp();
+    let mut k = vec![0.0f32; 2 * radius + 1];
+    for i in 0..=radius {
+        let v = pdf(i as f32);
+        k[radius + i] = v;
+        k[radius - i] = v;
+    }
+    let sum: f32 = k.iter().sum();
+    k.iter_mut().for_each(|x| *x /= sum);
+    k
+}
+
+/// A Gaussian blur of σ px of a `w` × `h` image whose light lies in rows `row0 ..` (`band`,
+/// row-major, whole rows; every other row dark), added into `out` (the whole image): the values
+/// of `imageproc::filter::gaussian_blur_f32` (its kernel, its edge rule, pixels beyond the edge
+/// taken as the edge pixel, its sums in its order: the same bits), but dark rows are skipped
+/// (adding their zeros changes no sum) and the vertical pass runs along rows so that it
+/// vectorises. The movie's layers of defocus light only part of the frame each.
+pub(crate) fn gaussian_blur_band_add(band: &[f32], row0: usize, w: usize, h: usize, sigma: f32, out: &mut [f32]) {
+    let n = band.len() / w;
+    debug_assert!(band.len() == n * w && row0 + n <= h && out.len() == w * h && sigma > 0.0);
+    if n == 0 {
+        return;
+    }
+    let kernel = gaussian_kernel(sigma);
+    let half = kernel.len() / 2;
+    let lit: Vec<bool> = band.chunks_exact(w).map(|row| row.iter().any(|&v| v != 0.0)).collect();
+    // horizontal pass, lit rows only (a dark row stays dark)
+    let mut tmp = vec![0.0f32; n * w];
+    for (j, row) in band.chunks_exact(w).enumerate() {
+        if !lit[j] {
+            continue;
+        }
+        let dst = &mut tmp[j * w..(j + 1) * w];
+        // the interior term by term along the row (each pixel's sum in the kernel's order)
+        if w > 2 * half {
+            let interior = &mut dst[half..w - half];
+            for (k, &kv) in kernel.iter().enumerate() {
+                for (d, &v) in interior.iter_mut().zip(&row[k..k + w - 2 * half]) {
+                    *d += v * kv;
+                }
+            }
+        }
+        for i in (0..w).filter(|&i| i < half || i + half >= w) {
+            let mut acc = 0.0f32;
+            for (k, &kv) in kernel.iter().enumerate() {
+                let x = (i + k).saturating_sub(half).min(w - 1);
+                acc += row[x] * kv;
+            }
+            dst[i] = acc;
+        }
+    }
+    // vertical pass: output row j from rows j - half ..= j + half (clamped to the image)
+    let lit_row = |y: usize| y >= row0 && y < row0 + n && lit[y - row0];
+    let mut acc = vec![0.0f32; w];
+    for j in row0.saturating_sub(half)..(row0 + n + half).min(h) {
+        let (lo, hi) = (j.saturating_sub(half), (j + half).min(h - 1));
+        if !(lo..=hi).any(lit_row) {
+            continue;
+        }
+        acc.iter_mut().for_each(|a| *a = 0.0);
+        for (k, &kv) in kernel.iter().enumerate() {
+            let y = (j + k).saturating_sub(half).min(h - 1);
+            if !lit_row(y) {
+                continue;
+            }
+            for (a, &t) in acc.iter_mut().zip(&tmp[(y - row0) * w..(y - row0 + 1) * w]) {
+                *a += t * kv;
+            }
+        }
+        for (o, a) in out[j * w..(j + 1) * w].iter_mut().zip(&acc) {
+            *o += a;
+        }
+    }
+}
+
+/// [`gaussian_blur_band_add`] of a whole image into a new image.
+pub(crate) fn gaussian_blur(values: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
+    let mut out = vec![0.0f32; w * h];
+    gaussian_blur_band_add(values, 0, w, h, sigma, &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::RngExt;
+
+    #[test]
+    fn band_blur_gives_imageprocs_bits() {
+        // random light in a band of rows and a few isolated pixels, dark rows elsewhere; image
+        // sides both above and below the kernel's length
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        for &(w, h) in &[(40usize, 30usize), (5, 7), (1, 9)] {
+            let mut v = vec![0.0f32; w * h];
+            for j in h / 3..h / 2 + 1 {
+                for i in 0..w {
+                    v[j * w + i] = rng.random::<f32>();
+                }
+            }
+            v[w * h - 1] = 0.7;
+            for &sigma in &[0.35f32, 0.7, 1.0, 1.41, 3.0] {
+                let img: ImageBuffer<Luma<f32>, Vec<f32>> =
+                    ImageBuffer::from_raw(w as u32, h as u32, v.clone()).unwrap();
+                let reference = imageproc::filter::gaussian_blur_f32(&img, sigma).into_raw();
+                let ours = gaussian_blur(&v, w, h, sigma);
+                assert!(reference.iter().zip(&ours).all(|(a, b)| a.to_bits() == b.to_bits()), "{w}x{h} σ {sigma}");
+                // the band alone, added to an image that holds light already
+                let (lo, hi) = (h / 3, h / 2 + 1);
+                let mut band_only = vec![0.0f32; w * h];
+                band_only[lo * w..hi * w].copy_from_slice(&v[lo * w..hi * w]);
+                let full = gaussian_blur(&band_only, w, h, sigma);
+                let mut out = vec![1.0f32; w * h];
+                gaussian_blur_band_add(&v[lo * w..hi * w], lo, w, h, sigma, &mut out);
+                assert!(full.iter().zip(&out).all(|(a, b)| (1.0 + a).to_bits() == b.to_bits()), "{w}x{h} σ {sigma}");
+            }
+        }
+    }
 }

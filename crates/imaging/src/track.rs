@@ -69,6 +69,9 @@ pub struct Feature {
     pub peak: f64,
     /// Measured disk radius, pixels.
     pub radius_px: f64,
+    /// Measured area of the highlight (the pixels above halfway from the disk's edge level to
+    /// the peak), pixels.
+    pub spot_area_px: f64,
 }
 
 /// The detector's thresholds, calibrated on renders of isolated spheres.
@@ -100,13 +103,8 @@ fn class_index(c: SizeClass) -> usize {
 }
 
 fn smooth(image: &GrayImage) -> Vec<f32> {
-    let f: image::ImageBuffer<image::Luma<f32>, Vec<f32>> = image::ImageBuffer::from_raw(
-        image.width(),
-        image.height(),
-        image.as_raw().iter().map(|&v| f32::from(v)).collect(),
-    )
-    .expect("w*h values");
-    imageproc::filter::gaussian_blur_f32(&f, 1.0).into_raw()
+    let f: Vec<f32> = image.as_raw().iter().map(|&v| f32::from(v)).collect();
+    crate::render::gaussian_blur(&f, image.width() as usize, image.height() as usize, 1.0)
 }
 
 impl Detector {
@@ -279,7 +277,7 @@ impl Detector {
             } else {
                 continue;
             };
-            kept.push(Feature { x, y, class, peak: f64::from(peak), radius_px });
+            kept.push(Feature { x, y, class, peak: f64::from(peak), radius_px, spot_area_px: area });
         }
         kept.sort_by(|a, b| a.y.total_cmp(&b.y).then(a.x.total_cmp(&b.x)));
         kept
@@ -372,8 +370,12 @@ pub struct TrackPoint {
     pub x: f64,
     /// Row, continuous pixels.
     pub y: f64,
-    /// Class of the feature.
+    /// Class of the feature in its frame (the track's class is [`track_classes`]').
     pub class: SizeClass,
+    /// The feature's disk radius, pixels ([`Feature::radius_px`]).
+    pub radius_px: f64,
+    /// The feature's highlight area, pixels ([`Feature::spot_area_px`]).
+    pub spot_area_px: f64,
 }
 
 struct Active {
@@ -443,13 +445,29 @@ pub fn link(frames: &[Vec<Feature>], params: &LinkParams) -> Result<Vec<TrackPoi
                 tr.vel = Some(((p.0 - tr.pos.0) / dk, (p.1 - tr.pos.1) / dk));
                 tr.pos = p;
                 tr.last_frame = k;
-                points.push(TrackPoint { track: tr.id, frame: k, x: p.0, y: p.1, class: feats[f].class });
+                points.push(TrackPoint {
+                    track: tr.id,
+                    frame: k,
+                    x: p.0,
+                    y: p.1,
+                    class: feats[f].class,
+                    radius_px: feats[f].radius_px,
+                    spot_area_px: feats[f].spot_area_px,
+                });
             }
         }
         for (f, p) in feats.iter().enumerate() {
             if !taken[f] {
                 active.push(Active { id: next_id, last_frame: k, pos: (p.x, p.y), vel: None });
-                points.push(TrackPoint { track: next_id, frame: k, x: p.x, y: p.y, class: p.class });
+                points.push(TrackPoint {
+                    track: next_id,
+                    frame: k,
+                    x: p.x,
+                    y: p.y,
+                    class: p.class,
+                    radius_px: p.radius_px,
+                    spot_area_px: p.spot_area_px,
+                });
                 next_id += 1;
             }
         }
@@ -907,7 +925,7 @@ mod tests {
     use super::*;
 
     fn feat(x: f64, y: f64) -> Feature {
-        Feature { x, y, class: SizeClass::Small, peak: 200.0, radius_px: 5.0 }
+        Feature { x, y, class: SizeClass::Small, peak: 200.0, radius_px: 5.0, spot_area_px: 10.0 }
     }
 
     #[test]
@@ -1009,10 +1027,26 @@ mod tests {
         // a large track rising 2 px/frame and a small one at rest, at 1000 px/m and 1 ms frames
         let mut pts = Vec::new();
         for k in 0..4u32 {
-            pts.push(TrackPoint { track: 0, frame: k, x: 5.0, y: 50.0 - 2.0 * f64::from(k), class: SizeClass::Large });
+            pts.push(TrackPoint {
+                track: 0,
+                frame: k,
+                x: 5.0,
+                y: 50.0 - 2.0 * f64::from(k),
+                class: SizeClass::Large,
+                radius_px: 12.0,
+                spot_area_px: 90.0,
+            });
         }
         for k in 0..3u32 {
-            pts.push(TrackPoint { track: 1, frame: k, x: 9.0, y: 20.0, class: SizeClass::Small });
+            pts.push(TrackPoint {
+                track: 1,
+                frame: k,
+                x: 9.0,
+                y: 20.0,
+                class: SizeClass::Small,
+                radius_px: 6.0,
+                spot_area_px: 35.0,
+            });
         }
         let v = wall_velocities(&pts, 0.001, 1000.0);
         assert!((v.mean_m_s[1] - 2.0).abs() < 1e-12);
