@@ -656,7 +656,7 @@ fn write_tracks(
     let z: Vec<f64> = points.iter().map(|p| m.camera.v_max - p.y / s).collect();
     let sp = |c: SizeClass| u8::from(c == SizeClass::Small);
     let species: Vec<u8> = points.iter().map(|p| sp(classes[&p.track])).collect();
-    let detected: Vec<u8> = points.iter().map(|p| sp(p.class)).collect();
+    let detected: Vec<u8> = points.iter().map(|p| sp(p.feature_class)).collect();
     g.dataset("id", id.as_slice(), "1")?.describe("track number of each point")?;
     g.dataset("frame", frame.as_slice(), "1")?.describe("frame index of each point")?;
     g.dataset("x", x.as_slice(), "m")?.describe("horizontal position along the wall")?;
@@ -790,6 +790,45 @@ fn validate(
     println!("net velocities over {DEFAULT_NET_CYCLES} cycles (mean Δz / (2 / f) over every window):");
     show("tracked", net);
     show("truth, the spheres the tracks show (true heights, true species)", &t_shown);
+    // the tracking's own error, paired: per track with a majority sphere, its tracked net
+    // velocity less that sphere's true one over the same windows, by the track's class
+    let mut paired: [Vec<(f64, u64)>; 2] = [Vec::new(), Vec::new()];
+    for track in points.chunk_by(|a, b| a.track == b.track) {
+        let mut votes: HashMap<u32, u32> = HashMap::new();
+        for p in track {
+            if let Some(id) = match_point(&truth[p.frame as usize], p.x, p.y) {
+                *votes.entry(id).or_default() += 1;
+            }
+        }
+        let Some((&id, _)) = votes.iter().max_by_key(|(id, n)| (**n, std::cmp::Reverse(**id))) else { continue };
+        let c = usize::from(track[0].class == SizeClass::Large);
+        let tracked: Vec<(u32, f64)> = track.iter().map(|p| (p.frame, -p.y / m.camera.px_per_metre)).collect();
+        let true_z: Vec<(u32, f64)> = track.iter().map(|p| (p.frame, z_of(p.frame as usize, id as usize))).collect();
+        let (a, b) = (
+            net_velocities([(c, tracked.as_slice())], dt, span_s),
+            net_velocities([(c, true_z.as_slice())], dt, span_s),
+        );
+        if a.windows[c] > 0 {
+            paired[c].push((a.mean_m_s[c] - b.mean_m_s[c], a.windows[c]));
+        }
+    }
+    let paired_mean = |t: &[(f64, u64)]| {
+        let n: u64 = t.iter().map(|x| x.1).sum();
+        let mean = t.iter().map(|x| x.0 * x.1 as f64).sum::<f64>() / n as f64;
+        let k = t.len() as f64;
+        let var = t.iter().map(|x| (x.1 as f64 * (x.0 - mean)).powi(2)).sum::<f64>() * k / (k - 1.0);
+        (mean, var.sqrt() / n as f64)
+    };
+    let (es, el) = (paired_mean(&paired[0]), paired_mean(&paired[1]));
+    println!(
+        "  tracking error, the same spheres and windows (tracked less true): v_small {:.2} ± {:.2} mm/s ({} tracks), v_large {:.2} ± {:.2} mm/s ({} tracks)",
+        es.0 * 1e3,
+        es.1 * 1e3,
+        paired[0].len(),
+        el.0 * 1e3,
+        el.1 * 1e3,
+        paired[1].len()
+    );
     show("truth, every stay in the layer of the filmed wall", &t_filmed);
     show("truth, every stay in the layer of the four walls", &t_four);
     println!(
@@ -803,12 +842,13 @@ fn validate(
     println!("tracks: {} points; {} detections match no particle", tv.points, tv.unmatched);
     println!(
         "layer selection (depth of field NA {}): {:.1} % of matched detections lie in the layer of the filmed wall (gap <= {:.2} d_L); \
-         {:.1} % of the layer's visible particle-frames detected; class right for {:.1} %",
+         {:.1} % of the layer's visible particle-frames detected; class right for {:.1} % (by track; {:.1} % by frame alone)",
         m.options.aperture_na,
         100.0 * tv.layer_precision(),
         layer_width_m / m.sizes.d_large,
         100.0 * tv.layer_recall(detected),
-        100.0 * tv.class_accuracy()
+        100.0 * tv.class_accuracy(),
+        100.0 * tv.feature_class_accuracy()
     );
     println!(
         "per-sample means (the sidewall-convection observer's definition), filmed wall only: v_small {:.2} mm/s, v_large {:.2} mm/s",

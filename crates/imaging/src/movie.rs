@@ -251,7 +251,7 @@ pub fn render_frame(
     // the highlight: not computed
     let spot_floor = SPOT_NEGLIGIBLE.powf(1.0 / light.shininess);
     // a whole exponent by multiplications (the default 25), the same value to rounding
-    let whole_shininess = (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as i32);
+    let whole_shininess = (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as u32);
     let mut values = vec![light.background as f32; w * h];
     let mut coc = vec![0.0f32; w * h];
     let mut ids = vec![NO_ID; w * h];
@@ -272,7 +272,7 @@ pub fn render_frame(
                     if c <= spot_floor {
                         0.0
                     } else if let Some(n) = whole_shininess {
-                        c.powi(n)
+                        pow_whole(c, n)
                     } else {
                         c.powf(light.shininess)
                     }
@@ -418,6 +418,20 @@ fn coarse_factor(sigma: f32) -> usize {
     (1usize << (sigma.log2().floor() as u32)).min(8)
 }
 
+/// `x^n` for n ≥ 0 by squaring, inlined (`powi` calls a runtime routine per pixel).
+#[inline]
+fn pow_whole(mut x: f64, mut n: u32) -> f64 {
+    let mut acc = 1.0;
+    while n > 0 {
+        if n & 1 == 1 {
+            acc *= x;
+        }
+        x *= x;
+        n >>= 1;
+    }
+    acc
+}
+
 /// A Gaussian blur of σ px (σ ≥ 2) on a grid coarser by `f`: block means of f × f pixels,
 /// blurred by σ_c with f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear
 /// interpolation's own spread counted); [`add_interpolated`] takes it back to the pixels.
@@ -453,13 +467,20 @@ fn add_interpolated(coarse: &[f32], w: usize, h: usize, f: usize, out: &mut [f32
         (c(x0), c(x0 + 1.0), x - x0)
     };
     let cols: Vec<(usize, usize, f32)> = (0..w).map(|i| neighbours(i, cw)).collect();
+    let lit: Vec<bool> = coarse.chunks_exact(cw).map(|r| r.iter().any(|&v| v != 0.0)).collect();
+    let mut between = vec![0.0f32; cw];
     for j in 0..h {
         let (y0, y1, ty) = neighbours(j, ch);
+        if !lit[y0] && !lit[y1] {
+            continue;
+        }
+        // between the two block rows first, then along the row
         let (r0, r1) = (&coarse[y0 * cw..(y0 + 1) * cw], &coarse[y1 * cw..(y1 + 1) * cw]);
+        for ((b, &a0), &a1) in between.iter_mut().zip(r0).zip(r1) {
+            *b = a0 * (1.0 - ty) + a1 * ty;
+        }
         for (o, &(x0, x1, tx)) in out[j * w..(j + 1) * w].iter_mut().zip(&cols) {
-            let top = r0[x0] * (1.0 - tx) + r0[x1] * tx;
-            let bottom = r1[x0] * (1.0 - tx) + r1[x1] * tx;
-            *o += top * (1.0 - ty) + bottom * ty;
+            *o += between[x0] * (1.0 - tx) + between[x1] * tx;
         }
     }
 }

@@ -9,7 +9,7 @@
 //! neighbours), applies the inverse-square fall-off and, last, the depth of field (each pixel's
 //! light spread over its circle of confusion).
 
-use image::{GrayImage, ImageBuffer, Luma};
+use image::GrayImage;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -699,7 +699,6 @@ pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng:
     } else {
         values
     };
-    let img: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_raw(w, h, values).expect("buffer has w*h values");
     // illumination field parameters are drawn even when unused, so that the noise stream does not
     // depend on whether `uneven` is zero
     let angle: f64 = rng.random::<f64>() * std::f64::consts::TAU;
@@ -707,12 +706,12 @@ pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng:
     let mix: f64 = rng.random::<f64>();
     let (gu, gv) = (angle.cos(), angle.sin());
     let diag = ((w as f64).powi(2) + (h as f64).powi(2)).sqrt().max(1.0);
-    let mut out = GrayImage::new(w, h);
-    for (i, j, px) in img.enumerate_pixels() {
-        let mut v = px[0] as f64;
+    let mut out = Vec::with_capacity(values.len());
+    for (k, &px) in values.iter().enumerate() {
+        let mut v = px as f64;
         if im.uneven > 0.0 {
-            let x = i as f64 + 0.5;
-            let y = j as f64 + 0.5;
+            let x = (k % w as usize) as f64 + 0.5;
+            let y = (k / w as usize) as f64 + 0.5;
             // linear part in [0, 1] along a random direction, vignette part in [0, 1]
             let lin = 0.5 + ((x - 0.5 * w as f64) * gu + (y - 0.5 * h as f64) * gv) / diag;
             let rad = ((x - c[0]).powi(2) + (y - c[1]).powi(2)) / (diag * diag);
@@ -723,9 +722,10 @@ pub(crate) fn finish(values: Vec<f32>, camera: &Camera, im: &Imperfections, rng:
             let z: f64 = StandardNormal.sample(&mut *rng);
             v += im.noise_sigma * z;
         }
-        out.put_pixel(i, j, Luma([(v * 255.0).round().clamp(0.0, 255.0) as u8]));
+        // to the nearest grey level (half up; non-negative after the clamp)
+        out.push(((v * 255.0).clamp(0.0, 255.0) + 0.5) as u8);
     }
-    out
+    GrayImage::from_raw(w, h, out).expect("buffer has w*h values")
 }
 
 /// imageproc's Gaussian kernel for σ (`imageproc::filter::gaussian_blur_f32`): radius ⌈2σ⌉,
@@ -819,7 +819,7 @@ pub(crate) fn gaussian_blur(values: &[f32], w: usize, h: usize, sigma: f32) -> V
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::RngExt;
+    use image::{ImageBuffer, Luma};
 
     #[test]
     fn band_blur_gives_imageprocs_bits() {

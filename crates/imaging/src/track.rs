@@ -93,6 +93,10 @@ pub struct Detector {
     pub centroid_radius_px: [f64; 2],
     /// Longest walk of the radius measure, pixels.
     pub max_radius_px: f64,
+    /// Disk radius measured on an isolated sphere of each class at the wall, pixels.
+    pub isolated_radius_px: [f64; 2],
+    /// Highlight area measured on an isolated sphere of each class at the wall, pixels.
+    pub isolated_spot_area_px: [f64; 2],
 }
 
 fn class_index(c: SizeClass) -> usize {
@@ -127,6 +131,8 @@ impl Detector {
             separation_px: 0.8 * r_small,
             centroid_radius_px: [(0.5 * r_small).max(1.0), (0.5 * r_large).max(1.0)],
             max_radius_px: 1.5 * r_large,
+            isolated_radius_px: [0.0; 2],
+            isolated_spot_area_px: [0.0; 2],
         };
         let probe = d;
         let side = 4.0 * sizes.d_large;
@@ -154,6 +160,8 @@ impl Detector {
         let (_, rs, a_s) = measure(sizes.d_small, 0.0)?;
         let (_, rl, a_l) = measure(sizes.d_large, 0.0)?;
         d.spot_area_cut_px = (a_s * a_l).sqrt();
+        d.isolated_radius_px = [rs, rl];
+        d.isolated_spot_area_px = [a_s, a_l];
         let peak_min = [measure(sizes.d_small, layer_width_m)?.0, measure(sizes.d_large, layer_width_m)?.0];
         d.radius_cut_px = 0.5 * (rs + rl);
         d.peak_min = peak_min;
@@ -370,8 +378,11 @@ pub struct TrackPoint {
     pub x: f64,
     /// Row, continuous pixels.
     pub y: f64,
-    /// Class of the feature in its frame (the track's class is [`track_classes`]').
+    /// Class of the track: as [`link`] returns it, that of the feature ([`Self::feature_class`]);
+    /// [`classify_tracks`] sets it to the class of the whole track.
     pub class: SizeClass,
+    /// Class of the feature in its frame alone ([`Feature::class`]).
+    pub feature_class: SizeClass,
     /// The feature's disk radius, pixels ([`Feature::radius_px`]).
     pub radius_px: f64,
     /// The feature's highlight area, pixels ([`Feature::spot_area_px`]).
@@ -451,6 +462,7 @@ pub fn link(frames: &[Vec<Feature>], params: &LinkParams) -> Result<Vec<TrackPoi
                     x: p.0,
                     y: p.1,
                     class: feats[f].class,
+                    feature_class: feats[f].class,
                     radius_px: feats[f].radius_px,
                     spot_area_px: feats[f].spot_area_px,
                 });
@@ -465,6 +477,7 @@ pub fn link(frames: &[Vec<Feature>], params: &LinkParams) -> Result<Vec<TrackPoi
                     x: p.x,
                     y: p.y,
                     class: p.class,
+                    feature_class: p.class,
                     radius_px: p.radius_px,
                     spot_area_px: p.spot_area_px,
                 });
@@ -587,7 +600,8 @@ pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 2.0;
 pub const DEFAULT_MEMORY: u32 = 5;
 
 /// Detects the features of every frame of a side-view movie rendered with `options` at
-/// `px_per_metre` and links them (the detector calibrated for a wall layer of `layer_width_m`).
+/// `px_per_metre`, links them and classifies the tracks ([`classify_tracks`]; the detector
+/// calibrated for a wall layer of `layer_width_m`).
 pub fn track_frames(
     images: &[GrayImage],
     sizes: Sizes,
@@ -598,7 +612,9 @@ pub fn track_frames(
 ) -> Result<Vec<TrackPoint>> {
     let detector = Detector::calibrate(sizes, px_per_metre, options, layer_width_m)?;
     let features: Vec<Vec<Feature>> = images.iter().map(|im| detector.detect(im)).collect();
-    link(&features, params)
+    let mut points = link(&features, params)?;
+    classify_tracks(&mut points, &detector);
+    Ok(points)
 }
 
 /// Mean vertical velocity per class from the links of the tracks.
@@ -619,6 +635,79 @@ pub fn track_classes(points: &[TrackPoint]) -> HashMap<u32, SizeClass> {
         votes.entry(p.track).or_default()[class_index(p.class)] += 1;
     }
     votes.into_iter().map(|(t, v)| (t, if v[1] >= v[0] { SizeClass::Large } else { SizeClass::Small })).collect()
+}
+
+/// Classifies whole tracks, as a trackpy user does after linking: a track is large when the
+/// medians over its points of the disk radius and of the highlight area both exceed cuts placed
+/// where the movie's own tracks split in two. Each cut is Otsu's threshold of the log of the
+/// per-track medians (tracks weighted by their points: the split that maximises the variance
+/// between the two groups), kept between the values of an isolated small and an isolated large
+/// sphere; without two distinct medians the detector's per-frame cuts are used. Per frame, a
+/// large sphere whose rim small spheres hide measures as small by its disk and a small one
+/// beside a large one as large, while the bed's haze lifts every highlight's area above an
+/// isolated sphere's; a track's median and a cut from the tracks themselves see through both
+/// (docs/imaging.md, "Movies and tracking"). Sets every point's `class` to its track's and
+/// returns the classes by track number. The cuts assume both species in the layer.
+pub fn classify_tracks(points: &mut [TrackPoint], detector: &Detector) -> HashMap<u32, SizeClass> {
+    let mut by: HashMap<u32, (Vec<f64>, Vec<f64>)> = HashMap::new();
+    for p in points.iter() {
+        let e = by.entry(p.track).or_default();
+        e.0.push(p.radius_px);
+        e.1.push(p.spot_area_px);
+    }
+    let medians: HashMap<u32, (f64, f64, f64)> = by
+        .into_iter()
+        .map(|(t, (r, a))| {
+            let n = r.len() as f64;
+            (t, (median(r), median(a), n))
+        })
+        .collect();
+    let cut = |pick: fn(&(f64, f64, f64)) -> f64, iso: [f64; 2], fallback: f64| {
+        let values: Vec<(f64, f64)> = medians.values().map(|m| (pick(m), m.2)).collect();
+        otsu_log_cut(&values).map_or(fallback, |c| c.clamp(iso[0].min(iso[1]), iso[0].max(iso[1])))
+    };
+    let r_cut = cut(|m| m.0, detector.isolated_radius_px, detector.radius_cut_px);
+    let a_cut = cut(|m| m.1, detector.isolated_spot_area_px, detector.spot_area_cut_px);
+    let classes: HashMap<u32, SizeClass> = medians
+        .iter()
+        .map(|(&t, m)| (t, if m.0 > r_cut && m.1 > a_cut { SizeClass::Large } else { SizeClass::Small }))
+        .collect();
+    for p in points.iter_mut() {
+        p.class = classes[&p.track];
+    }
+    classes
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 { f64::NAN } else { 0.5 * (v[(n - 1) / 2] + v[n / 2]) }
+}
+
+/// Otsu's threshold of the logs of `values` (value, weight; non-positive values left out): the
+/// cut between two neighbouring distinct values that maximises the weighted variance between
+/// the groups below and above, returned as a value (not a log); `None` without two distinct
+/// values.
+fn otsu_log_cut(values: &[(f64, f64)]) -> Option<f64> {
+    let mut v: Vec<(f64, f64)> = values.iter().filter(|x| x.0 > 0.0 && x.1 > 0.0).map(|&(a, w)| (a.ln(), w)).collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total_w: f64 = v.iter().map(|x| x.1).sum();
+    let total_m: f64 = v.iter().map(|x| x.0 * x.1).sum();
+    let (mut w0, mut m0) = (0.0, 0.0);
+    let mut best: Option<(f64, f64)> = None;
+    for k in 0..v.len().saturating_sub(1) {
+        w0 += v[k].1;
+        m0 += v[k].0 * v[k].1;
+        if v[k + 1].0 == v[k].0 {
+            continue;
+        }
+        let w1 = total_w - w0;
+        let between = w0 * w1 * (m0 / w0 - (total_m - m0) / w1).powi(2);
+        if best.is_none_or(|b| between > b.0) {
+            best = Some((between, 0.5 * (v[k].0 + v[k + 1].0)));
+        }
+    }
+    best.map(|b| b.1.exp())
 }
 
 /// The mean vertical velocity of each class from the links of `points` (sorted by track, then
@@ -804,8 +893,10 @@ pub struct TrackValidation {
     pub matched: u64,
     /// Of the matched detections, those whose sphere is in the layer.
     pub matched_in_layer: u64,
-    /// Of the matched detections, those of the right class.
+    /// Of the matched detections, those whose track has the right class.
     pub matched_right_class: u64,
+    /// Of the matched detections, those of the right class in their frame alone.
+    pub matched_right_feature_class: u64,
     /// Detections that match no sphere.
     pub unmatched: u64,
 }
@@ -832,9 +923,14 @@ impl TrackValidation {
         detected_in_layer_visible as f64 / self.truth_frames as f64
     }
 
-    /// Of the matched detections, the fraction classified right.
+    /// Of the matched detections, the fraction whose track is classified right.
     pub fn class_accuracy(&self) -> f64 {
         self.matched_right_class as f64 / self.matched as f64
+    }
+
+    /// Of the matched detections, the fraction classified right in their frame alone.
+    pub fn feature_class_accuracy(&self) -> f64 {
+        self.matched_right_feature_class as f64 / self.matched as f64
     }
 }
 
@@ -886,6 +982,9 @@ pub fn validate_tracks(points: &[TrackPoint], truth: &[FrameTruth]) -> Result<(T
                 let large = t.large.contains(&id);
                 if large == (p.class == SizeClass::Large) {
                     v.matched_right_class += 1;
+                }
+                if large == (p.feature_class == SizeClass::Large) {
+                    v.matched_right_feature_class += 1;
                 }
                 if trackable.contains_key(&(p.frame, id)) {
                     detected.insert((p.frame, id));
@@ -956,6 +1055,52 @@ mod tests {
         assert!((v.mean_m_s[0] - (-3.0)).abs() < 1e-12, "{v:?}");
         assert_eq!(v.links[0], 5);
         assert_eq!(v.tracks[0], 1);
+    }
+
+    #[test]
+    fn tracks_are_classified_by_their_medians_against_cuts_from_the_tracks() {
+        // isolated spheres: radius 6 / 12 px, highlight 20 / 80 px (per-frame cuts 9 and 40);
+        // in the bed the small highlights measure 36-48 px (above the per-frame cut), a small
+        // sphere's disk now and then as large (beside a large one) and a large one's as small
+        // (rim hidden)
+        let detector = Detector {
+            peak_min: [0.0; 2],
+            class_radius_px: [6.0, 12.0],
+            edge_level: 30.0,
+            radius_cut_px: 9.0,
+            spot_area_cut_px: 40.0,
+            separation_px: 4.8,
+            centroid_radius_px: [3.0, 6.0],
+            max_radius_px: 18.0,
+            isolated_radius_px: [6.0, 12.0],
+            isolated_spot_area_px: [20.0, 80.0],
+        };
+        let mut points = Vec::new();
+        for track in 0..10u32 {
+            let large = track % 3 == 0;
+            for k in 0..20u32 {
+                let (radius_px, spot_area_px) = if large {
+                    (if k % 4 == 0 { 7.0 } else { 11.5 + 0.05 * f64::from(k) }, 85.0 + f64::from(k % 5))
+                } else {
+                    (if k % 5 == 0 { 10.5 } else { 6.0 + 0.1 * f64::from(k % 7) }, 36.0 + f64::from((k + track) % 13))
+                };
+                let class = if radius_px > 9.0 && spot_area_px > 40.0 { SizeClass::Large } else { SizeClass::Small };
+                let (x, y) = (10.0 * f64::from(track), f64::from(k));
+                points.push(TrackPoint { track, frame: k, x, y, class, feature_class: class, radius_px, spot_area_px });
+            }
+        }
+        // per frame, many small spheres' points are taken as large
+        assert!(points.iter().any(|p| p.track % 3 != 0 && p.feature_class == SizeClass::Large));
+        let classes = classify_tracks(&mut points, &detector);
+        for t in 0..10u32 {
+            let want = if t % 3 == 0 { SizeClass::Large } else { SizeClass::Small };
+            assert_eq!(classes[&t], want, "track {t}");
+        }
+        assert!(points.iter().all(|p| p.class == classes[&p.track]));
+        // Otsu's cut lies between the groups; one value alone gives none
+        let cut = otsu_log_cut(&[(40.0, 1.0), (42.0, 2.0), (88.0, 1.0), (90.0, 1.0)]).unwrap();
+        assert!(cut > 42.0 && cut < 88.0, "{cut}");
+        assert_eq!(otsu_log_cut(&[(40.0, 1.0), (40.0, 3.0)]), None);
     }
 
     #[test]
@@ -1033,6 +1178,7 @@ mod tests {
                 x: 5.0,
                 y: 50.0 - 2.0 * f64::from(k),
                 class: SizeClass::Large,
+                feature_class: SizeClass::Large,
                 radius_px: 12.0,
                 spot_area_px: 90.0,
             });
@@ -1044,6 +1190,7 @@ mod tests {
                 x: 9.0,
                 y: 20.0,
                 class: SizeClass::Small,
+                feature_class: SizeClass::Small,
                 radius_px: 6.0,
                 spot_area_px: 35.0,
             });
