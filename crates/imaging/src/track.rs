@@ -1,8 +1,8 @@
 //! Particle tracking on movie frames, as an experimentalist with trackpy would do it: features
-//! per frame (bright highlights, refined by their centroid), small/large from the size of the
-//! disk around each highlight, the wall layer picked out by the depth of field (a highlight too
-//! dim for its class lies behind the layer), Crocker–Grier linking with prediction and memory,
-//! and the mean vertical velocity per species from the links.
+//! per frame (bright highlights, refined by their centroid), the wall layer picked out by the
+//! depth of field (a highlight too dim for its class lies behind the layer), Crocker–Grier
+//! linking with prediction and memory, small/large per track from the medians of its disk
+//! radius and highlight area, and the mean vertical velocity per species from the tracks.
 //!
 //! **Detection** (per frame, no knowledge of the spheres): the frame is smoothed (Gaussian,
 //! σ = 1 px); candidates are local maxima at least `separation` apart (trackpy's `separation`);
@@ -29,10 +29,15 @@
 //! costing `search_range²`, as trackpy's null links do), larger ones greedily by distance. A
 //! track not seen for more than `memory` frames ends.
 //!
-//! **Velocities**: each link (consecutive points of a track, possibly across a gap) gives
-//! v_z = −Δrow / (s · Δframes · Δt); the mean over all links of the tracks of a class (the
-//! majority class of its points) is that class's mean vertical velocity in the wall layer,
-//! averaged over all phases of the filmed cycles as the paper did (Figs. 8, 12).
+//! **Classification of tracks** ([`classify_tracks`]): per frame a feature's class is only
+//! provisional (it picks the contrast threshold and the centroid window); a track is large when
+//! the medians over its points of the disk radius and of the highlight area both exceed cuts
+//! placed where the movie's own tracks split in two (Otsu's threshold).
+//!
+//! **Velocities**: [`net_velocities`] over windows of whole drive cycles (the figures' and
+//! `granseg track`'s value); [`wall_velocities`]: each link (consecutive points of a track,
+//! possibly across a gap) gives v_z = −Δrow / (s · Δframes · Δt), the mean over all links of
+//! the tracks of a class is that class's link mean.
 
 use std::collections::HashMap;
 
