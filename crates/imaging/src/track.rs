@@ -61,6 +61,28 @@ pub const SEAM_RISE: f64 = 6.0;
 /// Largest subnet (tracks) solved exactly; larger ones are linked greedily.
 pub const MAX_SUBNET: usize = 8;
 
+/// (cos, sin) of the radius walk's 8 directions, k · 45°, computed once.
+fn directions() -> &'static [(f64, f64); 8] {
+    static D: std::sync::LazyLock<[(f64, f64); 8]> = std::sync::LazyLock::new(|| {
+        std::array::from_fn(|k| {
+            let a = std::f64::consts::FRAC_PI_4 * k as f64;
+            (a.cos(), a.sin())
+        })
+    });
+    &D
+}
+
+/// (cos, sin) of the contrast ring's 16 points, k · 22.5°, computed once.
+fn ring() -> &'static [(f64, f64); 16] {
+    static R: std::sync::LazyLock<[(f64, f64); 16]> = std::sync::LazyLock::new(|| {
+        std::array::from_fn(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 16.0;
+            (a.cos(), a.sin())
+        })
+    });
+    &R
+}
+
 /// One feature found in a frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Feature {
@@ -185,8 +207,7 @@ impl Detector {
     fn radius(&self, sm: &[f32], w: usize, h: usize, x: f64, y: f64) -> f64 {
         let mut r: Vec<f64> = (0..8)
             .map(|k| {
-                let a = std::f64::consts::FRAC_PI_4 * k as f64;
-                let (dx, dy) = (a.cos(), a.sin());
+                let (dx, dy) = directions()[k];
                 let (mut t, mut min, mut at_min) = (0.0, f64::INFINITY, 0.0);
                 while t < self.max_radius_px {
                     let (px, py) = (x + t * dx, y + t * dy);
@@ -259,6 +280,13 @@ impl Detector {
             if kept.iter().any(|f| (f.x - x0).powi(2) + (f.y - y0).powi(2) < sep2) {
                 continue;
             }
+            // a highlight too flat for either class lies behind the layer: rejected before the
+            // costlier measures
+            let passes_class = [SizeClass::Small, SizeClass::Large]
+                .map(|c| self.contrast(&sm, w, h, x0, y0, f64::from(peak), c) >= self.peak_min[class_index(c)]);
+            if !passes_class[0] && !passes_class[1] {
+                continue;
+            }
             let radius_px = self.radius(&sm, w, h, x0, y0);
             let area = self.spot_area(&sm, w, h, x0, y0, f64::from(peak));
             let class = if radius_px > self.radius_cut_px && area > self.spot_area_cut_px {
@@ -278,8 +306,7 @@ impl Detector {
                     break;
                 }
             }
-            let passes =
-                |c: SizeClass| self.contrast(&sm, w, h, x0, y0, f64::from(peak), c) >= self.peak_min[class_index(c)];
+            let passes = |c: SizeClass| passes_class[class_index(c)];
             let other = if class == SizeClass::Large { SizeClass::Small } else { SizeClass::Large };
             // a highlight too flat for the class its disk suggests may be the other class's
             // (a large sphere whose rim small ones hide has the disk of a small one)
@@ -307,8 +334,8 @@ impl Detector {
         let mut sum = 0.0;
         let mut n = 0.0;
         for k in 0..16 {
-            let a = std::f64::consts::TAU * k as f64 / 16.0;
-            let (x, y) = (x0 + r * a.cos(), y0 + r * a.sin());
+            let (c, s) = ring()[k];
+            let (x, y) = (x0 + r * c, y0 + r * s);
             if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
                 continue;
             }
