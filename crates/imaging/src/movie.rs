@@ -367,41 +367,54 @@ fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> 
     };
     // the nearest level in log r: level l + 1 from r = 0.5 · 2^((l + ½)/2) on
     let bounds: Vec<f32> = (0..levels.len() - 1).map(|l| 0.5 * 2f32.powf((l as f32 + 0.5) / 2.0)).collect();
-    const SHARP: u8 = u8::MAX;
+    let sigmas: Vec<f32> = levels.iter().map(|r| r / std::f32::consts::SQRT_2).collect();
+    // per level: the grid factor's log2 (0 for the levels blurred at full resolution)
+    let shift: Vec<u32> =
+        sigmas.iter().map(|&sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() }).collect();
     let mut sum = vec![0.0f32; w * h];
-    let mut level = vec![SHARP; w * h];
-    let mut rows = vec![(usize::MAX, 0usize); levels.len()];
-    for (k, (&v, &r)) in values.iter().zip(coc).enumerate() {
-        if r < 0.35 {
-            sum[k] += v;
-            continue;
-        }
-        let l = bounds.partition_point(|&b| b <= r);
-        level[k] = l as u8;
-        let (lo, hi) = &mut rows[l];
-        (*lo, *hi) = ((*lo).min(k / w), (*hi).max(k / w));
-    }
-    // levels blurred at full resolution are added straight into the sum; the coarse ones of
-    // the same grid are blurred there and summed before they are interpolated back once
-    let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
-    for (l, &r) in levels.iter().enumerate() {
-        let (lo, hi) = rows[l];
-        if lo > hi {
-            continue;
-        }
-        let mut band = vec![0.0f32; (hi - lo + 1) * w];
-        for ((b, &v), &lv) in band.iter_mut().zip(&values[lo * w..(hi + 1) * w]).zip(&level[lo * w..(hi + 1) * w]) {
-            if lv as usize == l {
-                *b = v;
+    // full-resolution levels: their pixels (row-major order); coarse ones: block sums
+    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); levels.len()];
+    let mut blocks: Vec<Vec<f32>> = vec![Vec::new(); levels.len()];
+    for j in 0..h {
+        for i in 0..w {
+            let k = j * w + i;
+            let (v, r) = (values[k], coc[k]);
+            if r < 0.35 {
+                sum[k] += v;
+                continue;
+            }
+            let l = bounds.partition_point(|&b| b <= r);
+            if shift[l] == 0 {
+                pixels[l].push(k as u32);
+            } else {
+                let f = 1usize << shift[l];
+                let cw = w.div_ceil(f);
+                if blocks[l].is_empty() {
+                    blocks[l] = vec![0.0; cw * h.div_ceil(f)];
+                }
+                blocks[l][(j >> shift[l]) * cw + (i >> shift[l])] += v;
             }
         }
-        let sigma = r / std::f32::consts::SQRT_2;
-        if sigma < 2.0 {
-            gaussian_blur_band_add(&band, lo, w, h, sigma, &mut sum);
+    }
+    // levels blurred at full resolution are added straight into the sum, each over the rows it
+    // lights; the coarse ones of the same grid are blurred there and summed before they are
+    // interpolated back once
+    for (l, px) in pixels.iter().enumerate() {
+        let (Some(&first), Some(&last)) = (px.first(), px.last()) else { continue };
+        let (lo, hi) = (first as usize / w, last as usize / w);
+        let mut band = vec![0.0f32; (hi - lo + 1) * w];
+        for &k in px {
+            band[k as usize - lo * w] = values[k as usize];
+        }
+        gaussian_blur_band_add(&band, lo, w, h, sigmas[l], &mut sum);
+    }
+    let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
+    for (l, grid) in blocks.into_iter().enumerate() {
+        if grid.is_empty() {
             continue;
         }
-        let f = coarse_factor(sigma);
-        let blurred = blur_on_coarse_grid(&band, lo, w, h, f, sigma);
+        let f = 1usize << shift[l];
+        let blurred = blur_on_coarse_grid(grid, w, h, f, sigmas[l]);
         match coarse.iter_mut().find(|(g, _)| *g == f) {
             Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
             None => coarse.push((f, blurred)),
@@ -432,27 +445,21 @@ fn pow_whole(mut x: f64, mut n: u32) -> f64 {
     acc
 }
 
-/// A Gaussian blur of σ px (σ ≥ 2) on a grid coarser by `f`: block means of f × f pixels,
-/// blurred by σ_c with f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear
-/// interpolation's own spread counted); [`add_interpolated`] takes it back to the pixels.
-/// Light is conserved up to the edges; the blur's cost falls by about f³.
-fn blur_on_coarse_grid(band: &[f32], row0: usize, w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
+/// A Gaussian blur of σ px (σ ≥ 2) on a grid coarser by `f`: `sums` holds the light of each
+/// block of f × f pixels of the `w` × `h` image; their means are blurred by σ_c with
+/// f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear interpolation's own spread
+/// counted); [`add_interpolated`] takes them back to the pixels. Light is conserved up to the
+/// edges; the blur's cost falls by about f³.
+fn blur_on_coarse_grid(mut sums: Vec<f32>, w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
     let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
-    let mut coarse = vec![0.0f32; cw * ch];
-    for (jb, row) in band.chunks_exact(w).enumerate() {
-        let c_row = ((row0 + jb) / f) * cw;
-        for (i, &v) in row.iter().enumerate() {
-            coarse[c_row + i / f] += v;
-        }
-    }
     // pixels per block (fewer at the right and bottom edges)
-    for (c, v) in coarse.iter_mut().enumerate() {
+    for (c, v) in sums.iter_mut().enumerate() {
         let (ci, cj) = (c % cw, c / cw);
         *v /= (f.min(w - ci * f) * f.min(h - cj * f)) as f32;
     }
     let ff = (f * f) as f32;
     let sc = ((sigma * sigma - (ff - 1.0) / 12.0 - ff / 12.0) / ff).max(0.25).sqrt();
-    gaussian_blur(&coarse, cw, ch, sc)
+    gaussian_blur(&sums, cw, ch, sc)
 }
 
 /// Adds the coarse grid `coarse` (factor `f`, of a `w` × `h` image) to `out`, interpolated
