@@ -662,7 +662,7 @@ fn write_tracks(
     g.dataset("x", x.as_slice(), "m")?.describe("horizontal position along the wall")?;
     g.dataset("z", z.as_slice(), "m")?.describe("height")?;
     g.dataset("species", species.as_slice(), "1")?
-        .describe("species of the track (majority of its points): 0 large, 1 small")?;
+        .describe("species of the track (classified whole, from the medians of its points' sizes): 0 large, 1 small")?;
     g.dataset("species_detected", detected.as_slice(), "1")?
         .describe("species of the point as detected in its frame: 0 large, 1 small")?;
     let w = file.group("wall_layer")?;
