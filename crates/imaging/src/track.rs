@@ -832,8 +832,7 @@ pub fn net_velocities<'a>(
     }
     let mut out =
         NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
-    for c in 0..2 {
-        let t = &per_track[c];
+    for (c, t) in per_track.iter().enumerate() {
         let n: u64 = t.iter().map(|x| x.1).sum();
         out.windows[c] = n;
         out.tracks[c] = t.len() as u64;
