@@ -21,32 +21,63 @@ pub(super) trait Visitor {
 impl Engine {
     /// Walk the lists of the cells of `set` around `c` in `grid`, showing every particle in them
     /// to `v`. Where the x rows neither wrap nor end within reach, each run of cells along x is
-    /// a stretch of `head`; elsewhere the cells go one by one through the row tables.
+    /// a stretch of `head`; so it is where they end at a closed x end, the run cut at the end
+    /// (the cells past it do not exist). Where they wrap, the cells go one by one through the row
+    /// tables. Either way the cells come in the same order (z, y, x), so a visitor sees the same
+    /// partners in the same order.
     #[inline(always)]
     pub(super) fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
-        let (rx, ry, rz) = (grid.rows(c[0], 0), grid.rows(c[1], 1), grid.rows(c[2], 2));
-        let (sx, sy, sz) = (grid.shifts(c[0], 0), grid.shifts(c[1], 1), grid.shifts(c[2], 2));
         if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
-            // Offset x of a run is cell c[0] + x − MAX_REACH, at stride 1.
-            let x_base = c[0] as u64 - MAX_REACH as u64;
-            for run in &set.runs {
-                // A row past a closed end is NONE, which puts the sum past the end of `head`.
-                let row = ry[run.y as usize] as u64 + rz[run.z as usize] as u64 + x_base;
-                let Some(heads) = grid.head.get((row + run.x0 as u64) as usize..=(row + run.x1 as u64) as usize) else {
+            self.scan_runs::<false, V>(grid, c, set, v);
+        } else if !grid.periodic[0] {
+            self.scan_runs::<true, V>(grid, c, set, v);
+        } else {
+            self.scan_offsets(grid, c, set, v);
+        }
+    }
+
+    /// The runs of `set` as stretches of `head`, cut at the closed x ends if `CUT`.
+    #[inline(always)]
+    fn scan_runs<const CUT: bool, V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
+        let (ry, rz) = (grid.rows(c[1], 1), grid.rows(c[2], 2));
+        let (sy, sz) = (grid.shifts(c[1], 1), grid.shifts(c[2], 2));
+        // Offset x of a run is cell c[0] + x − MAX_REACH, at stride 1 (the sum wraps below 0 and
+        // back; a run is cut only where it is not inside the row).
+        let x_base = (c[0] as u64).wrapping_sub(MAX_REACH as u64);
+        let last = grid.n[0] as u64 - 1;
+        for run in &set.runs {
+            // A row past a closed end is NONE, which puts the sum past the end of `head`.
+            let row = ry[run.y as usize] as u64 + rz[run.z as usize] as u64;
+            let (x0, x1) = if CUT {
+                let (x0, x1) = (c[0] as i64 + run.x0 as i64 - MAX_REACH as i64, c[0] as i64 + run.x1 as i64 - MAX_REACH as i64);
+                let (x0, x1) = (x0.max(0), x1.min(last as i64));
+                if x0 > x1 {
                     continue;
-                };
-                let shift = DVec3::new(0.0, sy[run.y as usize], sz[run.z as usize]);
-                for &head in heads {
-                    let mut j = head;
-                    while j != NONE {
-                        let ju = j as usize;
-                        v.see(self, ju, shift);
-                        j = grid.next[ju];
-                    }
+                }
+                (x0 as u64, x1 as u64)
+            } else {
+                (x_base.wrapping_add(run.x0 as u64), x_base.wrapping_add(run.x1 as u64))
+            };
+            let Some(heads) = grid.head.get((row + x0) as usize..=(row + x1) as usize) else {
+                continue;
+            };
+            let shift = DVec3::new(0.0, sy[run.y as usize], sz[run.z as usize]);
+            for &head in heads {
+                let mut j = head;
+                while j != NONE {
+                    let ju = j as usize;
+                    v.see(self, ju, shift);
+                    j = grid.next[ju];
                 }
             }
-            return;
         }
+    }
+
+    /// The cells of `set` one by one through the row tables (rows that wrap along x).
+    #[inline(always)]
+    fn scan_offsets<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
+        let (rx, ry, rz) = (grid.rows(c[0], 0), grid.rows(c[1], 1), grid.rows(c[2], 2));
+        let (sx, sy, sz) = (grid.shifts(c[0], 0), grid.shifts(c[1], 1), grid.shifts(c[2], 2));
         for &[ox, oy, oz] in &set.offsets {
             let cell = rx[ox as usize] as u64 + ry[oy as usize] as u64 + rz[oz as usize] as u64;
             let Some(&head) = grid.head.get(cell as usize) else {
@@ -103,6 +134,28 @@ impl Engine {
                             continue;
                         }
                         let row = (ry.rows[y] + rz.rows[z]) as usize;
+                        if rx.straight {
+                            // The squared gap grows away from the rows the fine row overlaps, so
+                            // the rows within σ are one stretch, neighbours in memory: the same
+                            // cells in the same order as the test row by row below.
+                            let (mut a, mut b) = (0, nx);
+                            while a < b && gyz + rx.gap2[a] >= s2 {
+                                a += 1;
+                            }
+                            while b > a && gyz + rx.gap2[b - 1] >= s2 {
+                                b -= 1;
+                            }
+                            let shift = DVec3::new(0.0, ry.shift[y], rz.shift[z]);
+                            let base = row + rx.rows[0] as usize;
+                            for &head in &self.coarse.head[base + a..base + b] {
+                                let mut j = head;
+                                while j != NONE {
+                                    v.see(self, j as usize, shift);
+                                    j = self.coarse.next[j as usize];
+                                }
+                            }
+                            continue;
+                        }
                         for x in 0..nx {
                             if gyz + rx.gap2[x] >= s2 {
                                 continue;
