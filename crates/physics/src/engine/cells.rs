@@ -383,9 +383,6 @@ pub(super) struct AxisRange {
     pub shift: [f64; 5],
     /// Number of rows.
     pub len: u8,
-    /// The rows are neighbours along the axis, in order, none shifted (no wrap): then those
-    /// within σ of a cell are one stretch of the coarse grid's `head` along x.
-    pub straight: bool,
 }
 
 /// For every fine row along each axis, the coarse rows within σ; `None` if a range would visit a
@@ -425,8 +422,6 @@ pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64;
                 r.gap2[r.len as usize] = gap * gap;
                 r.len += 1;
             }
-            let stride = [1, coarse.n[0], coarse.n[0] * coarse.n[1]][k] as u32;
-            r.straight = (0..r.len as usize).all(|x| r.rows[x] == r.rows[0] + x as u32 * stride && r.shift[x] == 0.0);
             out[k].push(r);
         }
     }

@@ -134,28 +134,6 @@ impl Engine {
                             continue;
                         }
                         let row = (ry.rows[y] + rz.rows[z]) as usize;
-                        if rx.straight {
-                            // The squared gap grows away from the rows the fine row overlaps, so
-                            // the rows within σ are one stretch, neighbours in memory: the same
-                            // cells in the same order as the test row by row below.
-                            let (mut a, mut b) = (0, nx);
-                            while a < b && gyz + rx.gap2[a] >= s2 {
-                                a += 1;
-                            }
-                            while b > a && gyz + rx.gap2[b - 1] >= s2 {
-                                b -= 1;
-                            }
-                            let shift = DVec3::new(0.0, ry.shift[y], rz.shift[z]);
-                            let base = row + rx.rows[0] as usize;
-                            for &head in &self.coarse.head[base + a..base + b] {
-                                let mut j = head;
-                                while j != NONE {
-                                    v.see(self, j as usize, shift);
-                                    j = self.coarse.next[j as usize];
-                                }
-                            }
-                            continue;
-                        }
                         for x in 0..nx {
                             if gyz + rx.gap2[x] >= s2 {
                                 continue;
