@@ -16,37 +16,6 @@ pub trait Gap {
     fn accel_bound(&self) -> f64;
     /// A lower bound on h over [0, tau_max] that is cheap to compute, used to reject far spheres.
     fn lower_bound(&self, tau_max: f64) -> f64;
-    /// Lower bounds on h(0) and ḣ(0) that are cheaper than [`Gap::eval`]; the search needs the
-    /// exact values only if the first step from these bounds falls within the horizon. By
-    /// default the exact values.
-    fn start_bounds(&self) -> (f64, f64) {
-        self.eval(0.0)
-    }
-}
-
-/// Upper bounds on sin x and cos x within 2·10⁻³ of them, for |x| up to 10⁷ (the phase of a
-/// plate shaken for hours), without a libm call: x reduced to [−π, π] by the nearest multiple
-/// of 2π (error below 10⁻⁸ there), then Taylor polynomials to x¹¹ and x¹² (remainders below
-/// π¹³/13! < 4.6·10⁻⁴ and π¹⁴/14! < 1.1·10⁻⁴), plus a margin of 10⁻³; capped at 1.
-#[inline]
-pub fn sin_cos_upper(x: f64) -> (f64, f64) {
-    const TAU: f64 = 2.0 * std::f64::consts::PI;
-    let k = x * (1.0 / TAU);
-    // Nearest integer without a libm call (|k| < 2·10⁶ here, far below 2⁵²).
-    let k = (k + 0.5 * k.signum()) as i64 as f64;
-    let r = x - k * TAU;
-    let r2 = r * r;
-    let sin = r
-        * (1.0
-            - r2 / 6.0
-                * (1.0 - r2 / 20.0 * (1.0 - r2 / 42.0 * (1.0 - r2 / 72.0 * (1.0 - r2 / 110.0)))));
-    let cos = 1.0
-        - r2 / 2.0
-            * (1.0
-                - r2 / 12.0
-                    * (1.0 - r2 / 30.0 * (1.0 - r2 / 56.0 * (1.0 - r2 / 90.0 * (1.0 - r2 / 132.0)))));
-    const MARGIN: f64 = 1e-3;
-    ((sin + MARGIN).min(1.0), (cos + MARGIN).min(1.0))
 }
 
 /// Gap between a sphere of radius `radius`, centre z(τ) = z + v τ − ½ g τ², and a plane at
@@ -104,32 +73,6 @@ impl Gap for SinusoidGap {
             self.z.min(z_end) - self.radius - self.offset - self.amplitude
         }
     }
-
-    /// For the plate below, h(0) and ḣ(0) with the plate's sin and cos replaced by the upper
-    /// bounds of [`sin_cos_upper`] (h = z − R − offset − A sin φ, ḣ = v − Aω cos φ, and A, ω ≥ 0);
-    /// for the lid the exact values.
-    #[inline]
-    fn start_bounds(&self) -> (f64, f64) {
-        if self.above || self.phase.abs() > 1e7 {
-            return self.eval(0.0);
-        }
-        let (s, c) = sin_cos_upper(self.phase);
-        (self.z - self.radius - (self.offset + self.amplitude * s), self.vz - self.amplitude * self.omega * c)
-    }
-}
-
-/// A step of the search from a gap `h` ≥ 0 with rate `hd` under |ḧ| ≤ `m` > 0: the first root
-/// of h + ḣs − ½ms².
-#[inline(always)]
-fn first_root(h: f64, hd: f64, m: f64) -> f64 {
-    (hd + (hd * hd + 2.0 * m * h).sqrt()) / m
-}
-
-/// The same root without cancellation when ḣ < 0: 2h/(√(ḣ² + 2mh) − ḣ).
-#[inline(always)]
-fn first_root_stable(h: f64, hd: f64, m: f64) -> f64 {
-    let root = (hd * hd + 2.0 * m * h).sqrt();
-    if hd < 0.0 { 2.0 * h / (root - hd) } else { (hd + root) / m }
 }
 
 /// Outcome of a contact search that did not finish.
@@ -143,17 +86,6 @@ pub fn first_contact<G: Gap>(gap: &G, tau_max: f64, tol: f64) -> Option<f64> {
         return None;
     }
     let m = gap.accel_bound();
-    if m > 0.0 {
-        // The first step grows with h and ḣ, so a step from lower bounds that passes the horizon
-        // means the exact one does too: no contact, as the search below would find. Only from a
-        // gap above `tol`, where the search would not stop at once; the bound's step without
-        // cancellation, and a margin (10⁻⁹ of the horizon, and the search's own rounding of
-        // ḣ + √…, some ulps of ḣ over m) so that rounding cannot tell them apart.
-        let (h_lo, hd_lo) = gap.start_bounds();
-        if h_lo > tol && first_root_stable(h_lo, hd_lo, m) > tau_max * (1.0 + 1e-9) + 1e-14 * (1.0 + hd_lo.abs()) / m {
-            return None;
-        }
-    }
     let mut tau = 0.0;
     let (mut h, mut hd) = gap.eval(0.0);
     for _ in 0..MAX_ITERATIONS {
@@ -162,7 +94,7 @@ pub fn first_contact<G: Gap>(gap: &G, tau_max: f64, tol: f64) -> Option<f64> {
         }
         let hp = h.max(0.0);
         let mut step = if m > 0.0 {
-            first_root(hp, hd, m)
+            (hd + (hd * hd + 2.0 * m * hp).sqrt()) / m
         } else if hd < 0.0 {
             hp / -hd
         } else {
@@ -215,49 +147,6 @@ mod tests {
             prev = h;
         }
         None
-    }
-
-    #[test]
-    fn sin_cos_upper_bounds_are_within_two_thousandths() {
-        // At 0: sin 0 + 10⁻³, cos 0 = 1 (capped); at π/2: sin capped at 1, cos 0 + 10⁻³.
-        let (s, c) = sin_cos_upper(0.0);
-        assert!((s - 1e-3).abs() < 1e-15 && c == 1.0, "{s} {c}");
-        let (s, c) = sin_cos_upper(0.5 * PI);
-        assert!(s == 1.0 && (c - 1e-3).abs() < 1e-6, "{s} {c}");
-        // Everywhere up to a phase of 10⁷ (hours at 80 Hz): above the true values, by at most
-        // the margin plus the Taylor remainders.
-        for k in 0..200_000 {
-            let x = -1e7 + k as f64 * 100.000_37;
-            let (s, c) = sin_cos_upper(x);
-            let (ts, tc) = x.sin_cos();
-            assert!(s >= ts && s - ts <= 2e-3, "sin at {x}: {s} vs {ts}");
-            assert!(c >= tc && c - tc <= 2e-3, "cos at {x}: {c} vs {tc}");
-        }
-    }
-
-    #[test]
-    fn the_bounded_first_step_rejects_only_what_the_search_rejects() {
-        // Gap 1 mm above a plate at phase 0 (at its rest height, rising at Aω), A = 0.1 mm,
-        // 15 Hz, sphere at rest. Bounds: sin ≤ 10⁻³, cos ≤ 1, so h ≥ 10⁻³ − 10⁻⁷ = 0.9999 mm and
-        // ḣ ≥ −Aω = −9.4248·10⁻³ m/s; M = g + Aω² = 10.6983 m/s². The bound's first step
-        // 2h/(√(ḣ² + 2Mh) − ḣ) = 1.9998·10⁻³/(0.146567 + 0.0094248) = 12.8200 ms.
-        let omega = 2.0 * PI * 15.0;
-        let gap = plate(0.001 + 0.001, 0.0, 1e-4, 15.0, 0.0);
-        let (h, hd) = gap.start_bounds();
-        assert!((h - 0.9999e-3).abs() < 1e-12 && (hd + 1e-4 * omega).abs() < 1e-12, "{h} {hd}");
-        let m = gap.accel_bound();
-        assert!((m - (G + 1e-4 * omega * omega)).abs() < 1e-12);
-        let s = first_root_stable(h, hd, m);
-        assert!((s - 0.012_820).abs() < 1e-6, "{s}");
-        // The exact first step is longer (h = 1 mm): a horizon just below the bound's step has no
-        // contact by either way, and the brute force agrees.
-        assert!(first_root(0.001, -1e-4 * omega, m) > s);
-        assert_eq!(first_contact(&gap, 0.0128, 1e-15), None);
-        assert_eq!(brute_force(&gap, 0.0128), None);
-        // A horizon past it: the search runs and finds the brute force's contact.
-        let t = first_contact(&gap, 0.05, 1e-15).unwrap();
-        let reference = brute_force(&gap, 0.05).unwrap();
-        assert!((t - reference).abs() < 1e-9, "{t} vs {reference}");
     }
 
     #[test]
