@@ -63,13 +63,20 @@ impl Engine {
             };
             let shift = DVec3::new(0.0, sy[run.y as usize], sz[run.z as usize]);
             for &head in heads {
-                let mut j = head;
-                while j != NONE {
-                    let ju = j as usize;
-                    v.see(self, ju, shift);
-                    j = grid.next[ju];
-                }
+                self.walk_cell(grid, head, shift, v);
             }
+        }
+    }
+
+    /// Show `v` every particle of the list of `grid` that starts at `head`, its image shifted by
+    /// `shift`.
+    #[inline(always)]
+    fn walk_cell<V: Visitor>(&self, grid: &Grid, head: u32, shift: DVec3, v: &mut V) {
+        let mut j = head;
+        while j != NONE {
+            let ju = j as usize;
+            v.see(self, ju, shift);
+            j = grid.next[ju];
         }
     }
 
@@ -84,12 +91,7 @@ impl Engine {
                 continue;
             };
             let shift = DVec3::new(sx[ox as usize], sy[oy as usize], sz[oz as usize]);
-            let mut j = head;
-            while j != NONE {
-                let ju = j as usize;
-                v.see(self, ju, shift);
-                j = grid.next[ju];
-            }
+            self.walk_cell(grid, head, shift, v);
         }
     }
 
@@ -139,11 +141,7 @@ impl Engine {
                                 continue;
                             }
                             let shift = DVec3::new(rx.shift[x], ry.shift[y], rz.shift[z]);
-                            let mut j = self.coarse.head[row + rx.rows[x] as usize];
-                            while j != NONE {
-                                v.see(self, j as usize, shift);
-                                j = self.coarse.next[j as usize];
-                            }
+                            self.walk_cell(&self.coarse, self.coarse.head[row + rx.rows[x] as usize], shift, v);
                         }
                     }
                 }
