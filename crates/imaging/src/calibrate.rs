@@ -26,8 +26,9 @@
 //!
 //! The top count has two forms ([`TopRule`]): the paper's, a large sphere whose centre is more
 //! than `t` above the small spheres' mean height, and the **cover rule**, a large sphere over
-//! whose central disk (radius R_L/2 about its axis) the spheres above it rise at most `t` above
-//! its apex ([`CalibrationState::cover_depths`]). The paper's bottom rule (a centre within `b` of
+//! whose central disk ([`COVER_DISK_RADII`] of its radius about its axis, about the size of the
+//! point light's highlight, by which the counter finds a sphere) the spheres above it rise at most
+//! `t` above its apex ([`CalibrationState::cover_depths`]). The paper's bottom rule (a centre within `b` of
 //! the base) is the same in both.
 //!
 //! Its uncertainty is the spread of the optimum over bootstrap resamples of the states (runs drawn
@@ -83,8 +84,17 @@ impl TopRule {
     }
 }
 
+/// Radius of the central disk over which [`cover_depth`] measures the cover, in radii of the
+/// sphere. The counter finds a sphere by the point light's highlight near its apex and keeps it
+/// when half the highlight shows, so what matters is what lies over the middle of the sphere, not
+/// over its rim. Measured on the quick preset's final states (docs/imaging.md): the cover rule's
+/// count mismatch against the images is least about a quarter of the radius (5.4 particles per
+/// run at R/2, 3.0 at R/4 at d_L/d_S = 2; 4.5 and 2.4 at 1.5, a ratio the choice was not made on);
+/// a point (no disk) misses the spheres that cover the highlight beside the apex.
+pub const COVER_DISK_RADII: f64 = 0.25;
+
 /// How far the spheres of `spheres` that lie higher than `sphere` rise above its apex over its
-/// central disk (radius R/2 about its vertical axis), metres: the largest over those spheres of
+/// central disk (radius [`COVER_DISK_RADII`] · R about its vertical axis), metres: the largest over those spheres of
 /// their upper surface's height at the point of that disk nearest their own axis, less the apex
 /// z + R. −∞ when no higher sphere reaches over the disk. `period` (the box's lateral sides,
 /// metres) takes the nearest periodic image of each neighbour; `None` for walls. The sphere itself
@@ -94,7 +104,7 @@ impl TopRule {
 /// covered by one small diameter (d_S); buried under a layer of small ones, by more; the top view
 /// shows most of the disk of a sphere covered by less than about d_S.
 pub fn cover_depth(sphere: &Sphere, spheres: &[Sphere], period: Option<[f64; 2]>) -> f64 {
-    let half = 0.5 * sphere.radius;
+    let half = COVER_DISK_RADII * sphere.radius;
     let apex = sphere.center[2] + sphere.radius;
     let mut depth = f64::NEG_INFINITY;
     for o in spheres {
@@ -580,17 +590,18 @@ mod tests {
         // a small sphere (r = 0.5) resting on the apex: its top at 3, one small diameter above
         let on_apex = Sphere { center: [0.0, 0.0, 2.5], radius: 0.5, id: 2 };
         assert!((cover_depth(&big, &[big, on_apex], None) - 1.0).abs() < 1e-12);
-        // a sphere of r = 0.5 centred at z = 2.2, 0.8 off the axis: the nearest point of the
-        // central disk (radius 0.5) is 0.3 from its axis, where its surface is at
+        // a sphere of r = 0.5 centred at z = 2.2, 0.55 off the axis: the nearest point of the
+        // central disk (radius 0.25) is 0.3 from its axis, where its surface is at
         // 2.2 + sqrt(0.25 − 0.09) = 2.6, 0.6 above the apex
-        let aside = Sphere { center: [0.8, 0.0, 2.2], radius: 0.5, id: 3 };
+        assert_eq!(COVER_DISK_RADII, 0.25);
+        let aside = Sphere { center: [0.55, 0.0, 2.2], radius: 0.5, id: 3 };
         assert!((cover_depth(&big, &[big, aside], None) - 0.6).abs() < 1e-12);
-        // 1.0 off the axis it only touches the central disk's rim, 1.1 off it misses it
-        let touching = Sphere { center: [1.0, 0.0, 2.2], radius: 0.5, id: 4 };
-        let far = Sphere { center: [1.1, 0.0, 2.2], radius: 0.5, id: 5 };
+        // 0.75 off the axis it only touches the central disk's rim, 0.8 off it misses it
+        let touching = Sphere { center: [0.75, 0.0, 2.2], radius: 0.5, id: 4 };
+        let far = Sphere { center: [0.8, 0.0, 2.2], radius: 0.5, id: 5 };
         assert_eq!(cover_depth(&big, &[big, touching, far], None), f64::NEG_INFINITY);
-        // periodic box of side 10: a sphere at x = 9.2 is 0.8 away through the boundary
-        let wrapped = Sphere { center: [9.2, 0.0, 2.2], radius: 0.5, id: 6 };
+        // periodic box of side 10: a sphere at x = 9.45 is 0.55 away through the boundary
+        let wrapped = Sphere { center: [9.45, 0.0, 2.2], radius: 0.5, id: 6 };
         assert_eq!(cover_depth(&big, &[big, wrapped], None), f64::NEG_INFINITY);
         assert!((cover_depth(&big, &[big, wrapped], Some([10.0, 10.0])) - 0.6).abs() < 1e-12);
     }

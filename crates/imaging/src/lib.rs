@@ -39,7 +39,7 @@ pub mod validate;
 
 pub use calibrate::{
     Calibration, CalibrationState, CutoffGrid, GroupComparison, MAX_LARGE_MONOLAYERS, Objective, TopRule, calibrate,
-    cover_depth, large_monolayers,
+    COVER_DISK_RADII, cover_depth, large_monolayers,
 };
 pub use counter::{
     CorrelationMethod, Counter, CounterConfig, Detection, SMALL_SPOT_THRESHOLD_FRACTION,
