@@ -129,7 +129,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.dump.is_some() {
         let sampling = dump_sampling(args)?;
         let samples = planned_samples(&validated, sampling, &|_| true);
-        if !(samples <= MAX_SAMPLES) {
+        if samples.is_nan() || samples > MAX_SAMPLES {
             return Err(UsageError(format!(
                 "--dump-interval-s = {}: would write {samples:.3e} frames; at most {MAX_SAMPLES:e} are allowed",
                 args.dump_interval_s.unwrap_or(0.01)

@@ -592,7 +592,7 @@ pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<Bu
         };
         let observer = spec.build(&ctx).map_err(|e| fail(format!(": {e}")))?;
         let samples = planned_samples(validated, observer.sampling(), &|stage| observer.observes_stage(stage));
-        if !(samples <= MAX_SAMPLES) {
+        if samples.is_nan() || samples > MAX_SAMPLES {
             let given = spec.sampling().map(|s| (s.interval_s, s.samples_per_cycle, s.phase_deg));
             let key = match given {
                 Some((Some(dt), _, _)) => format!("interval_s = {}", granseg_physics::config::show(dt)),

@@ -272,7 +272,7 @@ pub fn submit(
     if !(options.rate > 0.0 && options.rate.is_finite()) {
         return Err(input_error(format!("--rate = {}: must be a positive number of events per second", options.rate)));
     }
-    if !(options.max_task_s > 0.0) || !(options.margin >= 1.0) {
+    if options.max_task_s.is_nan() || options.max_task_s <= 0.0 || options.margin.is_nan() || options.margin < 1.0 {
         return Err(input_error(format!(
             "--max-task-minutes = {} and --margin = {}: need a positive task length and a margin of at least 1",
             options.max_task_s / 60.0,
