@@ -131,7 +131,9 @@ pub struct CounterConfig {
     /// few pixels into the blurred seam and the dim rim of the sphere in front; the erosion takes
     /// that band off along the whole edge of the region, whose length (a large sphere seen
     /// through the gaps of a layer of small ones shows a star-shaped region) a margin along each
-    /// ray would not follow.
+    /// ray would not follow. By default [`DISK_EROSION_BASE_PX`] plus
+    /// [`DISK_EROSION_PER_SMALL_RADIUS`] times the small radius in pixels: the band the rays
+    /// cross before the rise is wider in front of a larger sphere, whose dim rim is wider.
     pub disk_erosion_px: f64,
     /// A candidate classified small whose spot is brighter than this multiple of a whole small
     /// spot is the uncovered edge of a large sphere's spot, and is dropped.
@@ -199,7 +201,7 @@ impl CounterConfig {
             min_spot_light: 0.5,
             min_disk_fraction: 0.0,
             disk_tolerance: 20.0,
-            disk_erosion_px: 3.0,
+            disk_erosion_px: DISK_EROSION_BASE_PX + DISK_EROSION_PER_SMALL_RADIUS * 0.5 * d_small_px,
             small_spot_light_max: 1.2,
             large_veto_margin: 0.0,
             curvature_radius: 1.0,
@@ -947,12 +949,25 @@ fn seen_disk_fraction(c: &CounterConfig, smooth: &GrayImage, spot: [f64; 2], cen
     disk_fraction(&stars, centre, radius, smooth.dimensions(), c.disk_erosion_px)
 }
 
+/// The part of [`CounterConfig::disk_erosion_px`] that does not grow with the small radius,
+/// pixels.
+///
+/// Measured on the quick preset's final states (docs/imaging.md, "The disk rule"): the erosion of
+/// least large count error lies at 2.83–3.0 px where the small radius is 6.6 px (d_L/d_S = 3 at
+/// 40 px per d_L) and at 3.0–3.16 px where it is 10–13 px (2 and 1.5); the line of these two
+/// constants passes through both (2.98, 3.05, 3.12 px at the three ratios).
+pub const DISK_EROSION_BASE_PX: f64 = 2.85;
+
+/// The part of [`CounterConfig::disk_erosion_px`] in proportion to the small radius in pixels
+/// ([`DISK_EROSION_BASE_PX`]).
+pub const DISK_EROSION_PER_SMALL_RADIUS: f64 = 0.02;
+
 /// Seeds of the second generation of rays in [`seen_disk_fraction`].
 const DISK_SEEDS: usize = 8;
 
 /// Fraction of the pixel centres of the disk of radius `radius` about `centre` that lie inside
 /// the image (`dims`), inside the region of the rays from any of `stars` (origin, [`RAYS`]
-/// stop lengths) and more than `erode` pixels from the region's complement (pixel centres, by
+/// stop lengths) and at least `erode` pixels from the region's complement (pixel centres, by
 /// the exact Euclidean distance transform; beyond the image's edge is not the complement, so a
 /// sphere cut by the edge is not eroded along it).
 fn disk_fraction(stars: &[([f64; 2], Vec<f64>)], centre: [f64; 2], radius: f64, dims: (u32, u32), erode: f64) -> f64 {
@@ -991,7 +1006,7 @@ fn disk_fraction(stars: &[([f64; 2], Vec<f64>)], centre: [f64; 2], radius: f64, 
             all += 1;
             if inside_image(i, j)
                 && outside.get_pixel((i - i0) as u32, (j - j0) as u32)[0] == 0
-                && depth2.get_pixel((i - i0) as u32, (j - j0) as u32)[0] > erode * erode
+                && depth2.get_pixel((i - i0) as u32, (j - j0) as u32)[0] >= erode * erode
             {
                 inside += 1;
             }
@@ -1083,11 +1098,15 @@ mod tests {
     #[test]
     fn the_disk_erosion_takes_a_band_of_its_width_off_the_region_but_not_at_the_image_edge() {
         // 40 px per d_L: R_L = 20 px, the disk's radius; the rays stop at the step to the
-        // bright ground (a rise of 100 grey levels), so without erosion the region is the whole
-        // disk, and eroded by e it holds the disk of radius 20 − e: (17/20)² = 0.72 for e = 3
+        // bright ground (a rise of 100 grey levels) within a step (0.5 px) beyond it, so without
+        // erosion the region is the whole disk, and eroded by e (a pixel kept when no pixel
+        // centre of the complement lies nearer than e) it holds the disk of radius 20 − e to
+        // 20.5 − e: (17/20)² = 0.72 to (17.5/20)² = 0.77 for e = 3
         let sizes = Sizes { d_large: 2.38e-3, d_small: 1.19e-3 };
         let c = CounterConfig::new(sizes, 40.0 / 2.38e-3);
-        assert_eq!((c.disk_tolerance, c.disk_erosion_px), (20.0, 3.0));
+        assert_eq!(c.disk_tolerance, 20.0);
+        // R_S = 10 px: 2.85 + 0.02 · 10
+        assert!((c.disk_erosion_px - 3.05).abs() < 1e-12, "{}", c.disk_erosion_px);
         let img = dark_disk();
         let f = |e: f64, spot: [f64; 2], centre: [f64; 2], img: &GrayImage| {
             let c = CounterConfig { disk_erosion_px: e, ..c };
@@ -1095,7 +1114,7 @@ mod tests {
         };
         let (whole, eroded) = (f(0.0, [60.0; 2], [60.0; 2], &img), f(3.0, [60.0; 2], [60.0; 2], &img));
         assert!(whole > 0.97, "{whole}");
-        assert!((eroded - 0.7225).abs() < 0.04, "{eroded}");
+        assert!(eroded > 0.7225 - 0.01 && eroded < 0.765_625 + 0.01, "{eroded}");
         // the same disk cut by the image's left edge 5 px left of its centre: the edge is not an
         // edge of the region, so only the arc is eroded (the image's columns from 0 on within
         // 17 px of the centre), not a band along the edge too (columns from 3 on)
@@ -1105,8 +1124,9 @@ mod tests {
         });
         let centre = [5.0, 60.0];
         let shown = f(3.0, centre, centre, &cut);
-        let (expected, eroded_at_edge) = (disk_share(centre, 17.0, 0), disk_share(centre, 17.0, 3));
-        assert!((shown - expected).abs() < 0.02, "{shown} vs {expected}");
-        assert!(expected - eroded_at_edge > 0.05, "{expected} vs {eroded_at_edge}");
+        let (lo, hi) = (disk_share(centre, 17.0, 0), disk_share(centre, 17.5, 0));
+        assert!(shown > lo - 0.01 && shown < hi + 0.01, "{shown} vs {lo}…{hi}");
+        let eroded_at_edge = disk_share(centre, 17.5, 3);
+        assert!(lo - eroded_at_edge > 0.05, "{lo} vs {eroded_at_edge}");
     }
 }

@@ -42,7 +42,8 @@ pub use calibrate::{
     COVER_DISK_RADII, cover_depth, large_monolayers,
 };
 pub use counter::{
-    CorrelationMethod, Counter, CounterConfig, Detection, SMALL_SPOT_THRESHOLD_FRACTION,
+    CorrelationMethod, Counter, CounterConfig, DISK_EROSION_BASE_PX, DISK_EROSION_PER_SMALL_RADIUS, Detection,
+    SMALL_SPOT_THRESHOLD_FRACTION,
     Templates, annotate, class_counts,
 };
 pub use error::{Error, Result};

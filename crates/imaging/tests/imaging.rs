@@ -592,10 +592,9 @@ fn the_renderer_refuses_unbounded_work() {
 /// the experiment's camera, on every engine packing and figures state of the fixtures (tuning and
 /// held out: the disk rule's tolerance and erosion were chosen on the quick preset's final states,
 /// none of which is a fixture). Per diameter ratio and boundary the large count is within 2 % of
-/// the id buffer's at d_L/d_S = 1.5 and 2; at 3 the counter misses large spheres whose disk is
-/// just over half shown (measured 0.70 % and 0.93 % at 1.5, walls and periodic; 1.60 % and
-/// 1.03 % at 2; 4.24 % and 4.17 % at 3, 7 and 3 misses in 165 and 72; docs/imaging.md), and the
-/// bar there is that it gets no worse.
+/// the id buffer's (measured 0.70 % and 0.93 % at d_L/d_S = 1.5, walls and periodic; 1.60 % and
+/// 1.03 % at 2; 1.21 % and 1.39 % at 3, where 22 of the 237 visible large spheres show within
+/// 0.05 of half their disk; docs/imaging.md).
 #[test]
 fn disk_rule_large_counts_per_ratio_and_boundary() {
     use std::collections::BTreeMap;
@@ -632,9 +631,8 @@ fn disk_rule_large_counts_per_ratio_and_boundary() {
     }
     for ((ratio, lateral), v) in &pooled {
         println!("ratio {:.2} {lateral}: {v}", *ratio as f64 / 100.0);
-        let bar = if *ratio > 250 { 0.06 } else { 0.02 };
         assert!(v.visible_large > 60, "ratio {ratio} {lateral}: {v}");
-        assert!(v.large_count_error() < bar, "ratio {ratio} {lateral}: {v}");
+        assert!(v.large_count_error() < 0.02, "ratio {ratio} {lateral}: {v}");
     }
     println!("all: {all}");
     assert!(all.large_error_rate() < 0.025, "{all}");
