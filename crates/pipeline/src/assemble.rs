@@ -66,9 +66,31 @@ pub fn read_results(plan: &Plan, cache_dir: &Path) -> Result<BTreeMap<String, Ru
             r.label
         )));
     }
+    // each file's image counts (a rendering and a count of two views) dominate; they are
+    // independent, so the files are read on every core, and the map is the same in any order
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(plan.runs.len()).max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let read: Vec<Vec<(usize, Result<RunResult>)>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(r) = plan.runs.get(i) else { break };
+                        done.push((i, cache::read(&cache::path(cache_dir, &r.key), &r.key)));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+    });
+    let mut by_index: Vec<(usize, Result<RunResult>)> = read.into_iter().flatten().collect();
+    by_index.sort_by_key(|(i, _)| *i);
     let mut results = BTreeMap::new();
-    for r in &plan.runs {
-        results.insert(r.key.clone(), cache::read(&cache::path(cache_dir, &r.key), &r.key)?);
+    for (i, r) in by_index {
+        results.insert(plan.runs[i].key.clone(), r?);
     }
     Ok(results)
 }
