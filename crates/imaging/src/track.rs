@@ -27,7 +27,11 @@
 //! Tracks and features joined by candidates form subnets; each subnet of up to
 //! [`MAX_SUBNET`] tracks is solved exactly (least total squared distance, a track left unlinked
 //! costing `search_range²`, as trackpy's null links do), larger ones greedily by distance. A
-//! track not seen for more than `memory` frames ends.
+//! track not seen for more than `memory` frames ends. Unlike trackpy, the tracks seen in the
+//! previous frame are linked first and the tracks in memory share the features left over: a
+//! sphere that slides in front of one that has just left the layer stays on its own track
+//! instead of continuing the hidden one's. [`split_swaps`] then ends a track where a link both
+//! misses its prediction beyond its neighbourhood's motion and changes the highlight's size.
 //!
 //! **Classification of tracks** ([`classify_tracks`]): per frame a feature's class is only
 //! provisional (it picks the contrast threshold and the centroid window); a track is large when
@@ -477,7 +481,27 @@ pub fn link(frames: &[Vec<Feature>], params: &LinkParams) -> Result<Vec<TrackPoi
             }
             cands[t].sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         }
-        let assignment = solve(&cands, feats.len(), sr * sr);
+        // the tracks seen in the previous frame are linked first; the tracks in memory share
+        // the features left over (a sphere that passes in front of one that has left the layer
+        // stays with its own track)
+        let recent: Vec<bool> = active.iter().map(|t| t.last_frame + 1 == k).collect();
+        let pass = |first: bool, used: &[bool]| -> Vec<Vec<(usize, f64)>> {
+            cands
+                .iter()
+                .zip(&recent)
+                .map(|(c, &r)| if r == first { c.iter().copied().filter(|x| !used[x.0]).collect() } else { Vec::new() })
+                .collect()
+        };
+        let mut assignment = solve(&pass(true, &vec![false; feats.len()]), feats.len(), sr * sr);
+        let mut used = vec![false; feats.len()];
+        for &f in assignment.iter().flatten() {
+            used[f] = true;
+        }
+        for (t, a) in solve(&pass(false, &used), feats.len(), sr * sr).into_iter().enumerate() {
+            if !recent[t] {
+                assignment[t] = a;
+            }
+        }
         let mut taken = vec![false; feats.len()];
         for (t, a) in assignment.iter().enumerate() {
             if let Some(f) = *a {
@@ -621,6 +645,132 @@ fn search(
     search(tracks, cands, i + 1, cost + null_cost, null_cost, used, current, best);
 }
 
+/// Rules by which [`split_swaps`] ends a track where its images say it moved to another sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitParams {
+    /// A link is a candidate when its miss of its prediction, less the median miss of the other
+    /// links into the same frame within `field_radius_px`, exceeds this, pixels.
+    pub residual_px: f64,
+    /// Radius of the neighbourhood whose median miss is subtracted, pixels.
+    pub field_radius_px: f64,
+    /// A candidate link across which the median highlight area of the points before and after
+    /// differs by more than this factor (either way) is split.
+    pub area_jump: f64,
+    /// Points on each side whose medians are compared.
+    pub jump_points: usize,
+}
+
+impl SplitParams {
+    /// The defaults for spheres of `sizes` at `px_per_metre`: a miss of more than half a small
+    /// radius beyond the neighbourhood's within 1.5 d_L, a highlight area changing by more than
+    /// a factor 1.7 over 5 points each side (docs/imaging.md, "Movies and tracking").
+    pub fn new(sizes: Sizes, px_per_metre: f64) -> SplitParams {
+        SplitParams {
+            residual_px: 0.25 * sizes.d_small * px_per_metre,
+            field_radius_px: 1.5 * sizes.d_large * px_per_metre,
+            area_jump: 1.7,
+            jump_points: 5,
+        }
+    }
+}
+
+/// Splits tracks where the images say the linker moved to another sphere (the tracker's own
+/// measures only, no ground truth): at a link that misses its prediction (the last position
+/// plus the last velocity times the frames since) by more than `residual_px` beyond the motion
+/// of its neighbourhood (the median miss of the other links into the same frame within
+/// `field_radius_px`: at the plate's impact the whole bed turns within a frame and misses
+/// together) and across which the highlight's area changes by more than `area_jump` (medians
+/// over `jump_points` points on each side; a large sphere's highlight is about twice a small
+/// one's). Points stay sorted by track, then frame; tracks are renumbered 0, 1, … in order of
+/// first appearance. Returns the number of splits.
+pub fn split_swaps(points: &mut Vec<TrackPoint>, params: &SplitParams) -> usize {
+    let runs = track_runs(points);
+    // miss of every link with a previous link on its track: (index, frame, x, y, ex, ey)
+    let mut miss: Vec<(usize, u32, f64, f64, f64, f64)> = Vec::new();
+    for &(start, len) in &runs {
+        for k in start + 2..start + len {
+            let (a, b, c) = (&points[k - 2], &points[k - 1], &points[k]);
+            let (dk0, dk) = (f64::from(b.frame - a.frame), f64::from(c.frame - b.frame));
+            let (vx, vy) = ((b.x - a.x) / dk0, (b.y - a.y) / dk0);
+            miss.push((k, c.frame, c.x, c.y, c.x - b.x - vx * dk, c.y - b.y - vy * dk));
+        }
+    }
+    let mut candidate = vec![false; points.len()];
+    let r2 = params.field_radius_px * params.field_radius_px;
+    miss.sort_by_key(|r| (r.1, r.0));
+    for frame in miss.chunk_by(|a, b| a.1 == b.1) {
+        for r in frame {
+            let (mut ex, mut ey): (Vec<f64>, Vec<f64>) = frame
+                .iter()
+                .filter(|o| o.0 != r.0 && (o.2 - r.2).powi(2) + (o.3 - r.3).powi(2) <= r2)
+                .map(|o| (o.4, o.5))
+                .unzip();
+            let (mx, my) = if ex.len() >= 2 { (median_mut(&mut ex), median_mut(&mut ey)) } else { (0.0, 0.0) };
+            candidate[r.0] = (r.4 - mx).hypot(r.5 - my) > params.residual_px;
+        }
+    }
+    let n = params.jump_points.max(1);
+    let ln_jump = params.area_jump.ln();
+    let mut split = vec![false; points.len()];
+    for &(start, len) in &runs {
+        if len < 2 * n {
+            continue;
+        }
+        // the link after a jump misses too (its prediction carries the jump): one split per
+        // `jump_points` points
+        let mut k = start + n;
+        while k <= start + len - n {
+            if !candidate[k] {
+                k += 1;
+                continue;
+            }
+            let before = median(points[k - n..k].iter().map(|p| p.spot_area_px).collect());
+            let after = median(points[k..k + n].iter().map(|p| p.spot_area_px).collect());
+            if before > 0.0 && after > 0.0 && (after / before).ln().abs() > ln_jump {
+                split[k] = true;
+                k += n;
+            } else {
+                k += 1;
+            }
+        }
+    }
+    // a split at k starts a new track there; renumbered in order of first appearance
+    let mut pieces: Vec<(u32, u32, usize, usize)> = Vec::new(); // (first frame, old id, start, len)
+    for &(start, len) in &runs {
+        let mut s0 = start;
+        for (k, _) in split.iter().enumerate().take(start + len).skip(start + 1).filter(|x| *x.1) {
+            pieces.push((points[s0].frame, points[s0].track, s0, k - s0));
+            s0 = k;
+        }
+        pieces.push((points[s0].frame, points[s0].track, s0, start + len - s0));
+    }
+    pieces.sort_by_key(|p| (p.0, p.1, p.2));
+    let mut out = Vec::with_capacity(points.len());
+    for (id, &(_, _, start, len)) in pieces.iter().enumerate() {
+        out.extend(points[start..start + len].iter().map(|p| TrackPoint { track: id as u32, ..*p }));
+    }
+    *points = out;
+    split.iter().filter(|&&s| s).count()
+}
+
+/// (start, length) of each track's run of points (sorted by track).
+fn track_runs(points: &[TrackPoint]) -> Vec<(usize, usize)> {
+    points
+        .chunk_by(|a, b| a.track == b.track)
+        .scan(0, |start, run| {
+            let s = *start;
+            *start += run.len();
+            Some((s, run.len()))
+        })
+        .collect()
+}
+
+fn median_mut(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    0.5 * (v[(n - 1) / 2] + v[n / 2])
+}
+
 /// The default search range of the linker, in radii of the small spheres: at the plate's
 /// impact a sphere's velocity turns within a frame, and a prediction from the previous velocity
 /// misses by up to about a small diameter (docs/imaging.md, "Movies and tracking": one radius
@@ -632,8 +782,9 @@ pub const DEFAULT_SEARCH_RANGE_SMALL_RADII: f64 = 2.0;
 pub const DEFAULT_MEMORY: u32 = 5;
 
 /// Detects the features of every frame of a side-view movie rendered with `options` at
-/// `px_per_metre`, links them and classifies the tracks ([`classify_tracks`]; the detector
-/// calibrated for a wall layer of `layer_width_m`).
+/// `px_per_metre`, links them, splits the tracks where they change sphere ([`split_swaps`] with
+/// [`SplitParams::new`]) and classifies them ([`classify_tracks`]; the detector calibrated for a
+/// wall layer of `layer_width_m`).
 pub fn track_frames(
     images: &[GrayImage],
     sizes: Sizes,
@@ -645,6 +796,7 @@ pub fn track_frames(
     let detector = Detector::calibrate(sizes, px_per_metre, options, layer_width_m)?;
     let features: Vec<Vec<Feature>> = images.iter().map(|im| detector.detect(im)).collect();
     let mut points = link(&features, params)?;
+    split_swaps(&mut points, &SplitParams::new(sizes, px_per_metre));
     classify_tracks(&mut points, &detector);
     Ok(points)
 }
@@ -1132,6 +1284,80 @@ mod tests {
         let cut = otsu_log_cut(&[(40.0, 1.0), (42.0, 2.0), (88.0, 1.0), (90.0, 1.0)]).unwrap();
         assert!(cut > 42.0 && cut < 88.0, "{cut}");
         assert_eq!(otsu_log_cut(&[(40.0, 1.0), (40.0, 3.0)]), None);
+    }
+
+    #[test]
+    fn a_track_seen_in_the_previous_frame_is_linked_before_one_in_memory() {
+        // track A at rest at (50, 50), seen in frames 0-1, hidden in 2-3; track B moving right
+        // at 3 px/frame on row 52, reaching (50, 52) in frame 4. A's prediction (50, 50) lies
+        // 2 px from B's feature, B's own (53, 52) 3 px: least total squared distance would give
+        // the feature to A (4 + null 100 < 9 + 100) and B would end; the recent track goes first.
+        let mut frames: Vec<Vec<Feature>> = Vec::new();
+        for k in 0..5 {
+            let mut f = vec![feat(38.0 + 3.0 * k as f64, 52.0)];
+            if k < 2 {
+                f.push(feat(50.0, 50.0));
+            }
+            frames.push(f);
+        }
+        let pts = link(&frames, &LinkParams { search_range_px: 10.0, memory: 3 }).unwrap();
+        let b: Vec<(u32, f64)> = pts.iter().filter(|p| p.y == 52.0).map(|p| (p.track, p.x)).collect();
+        assert!(b.iter().all(|p| p.0 == b[0].0), "{b:?}");
+        assert_eq!(b.len(), 5);
+        let a: Vec<u32> = pts.iter().filter(|p| p.y == 50.0).map(|p| p.frame).collect();
+        assert_eq!(a, vec![0, 1]);
+    }
+
+    fn point(track: u32, frame: u32, x: f64, y: f64, area: f64) -> TrackPoint {
+        TrackPoint {
+            track,
+            frame,
+            x,
+            y,
+            class: SizeClass::Small,
+            feature_class: SizeClass::Small,
+            radius_px: 6.0,
+            spot_area_px: area,
+        }
+    }
+
+    #[test]
+    fn a_track_is_split_where_it_jumps_and_its_highlight_changes() {
+        // track 0: a large sphere (area 90) falling 1 px per frame in frames 0-9, then in frames
+        // 10-19 a small one (area 45) 5 px to the right: at frame 10 the link misses its
+        // prediction by 5 px (> 3) and the area's medians halve (> 1.7): split. Track 1 beside
+        // it moves alike but its area changes by 1.5 only, track 2's by 2 without a jump: kept.
+        let mut pts = Vec::new();
+        for k in 0..20u32 {
+            let (dx, a) = if k < 10 { (0.0, 90.0) } else { (5.0, 45.0) };
+            pts.push(point(0, k, 100.0 + dx, f64::from(k), a));
+        }
+        for k in 0..20u32 {
+            let (dx, a) = if k < 10 { (0.0, 60.0) } else { (5.0, 40.0) };
+            pts.push(point(1, k, 300.0 + dx, f64::from(k), a));
+        }
+        for k in 0..20u32 {
+            pts.push(point(2, k, 500.0, f64::from(k), if k < 10 { 90.0 } else { 45.0 }));
+        }
+        let params = SplitParams { residual_px: 3.0, field_radius_px: 36.0, area_jump: 1.7, jump_points: 5 };
+        assert_eq!(split_swaps(&mut pts, &params), 1);
+        // pieces in order of first appearance: the three tracks from frame 0, then the split's
+        let ids: Vec<(u32, u32, f64)> = pts.iter().map(|p| (p.track, p.frame, p.x)).collect();
+        assert_eq!(ids.iter().filter(|p| p.0 == 0).map(|p| p.1).collect::<Vec<_>>(), (0..10).collect::<Vec<_>>());
+        assert_eq!(ids.iter().filter(|p| p.0 == 3).map(|p| p.1).collect::<Vec<_>>(), (10..20).collect::<Vec<_>>());
+        assert!(ids.iter().filter(|p| p.0 == 3).all(|p| p.2 == 105.0));
+        assert_eq!(ids.iter().filter(|p| p.0 == 1).count(), 20);
+        assert_eq!(ids.iter().filter(|p| p.0 == 2).count(), 20);
+        // a jump shared by the whole neighbourhood (the bed turning at the impact) is no swap
+        let mut pts: Vec<TrackPoint> = (0..3u32)
+            .flat_map(|t| {
+                (0..20u32).map(move |k| {
+                    let dx = if k < 10 { 0.0 } else { 5.0 };
+                    point(t, k, 100.0 + 10.0 * f64::from(t) + dx, f64::from(k), if k < 10 { 90.0 } else { 45.0 })
+                })
+            })
+            .collect();
+        assert_eq!(split_swaps(&mut pts, &params), 0);
     }
 
     #[test]
