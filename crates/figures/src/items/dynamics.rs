@@ -71,10 +71,18 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
                         TRACKED_MISSING,
                     ),
                     (
-                        format!("movie/truth_net_vertical_velocity_{species}"),
+                        format!("movie/truth_net_vertical_velocity_filmed_wall_{species}"),
                         format!("v_{species}_tracked_truth"),
                         format!(
-                            "the same estimator's ground truth over the movie: every stay of a {species} particle in the layer of the four walls"
+                            "the same estimator's ground truth over the movie's frames: every stay of a {species} particle in the layer of the filmed wall (what the tracked value measures)"
+                        ),
+                        TRACKED_MISSING,
+                    ),
+                    (
+                        format!("movie/truth_net_vertical_velocity_{species}"),
+                        format!("v_{species}_tracked_truth_four_walls"),
+                        format!(
+                            "the same estimator's ground truth over the movie's frames: every stay of a {species} particle in the layer of the four walls"
                         ),
                         TRACKED_MISSING,
                     ),
@@ -101,8 +109,8 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
                 let marker = if marker_size_large { Marker::Triangle } else { Marker::Circle };
                 let color = k * 2 + fi;
                 let label = format!("{name} {f} Hz {species}");
-                let [(truth, truth_e), (tracked, tracked_e), (net, net_e)] =
-                    <[(Vec<f64>, Vec<f64>); 3]>::try_from(columns).expect("three quantities");
+                let [(truth, truth_e), (tracked, tracked_e), (net, net_e), _four_walls] =
+                    <[(Vec<f64>, Vec<f64>); 4]>::try_from(columns).expect("four quantities");
                 s.push(Series::new(&label, a.clone(), truth, color, marker, marker_size_large).with_err(truth_e));
                 measured.push(
                     Series::new(&format!("{label} tracked"), a.clone(), tracked, color, marker, false)
@@ -130,7 +138,7 @@ fn convection(ctx: &Context<'_>, samples: &[(SampleId, &str)], title: &str) -> R
         y_label: "net vertical velocity (mm/s)".into(),
         h_lines: vec![0.0],
         series: measured,
-        note: "open: tracked in the movie; filled: the same estimator's truth".into(),
+        note: "open: tracked in the movie; filled: the same estimator's truth over the filmed wall's layer".into(),
         ..Panel::default()
     };
     let mut out = FigureOutput::new(Plot::Panels { title: title.into(), columns: 2, panels: vec![panel, tracked] });
@@ -214,8 +222,14 @@ fn fig12(ctx: &Context<'_>) -> Result<FigureOutput> {
                         TRACKED_MISSING,
                     ),
                     (
-                        "movie/truth_net_vertical_velocity",
+                        "movie/truth_net_vertical_velocity_filmed_wall",
                         "_tracked_truth",
+                        "the same estimator's ground truth over the movie (the filmed wall's layer)",
+                        TRACKED_MISSING,
+                    ),
+                    (
+                        "movie/truth_net_vertical_velocity",
+                        "_tracked_truth_four_walls",
                         "the same estimator's ground truth over the movie (four walls)",
                         TRACKED_MISSING,
                     ),
