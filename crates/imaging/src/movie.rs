@@ -453,9 +453,11 @@ fn pow_whole(mut x: f64, mut n: u32) -> f64 {
 fn blur_on_coarse_grid(mut sums: Vec<f32>, w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
     let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
     // pixels per block (fewer at the right and bottom edges)
-    for (c, v) in sums.iter_mut().enumerate() {
-        let (ci, cj) = (c % cw, c / cw);
-        *v /= (f.min(w - ci * f) * f.min(h - cj * f)) as f32;
+    for (cj, row) in sums.chunks_exact_mut(cw).enumerate() {
+        let rows = f.min(h - cj * f);
+        for (ci, v) in row.iter_mut().enumerate() {
+            *v /= (f.min(w - ci * f) * rows) as f32;
+        }
     }
     let ff = (f * f) as f32;
     let sc = ((sigma * sigma - (ff - 1.0) / 12.0 - ff / 12.0) / ff).max(0.25).sqrt();

@@ -822,6 +822,45 @@ mod tests {
     use image::{ImageBuffer, Luma};
 
     #[test]
+    fn rasterise_covers_the_pixels_whose_centre_lies_in_a_disk() {
+        // spheres partly beyond every edge of a 30 × 20 px view and inside it; every pixel
+        // against the brute-force test over all spheres (centre within r, nearest surface)
+        let camera = Camera::side(crate::geometry::Container { lx: 0.003, ly: 0.003 }, [0.0, 0.002], 10_000.0).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let spheres: Vec<Sphere> = (0..40)
+            .map(|id| {
+                let r = 2e-5 + 4e-4 * rng.random::<f64>();
+                let c = [
+                    -5e-4 + 4e-3 * rng.random::<f64>(),
+                    r + 1e-3 * rng.random::<f64>(),
+                    -5e-4 + 3e-3 * rng.random::<f64>(),
+                ];
+                Sphere { center: c, radius: r, id }
+            })
+            .collect();
+        let raster = rasterise(&spheres, &camera);
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        for j in 0..h {
+            for i in 0..w {
+                let mut best = (f64::NEG_INFINITY, NO_ID);
+                for (k, sp) in spheres.iter().enumerate() {
+                    let [col, row, d_c] = camera.project(sp.center);
+                    let r = sp.radius * camera.px_per_metre;
+                    let rho2 = (i as f64 + 0.5 - col).powi(2) + (j as f64 + 0.5 - row).powi(2);
+                    if rho2 <= r * r {
+                        let z = d_c + (sp.radius * sp.radius - rho2 / camera.px_per_metre.powi(2)).max(0.0).sqrt();
+                        if z > best.0 {
+                            best = (z, k as u32);
+                        }
+                    }
+                }
+                assert_eq!(raster.index[j * w + i], best.1, "pixel ({i}, {j})");
+            }
+        }
+        assert!(raster.index.iter().any(|&k| k != NO_ID) && raster.index.iter().any(|&k| k == NO_ID));
+    }
+
+    #[test]
     fn band_blur_gives_imageprocs_bits() {
         // random light in a band of rows and a few isolated pixels, dark rows elsewhere; image
         // sides both above and below the kernel's length
