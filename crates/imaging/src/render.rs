@@ -857,7 +857,7 @@ mod tests {
                 assert_eq!(raster.index[j * w + i], best.1, "pixel ({i}, {j})");
             }
         }
-        assert!(raster.index.iter().any(|&k| k != NO_ID) && raster.index.iter().any(|&k| k == NO_ID));
+        assert!(raster.index.iter().any(|&k| k != NO_ID) && raster.index.contains(&NO_ID));
     }
 
     #[test]
