@@ -32,6 +32,10 @@ pub(super) struct Grid {
     pub periodic: [bool; 3],
     /// First particle of each cell's list.
     pub head: Vec<u32>,
+    /// One bit per cell, set where its list is not empty, in cell index order (bit `c % 64` of
+    /// word `c / 64`), with one spare word at the end so that any run of cells reads two words
+    /// ([`Grid::occupied`]).
+    occupancy: Vec<u64>,
     /// Next particle in the same list.
     pub next: Vec<u32>,
     prev: Vec<u32>,
@@ -73,6 +77,7 @@ impl Grid {
             origin,
             periodic,
             head: vec![NONE; n[0] * n[1] * n[2]],
+            occupancy: vec![0; (n[0] * n[1] * n[2]).div_ceil(64) + 1],
             next: vec![NONE; particles],
             prev: vec![NONE; particles],
             cell_of: vec![0; particles],
@@ -149,6 +154,7 @@ impl Grid {
             return;
         }
         self.head.fill(NONE);
+        self.occupancy.fill(0);
         for &i in order {
             let i = i as usize;
             self.cell_of[i] = self.index(self.coords[i]) as u32;
@@ -204,6 +210,7 @@ impl Grid {
             self.prev[h as usize] = i as u32;
         }
         self.head[cell] = i as u32;
+        self.occupancy[cell / 64] |= 1 << (cell % 64);
     }
 
     fn remove(&mut self, i: usize) {
@@ -211,7 +218,11 @@ impl Grid {
         if p != NONE {
             self.next[p as usize] = n;
         } else {
-            self.head[self.cell_of[i] as usize] = n;
+            let cell = self.cell_of[i] as usize;
+            self.head[cell] = n;
+            if n == NONE {
+                self.occupancy[cell / 64] &= !(1 << (cell % 64));
+            }
         }
         if n != NONE {
             self.prev[n as usize] = p;
@@ -247,6 +258,16 @@ impl Grid {
         };
         self.set_coord(i, axis, to);
         wrap
+    }
+
+    /// Which of the `len` ≤ 64 cells from index `first` on hold particles: bit k for cell
+    /// `first + k`.
+    #[inline(always)]
+    pub fn occupied(&self, first: usize, len: u32) -> u64 {
+        let (w, off) = (first / 64, first % 64);
+        let two = (self.occupancy[w] as u128) | ((self.occupancy[w + 1] as u128) << 64);
+        let bits = (two >> off) as u64;
+        bits & (u64::MAX >> (64 - len))
     }
 
     /// Lower and upper face of cell row `c` along axis k; open (±∞) where the grid ends without

@@ -36,7 +36,8 @@ impl Engine {
         }
     }
 
-    /// The runs of `set` as stretches of `head`, cut at the closed x ends if `CUT`.
+    /// The runs of `set` as stretches of `head`, cut at the closed x ends if `CUT`; of each run
+    /// only the cells that hold particles (by the occupancy bits), in order.
     #[inline(always)]
     fn scan_runs<const CUT: bool, V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
         let (ry, rz) = (grid.rows(c[1], 1), grid.rows(c[2], 2));
@@ -58,12 +59,16 @@ impl Engine {
             } else {
                 (x_base.wrapping_add(run.x0 as u64), x_base.wrapping_add(run.x1 as u64))
             };
-            let Some(heads) = grid.head.get((row + x0) as usize..=(row + x1) as usize) else {
+            let first = (row + x0) as usize;
+            if first >= grid.head.len() {
                 continue;
-            };
+            }
+            let mut occupied = grid.occupied(first, (x1 - x0) as u32 + 1);
             let shift = DVec3::new(0.0, sy[run.y as usize], sz[run.z as usize]);
-            for &head in heads {
-                self.walk_cell(grid, head, shift, v);
+            while occupied != 0 {
+                let cell = first + occupied.trailing_zeros() as usize;
+                occupied &= occupied - 1;
+                self.walk_list(grid, grid.head[cell], shift, v);
             }
         }
     }
@@ -77,6 +82,20 @@ impl Engine {
             let ju = j as usize;
             v.see(self, ju, shift);
             j = grid.next[ju];
+        }
+    }
+
+    /// As [`Engine::walk_cell`] for a list known not to be empty.
+    #[inline(always)]
+    fn walk_list<V: Visitor>(&self, grid: &Grid, head: u32, shift: DVec3, v: &mut V) {
+        let mut j = head;
+        loop {
+            let ju = j as usize;
+            v.see(self, ju, shift);
+            j = grid.next[ju];
+            if j == NONE {
+                break;
+            }
         }
     }
 
