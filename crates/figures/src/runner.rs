@@ -17,7 +17,7 @@ use granseg_imaging::track::{
     CALIBRATION_GAP_FACTOR, DEFAULT_NET_CYCLES, LinkParams, NetVelocities, layer_stays, net_velocities, track_frames,
     track_series, wall_velocities,
 };
-use granseg_imaging::{DISK_VISIBLE_FRACTION, Container, RenderOptions, Sizes, Sphere, View, validate_state_by_disk};
+use granseg_imaging::{Container, DISK_VISIBLE_FRACTION, RenderOptions, Sizes, Sphere, View, validate_state_by_disk};
 use granseg_observables::FrameRecorder;
 use granseg_observables::dataset::Datasets;
 use granseg_observables::expansion::MostExpanded;
@@ -127,7 +127,12 @@ fn imaging_datasets(config: &RunConfig, validated: &Validated, spheres: &[Sphere
             v.images.n_t as f64,
         ),
         sc("n_bottom", "1", "large particles found by the counter in the bottom view (n_b)", v.images.n_b as f64),
-        sc("visible_large_top", "1", "large particles visible in the top view (id buffer; half the spot and half the disk shown)", v.top.visible_large as f64),
+        sc(
+            "visible_large_top",
+            "1",
+            "large particles visible in the top view (id buffer; half the spot and half the disk shown)",
+            v.top.visible_large as f64,
+        ),
         sc(
             "visible_large_bottom",
             "1",

@@ -76,7 +76,12 @@ fn fig01(ctx: &Context<'_>) -> Result<FigureOutput> {
         Dataset::vector("large_x", "px", "column of each large particle found", large.iter().map(|d| d.x).collect()),
         Dataset::vector("large_y", "px", "row of each large particle found", large.iter().map(|d| d.y).collect()),
         Dataset::scalar("found_large", "1", "large particles found by the counter", v.found_large as f64),
-        Dataset::scalar("visible_large", "1", "large particles visible (id buffer; half the spot and half the disk shown)", v.visible_large as f64),
+        Dataset::scalar(
+            "visible_large",
+            "1",
+            "large particles visible (id buffer; half the spot and half the disk shown)",
+            v.visible_large as f64,
+        ),
         Dataset::scalar(
             "large_count_error",
             "1",

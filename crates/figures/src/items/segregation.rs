@@ -89,28 +89,43 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
     // each run's drive, the group whose p the calibration compares (p of the mean counts of the
     // drive's runs, as the figures average them), the area of its views and its period (a
     // periodic box's sides)
-    let mut drives: BTreeMap<String, (String, f64, Option<[f64; 2]>)> = BTreeMap::new();
+    let mut drives: BTreeMap<String, CalibrationDrive> = BTreeMap::new();
     for figure in super::FIGURES {
         for spec in (figure.runs)(ctx.quality) {
             let container = spec.config()?.container;
             let width_m = container.width_mm * 1e-3;
-            let period = (container.lateral == Lateral::PeriodicBox).then_some([width_m, width_m]);
             drives.insert(
                 spec.key()?,
-                (format!("{:.0} Hz, Γ {:.1}", spec.frequency_hz, spec.gamma()), width_m * width_m, period),
+                CalibrationDrive {
+                    label: format!("{:.0} Hz, Γ {:.1}", spec.frequency_hz, spec.gamma()),
+                    frequency_hz: spec.frequency_hz,
+                    gamma: spec.gamma(),
+                    area_m2: width_m * width_m,
+                    period: (container.lateral == Lateral::PeriodicBox).then_some([width_m, width_m]),
+                },
             );
         }
     }
-    // runs whose large spheres fill more than the one layer a view shows are left out
-    let states: Vec<CalibrationState> = ctx
+    // runs whose large spheres fill more than the one layer a view shows are left out; the
+    // states in the order of their drives (f, then Γ), so that the drives' arrays are too
+    let mut kept: Vec<(&CalibrationDrive, &RunResult)> = ctx
         .results
         .values()
         .filter(|r| (diameter_ratio(r) / ratio - 1.0).abs() < 0.01)
-        .filter_map(|r| {
-            let (drive, area, period) = drives.get(&r.key)?;
+        .filter_map(|r| drives.get(&r.key).map(|d| (d, r)))
+        .collect();
+    kept.sort_by(|a, b| {
+        (a.0.frequency_hz, a.0.gamma)
+            .partial_cmp(&(b.0.frequency_hz, b.0.gamma))
+            .expect("finite drives")
+            .then(a.1.key.cmp(&b.1.key))
+    });
+    let states: Vec<CalibrationState> = kept
+        .iter()
+        .filter_map(|(d, r)| {
             let (spheres, sizes) = run_spheres(r)?;
-            (large_monolayers(&spheres, &sizes, *area) <= MAX_LARGE_MONOLAYERS)
-                .then(|| calibration_state(r, drive, *period))
+            (large_monolayers(&spheres, &sizes, d.area_m2) <= MAX_LARGE_MONOLAYERS)
+                .then(|| calibration_state(r, &d.label, d.period))
                 .flatten()
         })
         .collect();
@@ -174,6 +189,23 @@ fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
     out.arrays = sweep_arrays("", "gamma", "1", "dimensionless acceleration Γ", g, &points);
     if let Some(cal) = &cal {
         out.arrays.extend(calibration_arrays(cal, &p3));
+        // the drive of each entry of dp_held_out
+        let drive_of = |label: &str| {
+            drives.values().find(|d| d.label == label).map_or([f64::NAN; 2], |d| [d.frequency_hz, d.gamma])
+        };
+        let of_groups = |k: usize| cal.groups.iter().map(|g| drive_of(&g.group)[k]).collect::<Vec<f64>>();
+        out.arrays.push(Dataset::vector(
+            "calibration/drive_frequency_hz",
+            "Hz",
+            "frequency of each drive of dp_held_out",
+            of_groups(0),
+        ));
+        out.arrays.push(Dataset::vector(
+            "calibration/drive_gamma",
+            "1",
+            "Γ of each drive of dp_held_out",
+            of_groups(1),
+        ));
     }
     out.attr_f64("frequency_hz", 15.0);
     out.attr_str("sample", "repro_64L_1540S.toml");
@@ -197,6 +229,18 @@ fn diameter_ratio(r: &RunResult) -> f64 {
         if d.is_empty() { f64::NAN } else { d.iter().sum::<f64>() / d.len() as f64 }
     };
     mean_d(0) / mean_d(1)
+}
+
+/// A run's drive as the calibration groups it, and its views' area and period.
+struct CalibrationDrive {
+    /// The group's name, e.g. `15 Hz, Γ 2.5`.
+    label: String,
+    frequency_hz: f64,
+    gamma: f64,
+    /// Area of the top and bottom views, m².
+    area_m2: f64,
+    /// Lateral sides of a periodic box, metres; `None` for walls.
+    period: Option<[f64; 2]>,
 }
 
 /// The calibration's view of a run: large heights, the small mean, the image counts; `None` if
