@@ -700,12 +700,12 @@ pub fn split_swaps(points: &mut Vec<TrackPoint>, params: &SplitParams) -> usize 
     miss.sort_by_key(|r| (r.1, r.0));
     for frame in miss.chunk_by(|a, b| a.1 == b.1) {
         for r in frame {
-            let (mut ex, mut ey): (Vec<f64>, Vec<f64>) = frame
+            let (ex, ey): (Vec<f64>, Vec<f64>) = frame
                 .iter()
                 .filter(|o| o.0 != r.0 && (o.2 - r.2).powi(2) + (o.3 - r.3).powi(2) <= r2)
                 .map(|o| (o.4, o.5))
                 .unzip();
-            let (mx, my) = if ex.len() >= 2 { (median_mut(&mut ex), median_mut(&mut ey)) } else { (0.0, 0.0) };
+            let (mx, my) = if ex.len() >= 2 { (median(ex), median(ey)) } else { (0.0, 0.0) };
             candidate[r.0] = (r.4 - mx).hypot(r.5 - my) > params.residual_px;
         }
     }
@@ -763,12 +763,6 @@ fn track_runs(points: &[TrackPoint]) -> Vec<(usize, usize)> {
             Some((s, run.len()))
         })
         .collect()
-}
-
-fn median_mut(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    0.5 * (v[(n - 1) / 2] + v[n / 2])
 }
 
 /// The default search range of the linker, in radii of the small spheres: at the plate's
