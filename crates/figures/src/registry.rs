@@ -67,6 +67,29 @@ mod tests {
     }
 
     #[test]
+    fn fig03_alone_plans_every_run_of_its_diameter_ratio() {
+        // its calibration is over every ratio-2 run of the preset, with or without `--only`
+        for q in Quality::ALL {
+            let alone = crate::Plan::new(&[find("fig03_repro").unwrap()], q).unwrap();
+            let figs: Vec<&Figure> = all().iter().collect();
+            let whole = crate::Plan::new(&figs, q).unwrap();
+            let ratio_two = |config: &str| {
+                let v = granseg_physics::config::RunConfig::from_toml(config).unwrap().validate().unwrap();
+                (v.sample.d_large_m / v.sample.d_small_m - 2.0).abs() < 0.02
+            };
+            let keys = |p: &crate::Plan, keep: &dyn Fn(&str) -> bool| -> Vec<String> {
+                p.runs.iter().filter(|r| keep(&r.config)).map(|r| r.key.clone()).collect()
+            };
+            assert_eq!(keys(&alone, &|_| true), keys(&whole, &ratio_two), "{q}");
+            // and more than its own sample's points: the typical sample's runs (128 large) too
+            let typical = |config: &str| {
+                granseg_physics::config::RunConfig::from_toml(config).unwrap().validate().unwrap().sample.n_large == 128
+            };
+            assert!(!keys(&alone, &typical).is_empty(), "{q}");
+        }
+    }
+
+    #[test]
     fn runs_are_shared_between_figures() {
         let figs: Vec<&Figure> = all().iter().collect();
         let plan = crate::Plan::new(&figs, Quality::Smoke).unwrap();

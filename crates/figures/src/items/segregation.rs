@@ -62,9 +62,22 @@ const MARKERS: [Marker; 3] = [Marker::Circle, Marker::Square, Marker::Triangle];
 
 // ---- Fig. 3 ------------------------------------------------------------------------------
 
+/// Fig. 3's own points, then every run of the other items whose sample has its diameter ratio:
+/// the cutoff calibration of its second panel is taken over all of them, so that the item gives
+/// the same file whether it is made alone (`--only fig03_repro`) or with the others.
 fn fig03_runs(q: Quality) -> Vec<RunSpec> {
-    gammas(q, 15.0).iter().flat_map(|&g| point_gamma(q, SampleId::Repro, Lateral::Walls, 15.0, g)).collect()
+    let mut runs: Vec<RunSpec> =
+        gammas(q, 15.0).iter().flat_map(|&g| point_gamma(q, SampleId::Repro, Lateral::Walls, 15.0, g)).collect();
+    let ratio = |s: SampleId| s.composition().map(|c| c.diameter_ratio).unwrap_or(f64::NAN);
+    let own = ratio(SampleId::Repro);
+    for figure in super::FIGURES.iter().filter(|f| f.id != FIG03_ID) {
+        runs.extend((figure.runs)(q).into_iter().filter(|r| (ratio(r.sample) / own - 1.0).abs() < 0.01));
+    }
+    runs
 }
+
+/// Fig. 3's id.
+const FIG03_ID: &str = "fig03_repro";
 
 fn fig03(ctx: &Context<'_>) -> Result<FigureOutput> {
     let q = ctx.quality;
@@ -354,7 +367,7 @@ fn calibration_arrays(cal: &Calibration, p3: &[Vec<f64>; 3]) -> Vec<Dataset> {
 }
 
 pub(crate) const FIG03: Figure = Figure {
-    id: "fig03_repro",
+    id: FIG03_ID,
     paper: "Fig. 3",
     label: "fig:repro",
     content: "n_t, n_b vs Γ at 15 Hz, 64 L + 1536 S, ratio 2: counts from synthetic images vs the height rule",
