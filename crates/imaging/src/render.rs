@@ -405,17 +405,40 @@ pub(crate) fn check_spheres(spheres: &[Sphere]) -> Result<()> {
     Ok(())
 }
 
-/// z-buffer pass: per sphere, loop over its bounding box.
+/// Side of the square tiles over which the rasteriser skips hidden spheres, pixels.
+const TILE: usize = 8;
+
+/// z-buffer pass: per sphere, loop over its bounding box, nearest sphere first, skipping the
+/// tiles of [`TILE`] × [`TILE`] pixels in which the sphere cannot show: every pixel of the tile
+/// already shows a surface, and the least depth ever written there lies in front of the sphere's
+/// nearest point. The result is that of drawing every sphere in the given order (a tie in depth
+/// goes to the sphere listed first): which tiles are skipped changes the work, not the pixels.
 pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut index = vec![NO_ID; w * h];
     let mut depth = vec![f64::NEG_INFINITY; w * h];
     let s = camera.px_per_metre;
     let mut disks = Vec::with_capacity(spheres.len());
+    let mut order: Vec<(f64, u32)> = Vec::with_capacity(spheres.len());
+    let mut centre_depth = Vec::with_capacity(spheres.len());
     for (k, sphere) in spheres.iter().enumerate() {
         let [col, row, d_c] = camera.project(sphere.center);
-        let r = sphere.radius * s;
-        disks.push(Disk { col, row, radius_px: r });
+        disks.push(Disk { col, row, radius_px: sphere.radius * s });
+        centre_depth.push(d_c);
+        order.push((d_c + sphere.radius, k as u32));
+    }
+    // nearest point first (ties by index): the tiles fill with near surfaces early
+    order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let (tw, th) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    // per tile: pixels still showing background, and the least depth written into it
+    let mut empty: Vec<u32> =
+        (0..tw * th).map(|t| (TILE.min(w - (t % tw) * TILE) * TILE.min(h - (t / tw) * TILE)) as u32).collect();
+    let mut least = vec![f64::INFINITY; tw * th];
+    let inv_s2 = 1.0 / (s * s);
+    for &(front, k) in &order {
+        let sphere = &spheres[k as usize];
+        let Disk { col, row, radius_px: r } = disks[k as usize];
+        let d_c = centre_depth[k as usize];
         // pixels whose centre (i + ½) lies in [col − r, col + r]
         let i0 = (col - r - 0.5).ceil().max(0.0);
         let i1 = (col + r - 0.5).floor().min(w as f64 - 1.0);
@@ -424,22 +447,35 @@ pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
         if i0 > i1 || j0 > j1 {
             continue;
         }
+        let (i0, i1, j0, j1) = (i0 as usize, i1 as usize, j0 as usize, j1 as usize);
         let r2 = r * r;
-        let inv_s2 = 1.0 / (s * s);
         let r_m2 = sphere.radius * sphere.radius;
-        for j in j0 as usize..=j1 as usize {
-            let dy = j as f64 + 0.5 - row;
-            let base = j * w;
-            for i in i0 as usize..=i1 as usize {
-                let dx = i as f64 + 0.5 - col;
-                let rho2 = dx * dx + dy * dy;
-                if rho2 > r2 {
+        for tj in j0 / TILE..=j1 / TILE {
+            for ti in i0 / TILE..=i1 / TILE {
+                let t = tj * tw + ti;
+                if empty[t] == 0 && front < least[t] {
                     continue;
                 }
-                let z = d_c + (r_m2 - rho2 * inv_s2).max(0.0).sqrt();
-                if z > depth[base + i] {
-                    depth[base + i] = z;
-                    index[base + i] = k as u32;
+                for j in j0.max(tj * TILE)..=j1.min(tj * TILE + TILE - 1) {
+                    let dy = j as f64 + 0.5 - row;
+                    let base = j * w;
+                    for i in i0.max(ti * TILE)..=i1.min(ti * TILE + TILE - 1) {
+                        let dx = i as f64 + 0.5 - col;
+                        let rho2 = dx * dx + dy * dy;
+                        if rho2 > r2 {
+                            continue;
+                        }
+                        let z = d_c + (r_m2 - rho2 * inv_s2).max(0.0).sqrt();
+                        let (d, q) = (depth[base + i], index[base + i]);
+                        if z > d || (z == d && k < q) {
+                            if q == NO_ID {
+                                empty[t] -= 1;
+                            }
+                            depth[base + i] = z;
+                            index[base + i] = k;
+                            least[t] = least[t].min(z);
+                        }
+                    }
                 }
             }
         }
