@@ -26,15 +26,16 @@
 //! Then the imperfections of [`Imperfections`] (blur, noise; the illumination is even), with the
 //! noise stream seeded per frame (`seed + frame index`).
 
+use std::sync::OnceLock;
+
 use image::GrayImage;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::error::{Error, Result, non_negative, positive};
 use crate::geometry::{Camera, Container, Sizes, Sphere, View};
 use crate::render::{
-    IdBuffer, Imperfections, NO_ID, check_spheres, finish, focus_depth, gaussian_blur, gaussian_blur_band_add,
-    rasterise,
+    IdBuffer, Imperfections, NO_ID, check_spheres, focus_depth, gaussian_blur, gaussian_blur_band_add, rasterise,
 };
 
 /// Largest circle of confusion drawn, pixels: light from farther behind the focus plane is
@@ -245,54 +246,169 @@ pub fn render_frame(
         Focus::Depth(d) => d,
         Focus::Nearest => focus_depth(&raster.depth),
     };
-    let light = &options.light;
-    let halves = light.half_vectors();
-    // a bar direction whose n·h lies below this adds less than 1e-9 of full scale (n·h)^s to
-    // the highlight: not computed
-    let spot_floor = SPOT_NEGLIGIBLE.powf(1.0 / light.shininess);
-    // a whole exponent by multiplications (the default 25), the same value to rounding
-    let whole_shininess = (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as u32);
-    let mut values = vec![light.background as f32; w * h];
-    let mut coc = vec![0.0f32; w * h];
+    let shader = Shader::new(&options.light);
     let mut ids = vec![NO_ID; w * h];
+    let mut defocus = LayeredDefocus::new(w, h, options.imperfections.blur_sigma_px as f32);
+    // per row: the normal's horizontal and depth components, 1 where a sphere shows, the
+    // circle of confusion's radius, the light
+    let (mut nu_row, mut nd_row, mut on_row) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
+    let (mut coc_row, mut light_row) = (vec![0.0f32; w], vec![0.0f32; w]);
     for j in 0..h {
         for i in 0..w {
             let px = j * w + i;
             let k = raster.index[px];
             if k == NO_ID {
+                (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
                 continue;
             }
             let disk = raster.disks[k as usize];
             ids[px] = spheres[k as usize].id;
-            let [nu, nv, nd] = disk.normal_at(i, j);
-            let spot: f64 = halves
-                .iter()
-                .map(|hv| {
-                    let c = nu * hv[0] + nv * hv[1] + nd * hv[2];
-                    if c <= spot_floor {
-                        0.0
-                    } else if let Some(n) = whole_shininess {
-                        pow_whole(c, n)
-                    } else {
-                        c.powf(light.shininess)
-                    }
-                })
-                .sum::<f64>()
-                / halves.len() as f64;
-            values[px] = (light.ambient + light.lambert_gain * nd + light.spot_gain * spot) as f32;
+            // the bar's half vectors lie in the horizontal plane: n_v does not enter
+            let [nu, _, nd] = disk.normal_at(i, j);
+            (nu_row[i], nd_row[i], on_row[i]) = (nu as f32, nd as f32, 1.0);
             let behind = (z_ref - raster.depth[px]).max(0.0);
-            coc[px] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
+            coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
         }
+        shader.shade_row(&nu_row, &nd_row, &on_row, &mut light_row);
+        defocus.add_row(j, &light_row, &coc_row);
     }
-    if options.aperture_na > 0.0 {
-        values = layered_defocus(&values, &coc, w, h);
-    }
-    let im =
-        Imperfections { uneven: 0.0, seed: options.imperfections.seed.wrapping_add(index), ..options.imperfections };
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(im.seed);
-    let image = finish(values, camera, &im, &mut rng);
+    let values = defocus.finish();
+    let seed = options.imperfections.seed.wrapping_add(index);
+    let image = expose(&values, camera, options.imperfections.noise_sigma, seed);
     let ids = IdBuffer::from_vec(camera.width, camera.height, ids).expect("one id per pixel");
     Ok(MovieFrame { image, ids })
+}
+
+/// The bar light's shading law in f32, a row of pixels at a time (so that it vectorises).
+struct Shader {
+    /// The half vectors' horizontal and depth components.
+    halves: Vec<(f32, f32)>,
+    /// `n·h` at or below which a direction adds nothing ([`SPOT_NEGLIGIBLE`]).
+    floor: f32,
+    /// The shininess when it is a whole number up to 64 (raised by squaring).
+    whole: Option<u32>,
+    shininess: f32,
+    ambient: f32,
+    lambert_gain: f32,
+    spot_gain: f32,
+    background: f32,
+}
+
+impl Shader {
+    fn new(light: &BarLight) -> Shader {
+        Shader {
+            halves: light.half_vectors().iter().map(|h| (h[0] as f32, h[2] as f32)).collect(),
+            floor: SPOT_NEGLIGIBLE.powf(1.0 / light.shininess) as f32,
+            whole: (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as u32),
+            shininess: light.shininess as f32,
+            ambient: light.ambient as f32,
+            lambert_gain: light.lambert_gain as f32,
+            spot_gain: light.spot_gain as f32,
+            background: light.background as f32,
+        }
+    }
+
+    /// `out[i]`: the intensity of a surface of normal components `(nu[i], ·, nd[i])` where
+    /// `on[i]` is 1, the background where it is 0.
+    fn shade_row(&self, nu: &[f32], nd: &[f32], on: &[f32], out: &mut [f32]) {
+        match self.whole {
+            // the default exponent as a constant: the squarings unrolled, the row vectorised
+            Some(25) => self.shade_row_with(nu, nd, on, out, pow_25),
+            Some(n) => self.shade_row_with(nu, nd, on, out, |c| pow_whole(c, n)),
+            None => self.shade_row_with(nu, nd, on, out, |c| c.powf(self.shininess)),
+        }
+    }
+
+    #[inline(always)]
+    fn shade_row_with(&self, nu: &[f32], nd: &[f32], on: &[f32], out: &mut [f32], pow: impl Fn(f32) -> f32) {
+        out.fill(0.0);
+        for &(hx, hz) in &self.halves {
+            for ((o, &u), &d) in out.iter_mut().zip(nu).zip(nd) {
+                let c = u * hx + d * hz;
+                *o += pow(if c > self.floor { c } else { 0.0 });
+            }
+        }
+        let per_direction = self.spot_gain / self.halves.len() as f32;
+        for ((o, &d), &m) in out.iter_mut().zip(nd).zip(on) {
+            let v = self.ambient + self.lambert_gain * d + per_direction * *o;
+            *o = self.background + m * (v - self.background);
+        }
+    }
+}
+
+/// The camera's exposure of the light after the lens and the sensor's blur: additive Gaussian
+/// noise of σ `noise_sigma` (full scale 1), each pixel's drawn from a table of the normal
+/// distribution's 2^16 quantiles at (i + ½)/2^16 by 16 bits of a xoshiro256++ stream seeded
+/// with `seed` (four pixels per 64-bit draw; the tails beyond 4.3 σ are cut), then quantised to
+/// the nearest of 256 grey levels.
+fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayImage {
+    let grey = |v: f32| ((v * 255.0).clamp(0.0, 255.0) + 0.5) as u8;
+    let out: Vec<u8> = if noise_sigma > 0.0 {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let quantiles = normal_quantiles();
+        let g = noise_sigma as f32;
+        let mut out = vec![0u8; values.len()];
+        for (o, v) in out.chunks_mut(4).zip(values.chunks(4)) {
+            let mut bits = rng.next_u64();
+            for (o, &v) in o.iter_mut().zip(v) {
+                *o = grey(v + g * quantiles[(bits & 0xffff) as usize]);
+                bits >>= 16;
+            }
+        }
+        out
+    } else {
+        values.iter().map(|&v| grey(v)).collect()
+    };
+    GrayImage::from_raw(camera.width, camera.height, out).expect("buffer has w*h values")
+}
+
+/// The standard normal distribution's quantiles at the probabilities (i + ½)/2^16,
+/// i = 0 … 2^16 − 1 (computed once).
+fn normal_quantiles() -> &'static [f32] {
+    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = 1usize << 16;
+        (0..n).map(|i| normal_quantile((i as f64 + 0.5) / n as f64) as f32).collect()
+    })
+}
+
+/// The standard normal distribution's quantile at probability `p` (0 < p < 1), by Acklam's
+/// rational approximation (relative error below 1.2e-9).
+fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e+01,
+        2.209460984245205e+02,
+        -2.759285104469687e+02,
+        1.383577518672690e+02,
+        -3.066479806614716e+01,
+        2.506628277459239e+00,
+    ];
+    const B: [f64; 5] =
+        [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
+    const C: [f64; 6] = [
+        -7.784894002430293e-03,
+        -3.223964580411365e-01,
+        -2.400758277161838e+00,
+        -2.549732539343734e+00,
+        4.374664141464968e+00,
+        2.938163982698783e+00,
+    ];
+    const D: [f64; 4] = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    const P_LOW: f64 = 0.02425;
+    if p < P_LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - P_LOW {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
 }
 
 /// A whole movie: the camera (fixed for all frames) and the frames.
@@ -348,82 +464,121 @@ pub fn render_movie(
     Ok(Movie { camera, frames })
 }
 
-/// Depth of field in layers: levels of the circle-of-confusion radius a factor √2 apart from
-/// 0.5 px up to [`MAX_COC_PX`] (below 0.35 px a pixel stays sharp); each level's light blurred
-/// with σ = r/√2 (the uniform disk's second moment) and the layers added (light is conserved:
-/// the haze of the spheres behind adds to the sharp image of the wall layer). Levels of σ ≥ 2 px
-/// (surfaces at least 0.27 d_L behind the focus at the default aperture and 24 px per d_L) are
-/// blurred on a grid coarser by a power of two ([`blur_on_coarse_grid`]), the levels of one grid
-/// summed there and interpolated back once.
-fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> {
-    let levels: Vec<f32> = {
-        let mut v = Vec::new();
-        let mut r = 0.5f32;
-        while r <= MAX_COC_PX as f32 * 1.001 {
-            v.push(r);
-            r *= std::f32::consts::SQRT_2;
-        }
-        v
-    };
-    // the nearest level in log r: level l + 1 from r = 0.5 · 2^((l + ½)/2) on
-    let bounds: Vec<f32> = (0..levels.len() - 1).map(|l| 0.5 * 2f32.powf((l as f32 + 0.5) / 2.0)).collect();
-    let sigmas: Vec<f32> = levels.iter().map(|r| r / std::f32::consts::SQRT_2).collect();
-    // per level: the grid factor's log2 (0 for the levels blurred at full resolution)
-    let shift: Vec<u32> =
-        sigmas.iter().map(|&sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() }).collect();
-    let mut sum = vec![0.0f32; w * h];
-    // full-resolution levels: their pixels (row-major order); coarse ones: block sums
-    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); levels.len()];
-    let mut blocks: Vec<Vec<f32>> = vec![Vec::new(); levels.len()];
-    for j in 0..h {
-        for i in 0..w {
-            let k = j * w + i;
-            let (v, r) = (values[k], coc[k]);
-            if r < 0.35 {
-                sum[k] += v;
+/// The circle-of-confusion radii of the defocus levels, pixels: the sharp level, then a factor 2
+/// apart up to [`MAX_COC_PX`].
+const COC_LEVELS_PX: [f32; 6] = [0.0, 1.0, 2.0, 4.0, 8.0, 16.0];
+
+/// Depth of field and the sensor's blur in one pass of layers. A pixel whose circle of confusion
+/// has radius r (a uniform disk: second moment r²/2 per axis) behind a sensor blur of σ_s is
+/// spread with the second moment σ_s² + r²/2. The levels [`COC_LEVELS_PX`] are blurred with
+/// Gaussians of σ_l² = σ_s² + r_l²/2, and each pixel's light is shared between the two levels
+/// about its r, linearly in r², so that its spread keeps its own second moment (light is
+/// conserved: the haze of the spheres behind adds to the sharp image of the wall layer). Every
+/// pixel is blurred once. Levels of σ ≥ 2 px (r ≥ 4 px: surfaces at least 0.56 d_L behind the
+/// focus at the default aperture and 24 px per d_L) are blurred on a grid coarser by a power of
+/// two ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
+/// once; the others at full resolution over the rows they light.
+struct LayeredDefocus {
+    w: usize,
+    h: usize,
+    /// Per level: σ of its blur, pixels.
+    sigmas: [f32; COC_LEVELS_PX.len()],
+    /// Per level: the grid factor's log2 (0 for the levels blurred at full resolution).
+    shift: [u32; COC_LEVELS_PX.len()],
+    /// Per level: the light of a full-resolution level (the whole image), or the block sums of
+    /// a coarse one.
+    light: Vec<Vec<f32>>,
+    /// Per level: the width of its grid.
+    grid_w: [usize; COC_LEVELS_PX.len()],
+    /// Per level: the first and last row it lights (first > last: none).
+    rows: [(usize, usize); COC_LEVELS_PX.len()],
+}
+
+impl LayeredDefocus {
+    fn new(w: usize, h: usize, sensor_sigma: f32) -> LayeredDefocus {
+        let sigmas = COC_LEVELS_PX.map(|r| (sensor_sigma * sensor_sigma + 0.5 * r * r).sqrt());
+        let shift = sigmas.map(|sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() });
+        let light = shift
+            .iter()
+            .map(|&sh| {
+                let f = 1usize << sh;
+                vec![0.0f32; w.div_ceil(f) * h.div_ceil(f)]
+            })
+            .collect();
+        let grid_w = shift.map(|sh| w.div_ceil(1 << sh));
+        LayeredDefocus { w, h, sigmas, shift, light, grid_w, rows: [(usize::MAX, 0); COC_LEVELS_PX.len()] }
+    }
+
+    /// Adds row `j`: its light and its circles of confusion (radii, pixels).
+    fn add_row(&mut self, j: usize, light: &[f32], coc: &[f32]) {
+        let top = COC_LEVELS_PX.len() - 1;
+        let mut lit = [false; COC_LEVELS_PX.len()];
+        for (i, (&v, &r)) in light.iter().zip(coc).enumerate() {
+            if r == 0.0 {
+                // in focus (and the background)
+                self.deposit(0, i, j, v);
+                lit[0] = true;
                 continue;
             }
-            let l = bounds.partition_point(|&b| b <= r);
-            if shift[l] == 0 {
-                pixels[l].push(k as u32);
-            } else {
-                let f = 1usize << shift[l];
-                let cw = w.div_ceil(f);
-                if blocks[l].is_empty() {
-                    blocks[l] = vec![0.0; cw * h.div_ceil(f)];
-                }
-                blocks[l][(j >> shift[l]) * cw + (i >> shift[l])] += v;
+            let r = r.min(COC_LEVELS_PX[top]);
+            // the level at or below r: 0 below 1 px, else 1 + ⌊log2 r⌋ (the levels are powers of two)
+            let l = if r < 1.0 { 0 } else { ((r.to_bits() >> 23) as usize - 126).min(top) };
+            let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[(l + 1).min(top)]);
+            let t = if l == top || r == a { 0.0 } else { (r * r - a * a) / (b * b - a * a) };
+            self.deposit(l, i, j, (1.0 - t) * v);
+            lit[l] = true;
+            if t > 0.0 {
+                self.deposit(l + 1, i, j, t * v);
+                lit[l + 1] = true;
+            }
+        }
+        for (r, &on) in self.rows.iter_mut().zip(&lit) {
+            if on {
+                *r = (r.0.min(j), j);
             }
         }
     }
-    // levels blurred at full resolution are added straight into the sum, each over the rows it
-    // lights; the coarse ones of the same grid are blurred there and summed before they are
-    // interpolated back once
-    for (l, px) in pixels.iter().enumerate() {
-        let (Some(&first), Some(&last)) = (px.first(), px.last()) else { continue };
-        let (lo, hi) = (first as usize / w, last as usize / w);
-        let mut band = vec![0.0f32; (hi - lo + 1) * w];
-        for &k in px {
-            band[k as usize - lo * w] = values[k as usize];
-        }
-        gaussian_blur_band_add(&band, lo, w, h, sigmas[l], &mut sum);
+
+    #[inline(always)]
+    fn deposit(&mut self, l: usize, i: usize, j: usize, v: f32) {
+        let sh = self.shift[l];
+        self.light[l][(j >> sh) * self.grid_w[l] + (i >> sh)] += v;
     }
-    let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
-    for (l, grid) in blocks.into_iter().enumerate() {
-        if grid.is_empty() {
-            continue;
+
+    /// The image after the lens and the sensor's blur.
+    fn finish(self) -> Vec<f32> {
+        let (w, h) = (self.w, self.h);
+        let mut sum = vec![0.0f32; w * h];
+        // full-resolution levels blurred and added straight into the sum, each over the rows
+        // it lights (a level of σ 0, the sharp one without a sensor blur, added as it is); the
+        // coarse ones of the same grid blurred there and summed before they are interpolated
+        // back once
+        let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
+        for (l, light) in self.light.into_iter().enumerate() {
+            let (lo, hi) = self.rows[l];
+            if lo > hi {
+                continue;
+            }
+            if self.shift[l] == 0 {
+                if self.sigmas[l] == 0.0 {
+                    sum.iter_mut().zip(&light).for_each(|(s, v)| *s += v);
+                } else {
+                    gaussian_blur_band_add(&light[lo * w..(hi + 1) * w], lo, w, h, self.sigmas[l], &mut sum);
+                }
+                continue;
+            }
+            let f = 1usize << self.shift[l];
+            let blurred = blur_on_coarse_grid(light, w, h, f, self.sigmas[l]);
+            match coarse.iter_mut().find(|(g, _)| *g == f) {
+                Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
+                None => coarse.push((f, blurred)),
+            }
         }
-        let f = 1usize << shift[l];
-        let blurred = blur_on_coarse_grid(grid, w, h, f, sigmas[l]);
-        match coarse.iter_mut().find(|(g, _)| *g == f) {
-            Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
-            None => coarse.push((f, blurred)),
+        for (f, grid) in coarse {
+            add_interpolated(&grid, w, h, f, &mut sum);
         }
+        sum
     }
-    for (f, grid) in coarse {
-        add_interpolated(&grid, w, h, f, &mut sum);
-    }
-    sum
 }
 
 /// The grid factor of a blur of σ ≥ 2 px: f = 2^⌊log2 σ⌋, at most 8.
@@ -431,16 +586,29 @@ fn coarse_factor(sigma: f32) -> usize {
     (1usize << (sigma.log2().floor() as u32)).min(8)
 }
 
-/// `x^n` for n ≥ 0 by squaring, inlined (`powi` calls a runtime routine per pixel).
-#[inline]
-fn pow_whole(mut x: f64, mut n: u32) -> f64 {
+/// `x^25` by the multiplications of [`pow_whole`] (the same bits), written out.
+#[inline(always)]
+fn pow_25(x: f32) -> f32 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let x16 = x8 * x8;
+    x * x8 * x16
+}
+
+/// `x^n` for n ≥ 0 by squaring, inlined (`powi` calls a runtime routine per pixel; a constant
+/// `n` unrolls).
+#[inline(always)]
+fn pow_whole(mut x: f32, mut n: u32) -> f32 {
     let mut acc = 1.0;
     while n > 0 {
         if n & 1 == 1 {
             acc *= x;
         }
-        x *= x;
         n >>= 1;
+        if n > 0 {
+            x *= x;
+        }
     }
     acc
 }
