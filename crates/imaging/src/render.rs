@@ -798,19 +798,19 @@ pub(crate) fn gaussian_blur_band_add(band: &[f32], row0: usize, w: usize, h: usi
     let lit: Vec<bool> = band.chunks_exact(w).map(|row| row.iter().any(|&v| v != 0.0)).collect();
     // horizontal pass, lit rows only (a dark row stays dark)
     let mut tmp = vec![0.0f32; n * w];
+    let mut row_taps: Vec<&[f32]> = vec![&[]; kernel.len()];
     for (j, row) in band.chunks_exact(w).enumerate() {
         if !lit[j] {
             continue;
         }
         let dst = &mut tmp[j * w..(j + 1) * w];
-        // the interior term by term along the row (each pixel's sum in the kernel's order)
+        // the interior along the row (each pixel's sum in the kernel's order)
         if w > 2 * half {
-            let interior = &mut dst[half..w - half];
-            for (k, &kv) in kernel.iter().enumerate() {
-                for (d, &v) in interior.iter_mut().zip(&row[k..k + w - 2 * half]) {
-                    *d += v * kv;
-                }
+            let m = w - 2 * half;
+            for (k, tap) in row_taps.iter_mut().enumerate() {
+                *tap = &row[k..k + m];
             }
+            convolve(&row_taps, &kernel, &mut dst[half..w - half]);
         }
         for i in (0..w).filter(|&i| i < half || i + half >= w) {
             let mut acc = 0.0f32;
@@ -824,24 +824,58 @@ pub(crate) fn gaussian_blur_band_add(band: &[f32], row0: usize, w: usize, h: usi
     // vertical pass: output row j from rows j - half ..= j + half (clamped to the image)
     let lit_row = |y: usize| y >= row0 && y < row0 + n && lit[y - row0];
     let mut acc = vec![0.0f32; w];
+    let dark = vec![0.0f32; w];
+    let mut column_taps: Vec<&[f32]> = vec![&[]; kernel.len()];
     for j in row0.saturating_sub(half)..(row0 + n + half).min(h) {
         let (lo, hi) = (j.saturating_sub(half), (j + half).min(h - 1));
         if !(lo..=hi).any(lit_row) {
             continue;
         }
-        acc.iter_mut().for_each(|a| *a = 0.0);
-        for (k, &kv) in kernel.iter().enumerate() {
+        // a dark row adds zeros, which change no sum
+        for (k, tap) in column_taps.iter_mut().enumerate() {
             let y = (j + k).saturating_sub(half).min(h - 1);
-            if !lit_row(y) {
-                continue;
-            }
-            for (a, &t) in acc.iter_mut().zip(&tmp[(y - row0) * w..(y - row0 + 1) * w]) {
-                *a += t * kv;
-            }
+            *tap = if lit_row(y) { &tmp[(y - row0) * w..(y - row0 + 1) * w] } else { &dark };
         }
+        convolve(&column_taps, &kernel, &mut acc);
         for (o, a) in out[j * w..(j + 1) * w].iter_mut().zip(&acc) {
             *o += a;
         }
+    }
+}
+
+/// `out[x] = Σ_k kernel[k] · taps[k][x]`, summed from zero in the kernel's order (`taps`: one
+/// slice per tap, each at least as long as `out`). Kernels of 3 to 9 taps (σ up to 4 px) are
+/// unrolled, so that the loop over `out` vectorises with each sum kept in a register; longer
+/// ones are added tap by tap: the same sums in the same order, the same bits.
+fn convolve(taps: &[&[f32]], kernel: &[f32], out: &mut [f32]) {
+    match kernel.len() {
+        3 => convolve_n::<3>(taps, kernel, out),
+        5 => convolve_n::<5>(taps, kernel, out),
+        7 => convolve_n::<7>(taps, kernel, out),
+        9 => convolve_n::<9>(taps, kernel, out),
+        _ => {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            for (tap, &kv) in taps.iter().zip(kernel) {
+                for (o, &v) in out.iter_mut().zip(tap.iter()) {
+                    *o += v * kv;
+                }
+            }
+        }
+    }
+}
+
+/// [`convolve`] for a kernel of `N` taps, unrolled so that the loop over `out` vectorises.
+#[inline(always)]
+fn convolve_n<const N: usize>(taps: &[&[f32]], kernel: &[f32], out: &mut [f32]) {
+    let n = out.len();
+    let k: [f32; N] = kernel.try_into().expect("a kernel of N taps");
+    let taps: [&[f32]; N] = std::array::from_fn(|t| &taps[t][..n]);
+    for (x, o) in out.iter_mut().enumerate() {
+        let mut a = 0.0f32;
+        for t in 0..N {
+            a += taps[t][x] * k[t];
+        }
+        *o = a;
     }
 }
 
