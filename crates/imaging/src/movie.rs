@@ -248,12 +248,14 @@ pub fn render_frame(
     };
     let shader = Shader::new(&options.light);
     let mut ids = vec![NO_ID; w * h];
-    let mut defocus = LayeredDefocus::new(w, h, options.imperfections.blur_sigma_px as f32);
+    let background = options.light.background as f32;
+    let mut defocus = LayeredDefocus::new(w, h, options.imperfections.blur_sigma_px as f32, background);
     // per row: the normal's horizontal and depth components, 1 where a sphere shows, the
     // circle of confusion's radius, the light
     let (mut nu_row, mut nd_row, mut on_row) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
     let (mut coc_row, mut light_row) = (vec![0.0f32; w], vec![0.0f32; w]);
     for j in 0..h {
+        let mut shows = false;
         for i in 0..w {
             let px = j * w + i;
             let k = raster.index[px];
@@ -261,6 +263,7 @@ pub fn render_frame(
                 (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
                 continue;
             }
+            shows = true;
             let disk = raster.disks[k as usize];
             ids[px] = spheres[k as usize].id;
             // the bar's half vectors lie in the horizontal plane: n_v does not enter
@@ -269,8 +272,11 @@ pub fn render_frame(
             let behind = (z_ref - raster.depth[px]).max(0.0);
             coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
         }
-        shader.shade_row(&nu_row, &nd_row, &on_row, &mut light_row);
-        defocus.add_row(j, &light_row, &coc_row);
+        // a row of background adds nothing above the background
+        if shows {
+            shader.shade_row(&nu_row, &nd_row, &on_row, &mut light_row);
+            defocus.add_row(j, &light_row, &on_row, &coc_row);
+        }
     }
     let values = defocus.finish();
     let seed = options.imperfections.seed.wrapping_add(index);
@@ -308,8 +314,8 @@ impl Shader {
         }
     }
 
-    /// `out[i]`: the intensity of a surface of normal components `(nu[i], ·, nd[i])` where
-    /// `on[i]` is 1, the background where it is 0.
+    /// `out[i]`: the intensity above the background's of a surface of normal components
+    /// `(nu[i], ·, nd[i])` where `on[i]` is 1, 0 where it is 0 (the background).
     fn shade_row(&self, nu: &[f32], nd: &[f32], on: &[f32], out: &mut [f32]) {
         match self.whole {
             // the default exponent as a constant: the squarings unrolled, the row vectorised
@@ -331,7 +337,7 @@ impl Shader {
         let per_direction = self.spot_gain / self.halves.len() as f32;
         for ((o, &d), &m) in out.iter_mut().zip(nd).zip(on) {
             let v = self.ambient + self.lambert_gain * d + per_direction * *o;
-            *o = self.background + m * (v - self.background);
+            *o = m * (v - self.background);
         }
     }
 }
@@ -490,12 +496,14 @@ struct LayeredDefocus {
     light: Vec<Vec<f32>>,
     /// Per level: the width of its grid.
     grid_w: [usize; COC_LEVELS_PX.len()],
+    /// The background's level.
+    background: f32,
     /// Per level: the first and last row it lights (first > last: none).
     rows: [(usize, usize); COC_LEVELS_PX.len()],
 }
 
 impl LayeredDefocus {
-    fn new(w: usize, h: usize, sensor_sigma: f32) -> LayeredDefocus {
+    fn new(w: usize, h: usize, sensor_sigma: f32, background: f32) -> LayeredDefocus {
         let sigmas = COC_LEVELS_PX.map(|r| (sensor_sigma * sensor_sigma + 0.5 * r * r).sqrt());
         let shift = sigmas.map(|sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() });
         let light = shift
@@ -506,20 +514,30 @@ impl LayeredDefocus {
             })
             .collect();
         let grid_w = shift.map(|sh| w.div_ceil(1 << sh));
-        LayeredDefocus { w, h, sigmas, shift, light, grid_w, rows: [(usize::MAX, 0); COC_LEVELS_PX.len()] }
+        LayeredDefocus { w, h, sigmas, shift, light, grid_w, background, rows: [(usize::MAX, 0); COC_LEVELS_PX.len()] }
     }
 
-    /// Adds row `j`: its light and its circles of confusion (radii, pixels).
-    fn add_row(&mut self, j: usize, light: &[f32], coc: &[f32]) {
+    /// Adds row `j`: the light above the background, `on` (1 where a sphere shows, 0 on the
+    /// background) and the circles of confusion (radii, pixels). The image is the background
+    /// level plus every level's blur of its light, so a sphere's pixel brings its whole light
+    /// to its levels and takes the background's level from the sharp level (which spreads the
+    /// background): a row of background adds nothing.
+    fn add_row(&mut self, j: usize, light: &[f32], on: &[f32], coc: &[f32]) {
         let top = COC_LEVELS_PX.len() - 1;
         let mut lit = [false; COC_LEVELS_PX.len()];
-        for (i, (&v, &r)) in light.iter().zip(coc).enumerate() {
-            if r == 0.0 {
-                // in focus (and the background)
-                self.deposit(0, i, j, v);
-                lit[0] = true;
+        for (i, ((&v, &r), &m)) in light.iter().zip(coc).zip(on).enumerate() {
+            if m == 0.0 {
+                // the background
                 continue;
             }
+            lit[0] = true;
+            if r == 0.0 {
+                // in focus: the sharp level spreads it like the background
+                self.deposit(0, i, j, v);
+                continue;
+            }
+            self.deposit(0, i, j, -self.background);
+            let v = v + self.background;
             let r = r.min(COC_LEVELS_PX[top]);
             // the level at or below r: 0 below 1 px, else 1 + ⌊log2 r⌋ (the levels are powers of two)
             let l = if r < 1.0 { 0 } else { ((r.to_bits() >> 23) as usize - 126).min(top) };
@@ -545,10 +563,11 @@ impl LayeredDefocus {
         self.light[l][(j >> sh) * self.grid_w[l] + (i >> sh)] += v;
     }
 
-    /// The image after the lens and the sensor's blur.
+    /// The image after the lens and the sensor's blur: the background's level (a uniform level
+    /// stays itself when blurred) plus every level's blur over the rows it lights.
     fn finish(self) -> Vec<f32> {
         let (w, h) = (self.w, self.h);
-        let mut sum = vec![0.0f32; w * h];
+        let mut sum = vec![self.background; w * h];
         // full-resolution levels blurred and added straight into the sum, each over the rows
         // it lights (a level of σ 0, the sharp one without a sensor blur, added as it is); the
         // coarse ones of the same grid blurred there and summed before they are interpolated

@@ -256,6 +256,23 @@ impl Detector {
                 if v < floor {
                     continue;
                 }
+                let k = j * w + i;
+                if i > 0 && j > 0 && i + 1 < w && j + 1 < h {
+                    // inside the frame: the rule below, neighbour by neighbour (the earlier ones
+                    // in row-major order must be darker, the later ones not brighter)
+                    let is_max = sm[k - 1] < v
+                        && sm[k + 1] <= v
+                        && sm[k - w] < v
+                        && sm[k + w] <= v
+                        && sm[k - w - 1] < v
+                        && sm[k - w + 1] < v
+                        && sm[k + w - 1] <= v
+                        && sm[k + w + 1] <= v;
+                    if is_max {
+                        maxima.push((v, k));
+                    }
+                    continue;
+                }
                 let mut is_max = true;
                 'n: for dj in -m..=m {
                     for di in -m..=m {
