@@ -87,6 +87,25 @@ fn ring() -> &'static [(f64, f64); 16] {
     &R
 }
 
+/// The pixels `(ci + di, cj + dj)` with `di² + dj² ≤ r²` that lie in a `w` × `h` image, as
+/// rows `(j, first column, last column)` in the order of `dj`, each row's columns ascending.
+fn disk_rows(w: usize, h: usize, ci: i64, cj: i64, r: f64) -> impl Iterator<Item = (usize, usize, usize)> {
+    let ri = r.ceil() as i64;
+    (-ri..=ri).filter_map(move |dj| {
+        let j = cj + dj;
+        if j < 0 || j >= h as i64 {
+            return None;
+        }
+        // the widest |di| in the disk on this row
+        let mut m = ri;
+        while m >= 0 && ((m * m + dj * dj) as f64) > r * r {
+            m -= 1;
+        }
+        let (lo, hi) = ((ci - m).max(0), (ci + m).min(w as i64 - 1));
+        (m >= 0 && lo <= hi).then_some((j as usize, lo as usize, hi as usize))
+    })
+}
+
 /// One feature found in a frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Feature {
@@ -209,36 +228,37 @@ impl Detector {
     /// Median over 8 directions of the distance from `(x, y)` to where the light falls below
     /// the edge level.
     fn radius(&self, sm: &[f32], w: usize, h: usize, x: f64, y: f64) -> f64 {
-        let mut r: Vec<f64> = (0..8)
-            .map(|k| {
-                let (dx, dy) = directions()[k];
-                let (mut t, mut min, mut at_min) = (0.0, f64::INFINITY, 0.0);
-                while t < self.max_radius_px {
-                    let (px, py) = (x + t * dx, y + t * dy);
-                    if px < 0.0 || py < 0.0 || px >= w as f64 || py >= h as f64 {
-                        at_min = t;
-                        break;
-                    }
-                    let v = f64::from(sm[py as usize * w + px as usize]);
-                    if v < self.edge_level {
-                        at_min = t;
-                        break;
-                    }
-                    if v < min {
-                        (min, at_min) = (v, t);
-                    } else if v > min + SEAM_RISE {
-                        // past the dark seam to a neighbour
-                        break;
-                    }
-                    t += 0.5;
-                    at_min = at_min.max(0.0);
+        // a walk that cannot leave the image needs no test of its position
+        let m = self.max_radius_px;
+        let inside = x - m >= 0.0 && y - m >= 0.0 && x + m < w as f64 && y + m < h as f64;
+        let mut r: [f64; 8] = std::array::from_fn(|k| {
+            let (dx, dy) = directions()[k];
+            let (mut t, mut min, mut at_min) = (0.0, f64::INFINITY, 0.0);
+            while t < self.max_radius_px {
+                let (px, py) = (x + t * dx, y + t * dy);
+                if !inside && (px < 0.0 || py < 0.0 || px >= w as f64 || py >= h as f64) {
+                    at_min = t;
+                    break;
                 }
-                if t >= self.max_radius_px {
-                    at_min = self.max_radius_px;
+                let v = f64::from(sm[py as usize * w + px as usize]);
+                if v < self.edge_level {
+                    at_min = t;
+                    break;
                 }
-                at_min
-            })
-            .collect();
+                if v < min {
+                    (min, at_min) = (v, t);
+                } else if v > min + SEAM_RISE {
+                    // past the dark seam to a neighbour
+                    break;
+                }
+                t += 0.5;
+                at_min = at_min.max(0.0);
+            }
+            if t >= self.max_radius_px {
+                at_min = self.max_radius_px;
+            }
+            at_min
+        });
         r.sort_by(f64::total_cmp);
         0.5 * (r[3] + r[4])
     }
@@ -250,45 +270,46 @@ impl Detector {
         let floor = self.peak_min[0].min(self.peak_min[1]) as f32;
         let m = 1i64;
         let mut maxima: Vec<(f32, usize)> = Vec::new();
+        // a local maximum: the 3 × 3 neighbours earlier in row-major order darker, the later
+        // ones not brighter (ties go to the first pixel in row-major order)
+        let is_max_at = |i: usize, j: usize, v: f32| {
+            for dj in -m..=m {
+                for di in -m..=m {
+                    let (x, y) = (i as i64 + di, j as i64 + dj);
+                    if (di, dj) == (0, 0) || x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                        continue;
+                    }
+                    let u = sm[y as usize * w + x as usize];
+                    if u > v || (u == v && (y as usize * w + x as usize) < j * w + i) {
+                        return false;
+                    }
+                }
+            }
+            true
+        };
         for j in 0..h {
-            for i in 0..w {
-                let v = sm[j * w + i];
-                if v < floor {
-                    continue;
-                }
-                let k = j * w + i;
-                if i > 0 && j > 0 && i + 1 < w && j + 1 < h {
-                    // inside the frame: the rule below, neighbour by neighbour (the earlier ones
-                    // in row-major order must be darker, the later ones not brighter)
-                    let is_max = sm[k - 1] < v
-                        && sm[k + 1] <= v
-                        && sm[k - w] < v
-                        && sm[k + w] <= v
-                        && sm[k - w - 1] < v
-                        && sm[k - w + 1] < v
-                        && sm[k + w - 1] <= v
-                        && sm[k + w + 1] <= v;
-                    if is_max {
-                        maxima.push((v, k));
-                    }
-                    continue;
-                }
-                let mut is_max = true;
-                'n: for dj in -m..=m {
-                    for di in -m..=m {
-                        let (x, y) = (i as i64 + di, j as i64 + dj);
-                        if (di, dj) == (0, 0) || x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
-                            continue;
-                        }
-                        let u = sm[y as usize * w + x as usize];
-                        // ties go to the first pixel in row-major order
-                        if u > v || (u == v && (y as usize * w + x as usize) < j * w + i) {
-                            is_max = false;
-                            break 'n;
-                        }
+            if j == 0 || j + 1 == h || w < 3 {
+                for i in 0..w {
+                    let v = sm[j * w + i];
+                    if v >= floor && is_max_at(i, j, v) {
+                        maxima.push((v, j * w + i));
                     }
                 }
-                if is_max {
+                continue;
+            }
+            let (up, row, down) = (&sm[(j - 1) * w..j * w], &sm[j * w..(j + 1) * w], &sm[(j + 1) * w..(j + 2) * w]);
+            for i in [0, w - 1] {
+                if row[i] >= floor && is_max_at(i, j, row[i]) {
+                    maxima.push((row[i], j * w + i));
+                }
+            }
+            // inside the frame: the same rule, neighbour by neighbour
+            for i in 1..w - 1 {
+                let v = row[i];
+                if v < floor || row[i - 1] >= v || row[i + 1] > v {
+                    continue;
+                }
+                if up[i - 1] < v && up[i] < v && up[i + 1] < v && down[i - 1] <= v && down[i] <= v && down[i + 1] <= v {
                     maxima.push((v, j * w + i));
                 }
             }
@@ -352,12 +373,14 @@ impl Detector {
     #[allow(clippy::too_many_arguments)]
     fn contrast(&self, sm: &[f32], w: usize, h: usize, x0: f64, y0: f64, peak: f64, class: SizeClass) -> f64 {
         let r = 0.6 * self.class_radius_px[class_index(class)];
+        // a ring that cannot leave the image needs no test of its points
+        let inside = x0 - r >= 0.0 && y0 - r >= 0.0 && x0 + r < w as f64 && y0 + r < h as f64;
         let mut sum = 0.0;
         let mut n = 0.0;
         for k in 0..16 {
             let (c, s) = ring()[k];
             let (x, y) = (x0 + r * c, y0 + r * s);
-            if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+            if !inside && (x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64) {
                 continue;
             }
             sum += f64::from(sm[y as usize * w + x as usize]);
@@ -371,35 +394,19 @@ impl Detector {
     fn spot_area(&self, sm: &[f32], w: usize, h: usize, x0: f64, y0: f64, peak: f64) -> f64 {
         let level = self.edge_level + 0.5 * (peak - self.edge_level);
         let r = self.centroid_radius_px[1];
-        let ri = r.ceil() as i64;
-        let (ci, cj) = (x0.floor() as i64, y0.floor() as i64);
         let mut n = 0.0;
-        for dj in -ri..=ri {
-            for di in -ri..=ri {
-                let (i, j) = (ci + di, cj + dj);
-                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || ((di * di + dj * dj) as f64) > r * r {
-                    continue;
-                }
-                if f64::from(sm[j as usize * w + i as usize]) >= level {
-                    n += 1.0;
-                }
-            }
+        for (j, lo, hi) in disk_rows(w, h, x0.floor() as i64, y0.floor() as i64, r) {
+            n += sm[j * w + lo..=j * w + hi].iter().filter(|&&v| f64::from(v) >= level).count() as f64;
         }
         n
     }
 
     #[allow(clippy::too_many_arguments)]
     fn centroid(&self, sm: &[f32], w: usize, h: usize, x0: f64, y0: f64, peak: f64, r: f64) -> (f64, f64) {
-        let ri = r.ceil() as i64;
-        let (ci, cj) = (x0.floor() as i64, y0.floor() as i64);
         let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
-        for dj in -ri..=ri {
-            for di in -ri..=ri {
-                let (i, j) = (ci + di, cj + dj);
-                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || ((di * di + dj * dj) as f64) > r * r {
-                    continue;
-                }
-                let v = f64::from(sm[j as usize * w + i as usize]) - 0.5 * peak;
+        for (j, lo, hi) in disk_rows(w, h, x0.floor() as i64, y0.floor() as i64, r) {
+            for (i, &v) in (lo..=hi).zip(&sm[j * w + lo..=j * w + hi]) {
+                let v = f64::from(v) - 0.5 * peak;
                 if v > 0.0 {
                     sw += v;
                     sx += v * (i as f64 + 0.5);
