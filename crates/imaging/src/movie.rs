@@ -389,8 +389,13 @@ fn normal_quantile(p: f64) -> f64 {
         -3.066479806614716e+01,
         2.506628277459239e+00,
     ];
-    const B: [f64; 5] =
-        [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
     const C: [f64; 6] = [
         -7.784894002430293e-03,
         -3.223964580411365e-01,
@@ -484,6 +489,21 @@ const COC_LEVELS_PX: [f32; 6] = [0.0, 1.0, 2.0, 4.0, 8.0, 16.0];
 /// focus at the default aperture and 24 px per d_L) are blurred on a grid coarser by a power of
 /// two ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
 /// once; the others at full resolution over the rows they light.
+/// The defocus levels about a circle of confusion of radius `r` px: `(l, t)`, the light shared
+/// `1 − t` to level `l` and `t` to level `l + 1` ([`COC_LEVELS_PX`]), so that
+/// `(1 − t) r_l² + t r_{l+1}² = r²`; radii beyond the last level are that level's.
+fn level_split(r: f32) -> (usize, f32) {
+    let top = COC_LEVELS_PX.len() - 1;
+    let r = r.min(COC_LEVELS_PX[top]);
+    // the level at or below r: 0 below 1 px, else 1 + ⌊log2 r⌋ (the levels are powers of two)
+    let l = if r < 1.0 { 0 } else { ((r.to_bits() >> 23) as usize - 126).min(top) };
+    if l == top || r == COC_LEVELS_PX[l] {
+        return (l, 0.0);
+    }
+    let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[l + 1]);
+    (l, (r * r - a * a) / (b * b - a * a))
+}
+
 struct LayeredDefocus {
     w: usize,
     h: usize,
@@ -523,7 +543,6 @@ impl LayeredDefocus {
     /// to its levels and takes the background's level from the sharp level (which spreads the
     /// background): a row of background adds nothing.
     fn add_row(&mut self, j: usize, light: &[f32], on: &[f32], coc: &[f32]) {
-        let top = COC_LEVELS_PX.len() - 1;
         let mut lit = [false; COC_LEVELS_PX.len()];
         for (i, ((&v, &r), &m)) in light.iter().zip(coc).zip(on).enumerate() {
             if m == 0.0 {
@@ -538,11 +557,7 @@ impl LayeredDefocus {
             }
             self.deposit(0, i, j, -self.background);
             let v = v + self.background;
-            let r = r.min(COC_LEVELS_PX[top]);
-            // the level at or below r: 0 below 1 px, else 1 + ⌊log2 r⌋ (the levels are powers of two)
-            let l = if r < 1.0 { 0 } else { ((r.to_bits() >> 23) as usize - 126).min(top) };
-            let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[(l + 1).min(top)]);
-            let t = if l == top || r == a { 0.0 } else { (r * r - a * a) / (b * b - a * a) };
+            let (l, t) = level_split(r);
             self.deposit(l, i, j, (1.0 - t) * v);
             lit[l] = true;
             if t > 0.0 {
@@ -725,6 +740,108 @@ mod tests {
         let s = Sphere { center: [0.005, 0.002, 0.005], radius: 0.001, id: 0 };
         let f = render_frame(&[s], &cam, &pin, Focus::Depth(0.0), 0).unwrap();
         assert_eq!(f.image.pixels().map(|p| p[0]).max().unwrap(), p0);
+    }
+
+    #[test]
+    fn light_is_shared_between_the_two_levels_about_its_circle_of_confusion() {
+        // levels 0, 1, 2, 4, 8, 16 px; the share keeps the second moment r²
+        assert_eq!(level_split(0.0), (0, 0.0));
+        assert_eq!(level_split(0.5), (0, 0.25));
+        assert_eq!(level_split(1.0), (1, 0.0));
+        let (l, t) = level_split(1.5);
+        assert_eq!(l, 1);
+        assert!((t - 1.25 / 3.0).abs() < 1e-6, "{t}");
+        assert_eq!(level_split(3.0), (2, 5.0 / 12.0));
+        assert_eq!(level_split(16.0), (5, 0.0));
+        assert_eq!(level_split(40.0), (5, 0.0));
+        for r in [0.3f32, 0.9, 1.7, 2.5, 5.0, 9.0, 15.9] {
+            let (l, t) = level_split(r);
+            let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[l + 1]);
+            assert!(((1.0 - t) * a * a + t * b * b - r * r).abs() < 1e-4 * r * r, "r {r}");
+            assert!((0.0..1.0).contains(&t), "r {r}: t {t}");
+        }
+    }
+
+    #[test]
+    fn defocus_conserves_light_and_leaves_the_background_level_alone() {
+        // a 60 × 50 px frame of background 0.02 with one row of sphere pixels: in focus, 1.5 px
+        // and 6 px out of focus (a full-resolution and a coarse level)
+        let (w, h) = (60usize, 50usize);
+        let mut d = LayeredDefocus::new(w, h, 0.7, 0.02);
+        let mut light = vec![0.0f32; w];
+        let mut on = vec![0.0f32; w];
+        let mut coc = vec![0.0f32; w];
+        for (i, r) in [(20usize, 0.0f32), (30, 1.5), (40, 6.0)] {
+            (light[i], on[i], coc[i]) = (0.3, 1.0, r);
+        }
+        d.add_row(25, &light, &on, &coc);
+        let out = d.finish();
+        // rows far from the light hold the background exactly
+        assert!(out[..8 * w].iter().chain(&out[44 * w..]).all(|&v| v == 0.02));
+        // the light above the background: three pixels of 0.3
+        let above: f64 = out.iter().map(|&v| f64::from(v) - 0.02).sum();
+        assert!((above - 0.9).abs() < 1e-4, "{above}");
+        // each spread about its own pixel, wider the farther out of focus (the defocused
+        // sphere's own pixel hides the background behind it and keeps little of its own light)
+        let peak = |i: usize| out[25 * w + i] - 0.02;
+        assert!(peak(20) > peak(30) && peak(30) > peak(40), "{} {} {}", peak(20), peak(30), peak(40));
+        // in focus, the sensor's blur alone: imageproc's kernel for σ 0.7 at its centre
+        let k = crate::render::gaussian_blur(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], 9, 1, 0.7)[4];
+        let k2 = crate::render::gaussian_blur(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], 1, 9, 0.7)[4];
+        assert!((peak(20) - 0.3 * k * k2).abs() < 1e-6, "{} vs {}", peak(20), 0.3 * k * k2);
+    }
+
+    #[test]
+    fn the_written_out_power_is_the_squarings_and_the_row_shading_is_the_bar_lights_law() {
+        for k in 0..=1000 {
+            let x = k as f32 / 1000.0;
+            assert_eq!(pow_25(x).to_bits(), pow_whole(x, 25).to_bits(), "x {x}");
+        }
+        let light = BarLight::default();
+        let shader = Shader::new(&light);
+        let nu: Vec<f32> = (0..41).map(|k| -1.0 + k as f32 / 20.0).collect();
+        let nv = 0.3f32;
+        let nd: Vec<f32> = nu.iter().map(|u| (1.0 - u * u - nv * nv).max(0.0).sqrt()).collect();
+        let mut on = vec![1.0f32; 41];
+        on[0] = 0.0;
+        let mut out = vec![0.0f32; 41];
+        shader.shade_row(&nu, &nd, &on, &mut out);
+        assert_eq!(out[0], 0.0);
+        for i in 1..41 {
+            let n = [f64::from(nu[i]), f64::from(nv), f64::from(nd[i])];
+            let law = light.shade(n) - light.background;
+            assert!((f64::from(out[i]) - law).abs() < 1e-5, "nu {}: {} vs {law}", nu[i], out[i]);
+        }
+    }
+
+    #[test]
+    fn noise_is_the_normal_distribution_by_its_quantiles() {
+        assert!(normal_quantile(0.5).abs() < 1e-12);
+        assert!((normal_quantile(0.975) - 1.959_963_985).abs() < 1e-8);
+        assert!((normal_quantile(0.025) + 1.959_963_985).abs() < 1e-8);
+        assert!((normal_quantile(0.841_344_746) - 1.0).abs() < 1e-8);
+        assert!((normal_quantile(1e-5) + 4.264_890_794).abs() < 1e-7);
+        let q = normal_quantiles();
+        assert_eq!(q.len(), 1 << 16);
+        assert!(q.windows(2).all(|p| p[0] < p[1]));
+        assert!(q.iter().zip(q.iter().rev()).all(|(a, b)| (a + b).abs() < 1e-6));
+        let var: f64 = q.iter().map(|&z| f64::from(z).powi(2)).sum::<f64>() / q.len() as f64;
+        // the tails beyond the extreme quantiles (4.33 σ) are cut
+        assert!((0.999..1.0).contains(&var), "{var}");
+        assert!((f64::from(q[q.len() - 1]) - 4.332).abs() < 0.01, "{}", q[q.len() - 1]);
+        // a flat field of 0.5 with σ 0.02: grey 127.5 ± 5.1 (and the quantisation's 1/12),
+        // the same bytes for the same seed
+        let cam = Camera::side(Container { lx: 0.02, ly: 0.01 }, [0.0, 0.02], 10_000.0).unwrap();
+        let flat = vec![0.5f32; (cam.width * cam.height) as usize];
+        assert_eq!(flat.len(), 40_000);
+        let a = expose(&flat, &cam, 0.02, 7);
+        assert_eq!(a.as_raw(), expose(&flat, &cam, 0.02, 7).as_raw());
+        assert_ne!(a.as_raw(), expose(&flat, &cam, 0.02, 8).as_raw());
+        let g: Vec<f64> = a.as_raw().iter().map(|&v| f64::from(v)).collect();
+        let mean = g.iter().sum::<f64>() / g.len() as f64;
+        let sd = (g.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / g.len() as f64).sqrt();
+        let expected = (5.1f64.powi(2) + 1.0 / 12.0).sqrt();
+        assert!((mean - 127.5).abs() < 0.1 && (sd - expected).abs() < 0.05 * expected, "{mean} {sd}");
     }
 
     #[test]

@@ -931,6 +931,33 @@ mod tests {
     }
 
     #[test]
+    fn hidden_spheres_do_not_show_and_ties_go_to_the_sphere_listed_first() {
+        // a 20 × 20 px view nearly filled by two overlapping rows of large spheres at the wall, small
+        // spheres behind them (culled tile by tile), one in a gap between them; two equal
+        // spheres listed in either order
+        let camera = Camera::side(crate::geometry::Container { lx: 0.002, ly: 0.002 }, [0.0, 0.002], 10_000.0).unwrap();
+        let mut spheres = Vec::new();
+        for (n, (x, z)) in [(0.0005, 0.0005), (0.0015, 0.0005), (0.0005, 0.0015), (0.0015, 0.0015)].iter().enumerate() {
+            spheres.push(Sphere { center: [*x, 0.0006, *z], radius: 0.0006, id: n as u32 });
+        }
+        for (n, (x, z)) in [(0.0005, 0.0005), (0.0015, 0.0012), (0.001, 0.001)].iter().enumerate() {
+            spheres.push(Sphere { center: [*x, 0.003, *z], radius: 0.0002, id: 10 + n as u32 });
+        }
+        let raster = rasterise(&spheres, &camera);
+        let shown = |k: u32| raster.index.contains(&k);
+        assert!(shown(0) && shown(1) && shown(2) && shown(3));
+        assert!(!shown(4) && !shown(5), "behind the large ones");
+        assert!(shown(6), "in the gap between the four large ones");
+        let twin = Sphere { center: [0.001, 0.0005, 0.001], radius: 0.0003, id: 20 };
+        for (a, b) in [(20, 21), (21, 20)] {
+            let pair = [Sphere { id: a, ..twin }, Sphere { id: b, ..twin }];
+            let r = rasterise(&pair, &camera);
+            assert_eq!(r.index[10 * 20 + 10], 0, "the first listed");
+            assert!(!r.index.contains(&1));
+        }
+    }
+
+    #[test]
     fn band_blur_gives_imageprocs_bits() {
         // random light in a band of rows and a few isolated pixels, dark rows elsewhere; image
         // sides both above and below the kernel's length
