@@ -12,7 +12,7 @@
 //!
 //! Pure computation: no files. The caller stores the result (the run cache).
 
-use granseg_imaging::movie::{MovieOptions, render_movie};
+use granseg_imaging::movie::{MovieOptions, render_movie_images};
 use granseg_imaging::track::{
     CALIBRATION_GAP_FACTOR, DEFAULT_NET_CYCLES, LinkParams, NetVelocities, layer_stays, net_velocities, track_frames,
     track_series, wall_velocities,
@@ -274,7 +274,7 @@ pub fn film(name: &str, start: &FilmStart, validated: &Validated, seed: u64) -> 
     let plate: Vec<f64> = frames.iter().map(|fr| fr.plate_z_m).collect();
     let mut options = MovieOptions::default();
     options.imperfections.seed = seed;
-    let movie = render_movie(
+    let (camera, images) = render_movie_images(
         &spheres,
         &plate,
         View::Side,
@@ -284,8 +284,7 @@ pub fn film(name: &str, start: &FilmStart, validated: &Validated, seed: u64) -> 
         &options,
     )?;
     drop(spheres);
-    let s = movie.camera.px_per_metre;
-    let images: Vec<_> = movie.frames.into_iter().map(|fr| fr.image).collect();
+    let s = camera.px_per_metre;
     let params =
         LinkParams { search_range_px: start.search_range_small_radii * 0.5 * sizes.d_small * s, memory: start.memory };
     let w = start.layer_width_m;

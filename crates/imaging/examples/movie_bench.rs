@@ -1,5 +1,6 @@
 //! Renders side-view movie frames of the typical sample (128 large + 1024 small spheres
-//! deposited in the paper's tube) with the default movie options and detects their features: a
+//! deposited in the paper's tube) with the default movie options, one `FrameRenderer` for all
+//! frames and no id buffers (as the figures' runner films), and detects their features: a
 //! fixed load for measuring the movie renderer's and the detector's work (`valgrind
 //! --tool=callgrind` counts its instructions; docs/imaging.md, "Movies and tracking", "Cost").
 //!
@@ -9,7 +10,7 @@
 
 use std::time::Instant;
 
-use granseg_imaging::movie::{Focus, MovieOptions, render_frame};
+use granseg_imaging::movie::{Focus, FrameRenderer, MovieOptions};
 use granseg_imaging::track::Detector;
 use granseg_imaging::{Camera, Container, Sizes, packing};
 
@@ -34,6 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let camera = Camera::side(container, [-0.5 * sizes.d_large, 0.045 - 0.5 * sizes.d_large], s)?;
     let options = MovieOptions::default();
     let detector = Detector::calibrate(sizes, s, &options, 0.5 * sizes.d_large)?;
+    let mut renderer = FrameRenderer::new(&camera, &options)?;
     let (mut render_s, mut detect_s, mut features) = (0.0, 0.0, 0usize);
     for k in 0..frames {
         let lift = 1e-4 * k as f64;
@@ -46,14 +48,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         let t = Instant::now();
-        let f = render_frame(&moved, &camera, &options, Focus::Depth(0.0), k as u64)?;
+        let image = renderer.render_image(&moved, Focus::Depth(0.0), k as u64)?;
         render_s += t.elapsed().as_secs_f64();
         if let Some(d) = dump.as_mut() {
-            std::io::Write::write_all(d, f.image.as_raw())?;
+            std::io::Write::write_all(d, image.as_raw())?;
         }
         if detect {
             let t = Instant::now();
-            features += detector.detect(&f.image).len();
+            features += detector.detect(&image).len();
             detect_s += t.elapsed().as_secs_f64();
         }
     }

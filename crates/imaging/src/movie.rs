@@ -35,7 +35,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use crate::error::{Error, Result, non_negative, positive};
 use crate::geometry::{Camera, Container, Sizes, Sphere, View};
 use crate::render::{
-    IdBuffer, Imperfections, NO_ID, check_spheres, focus_depth, gaussian_blur, gaussian_blur_band_add, rasterise,
+    IdBuffer, Imperfections, NO_ID, Raster, check_spheres, focus_depth, gaussian_blur, gaussian_blur_band_add,
+    rasterise_into,
 };
 
 /// Largest circle of confusion drawn, pixels: light from farther behind the focus plane is
@@ -229,60 +230,118 @@ pub fn render_frame(
     focus: Focus,
     index: u64,
 ) -> Result<MovieFrame> {
-    check_spheres(spheres)?;
-    options.check()?;
-    let limit = crate::MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
-    if let Some(s) = spheres.iter().find(|s| s.radius * camera.px_per_metre > limit || s.radius.is_nan()) {
-        return Err(Error::InvalidParameter {
-            field: "sphere radius in pixels",
-            value: s.radius * camera.px_per_metre,
-            reason: "must be at most 4 times the image's larger side (MAX_RADIUS_IMAGE_SIZES)",
-        });
+    FrameRenderer::new(camera, options)?.render(spheres, focus, index)
+}
+
+/// Renders the frames of one camera under one set of options, keeping its buffers from frame to
+/// frame: the frames of [`render_frame`], byte for byte, without allocating the frame's work
+/// space again for every frame.
+pub struct FrameRenderer {
+    camera: Camera,
+    options: MovieOptions,
+    shader: Shader,
+    raster: Raster,
+    defocus: LayeredDefocus,
+    /// Per row: the normal's horizontal and depth components, 1 where a sphere shows, the
+    /// circle of confusion's radius, the light.
+    rows: [Vec<f32>; 5],
+    /// The image after the lens and the sensor's blur.
+    values: Vec<f32>,
+}
+
+impl std::fmt::Debug for FrameRenderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FrameRenderer").field("camera", &self.camera).field("options", &self.options).finish_non_exhaustive()
     }
-    let raster = rasterise(spheres, camera);
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let s = camera.px_per_metre;
-    let z_ref = match focus {
-        Focus::Depth(d) => d,
-        Focus::Nearest => focus_depth(&raster.depth),
-    };
-    let shader = Shader::new(&options.light);
-    let mut ids = vec![NO_ID; w * h];
-    let background = options.light.background as f32;
-    let mut defocus = LayeredDefocus::new(w, h, options.imperfections.blur_sigma_px as f32, background);
-    // per row: the normal's horizontal and depth components, 1 where a sphere shows, the
-    // circle of confusion's radius, the light
-    let (mut nu_row, mut nd_row, mut on_row) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
-    let (mut coc_row, mut light_row) = (vec![0.0f32; w], vec![0.0f32; w]);
-    for j in 0..h {
-        let mut shows = false;
-        for i in 0..w {
-            let px = j * w + i;
-            let k = raster.index[px];
-            if k == NO_ID {
-                (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
-                continue;
+}
+
+impl FrameRenderer {
+    /// A renderer of `camera`'s frames under `options` (checked here).
+    pub fn new(camera: &Camera, options: &MovieOptions) -> Result<FrameRenderer> {
+        options.check()?;
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let defocus = LayeredDefocus::new(
+            w,
+            h,
+            options.imperfections.blur_sigma_px as f32,
+            options.light.background as f32,
+        );
+        Ok(FrameRenderer {
+            camera: *camera,
+            options: *options,
+            shader: Shader::new(&options.light),
+            raster: Raster { index: Vec::new(), depth: Vec::new(), disks: Vec::new() },
+            defocus,
+            rows: std::array::from_fn(|_| vec![0.0f32; w]),
+            values: Vec::new(),
+        })
+    }
+
+    /// Frame number `index`: `spheres` focused as `focus` says, and which sphere each pixel
+    /// shows.
+    pub fn render(&mut self, spheres: &[Sphere], focus: Focus, index: u64) -> Result<MovieFrame> {
+        let (w, h) = (self.camera.width, self.camera.height);
+        let mut ids = vec![NO_ID; w as usize * h as usize];
+        let image = self.draw(spheres, focus, index, Some(&mut ids))?;
+        let ids = IdBuffer::from_vec(w, h, ids).expect("one id per pixel");
+        Ok(MovieFrame { image, ids })
+    }
+
+    /// The image of [`FrameRenderer::render`] alone (no id buffer).
+    pub fn render_image(&mut self, spheres: &[Sphere], focus: Focus, index: u64) -> Result<GrayImage> {
+        self.draw(spheres, focus, index, None)
+    }
+
+    fn draw(&mut self, spheres: &[Sphere], focus: Focus, index: u64, mut ids: Option<&mut Vec<u32>>) -> Result<GrayImage> {
+        let (camera, options) = (&self.camera, &self.options);
+        check_spheres(spheres)?;
+        let limit = crate::MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
+        if let Some(s) = spheres.iter().find(|s| s.radius * camera.px_per_metre > limit || s.radius.is_nan()) {
+            return Err(Error::InvalidParameter {
+                field: "sphere radius in pixels",
+                value: s.radius * camera.px_per_metre,
+                reason: "must be at most 4 times the image's larger side (MAX_RADIUS_IMAGE_SIZES)",
+            });
+        }
+        rasterise_into(spheres, camera, &mut self.raster);
+        let raster = &self.raster;
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let s = camera.px_per_metre;
+        let z_ref = match focus {
+            Focus::Depth(d) => d,
+            Focus::Nearest => focus_depth(&raster.depth),
+        };
+        let [nu_row, nd_row, on_row, coc_row, light_row] = &mut self.rows;
+        for j in 0..h {
+            let mut shows = false;
+            for i in 0..w {
+                let px = j * w + i;
+                let k = raster.index[px];
+                if k == NO_ID {
+                    (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
+                    continue;
+                }
+                shows = true;
+                let disk = raster.disks[k as usize];
+                if let Some(ids) = ids.as_deref_mut() {
+                    ids[px] = spheres[k as usize].id;
+                }
+                // the bar's half vectors lie in the horizontal plane: n_v does not enter
+                let [nu, _, nd] = disk.normal_at(i, j);
+                (nu_row[i], nd_row[i], on_row[i]) = (nu as f32, nd as f32, 1.0);
+                let behind = (z_ref - raster.depth[px]).max(0.0);
+                coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
             }
-            shows = true;
-            let disk = raster.disks[k as usize];
-            ids[px] = spheres[k as usize].id;
-            // the bar's half vectors lie in the horizontal plane: n_v does not enter
-            let [nu, _, nd] = disk.normal_at(i, j);
-            (nu_row[i], nd_row[i], on_row[i]) = (nu as f32, nd as f32, 1.0);
-            let behind = (z_ref - raster.depth[px]).max(0.0);
-            coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
+            // a row of background adds nothing above the background
+            if shows {
+                self.shader.shade_row(nu_row, nd_row, on_row, light_row);
+                self.defocus.add_row(j, light_row, on_row, coc_row);
+            }
         }
-        // a row of background adds nothing above the background
-        if shows {
-            shader.shade_row(&nu_row, &nd_row, &on_row, &mut light_row);
-            defocus.add_row(j, &light_row, &on_row, &coc_row);
-        }
+        self.defocus.finish(&mut self.values);
+        let seed = options.imperfections.seed.wrapping_add(index);
+        Ok(expose(&self.values, camera, options.imperfections.noise_sigma, seed))
     }
-    let values = defocus.finish();
-    let seed = options.imperfections.seed.wrapping_add(index);
-    let image = expose(&values, camera, options.imperfections.noise_sigma, seed);
-    let ids = IdBuffer::from_vec(camera.width, camera.height, ids).expect("one id per pixel");
-    Ok(MovieFrame { image, ids })
 }
 
 /// The bar light's shading law in f32, a row of pixels at a time (so that it vectorises).
@@ -441,17 +500,15 @@ pub fn view_focus(view: View, plate_z_m: f64) -> Focus {
     }
 }
 
-/// Renders every frame of a movie of `view`: `frames[k]` the spheres of frame k and
-/// `plate_z_m[k]` the plate's height then; the side view's window from [`side_window`].
-pub fn render_movie(
+/// The camera of a movie of `view` ([`render_movie`]), after checking the inputs.
+fn movie_camera_of(
     frames: &[Vec<Sphere>],
     plate_z_m: &[f64],
     view: View,
     container: Container,
     sizes: Sizes,
     px_per_d_large: f64,
-    options: &MovieOptions,
-) -> Result<Movie> {
+) -> Result<Camera> {
     if frames.len() != plate_z_m.len() {
         return Err(Error::InvalidParameter {
             field: "plate heights per frame",
@@ -465,14 +522,50 @@ pub fn render_movie(
     let lists: Vec<&[Sphere]> = frames.iter().map(|f| f.as_slice()).collect();
     let plate_min = plate_z_m.iter().copied().fold(f64::INFINITY, f64::min);
     let window = side_window(&lists, if plate_min.is_finite() { plate_min } else { 0.0 }, sizes);
-    let camera = movie_camera(view, container, window, s)?;
+    movie_camera(view, container, window, s)
+}
+
+/// Renders every frame of a movie of `view`: `frames[k]` the spheres of frame k and
+/// `plate_z_m[k]` the plate's height then; the side view's window from [`side_window`].
+pub fn render_movie(
+    frames: &[Vec<Sphere>],
+    plate_z_m: &[f64],
+    view: View,
+    container: Container,
+    sizes: Sizes,
+    px_per_d_large: f64,
+    options: &MovieOptions,
+) -> Result<Movie> {
+    let camera = movie_camera_of(frames, plate_z_m, view, container, sizes, px_per_d_large)?;
+    let mut renderer = FrameRenderer::new(&camera, options)?;
     let frames = frames
         .iter()
         .zip(plate_z_m)
         .enumerate()
-        .map(|(k, (f, &z))| render_frame(f, &camera, options, view_focus(view, z), k as u64))
+        .map(|(k, (f, &z))| renderer.render(f, view_focus(view, z), k as u64))
         .collect::<Result<Vec<_>>>()?;
     Ok(Movie { camera, frames })
+}
+
+/// The images of [`render_movie`] alone (no id buffers), with their camera.
+pub fn render_movie_images(
+    frames: &[Vec<Sphere>],
+    plate_z_m: &[f64],
+    view: View,
+    container: Container,
+    sizes: Sizes,
+    px_per_d_large: f64,
+    options: &MovieOptions,
+) -> Result<(Camera, Vec<GrayImage>)> {
+    let camera = movie_camera_of(frames, plate_z_m, view, container, sizes, px_per_d_large)?;
+    let mut renderer = FrameRenderer::new(&camera, options)?;
+    let images = frames
+        .iter()
+        .zip(plate_z_m)
+        .enumerate()
+        .map(|(k, (f, &z))| renderer.render_image(f, view_focus(view, z), k as u64))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((camera, images))
 }
 
 /// The circle-of-confusion radii of the defocus levels, pixels: the sharp level, then a factor 2
@@ -578,40 +671,44 @@ impl LayeredDefocus {
         self.light[l][(j >> sh) * self.grid_w[l] + (i >> sh)] += v;
     }
 
-    /// The image after the lens and the sensor's blur: the background's level (a uniform level
-    /// stays itself when blurred) plus every level's blur over the rows it lights.
-    fn finish(self) -> Vec<f32> {
+    /// The image after the lens and the sensor's blur into `sum`: the background's level (a
+    /// uniform level stays itself when blurred) plus every level's blur over the rows it
+    /// lights. The levels are left empty for the next frame.
+    fn finish(&mut self, sum: &mut Vec<f32>) {
         let (w, h) = (self.w, self.h);
-        let mut sum = vec![self.background; w * h];
+        sum.clear();
+        sum.resize(w * h, self.background);
         // full-resolution levels blurred and added straight into the sum, each over the rows
         // it lights (a level of σ 0, the sharp one without a sensor blur, added as it is); the
         // coarse ones of the same grid blurred there and summed before they are interpolated
         // back once
         let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
-        for (l, light) in self.light.into_iter().enumerate() {
-            let (lo, hi) = self.rows[l];
+        for (l, light) in self.light.iter_mut().enumerate() {
+            let (lo, hi) = std::mem::replace(&mut self.rows[l], (usize::MAX, 0));
             if lo > hi {
                 continue;
             }
             if self.shift[l] == 0 {
+                let band = &mut light[lo * w..(hi + 1) * w];
                 if self.sigmas[l] == 0.0 {
-                    sum.iter_mut().zip(&light).for_each(|(s, v)| *s += v);
+                    sum[lo * w..(hi + 1) * w].iter_mut().zip(band.iter()).for_each(|(s, v)| *s += v);
                 } else {
-                    gaussian_blur_band_add(&light[lo * w..(hi + 1) * w], lo, w, h, self.sigmas[l], &mut sum);
+                    gaussian_blur_band_add(band, lo, w, h, self.sigmas[l], sum);
                 }
+                band.fill(0.0);
                 continue;
             }
             let f = 1usize << self.shift[l];
             let blurred = blur_on_coarse_grid(light, w, h, f, self.sigmas[l]);
+            light.fill(0.0);
             match coarse.iter_mut().find(|(g, _)| *g == f) {
                 Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
                 None => coarse.push((f, blurred)),
             }
         }
         for (f, grid) in coarse {
-            add_interpolated(&grid, w, h, f, &mut sum);
+            add_interpolated(&grid, w, h, f, sum);
         }
-        sum
     }
 }
 
@@ -652,7 +749,7 @@ fn pow_whole(mut x: f32, mut n: u32) -> f32 {
 /// f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear interpolation's own spread
 /// counted); [`add_interpolated`] takes them back to the pixels. Light is conserved up to the
 /// edges; the blur's cost falls by about f³.
-fn blur_on_coarse_grid(mut sums: Vec<f32>, w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
+fn blur_on_coarse_grid(sums: &mut [f32], w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
     let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
     // pixels per block (fewer at the right and bottom edges)
     for (cj, row) in sums.chunks_exact_mut(cw).enumerate() {
@@ -663,7 +760,7 @@ fn blur_on_coarse_grid(mut sums: Vec<f32>, w: usize, h: usize, f: usize, sigma: 
     }
     let ff = (f * f) as f32;
     let sc = ((sigma * sigma - (ff - 1.0) / 12.0 - ff / 12.0) / ff).max(0.25).sqrt();
-    gaussian_blur(&sums, cw, ch, sc)
+    gaussian_blur(sums, cw, ch, sc)
 }
 
 /// Adds the coarse grid `coarse` (factor `f`, of a `w` × `h` image) to `out`, interpolated
@@ -775,7 +872,8 @@ mod tests {
             (light[i], on[i], coc[i]) = (0.3, 1.0, r);
         }
         d.add_row(25, &light, &on, &coc);
-        let out = d.finish();
+        let mut out = Vec::new();
+        d.finish(&mut out);
         // rows far from the light hold the background exactly
         assert!(out[..8 * w].iter().chain(&out[44 * w..]).all(|&v| v == 0.02));
         // the light above the background: three pixels of 0.3

@@ -414,11 +414,21 @@ const TILE: usize = 8;
 /// nearest point. The result is that of drawing every sphere in the given order (a tie in depth
 /// goes to the sphere listed first): which tiles are skipped changes the work, not the pixels.
 pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
+    let mut raster = Raster { index: Vec::new(), depth: Vec::new(), disks: Vec::new() };
+    rasterise_into(spheres, camera, &mut raster);
+    raster
+}
+
+/// [`rasterise`] into the buffers of `raster` (reused from frame to frame).
+pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut Raster) {
     let (w, h) = (camera.width as usize, camera.height as usize);
-    let mut index = vec![NO_ID; w * h];
-    let mut depth = vec![f64::NEG_INFINITY; w * h];
+    let Raster { index, depth, disks } = raster;
+    index.clear();
+    index.resize(w * h, NO_ID);
+    depth.clear();
+    depth.resize(w * h, f64::NEG_INFINITY);
+    disks.clear();
     let s = camera.px_per_metre;
-    let mut disks = Vec::with_capacity(spheres.len());
     let mut order: Vec<(f64, u32)> = Vec::with_capacity(spheres.len());
     let mut centre_depth = Vec::with_capacity(spheres.len());
     for (k, sphere) in spheres.iter().enumerate() {
@@ -480,7 +490,6 @@ pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
             }
         }
     }
-    Raster { index, depth, disks }
 }
 
 /// The focus plane's depth: the depth that [`FOCUS_NEAREST_FRACTION`] of the pixels showing a
