@@ -247,6 +247,8 @@ pub struct FrameRenderer {
     rows: [Vec<f32>; 5],
     /// The image after the lens and the sensor's blur.
     values: Vec<f32>,
+    /// Per sphere: its disk's centre (column, row) and inverse radius, pixels.
+    disks: Vec<(f32, f32, f32)>,
 }
 
 impl std::fmt::Debug for FrameRenderer {
@@ -274,6 +276,7 @@ impl FrameRenderer {
             defocus,
             rows: std::array::from_fn(|_| vec![0.0f32; w]),
             values: Vec::new(),
+            disks: Vec::new(),
         })
     }
 
@@ -312,6 +315,10 @@ impl FrameRenderer {
             Focus::Nearest => focus_depth(&raster.depth),
         };
         let [nu_row, nd_row, on_row, coc_row, light_row] = &mut self.rows;
+        // per sphere: the disk's centre (pixels) and inverse radius, in f32
+        self.disks.clear();
+        self.disks.extend(raster.disks.iter().map(|d| (d.col as f32, d.row as f32, (1.0 / d.radius_px) as f32)));
+        let disks = &self.disks;
         for j in 0..h {
             let mut shows = false;
             for i in 0..w {
@@ -322,13 +329,15 @@ impl FrameRenderer {
                     continue;
                 }
                 shows = true;
-                let disk = raster.disks[k as usize];
                 if let Some(ids) = ids.as_deref_mut() {
                     ids[px] = spheres[k as usize].id;
                 }
-                // the bar's half vectors lie in the horizontal plane: n_v does not enter
-                let [nu, _, nd] = disk.normal_at(i, j);
-                (nu_row[i], nd_row[i], on_row[i]) = (nu as f32, nd as f32, 1.0);
+                // the normal (the bar's half vectors lie in the horizontal plane: n_v enters
+                // only n_d)
+                let (col, row, inv_r) = disks[k as usize];
+                let nu = (i as f32 + 0.5 - col) * inv_r;
+                let nv = (j as f32 + 0.5 - row) * inv_r;
+                (nu_row[i], nd_row[i], on_row[i]) = (nu, (1.0 - nu * nu - nv * nv).max(0.0).sqrt(), 1.0);
                 let behind = (z_ref - raster.depth[px]).max(0.0);
                 coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
             }
@@ -751,11 +760,21 @@ fn pow_whole(mut x: f32, mut n: u32) -> f32 {
 /// edges; the blur's cost falls by about f³.
 fn blur_on_coarse_grid(sums: &mut [f32], w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
     let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
-    // pixels per block (fewer at the right and bottom edges)
+    // pixels per block (fewer at the right and bottom edges); a whole block's mean by the
+    // exact reciprocal of f² (a power of two: the quotient's bits)
+    let whole = 1.0 / (f * f) as f32;
     for (cj, row) in sums.chunks_exact_mut(cw).enumerate() {
         let rows = f.min(h - cj * f);
-        for (ci, v) in row.iter_mut().enumerate() {
-            *v /= (f.min(w - ci * f) * rows) as f32;
+        if rows == f {
+            let inside = (w / f).min(cw);
+            row[..inside].iter_mut().for_each(|v| *v *= whole);
+            for (ci, v) in row.iter_mut().enumerate().skip(inside) {
+                *v /= (f.min(w - ci * f) * rows) as f32;
+            }
+        } else {
+            for (ci, v) in row.iter_mut().enumerate() {
+                *v /= (f.min(w - ci * f) * rows) as f32;
+            }
         }
     }
     let ff = (f * f) as f32;

@@ -472,11 +472,13 @@ pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut R
                     for i in i0.max(ti * TILE)..=i1.min(ti * TILE + TILE - 1) {
                         let dx = i as f64 + 0.5 - col;
                         let rho2 = dx * dx + dy * dy;
-                        if rho2 > r2 {
+                        // outside the disk, or behind a surface in front of the sphere's
+                        // nearest point
+                        let (d, q) = (depth[base + i], index[base + i]);
+                        if rho2 > r2 || d > front {
                             continue;
                         }
                         let z = d_c + (r_m2 - rho2 * inv_s2).max(0.0).sqrt();
-                        let (d, q) = (depth[base + i], index[base + i]);
                         if z > d || (z == d && k < q) {
                             if q == NO_ID {
                                 empty[t] -= 1;
