@@ -12,19 +12,25 @@
 //! Intensity = `ambient + lambert_gain·n_z + spot_gain·mean_k max(n·h_k, 0)^shininess` over the
 //! half vectors `h_k` of the bar's directions.
 //!
-//! **Depth of field.** The lens is focused on a fixed plane ([`Focus`]): the wall y = 0 in the
-//! side view (a camera does not refocus between frames), the plate in the bottom view, the
-//! nearest surface in the top view. A surface at distance `h` behind that plane is spread over a
-//! circle of confusion of radius `aperture_na · h` (thin lens), capped at [`MAX_COC_PX`]. The
-//! spread is computed in layers: pixels are grouped by their radius into levels a factor √2
-//! apart, each level's light is blurred with a Gaussian of the same second moment as the uniform
-//! disk (σ = r/√2), and the layers are added. Light is conserved (a real lens adds the haze of
-//! what lies behind to the sharp image of the focus plane), unlike [`crate::render`]'s
-//! per-pixel spreading, which normalises by the weights received; the cost is a few Gaussian
-//! blurs per frame instead of a disk per pixel.
+//! **Depth of field and the sensor's blur.** The lens is focused on a fixed plane ([`Focus`]):
+//! the wall y = 0 in the side view (a camera does not refocus between frames), the plate in the
+//! bottom view, the nearest surface in the top view. A surface at distance `h` behind that plane
+//! is spread over a circle of confusion of radius `aperture_na · h` (thin lens), capped at
+//! [`MAX_COC_PX`], and the sensor blurs by σ_s (`blur_sigma_px`). A uniform disk of radius r
+//! has the second moment r²/2 per axis, so a pixel's light is spread with σ_s² + r²/2. The
+//! spread is computed in layers: Gaussians at the radii 0, 1, 2, 4, 8 and
+//! 16 px (a factor 2 apart, as a photographer's stops of defocus), each pixel's light shared
+//! between the two about its r, linearly in r², so that its own spread keeps its second moment;
+//! every pixel is blurred once, sensor blur included. The background (no sphere) lies in focus.
+//! Light is conserved (a real lens adds the haze of what lies behind to the sharp image of the
+//! focus plane), unlike [`crate::render`]'s per-pixel spreading, which normalises by the weights
+//! received; the cost is a few Gaussian blurs per frame over the rows the spheres light instead
+//! of a disk per pixel.
 //!
-//! Then the imperfections of [`Imperfections`] (blur, noise; the illumination is even), with the
-//! noise stream seeded per frame (`seed + frame index`).
+//! **Exposure.** Camera noise of σ `noise_sigma` (full scale 1), Gaussian by the normal
+//! distribution's 2^16 quantiles, one drawn per pixel by 16 bits of a xoshiro256++ stream seeded
+//! per frame (`seed + frame index`), then 8 bits (the illumination is even; `uneven` of
+//! [`Imperfections`] is ignored).
 
 use std::sync::OnceLock;
 
@@ -129,7 +135,7 @@ pub struct MovieOptions {
     pub light: BarLight,
     /// Numerical aperture of the lens (depth of field: circle of confusion `aperture_na · h`).
     pub aperture_na: f64,
-    /// Blur and noise after the lens (`uneven` is ignored: the movie's illumination is even);
+    /// The sensor's blur and noise (`uneven` is ignored: the movie's illumination is even);
     /// frame `k` uses the seed `seed + k`.
     pub imperfections: Imperfections,
 }
@@ -453,7 +459,7 @@ fn normal_quantile(p: f64) -> f64 {
         -3.969683028665376e+01,
         2.209460984245205e+02,
         -2.759285104469687e+02,
-        1.383577518672690e+02,
+        1.38357751867269e+02,
         -3.066479806614716e+01,
         2.506628277459239e+00,
     ];
@@ -581,16 +587,6 @@ pub fn render_movie_images(
 /// apart up to [`MAX_COC_PX`].
 const COC_LEVELS_PX: [f32; 6] = [0.0, 1.0, 2.0, 4.0, 8.0, 16.0];
 
-/// Depth of field and the sensor's blur in one pass of layers. A pixel whose circle of confusion
-/// has radius r (a uniform disk: second moment r²/2 per axis) behind a sensor blur of σ_s is
-/// spread with the second moment σ_s² + r²/2. The levels [`COC_LEVELS_PX`] are blurred with
-/// Gaussians of σ_l² = σ_s² + r_l²/2, and each pixel's light is shared between the two levels
-/// about its r, linearly in r², so that its spread keeps its own second moment (light is
-/// conserved: the haze of the spheres behind adds to the sharp image of the wall layer). Every
-/// pixel is blurred once. Levels of σ ≥ 2 px (r ≥ 4 px: surfaces at least 0.56 d_L behind the
-/// focus at the default aperture and 24 px per d_L) are blurred on a grid coarser by a power of
-/// two ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
-/// once; the others at full resolution over the rows they light.
 /// The defocus levels about a circle of confusion of radius `r` px: `(l, t)`, the light shared
 /// `1 − t` to level `l` and `t` to level `l + 1` ([`COC_LEVELS_PX`]), so that
 /// `(1 − t) r_l² + t r_{l+1}² = r²`; radii beyond the last level are that level's.
@@ -606,6 +602,16 @@ fn level_split(r: f32) -> (usize, f32) {
     (l, (r * r - a * a) / (b * b - a * a))
 }
 
+/// Depth of field and the sensor's blur in one pass of layers. A pixel whose circle of confusion
+/// has radius r (a uniform disk: second moment r²/2 per axis) behind a sensor blur of σ_s is
+/// spread with the second moment σ_s² + r²/2. The levels [`COC_LEVELS_PX`] are blurred with
+/// Gaussians of σ_l² = σ_s² + r_l²/2, and each pixel's light is shared between the two levels
+/// about its r, linearly in r², so that its spread keeps its own second moment (light is
+/// conserved: the haze of the spheres behind adds to the sharp image of the wall layer). Every
+/// pixel is blurred once. Levels of σ ≥ 2 px (r ≥ 4 px: surfaces at least 0.56 d_L behind the
+/// focus at the default aperture and 24 px per d_L) are blurred on a grid coarser by a power of
+/// two ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
+/// once; the others at full resolution over the rows they light.
 struct LayeredDefocus {
     w: usize,
     h: usize,

@@ -558,6 +558,7 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// (view coordinates) reaches the focus plane `z_ref` without passing behind another sphere's
 /// surface in the depth buffer. Marched in steps of one pixel sideways; a ray that leaves the
 /// image is free.
+#[allow(clippy::too_many_arguments)]
 fn ray_is_free(
     raster: &Raster,
     w: usize,
@@ -658,7 +659,10 @@ fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
 pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> Result<Rendered> {
     check_spheres(spheres)?;
     let limit = MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
-    if let Some(s) = spheres.iter().find(|s| !(s.radius * camera.px_per_metre <= limit)) {
+    if let Some(s) = spheres.iter().find(|s| {
+        let r = s.radius * camera.px_per_metre;
+        r > limit || r.is_nan()
+    }) {
         return Err(Error::InvalidParameter {
             field: "sphere radius in pixels",
             value: s.radius * camera.px_per_metre,
