@@ -12,29 +12,37 @@
 //! Intensity = `ambient + lambert_gain·n_z + spot_gain·mean_k max(n·h_k, 0)^shininess` over the
 //! half vectors `h_k` of the bar's directions.
 //!
-//! **Depth of field.** The lens is focused on a fixed plane ([`Focus`]): the wall y = 0 in the
-//! side view (a camera does not refocus between frames), the plate in the bottom view, the
-//! nearest surface in the top view. A surface at distance `h` behind that plane is spread over a
-//! circle of confusion of radius `aperture_na · h` (thin lens), capped at [`MAX_COC_PX`]. The
-//! spread is computed in layers: pixels are grouped by their radius into levels a factor √2
-//! apart, each level's light is blurred with a Gaussian of the same second moment as the uniform
-//! disk (σ = r/√2), and the layers are added. Light is conserved (a real lens adds the haze of
-//! what lies behind to the sharp image of the focus plane), unlike [`crate::render`]'s
-//! per-pixel spreading, which normalises by the weights received; the cost is a few Gaussian
-//! blurs per frame instead of a disk per pixel.
+//! **Depth of field and the sensor's blur.** The lens is focused on a fixed plane ([`Focus`]):
+//! the wall y = 0 in the side view (a camera does not refocus between frames), the plate in the
+//! bottom view, the nearest surface in the top view. A surface at distance `h` behind that plane
+//! is spread over a circle of confusion of radius `aperture_na · h` (thin lens), capped at
+//! [`MAX_COC_PX`], and the sensor blurs by σ_s (`blur_sigma_px`). A uniform disk of radius r
+//! has the second moment r²/2 per axis, so a pixel's light is spread with σ_s² + r²/2. The
+//! spread is computed in layers: Gaussians at the radii 0, 1, 2, 4, 8 and
+//! 16 px (a factor 2 apart, as a photographer's stops of defocus), each pixel's light shared
+//! between the two about its r, linearly in r², so that its own spread keeps its second moment;
+//! every pixel is blurred once, sensor blur included. The background (no sphere) lies in focus.
+//! Light is conserved (a real lens adds the haze of what lies behind to the sharp image of the
+//! focus plane), unlike [`crate::render`]'s per-pixel spreading, which normalises by the weights
+//! received; the cost is a few Gaussian blurs per frame over the rows the spheres light instead
+//! of a disk per pixel.
 //!
-//! Then the imperfections of [`Imperfections`] (blur, noise; the illumination is even), with the
-//! noise stream seeded per frame (`seed + frame index`).
+//! **Exposure.** Camera noise of σ `noise_sigma` (full scale 1), Gaussian by the normal
+//! distribution's 2^16 quantiles, one drawn per pixel by 16 bits of a xoshiro256++ stream seeded
+//! per frame (`seed + frame index`), then 8 bits (the illumination is even; `uneven` of
+//! [`Imperfections`] is ignored).
+
+use std::sync::OnceLock;
 
 use image::GrayImage;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::error::{Error, Result, non_negative, positive};
 use crate::geometry::{Camera, Container, Sizes, Sphere, View};
 use crate::render::{
-    IdBuffer, Imperfections, NO_ID, check_spheres, finish, focus_depth, gaussian_blur, gaussian_blur_band_add,
-    rasterise,
+    IdBuffer, Imperfections, NO_ID, Raster, check_spheres, focus_depth, gaussian_blur, gaussian_blur_band_add,
+    rasterise_into,
 };
 
 /// Largest circle of confusion drawn, pixels: light from farther behind the focus plane is
@@ -127,7 +135,7 @@ pub struct MovieOptions {
     pub light: BarLight,
     /// Numerical aperture of the lens (depth of field: circle of confusion `aperture_na · h`).
     pub aperture_na: f64,
-    /// Blur and noise after the lens (`uneven` is ignored: the movie's illumination is even);
+    /// The sensor's blur and noise (`uneven` is ignored: the movie's illumination is even);
     /// frame `k` uses the seed `seed + k`.
     pub imperfections: Imperfections,
 }
@@ -228,71 +236,264 @@ pub fn render_frame(
     focus: Focus,
     index: u64,
 ) -> Result<MovieFrame> {
-    check_spheres(spheres)?;
-    options.check()?;
-    let limit = crate::MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
-    if let Some(s) = spheres.iter().find(|s| s.radius * camera.px_per_metre > limit || s.radius.is_nan()) {
-        return Err(Error::InvalidParameter {
-            field: "sphere radius in pixels",
-            value: s.radius * camera.px_per_metre,
-            reason: "must be at most 4 times the image's larger side (MAX_RADIUS_IMAGE_SIZES)",
-        });
+    FrameRenderer::new(camera, options)?.render(spheres, focus, index)
+}
+
+/// Renders the frames of one camera under one set of options, keeping its buffers from frame to
+/// frame: the frames of [`render_frame`], byte for byte, without allocating the frame's work
+/// space again for every frame.
+pub struct FrameRenderer {
+    camera: Camera,
+    options: MovieOptions,
+    shader: Shader,
+    raster: Raster,
+    defocus: LayeredDefocus,
+    /// Per row: the normal's horizontal and depth components, 1 where a sphere shows, the
+    /// circle of confusion's radius, the light.
+    rows: [Vec<f32>; 5],
+    /// The image after the lens and the sensor's blur.
+    values: Vec<f32>,
+    /// Per sphere: its disk's centre (column, row) and inverse radius, pixels.
+    disks: Vec<(f32, f32, f32)>,
+}
+
+impl std::fmt::Debug for FrameRenderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FrameRenderer").field("camera", &self.camera).field("options", &self.options).finish_non_exhaustive()
     }
-    let raster = rasterise(spheres, camera);
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let s = camera.px_per_metre;
-    let z_ref = match focus {
-        Focus::Depth(d) => d,
-        Focus::Nearest => focus_depth(&raster.depth),
-    };
-    let light = &options.light;
-    let halves = light.half_vectors();
-    // a bar direction whose n·h lies below this adds less than 1e-9 of full scale (n·h)^s to
-    // the highlight: not computed
-    let spot_floor = SPOT_NEGLIGIBLE.powf(1.0 / light.shininess);
-    // a whole exponent by multiplications (the default 25), the same value to rounding
-    let whole_shininess = (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as u32);
-    let mut values = vec![light.background as f32; w * h];
-    let mut coc = vec![0.0f32; w * h];
-    let mut ids = vec![NO_ID; w * h];
-    for j in 0..h {
-        for i in 0..w {
-            let px = j * w + i;
-            let k = raster.index[px];
-            if k == NO_ID {
-                continue;
+}
+
+impl FrameRenderer {
+    /// A renderer of `camera`'s frames under `options` (checked here).
+    pub fn new(camera: &Camera, options: &MovieOptions) -> Result<FrameRenderer> {
+        options.check()?;
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let defocus = LayeredDefocus::new(
+            w,
+            h,
+            options.imperfections.blur_sigma_px as f32,
+            options.light.background as f32,
+        );
+        Ok(FrameRenderer {
+            camera: *camera,
+            options: *options,
+            shader: Shader::new(&options.light),
+            raster: Raster { index: Vec::new(), depth: Vec::new(), disks: Vec::new() },
+            defocus,
+            rows: std::array::from_fn(|_| vec![0.0f32; w]),
+            values: Vec::new(),
+            disks: Vec::new(),
+        })
+    }
+
+    /// Frame number `index`: `spheres` focused as `focus` says, and which sphere each pixel
+    /// shows.
+    pub fn render(&mut self, spheres: &[Sphere], focus: Focus, index: u64) -> Result<MovieFrame> {
+        let (w, h) = (self.camera.width, self.camera.height);
+        let mut ids = vec![NO_ID; w as usize * h as usize];
+        let image = self.draw(spheres, focus, index, Some(&mut ids))?;
+        let ids = IdBuffer::from_vec(w, h, ids).expect("one id per pixel");
+        Ok(MovieFrame { image, ids })
+    }
+
+    /// The image of [`FrameRenderer::render`] alone (no id buffer).
+    pub fn render_image(&mut self, spheres: &[Sphere], focus: Focus, index: u64) -> Result<GrayImage> {
+        self.draw(spheres, focus, index, None)
+    }
+
+    fn draw(&mut self, spheres: &[Sphere], focus: Focus, index: u64, mut ids: Option<&mut Vec<u32>>) -> Result<GrayImage> {
+        let (camera, options) = (&self.camera, &self.options);
+        check_spheres(spheres)?;
+        let limit = crate::MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
+        if let Some(s) = spheres.iter().find(|s| s.radius * camera.px_per_metre > limit || s.radius.is_nan()) {
+            return Err(Error::InvalidParameter {
+                field: "sphere radius in pixels",
+                value: s.radius * camera.px_per_metre,
+                reason: "must be at most 4 times the image's larger side (MAX_RADIUS_IMAGE_SIZES)",
+            });
+        }
+        rasterise_into(spheres, camera, &mut self.raster);
+        let raster = &self.raster;
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let s = camera.px_per_metre;
+        let z_ref = match focus {
+            Focus::Depth(d) => d,
+            Focus::Nearest => focus_depth(&raster.depth),
+        };
+        let [nu_row, nd_row, on_row, coc_row, light_row] = &mut self.rows;
+        // per sphere: the disk's centre (pixels) and inverse radius, in f32
+        self.disks.clear();
+        self.disks.extend(raster.disks.iter().map(|d| (d.col as f32, d.row as f32, (1.0 / d.radius_px) as f32)));
+        let disks = &self.disks;
+        for j in 0..h {
+            let mut shows = false;
+            for i in 0..w {
+                let px = j * w + i;
+                let k = raster.index[px];
+                if k == NO_ID {
+                    (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
+                    continue;
+                }
+                shows = true;
+                if let Some(ids) = ids.as_deref_mut() {
+                    ids[px] = spheres[k as usize].id;
+                }
+                // the normal (the bar's half vectors lie in the horizontal plane: n_v enters
+                // only n_d)
+                let (col, row, inv_r) = disks[k as usize];
+                let nu = (i as f32 + 0.5 - col) * inv_r;
+                let nv = (j as f32 + 0.5 - row) * inv_r;
+                (nu_row[i], nd_row[i], on_row[i]) = (nu, (1.0 - nu * nu - nv * nv).max(0.0).sqrt(), 1.0);
+                let behind = (z_ref - raster.depth[px]).max(0.0);
+                coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
             }
-            let disk = raster.disks[k as usize];
-            ids[px] = spheres[k as usize].id;
-            let [nu, nv, nd] = disk.normal_at(i, j);
-            let spot: f64 = halves
-                .iter()
-                .map(|hv| {
-                    let c = nu * hv[0] + nv * hv[1] + nd * hv[2];
-                    if c <= spot_floor {
-                        0.0
-                    } else if let Some(n) = whole_shininess {
-                        pow_whole(c, n)
-                    } else {
-                        c.powf(light.shininess)
-                    }
-                })
-                .sum::<f64>()
-                / halves.len() as f64;
-            values[px] = (light.ambient + light.lambert_gain * nd + light.spot_gain * spot) as f32;
-            let behind = (z_ref - raster.depth[px]).max(0.0);
-            coc[px] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
+            // a row of background adds nothing above the background
+            if shows {
+                self.shader.shade_row(nu_row, nd_row, on_row, light_row);
+                self.defocus.add_row(j, light_row, on_row, coc_row);
+            }
+        }
+        self.defocus.finish(&mut self.values);
+        let seed = options.imperfections.seed.wrapping_add(index);
+        Ok(expose(&self.values, camera, options.imperfections.noise_sigma, seed))
+    }
+}
+
+/// The bar light's shading law in f32, a row of pixels at a time (so that it vectorises).
+struct Shader {
+    /// The half vectors' horizontal and depth components.
+    halves: Vec<(f32, f32)>,
+    /// `n·h` at or below which a direction adds nothing ([`SPOT_NEGLIGIBLE`]).
+    floor: f32,
+    /// The shininess when it is a whole number up to 64 (raised by squaring).
+    whole: Option<u32>,
+    shininess: f32,
+    ambient: f32,
+    lambert_gain: f32,
+    spot_gain: f32,
+    background: f32,
+}
+
+impl Shader {
+    fn new(light: &BarLight) -> Shader {
+        Shader {
+            halves: light.half_vectors().iter().map(|h| (h[0] as f32, h[2] as f32)).collect(),
+            floor: SPOT_NEGLIGIBLE.powf(1.0 / light.shininess) as f32,
+            whole: (light.shininess.fract() == 0.0 && light.shininess <= 64.0).then_some(light.shininess as u32),
+            shininess: light.shininess as f32,
+            ambient: light.ambient as f32,
+            lambert_gain: light.lambert_gain as f32,
+            spot_gain: light.spot_gain as f32,
+            background: light.background as f32,
         }
     }
-    if options.aperture_na > 0.0 {
-        values = layered_defocus(&values, &coc, w, h);
+
+    /// `out[i]`: the intensity above the background's of a surface of normal components
+    /// `(nu[i], ·, nd[i])` where `on[i]` is 1, 0 where it is 0 (the background).
+    fn shade_row(&self, nu: &[f32], nd: &[f32], on: &[f32], out: &mut [f32]) {
+        match self.whole {
+            // the default exponent as a constant: the squarings unrolled, the row vectorised
+            Some(25) => self.shade_row_with(nu, nd, on, out, pow_25),
+            Some(n) => self.shade_row_with(nu, nd, on, out, |c| pow_whole(c, n)),
+            None => self.shade_row_with(nu, nd, on, out, |c| c.powf(self.shininess)),
+        }
     }
-    let im =
-        Imperfections { uneven: 0.0, seed: options.imperfections.seed.wrapping_add(index), ..options.imperfections };
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(im.seed);
-    let image = finish(values, camera, &im, &mut rng);
-    let ids = IdBuffer::from_vec(camera.width, camera.height, ids).expect("one id per pixel");
-    Ok(MovieFrame { image, ids })
+
+    #[inline(always)]
+    fn shade_row_with(&self, nu: &[f32], nd: &[f32], on: &[f32], out: &mut [f32], pow: impl Fn(f32) -> f32) {
+        out.fill(0.0);
+        for &(hx, hz) in &self.halves {
+            for ((o, &u), &d) in out.iter_mut().zip(nu).zip(nd) {
+                let c = u * hx + d * hz;
+                *o += pow(if c > self.floor { c } else { 0.0 });
+            }
+        }
+        let per_direction = self.spot_gain / self.halves.len() as f32;
+        for ((o, &d), &m) in out.iter_mut().zip(nd).zip(on) {
+            let v = self.ambient + self.lambert_gain * d + per_direction * *o;
+            *o = m * (v - self.background);
+        }
+    }
+}
+
+/// The camera's exposure of the light after the lens and the sensor's blur: additive Gaussian
+/// noise of σ `noise_sigma` (full scale 1), each pixel's drawn from a table of the normal
+/// distribution's 2^16 quantiles at (i + ½)/2^16 by 16 bits of a xoshiro256++ stream seeded
+/// with `seed` (four pixels per 64-bit draw; the tails beyond 4.3 σ are cut), then quantised to
+/// the nearest of 256 grey levels.
+fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayImage {
+    let grey = |v: f32| ((v * 255.0).clamp(0.0, 255.0) + 0.5) as u8;
+    let out: Vec<u8> = if noise_sigma > 0.0 {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let quantiles = normal_quantiles();
+        let g = noise_sigma as f32;
+        let mut out = vec![0u8; values.len()];
+        for (o, v) in out.chunks_mut(4).zip(values.chunks(4)) {
+            let mut bits = rng.next_u64();
+            for (o, &v) in o.iter_mut().zip(v) {
+                *o = grey(v + g * quantiles[(bits & 0xffff) as usize]);
+                bits >>= 16;
+            }
+        }
+        out
+    } else {
+        values.iter().map(|&v| grey(v)).collect()
+    };
+    GrayImage::from_raw(camera.width, camera.height, out).expect("buffer has w*h values")
+}
+
+/// The standard normal distribution's quantiles at the probabilities (i + ½)/2^16,
+/// i = 0 … 2^16 − 1 (computed once).
+fn normal_quantiles() -> &'static [f32] {
+    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = 1usize << 16;
+        (0..n).map(|i| normal_quantile((i as f64 + 0.5) / n as f64) as f32).collect()
+    })
+}
+
+/// The standard normal distribution's quantile at probability `p` (0 < p < 1), by Acklam's
+/// rational approximation (relative error below 1.2e-9).
+fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e+01,
+        2.209460984245205e+02,
+        -2.759285104469687e+02,
+        1.38357751867269e+02,
+        -3.066479806614716e+01,
+        2.506628277459239e+00,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-03,
+        -3.223964580411365e-01,
+        -2.400758277161838e+00,
+        -2.549732539343734e+00,
+        4.374664141464968e+00,
+        2.938163982698783e+00,
+    ];
+    const D: [f64; 4] = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    const P_LOW: f64 = 0.02425;
+    if p < P_LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - P_LOW {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
 }
 
 /// A whole movie: the camera (fixed for all frames) and the frames.
@@ -314,17 +515,15 @@ pub fn view_focus(view: View, plate_z_m: f64) -> Focus {
     }
 }
 
-/// Renders every frame of a movie of `view`: `frames[k]` the spheres of frame k and
-/// `plate_z_m[k]` the plate's height then; the side view's window from [`side_window`].
-pub fn render_movie(
+/// The camera of a movie of `view` ([`render_movie`]), after checking the inputs.
+fn movie_camera_of(
     frames: &[Vec<Sphere>],
     plate_z_m: &[f64],
     view: View,
     container: Container,
     sizes: Sizes,
     px_per_d_large: f64,
-    options: &MovieOptions,
-) -> Result<Movie> {
+) -> Result<Camera> {
     if frames.len() != plate_z_m.len() {
         return Err(Error::InvalidParameter {
             field: "plate heights per frame",
@@ -338,92 +537,194 @@ pub fn render_movie(
     let lists: Vec<&[Sphere]> = frames.iter().map(|f| f.as_slice()).collect();
     let plate_min = plate_z_m.iter().copied().fold(f64::INFINITY, f64::min);
     let window = side_window(&lists, if plate_min.is_finite() { plate_min } else { 0.0 }, sizes);
-    let camera = movie_camera(view, container, window, s)?;
+    movie_camera(view, container, window, s)
+}
+
+/// Renders every frame of a movie of `view`: `frames[k]` the spheres of frame k and
+/// `plate_z_m[k]` the plate's height then; the side view's window from [`side_window`].
+pub fn render_movie(
+    frames: &[Vec<Sphere>],
+    plate_z_m: &[f64],
+    view: View,
+    container: Container,
+    sizes: Sizes,
+    px_per_d_large: f64,
+    options: &MovieOptions,
+) -> Result<Movie> {
+    let camera = movie_camera_of(frames, plate_z_m, view, container, sizes, px_per_d_large)?;
+    let mut renderer = FrameRenderer::new(&camera, options)?;
     let frames = frames
         .iter()
         .zip(plate_z_m)
         .enumerate()
-        .map(|(k, (f, &z))| render_frame(f, &camera, options, view_focus(view, z), k as u64))
+        .map(|(k, (f, &z))| renderer.render(f, view_focus(view, z), k as u64))
         .collect::<Result<Vec<_>>>()?;
     Ok(Movie { camera, frames })
 }
 
-/// Depth of field in layers: levels of the circle-of-confusion radius a factor √2 apart from
-/// 0.5 px up to [`MAX_COC_PX`] (below 0.35 px a pixel stays sharp); each level's light blurred
-/// with σ = r/√2 (the uniform disk's second moment) and the layers added (light is conserved:
-/// the haze of the spheres behind adds to the sharp image of the wall layer). Levels of σ ≥ 2 px
-/// (surfaces at least 0.27 d_L behind the focus at the default aperture and 24 px per d_L) are
-/// blurred on a grid coarser by a power of two ([`blur_on_coarse_grid`]), the levels of one grid
-/// summed there and interpolated back once.
-fn layered_defocus(values: &[f32], coc: &[f32], w: usize, h: usize) -> Vec<f32> {
-    let levels: Vec<f32> = {
-        let mut v = Vec::new();
-        let mut r = 0.5f32;
-        while r <= MAX_COC_PX as f32 * 1.001 {
-            v.push(r);
-            r *= std::f32::consts::SQRT_2;
-        }
-        v
-    };
-    // the nearest level in log r: level l + 1 from r = 0.5 · 2^((l + ½)/2) on
-    let bounds: Vec<f32> = (0..levels.len() - 1).map(|l| 0.5 * 2f32.powf((l as f32 + 0.5) / 2.0)).collect();
-    let sigmas: Vec<f32> = levels.iter().map(|r| r / std::f32::consts::SQRT_2).collect();
-    // per level: the grid factor's log2 (0 for the levels blurred at full resolution)
-    let shift: Vec<u32> =
-        sigmas.iter().map(|&sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() }).collect();
-    let mut sum = vec![0.0f32; w * h];
-    // full-resolution levels: their pixels (row-major order); coarse ones: block sums
-    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); levels.len()];
-    let mut blocks: Vec<Vec<f32>> = vec![Vec::new(); levels.len()];
-    for j in 0..h {
-        for i in 0..w {
-            let k = j * w + i;
-            let (v, r) = (values[k], coc[k]);
-            if r < 0.35 {
-                sum[k] += v;
+/// The images of [`render_movie`] alone (no id buffers), with their camera.
+pub fn render_movie_images(
+    frames: &[Vec<Sphere>],
+    plate_z_m: &[f64],
+    view: View,
+    container: Container,
+    sizes: Sizes,
+    px_per_d_large: f64,
+    options: &MovieOptions,
+) -> Result<(Camera, Vec<GrayImage>)> {
+    let camera = movie_camera_of(frames, plate_z_m, view, container, sizes, px_per_d_large)?;
+    let mut renderer = FrameRenderer::new(&camera, options)?;
+    let images = frames
+        .iter()
+        .zip(plate_z_m)
+        .enumerate()
+        .map(|(k, (f, &z))| renderer.render_image(f, view_focus(view, z), k as u64))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((camera, images))
+}
+
+/// The circle-of-confusion radii of the defocus levels, pixels: the sharp level, then a factor 2
+/// apart up to [`MAX_COC_PX`].
+const COC_LEVELS_PX: [f32; 6] = [0.0, 1.0, 2.0, 4.0, 8.0, 16.0];
+
+/// The defocus levels about a circle of confusion of radius `r` px: `(l, t)`, the light shared
+/// `1 − t` to level `l` and `t` to level `l + 1` ([`COC_LEVELS_PX`]), so that
+/// `(1 − t) r_l² + t r_{l+1}² = r²`; radii beyond the last level are that level's.
+fn level_split(r: f32) -> (usize, f32) {
+    let top = COC_LEVELS_PX.len() - 1;
+    let r = r.min(COC_LEVELS_PX[top]);
+    // the level at or below r: 0 below 1 px, else 1 + ⌊log2 r⌋ (the levels are powers of two)
+    let l = if r < 1.0 { 0 } else { ((r.to_bits() >> 23) as usize - 126).min(top) };
+    if l == top || r == COC_LEVELS_PX[l] {
+        return (l, 0.0);
+    }
+    let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[l + 1]);
+    (l, (r * r - a * a) / (b * b - a * a))
+}
+
+/// Depth of field and the sensor's blur in one pass of layers. A pixel whose circle of confusion
+/// has radius r (a uniform disk: second moment r²/2 per axis) behind a sensor blur of σ_s is
+/// spread with the second moment σ_s² + r²/2. The levels [`COC_LEVELS_PX`] are blurred with
+/// Gaussians of σ_l² = σ_s² + r_l²/2, and each pixel's light is shared between the two levels
+/// about its r, linearly in r², so that its spread keeps its own second moment (light is
+/// conserved: the haze of the spheres behind adds to the sharp image of the wall layer). Every
+/// pixel is blurred once. Levels of σ ≥ 2 px (r ≥ 4 px: surfaces at least 0.56 d_L behind the
+/// focus at the default aperture and 24 px per d_L) are blurred on a grid coarser by a power of
+/// two ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
+/// once; the others at full resolution over the rows they light.
+struct LayeredDefocus {
+    w: usize,
+    h: usize,
+    /// Per level: σ of its blur, pixels.
+    sigmas: [f32; COC_LEVELS_PX.len()],
+    /// Per level: the grid factor's log2 (0 for the levels blurred at full resolution).
+    shift: [u32; COC_LEVELS_PX.len()],
+    /// Per level: the light of a full-resolution level (the whole image), or the block sums of
+    /// a coarse one.
+    light: Vec<Vec<f32>>,
+    /// Per level: the width of its grid.
+    grid_w: [usize; COC_LEVELS_PX.len()],
+    /// The background's level.
+    background: f32,
+    /// Per level: the first and last row it lights (first > last: none).
+    rows: [(usize, usize); COC_LEVELS_PX.len()],
+}
+
+impl LayeredDefocus {
+    fn new(w: usize, h: usize, sensor_sigma: f32, background: f32) -> LayeredDefocus {
+        let sigmas = COC_LEVELS_PX.map(|r| (sensor_sigma * sensor_sigma + 0.5 * r * r).sqrt());
+        let shift = sigmas.map(|sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() });
+        let light = shift
+            .iter()
+            .map(|&sh| {
+                let f = 1usize << sh;
+                vec![0.0f32; w.div_ceil(f) * h.div_ceil(f)]
+            })
+            .collect();
+        let grid_w = shift.map(|sh| w.div_ceil(1 << sh));
+        LayeredDefocus { w, h, sigmas, shift, light, grid_w, background, rows: [(usize::MAX, 0); COC_LEVELS_PX.len()] }
+    }
+
+    /// Adds row `j`: the light above the background, `on` (1 where a sphere shows, 0 on the
+    /// background) and the circles of confusion (radii, pixels). The image is the background
+    /// level plus every level's blur of its light, so a sphere's pixel brings its whole light
+    /// to its levels and takes the background's level from the sharp level (which spreads the
+    /// background): a row of background adds nothing.
+    fn add_row(&mut self, j: usize, light: &[f32], on: &[f32], coc: &[f32]) {
+        let mut lit = [false; COC_LEVELS_PX.len()];
+        for (i, ((&v, &r), &m)) in light.iter().zip(coc).zip(on).enumerate() {
+            if m == 0.0 {
+                // the background
                 continue;
             }
-            let l = bounds.partition_point(|&b| b <= r);
-            if shift[l] == 0 {
-                pixels[l].push(k as u32);
-            } else {
-                let f = 1usize << shift[l];
-                let cw = w.div_ceil(f);
-                if blocks[l].is_empty() {
-                    blocks[l] = vec![0.0; cw * h.div_ceil(f)];
-                }
-                blocks[l][(j >> shift[l]) * cw + (i >> shift[l])] += v;
+            lit[0] = true;
+            if r == 0.0 {
+                // in focus: the sharp level spreads it like the background
+                self.deposit(0, i, j, v);
+                continue;
+            }
+            self.deposit(0, i, j, -self.background);
+            let v = v + self.background;
+            let (l, t) = level_split(r);
+            self.deposit(l, i, j, (1.0 - t) * v);
+            lit[l] = true;
+            if t > 0.0 {
+                self.deposit(l + 1, i, j, t * v);
+                lit[l + 1] = true;
+            }
+        }
+        for (r, &on) in self.rows.iter_mut().zip(&lit) {
+            if on {
+                *r = (r.0.min(j), j);
             }
         }
     }
-    // levels blurred at full resolution are added straight into the sum, each over the rows it
-    // lights; the coarse ones of the same grid are blurred there and summed before they are
-    // interpolated back once
-    for (l, px) in pixels.iter().enumerate() {
-        let (Some(&first), Some(&last)) = (px.first(), px.last()) else { continue };
-        let (lo, hi) = (first as usize / w, last as usize / w);
-        let mut band = vec![0.0f32; (hi - lo + 1) * w];
-        for &k in px {
-            band[k as usize - lo * w] = values[k as usize];
-        }
-        gaussian_blur_band_add(&band, lo, w, h, sigmas[l], &mut sum);
+
+    #[inline(always)]
+    fn deposit(&mut self, l: usize, i: usize, j: usize, v: f32) {
+        let sh = self.shift[l];
+        self.light[l][(j >> sh) * self.grid_w[l] + (i >> sh)] += v;
     }
-    let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
-    for (l, grid) in blocks.into_iter().enumerate() {
-        if grid.is_empty() {
-            continue;
+
+    /// The image after the lens and the sensor's blur into `sum`: the background's level (a
+    /// uniform level stays itself when blurred) plus every level's blur over the rows it
+    /// lights. The levels are left empty for the next frame.
+    fn finish(&mut self, sum: &mut Vec<f32>) {
+        let (w, h) = (self.w, self.h);
+        sum.clear();
+        sum.resize(w * h, self.background);
+        // full-resolution levels blurred and added straight into the sum, each over the rows
+        // it lights (a level of σ 0, the sharp one without a sensor blur, added as it is); the
+        // coarse ones of the same grid blurred there and summed before they are interpolated
+        // back once
+        let mut coarse: Vec<(usize, Vec<f32>)> = Vec::new();
+        for (l, light) in self.light.iter_mut().enumerate() {
+            let (lo, hi) = std::mem::replace(&mut self.rows[l], (usize::MAX, 0));
+            if lo > hi {
+                continue;
+            }
+            if self.shift[l] == 0 {
+                let band = &mut light[lo * w..(hi + 1) * w];
+                if self.sigmas[l] == 0.0 {
+                    sum[lo * w..(hi + 1) * w].iter_mut().zip(band.iter()).for_each(|(s, v)| *s += v);
+                } else {
+                    gaussian_blur_band_add(band, lo, w, h, self.sigmas[l], sum);
+                }
+                band.fill(0.0);
+                continue;
+            }
+            let f = 1usize << self.shift[l];
+            let blurred = blur_on_coarse_grid(light, w, h, f, self.sigmas[l]);
+            light.fill(0.0);
+            match coarse.iter_mut().find(|(g, _)| *g == f) {
+                Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
+                None => coarse.push((f, blurred)),
+            }
         }
-        let f = 1usize << shift[l];
-        let blurred = blur_on_coarse_grid(grid, w, h, f, sigmas[l]);
-        match coarse.iter_mut().find(|(g, _)| *g == f) {
-            Some((_, acc)) => acc.iter_mut().zip(&blurred).for_each(|(a, b)| *a += b),
-            None => coarse.push((f, blurred)),
+        for (f, grid) in coarse {
+            add_interpolated(&grid, w, h, f, sum);
         }
     }
-    for (f, grid) in coarse {
-        add_interpolated(&grid, w, h, f, &mut sum);
-    }
-    sum
 }
 
 /// The grid factor of a blur of σ ≥ 2 px: f = 2^⌊log2 σ⌋, at most 8.
@@ -431,16 +732,29 @@ fn coarse_factor(sigma: f32) -> usize {
     (1usize << (sigma.log2().floor() as u32)).min(8)
 }
 
-/// `x^n` for n ≥ 0 by squaring, inlined (`powi` calls a runtime routine per pixel).
-#[inline]
-fn pow_whole(mut x: f64, mut n: u32) -> f64 {
+/// `x^25` by the multiplications of [`pow_whole`] (the same bits), written out.
+#[inline(always)]
+fn pow_25(x: f32) -> f32 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let x16 = x8 * x8;
+    x * x8 * x16
+}
+
+/// `x^n` for n ≥ 0 by squaring, inlined (`powi` calls a runtime routine per pixel; a constant
+/// `n` unrolls).
+#[inline(always)]
+fn pow_whole(mut x: f32, mut n: u32) -> f32 {
     let mut acc = 1.0;
     while n > 0 {
         if n & 1 == 1 {
             acc *= x;
         }
-        x *= x;
         n >>= 1;
+        if n > 0 {
+            x *= x;
+        }
     }
     acc
 }
@@ -450,18 +764,28 @@ fn pow_whole(mut x: f64, mut n: u32) -> f64 {
 /// f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear interpolation's own spread
 /// counted); [`add_interpolated`] takes them back to the pixels. Light is conserved up to the
 /// edges; the blur's cost falls by about f³.
-fn blur_on_coarse_grid(mut sums: Vec<f32>, w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
+fn blur_on_coarse_grid(sums: &mut [f32], w: usize, h: usize, f: usize, sigma: f32) -> Vec<f32> {
     let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
-    // pixels per block (fewer at the right and bottom edges)
+    // pixels per block (fewer at the right and bottom edges); a whole block's mean by the
+    // exact reciprocal of f² (a power of two: the quotient's bits)
+    let whole = 1.0 / (f * f) as f32;
     for (cj, row) in sums.chunks_exact_mut(cw).enumerate() {
         let rows = f.min(h - cj * f);
-        for (ci, v) in row.iter_mut().enumerate() {
-            *v /= (f.min(w - ci * f) * rows) as f32;
+        if rows == f {
+            let inside = (w / f).min(cw);
+            row[..inside].iter_mut().for_each(|v| *v *= whole);
+            for (ci, v) in row.iter_mut().enumerate().skip(inside) {
+                *v /= (f.min(w - ci * f) * rows) as f32;
+            }
+        } else {
+            for (ci, v) in row.iter_mut().enumerate() {
+                *v /= (f.min(w - ci * f) * rows) as f32;
+            }
         }
     }
     let ff = (f * f) as f32;
     let sc = ((sigma * sigma - (ff - 1.0) / 12.0 - ff / 12.0) / ff).max(0.25).sqrt();
-    gaussian_blur(&sums, cw, ch, sc)
+    gaussian_blur(sums, cw, ch, sc)
 }
 
 /// Adds the coarse grid `coarse` (factor `f`, of a `w` × `h` image) to `out`, interpolated
@@ -538,6 +862,109 @@ mod tests {
         let s = Sphere { center: [0.005, 0.002, 0.005], radius: 0.001, id: 0 };
         let f = render_frame(&[s], &cam, &pin, Focus::Depth(0.0), 0).unwrap();
         assert_eq!(f.image.pixels().map(|p| p[0]).max().unwrap(), p0);
+    }
+
+    #[test]
+    fn light_is_shared_between_the_two_levels_about_its_circle_of_confusion() {
+        // levels 0, 1, 2, 4, 8, 16 px; the share keeps the second moment r²
+        assert_eq!(level_split(0.0), (0, 0.0));
+        assert_eq!(level_split(0.5), (0, 0.25));
+        assert_eq!(level_split(1.0), (1, 0.0));
+        let (l, t) = level_split(1.5);
+        assert_eq!(l, 1);
+        assert!((t - 1.25 / 3.0).abs() < 1e-6, "{t}");
+        assert_eq!(level_split(3.0), (2, 5.0 / 12.0));
+        assert_eq!(level_split(16.0), (5, 0.0));
+        assert_eq!(level_split(40.0), (5, 0.0));
+        for r in [0.3f32, 0.9, 1.7, 2.5, 5.0, 9.0, 15.9] {
+            let (l, t) = level_split(r);
+            let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[l + 1]);
+            assert!(((1.0 - t) * a * a + t * b * b - r * r).abs() < 1e-4 * r * r, "r {r}");
+            assert!((0.0..1.0).contains(&t), "r {r}: t {t}");
+        }
+    }
+
+    #[test]
+    fn defocus_conserves_light_and_leaves_the_background_level_alone() {
+        // a 60 × 50 px frame of background 0.02 with one row of sphere pixels: in focus, 1.5 px
+        // and 6 px out of focus (a full-resolution and a coarse level)
+        let (w, h) = (60usize, 50usize);
+        let mut d = LayeredDefocus::new(w, h, 0.7, 0.02);
+        let mut light = vec![0.0f32; w];
+        let mut on = vec![0.0f32; w];
+        let mut coc = vec![0.0f32; w];
+        for (i, r) in [(20usize, 0.0f32), (30, 1.5), (40, 6.0)] {
+            (light[i], on[i], coc[i]) = (0.3, 1.0, r);
+        }
+        d.add_row(25, &light, &on, &coc);
+        let mut out = Vec::new();
+        d.finish(&mut out);
+        // rows far from the light hold the background exactly
+        assert!(out[..8 * w].iter().chain(&out[44 * w..]).all(|&v| v == 0.02));
+        // the light above the background: three pixels of 0.3
+        let above: f64 = out.iter().map(|&v| f64::from(v) - 0.02).sum();
+        assert!((above - 0.9).abs() < 1e-4, "{above}");
+        // each spread about its own pixel, wider the farther out of focus (the defocused
+        // sphere's own pixel hides the background behind it and keeps little of its own light)
+        let peak = |i: usize| out[25 * w + i] - 0.02;
+        assert!(peak(20) > peak(30) && peak(30) > peak(40), "{} {} {}", peak(20), peak(30), peak(40));
+        // in focus, the sensor's blur alone: imageproc's kernel for σ 0.7 at its centre
+        let k = crate::render::gaussian_blur(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], 9, 1, 0.7)[4];
+        let k2 = crate::render::gaussian_blur(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], 1, 9, 0.7)[4];
+        assert!((peak(20) - 0.3 * k * k2).abs() < 1e-6, "{} vs {}", peak(20), 0.3 * k * k2);
+    }
+
+    #[test]
+    fn the_written_out_power_is_the_squarings_and_the_row_shading_is_the_bar_lights_law() {
+        for k in 0..=1000 {
+            let x = k as f32 / 1000.0;
+            assert_eq!(pow_25(x).to_bits(), pow_whole(x, 25).to_bits(), "x {x}");
+        }
+        let light = BarLight::default();
+        let shader = Shader::new(&light);
+        let nu: Vec<f32> = (0..41).map(|k| -1.0 + k as f32 / 20.0).collect();
+        let nv = 0.3f32;
+        let nd: Vec<f32> = nu.iter().map(|u| (1.0 - u * u - nv * nv).max(0.0).sqrt()).collect();
+        let mut on = vec![1.0f32; 41];
+        on[0] = 0.0;
+        let mut out = vec![0.0f32; 41];
+        shader.shade_row(&nu, &nd, &on, &mut out);
+        assert_eq!(out[0], 0.0);
+        for i in 1..41 {
+            let n = [f64::from(nu[i]), f64::from(nv), f64::from(nd[i])];
+            let law = light.shade(n) - light.background;
+            assert!((f64::from(out[i]) - law).abs() < 1e-5, "nu {}: {} vs {law}", nu[i], out[i]);
+        }
+    }
+
+    #[test]
+    fn noise_is_the_normal_distribution_by_its_quantiles() {
+        assert!(normal_quantile(0.5).abs() < 1e-12);
+        assert!((normal_quantile(0.975) - 1.959_963_985).abs() < 1e-8);
+        assert!((normal_quantile(0.025) + 1.959_963_985).abs() < 1e-8);
+        assert!((normal_quantile(0.841_344_746) - 1.0).abs() < 1e-8);
+        assert!((normal_quantile(1e-5) + 4.264_890_794).abs() < 1e-7);
+        let q = normal_quantiles();
+        assert_eq!(q.len(), 1 << 16);
+        assert!(q.windows(2).all(|p| p[0] < p[1]));
+        assert!(q.iter().zip(q.iter().rev()).all(|(a, b)| (a + b).abs() < 1e-6));
+        let var: f64 = q.iter().map(|&z| f64::from(z).powi(2)).sum::<f64>() / q.len() as f64;
+        // the tails beyond the extreme quantiles (4.33 σ) are cut
+        assert!((0.999..1.0).contains(&var), "{var}");
+        assert!((f64::from(q[q.len() - 1]) - 4.332).abs() < 0.01, "{}", q[q.len() - 1]);
+        // a flat field of 0.5 with σ 0.02: grey 127.5 ± 5.1 (and the quantisation's 1/12),
+        // the same bytes for the same seed
+        let cam = Camera::side(Container { lx: 0.02, ly: 0.01 }, [0.0, 0.02], 10_000.0).unwrap();
+        let flat = vec![0.5f32; (cam.width * cam.height) as usize];
+        assert_eq!(flat.len(), 40_000);
+        let a = expose(&flat, &cam, 0.02, 7);
+        assert_eq!(a.as_raw(), expose(&flat, &cam, 0.02, 7).as_raw());
+        assert_ne!(a.as_raw(), expose(&flat, &cam, 0.02, 8).as_raw());
+        let g: Vec<f64> = a.as_raw().iter().map(|&v| f64::from(v)).collect();
+        let mean = g.iter().sum::<f64>() / g.len() as f64;
+        let sd = (g.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / g.len() as f64).sqrt();
+        let expected = (5.1f64.powi(2) + 1.0 / 12.0).sqrt();
+        assert!((mean - 127.5).abs() < 0.1 && (sd - expected).abs() < 0.05 * expected, "{mean} {sd}");
     }
 
     #[test]

@@ -405,17 +405,50 @@ pub(crate) fn check_spheres(spheres: &[Sphere]) -> Result<()> {
     Ok(())
 }
 
-/// z-buffer pass: per sphere, loop over its bounding box.
+/// Side of the square tiles over which the rasteriser skips hidden spheres, pixels.
+const TILE: usize = 8;
+
+/// z-buffer pass: per sphere, loop over its bounding box, nearest sphere first, skipping the
+/// tiles of [`TILE`] × [`TILE`] pixels in which the sphere cannot show: every pixel of the tile
+/// already shows a surface, and the least depth ever written there lies in front of the sphere's
+/// nearest point. The result is that of drawing every sphere in the given order (a tie in depth
+/// goes to the sphere listed first): which tiles are skipped changes the work, not the pixels.
 pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
+    let mut raster = Raster { index: Vec::new(), depth: Vec::new(), disks: Vec::new() };
+    rasterise_into(spheres, camera, &mut raster);
+    raster
+}
+
+/// [`rasterise`] into the buffers of `raster` (reused from frame to frame).
+pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut Raster) {
     let (w, h) = (camera.width as usize, camera.height as usize);
-    let mut index = vec![NO_ID; w * h];
-    let mut depth = vec![f64::NEG_INFINITY; w * h];
+    let Raster { index, depth, disks } = raster;
+    index.clear();
+    index.resize(w * h, NO_ID);
+    depth.clear();
+    depth.resize(w * h, f64::NEG_INFINITY);
+    disks.clear();
     let s = camera.px_per_metre;
-    let mut disks = Vec::with_capacity(spheres.len());
+    let mut order: Vec<(f64, u32)> = Vec::with_capacity(spheres.len());
+    let mut centre_depth = Vec::with_capacity(spheres.len());
     for (k, sphere) in spheres.iter().enumerate() {
         let [col, row, d_c] = camera.project(sphere.center);
-        let r = sphere.radius * s;
-        disks.push(Disk { col, row, radius_px: r });
+        disks.push(Disk { col, row, radius_px: sphere.radius * s });
+        centre_depth.push(d_c);
+        order.push((d_c + sphere.radius, k as u32));
+    }
+    // nearest point first (ties by index): the tiles fill with near surfaces early
+    order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let (tw, th) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    // per tile: pixels still showing background, and the least depth written into it
+    let mut empty: Vec<u32> =
+        (0..tw * th).map(|t| (TILE.min(w - (t % tw) * TILE) * TILE.min(h - (t / tw) * TILE)) as u32).collect();
+    let mut least = vec![f64::INFINITY; tw * th];
+    let inv_s2 = 1.0 / (s * s);
+    for &(front, k) in &order {
+        let sphere = &spheres[k as usize];
+        let Disk { col, row, radius_px: r } = disks[k as usize];
+        let d_c = centre_depth[k as usize];
         // pixels whose centre (i + ½) lies in [col − r, col + r]
         let i0 = (col - r - 0.5).ceil().max(0.0);
         let i1 = (col + r - 0.5).floor().min(w as f64 - 1.0);
@@ -424,27 +457,41 @@ pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
         if i0 > i1 || j0 > j1 {
             continue;
         }
+        let (i0, i1, j0, j1) = (i0 as usize, i1 as usize, j0 as usize, j1 as usize);
         let r2 = r * r;
-        let inv_s2 = 1.0 / (s * s);
         let r_m2 = sphere.radius * sphere.radius;
-        for j in j0 as usize..=j1 as usize {
-            let dy = j as f64 + 0.5 - row;
-            let base = j * w;
-            for i in i0 as usize..=i1 as usize {
-                let dx = i as f64 + 0.5 - col;
-                let rho2 = dx * dx + dy * dy;
-                if rho2 > r2 {
+        for tj in j0 / TILE..=j1 / TILE {
+            for ti in i0 / TILE..=i1 / TILE {
+                let t = tj * tw + ti;
+                if empty[t] == 0 && front < least[t] {
                     continue;
                 }
-                let z = d_c + (r_m2 - rho2 * inv_s2).max(0.0).sqrt();
-                if z > depth[base + i] {
-                    depth[base + i] = z;
-                    index[base + i] = k as u32;
+                for j in j0.max(tj * TILE)..=j1.min(tj * TILE + TILE - 1) {
+                    let dy = j as f64 + 0.5 - row;
+                    let base = j * w;
+                    for i in i0.max(ti * TILE)..=i1.min(ti * TILE + TILE - 1) {
+                        let dx = i as f64 + 0.5 - col;
+                        let rho2 = dx * dx + dy * dy;
+                        // outside the disk, or behind a surface in front of the sphere's
+                        // nearest point
+                        let (d, q) = (depth[base + i], index[base + i]);
+                        if rho2 > r2 || d > front {
+                            continue;
+                        }
+                        let z = d_c + (r_m2 - rho2 * inv_s2).max(0.0).sqrt();
+                        if z > d || (z == d && k < q) {
+                            if q == NO_ID {
+                                empty[t] -= 1;
+                            }
+                            depth[base + i] = z;
+                            index[base + i] = k;
+                            least[t] = least[t].min(z);
+                        }
+                    }
                 }
             }
         }
     }
-    Raster { index, depth, disks }
 }
 
 /// The focus plane's depth: the depth that [`FOCUS_NEAREST_FRACTION`] of the pixels showing a
@@ -511,6 +558,7 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// (view coordinates) reaches the focus plane `z_ref` without passing behind another sphere's
 /// surface in the depth buffer. Marched in steps of one pixel sideways; a ray that leaves the
 /// image is free.
+#[allow(clippy::too_many_arguments)]
 fn ray_is_free(
     raster: &Raster,
     w: usize,
@@ -611,7 +659,10 @@ fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
 pub fn render(spheres: &[Sphere], camera: &Camera, options: &RenderOptions) -> Result<Rendered> {
     check_spheres(spheres)?;
     let limit = MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));
-    if let Some(s) = spheres.iter().find(|s| !(s.radius * camera.px_per_metre <= limit)) {
+    if let Some(s) = spheres.iter().find(|s| {
+        let r = s.radius * camera.px_per_metre;
+        r > limit || r.is_nan()
+    }) {
         return Err(Error::InvalidParameter {
             field: "sphere radius in pixels",
             value: s.radius * camera.px_per_metre,
@@ -762,19 +813,19 @@ pub(crate) fn gaussian_blur_band_add(band: &[f32], row0: usize, w: usize, h: usi
     let lit: Vec<bool> = band.chunks_exact(w).map(|row| row.iter().any(|&v| v != 0.0)).collect();
     // horizontal pass, lit rows only (a dark row stays dark)
     let mut tmp = vec![0.0f32; n * w];
+    let mut row_taps: Vec<&[f32]> = vec![&[]; kernel.len()];
     for (j, row) in band.chunks_exact(w).enumerate() {
         if !lit[j] {
             continue;
         }
         let dst = &mut tmp[j * w..(j + 1) * w];
-        // the interior term by term along the row (each pixel's sum in the kernel's order)
+        // the interior along the row (each pixel's sum in the kernel's order)
         if w > 2 * half {
-            let interior = &mut dst[half..w - half];
-            for (k, &kv) in kernel.iter().enumerate() {
-                for (d, &v) in interior.iter_mut().zip(&row[k..k + w - 2 * half]) {
-                    *d += v * kv;
-                }
+            let m = w - 2 * half;
+            for (k, tap) in row_taps.iter_mut().enumerate() {
+                *tap = &row[k..k + m];
             }
+            convolve(&row_taps, &kernel, &mut dst[half..w - half]);
         }
         for i in (0..w).filter(|&i| i < half || i + half >= w) {
             let mut acc = 0.0f32;
@@ -788,24 +839,58 @@ pub(crate) fn gaussian_blur_band_add(band: &[f32], row0: usize, w: usize, h: usi
     // vertical pass: output row j from rows j - half ..= j + half (clamped to the image)
     let lit_row = |y: usize| y >= row0 && y < row0 + n && lit[y - row0];
     let mut acc = vec![0.0f32; w];
+    let dark = vec![0.0f32; w];
+    let mut column_taps: Vec<&[f32]> = vec![&[]; kernel.len()];
     for j in row0.saturating_sub(half)..(row0 + n + half).min(h) {
         let (lo, hi) = (j.saturating_sub(half), (j + half).min(h - 1));
         if !(lo..=hi).any(lit_row) {
             continue;
         }
-        acc.iter_mut().for_each(|a| *a = 0.0);
-        for (k, &kv) in kernel.iter().enumerate() {
+        // a dark row adds zeros, which change no sum
+        for (k, tap) in column_taps.iter_mut().enumerate() {
             let y = (j + k).saturating_sub(half).min(h - 1);
-            if !lit_row(y) {
-                continue;
-            }
-            for (a, &t) in acc.iter_mut().zip(&tmp[(y - row0) * w..(y - row0 + 1) * w]) {
-                *a += t * kv;
-            }
+            *tap = if lit_row(y) { &tmp[(y - row0) * w..(y - row0 + 1) * w] } else { &dark };
         }
+        convolve(&column_taps, &kernel, &mut acc);
         for (o, a) in out[j * w..(j + 1) * w].iter_mut().zip(&acc) {
             *o += a;
         }
+    }
+}
+
+/// `out[x] = Σ_k kernel[k] · taps[k][x]`, summed from zero in the kernel's order (`taps`: one
+/// slice per tap, each at least as long as `out`). Kernels of 3 to 9 taps (σ up to 4 px) are
+/// unrolled, so that the loop over `out` vectorises with each sum kept in a register; longer
+/// ones are added tap by tap: the same sums in the same order, the same bits.
+fn convolve(taps: &[&[f32]], kernel: &[f32], out: &mut [f32]) {
+    match kernel.len() {
+        3 => convolve_n::<3>(taps, kernel, out),
+        5 => convolve_n::<5>(taps, kernel, out),
+        7 => convolve_n::<7>(taps, kernel, out),
+        9 => convolve_n::<9>(taps, kernel, out),
+        _ => {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            for (tap, &kv) in taps.iter().zip(kernel) {
+                for (o, &v) in out.iter_mut().zip(tap.iter()) {
+                    *o += v * kv;
+                }
+            }
+        }
+    }
+}
+
+/// [`convolve`] for a kernel of `N` taps, unrolled so that the loop over `out` vectorises.
+#[inline(always)]
+fn convolve_n<const N: usize>(taps: &[&[f32]], kernel: &[f32], out: &mut [f32]) {
+    let n = out.len();
+    let k: [f32; N] = kernel.try_into().expect("a kernel of N taps");
+    let taps: [&[f32]; N] = std::array::from_fn(|t| &taps[t][..n]);
+    for (x, o) in out.iter_mut().enumerate() {
+        let mut a = 0.0f32;
+        for t in 0..N {
+            a += taps[t][x] * k[t];
+        }
+        *o = a;
     }
 }
 
@@ -858,6 +943,33 @@ mod tests {
             }
         }
         assert!(raster.index.iter().any(|&k| k != NO_ID) && raster.index.contains(&NO_ID));
+    }
+
+    #[test]
+    fn hidden_spheres_do_not_show_and_ties_go_to_the_sphere_listed_first() {
+        // a 20 × 20 px view nearly filled by two overlapping rows of large spheres at the wall, small
+        // spheres behind them (culled tile by tile), one in a gap between them; two equal
+        // spheres listed in either order
+        let camera = Camera::side(crate::geometry::Container { lx: 0.002, ly: 0.002 }, [0.0, 0.002], 10_000.0).unwrap();
+        let mut spheres = Vec::new();
+        for (n, (x, z)) in [(0.0005, 0.0005), (0.0015, 0.0005), (0.0005, 0.0015), (0.0015, 0.0015)].iter().enumerate() {
+            spheres.push(Sphere { center: [*x, 0.0006, *z], radius: 0.0006, id: n as u32 });
+        }
+        for (n, (x, z)) in [(0.0005, 0.0005), (0.0015, 0.0012), (0.001, 0.001)].iter().enumerate() {
+            spheres.push(Sphere { center: [*x, 0.003, *z], radius: 0.0002, id: 10 + n as u32 });
+        }
+        let raster = rasterise(&spheres, &camera);
+        let shown = |k: u32| raster.index.contains(&k);
+        assert!(shown(0) && shown(1) && shown(2) && shown(3));
+        assert!(!shown(4) && !shown(5), "behind the large ones");
+        assert!(shown(6), "in the gap between the four large ones");
+        let twin = Sphere { center: [0.001, 0.0005, 0.001], radius: 0.0003, id: 20 };
+        for (a, b) in [(20, 21), (21, 20)] {
+            let pair = [Sphere { id: a, ..twin }, Sphere { id: b, ..twin }];
+            let r = rasterise(&pair, &camera);
+            assert_eq!(r.index[10 * 20 + 10], 0, "the first listed");
+            assert!(!r.index.contains(&1));
+        }
     }
 
     #[test]
