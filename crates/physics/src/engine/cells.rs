@@ -270,6 +270,14 @@ impl Grid {
         bits & (u64::MAX >> (64 - len))
     }
 
+    /// As [`Grid::occupied`] for the cells of `mask` (its low bits) from index `first` on.
+    #[inline(always)]
+    pub fn occupied_in(&self, first: usize, mask: u64) -> u64 {
+        let (w, off) = (first / 64, first % 64);
+        let two = (self.occupancy[w] as u128) | ((self.occupancy[w + 1] as u128) << 64);
+        ((two >> off) as u64) & mask
+    }
+
     /// Lower and upper face of cell row `c` along axis k; open (±∞) where the grid ends without
     /// periodicity.
     #[inline]
@@ -312,20 +320,39 @@ pub(super) struct Run {
     pub x1: u8,
 }
 
-/// A set of cell offsets from a particle's own cell, one by one and as runs along x.
+/// A run of [`Run`] in the interior of a grid: its first cell's index less the own cell's, and
+/// the bits of its cells in an occupancy word that starts at its first cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Stretch {
+    /// Index of the run's first cell less the own cell's index.
+    pub delta: i64,
+    /// The low x1 − x0 + 1 bits.
+    pub mask: u64,
+}
+
+/// A set of cell offsets from a particle's own cell, one by one and as runs along x, for the
+/// cells of one grid.
 #[derive(Debug, Clone)]
 pub(super) struct CellSet {
     /// The offsets, each shifted by [`MAX_REACH`] (an index into a [`RowTable`]), z-major.
     pub offsets: Vec<[u8; 3]>,
     /// The same cells as runs along x.
     pub runs: Vec<Run>,
+    /// The runs as stretches of the grid's cell indices, for a cell in its interior
+    /// ([`CellSet::interior`]).
+    pub stretches: Vec<Stretch>,
     /// Largest |x offset| (unshifted).
     pub reach_x: u32,
+    /// Largest |offset| along each axis (unshifted).
+    reach: [u32; 3],
+    /// Along each axis, how many rows of the grid are interior: a row c is if
+    /// reach ≤ c < n − reach.
+    inner: [u32; 3],
 }
 
 impl CellSet {
-    /// From shifted offsets in z, y, x order.
-    fn new(offsets: Vec<[u8; 3]>) -> CellSet {
+    /// From shifted offsets in z, y, x order, for a grid of `n` cells.
+    fn new(offsets: Vec<[u8; 3]>, n: [usize; 3]) -> CellSet {
         let mut runs: Vec<Run> = Vec::new();
         for &[x, y, z] in &offsets {
             match runs.last_mut() {
@@ -333,8 +360,29 @@ impl CellSet {
                 _ => runs.push(Run { y, z, x0: x, x1: x }),
             }
         }
-        let reach_x = offsets.iter().map(|o| (o[0] as i32 - MAX_REACH).unsigned_abs()).max().unwrap_or(0);
-        CellSet { offsets, runs, reach_x }
+        let reach: [u32; 3] = std::array::from_fn(|k| {
+            offsets.iter().map(|o| (o[k] as i32 - MAX_REACH).unsigned_abs()).max().unwrap_or(0)
+        });
+        let inner = std::array::from_fn(|k| (n[k] as u32).saturating_sub(2 * reach[k]));
+        let (sy, sz) = (n[0] as i64, (n[0] * n[1]) as i64);
+        let stretches = runs
+            .iter()
+            .map(|r| {
+                let o = |x: u8| x as i64 - MAX_REACH as i64;
+                Stretch { delta: o(r.z) * sz + o(r.y) * sy + o(r.x0), mask: u64::MAX >> (63 - (r.x1 - r.x0) as u32) }
+            })
+            .collect();
+        CellSet { offsets, runs, stretches, reach_x: reach[0], reach, inner }
+    }
+
+    /// Whether every cell of the set around cell `c` lies inside the grid, none across a
+    /// periodic edge or past a closed end (then its runs are its [`CellSet::stretches`], with
+    /// no image shift).
+    #[inline(always)]
+    pub fn interior(&self, c: [u32; 3]) -> bool {
+        (c[0].wrapping_sub(self.reach[0]) < self.inner[0])
+            & (c[1].wrapping_sub(self.reach[1]) < self.inner[1])
+            & (c[2].wrapping_sub(self.reach[2]) < self.inner[2])
     }
 }
 
@@ -353,8 +401,9 @@ pub(super) struct Region {
 }
 
 impl Region {
-    /// The region for cells of `size` and contact distance `sigma`.
-    pub fn new(size: [f64; 3], sigma: f64) -> Region {
+    /// The region for the cells of `grid` and contact distance `sigma`.
+    pub fn new(grid: &Grid, sigma: f64) -> Region {
+        let (size, n) = (grid.size, grid.n);
         let reach: [i32; 3] = std::array::from_fn(|k| floor_i(sigma / size[k]) as i32 + 1);
         let gap = |o: i32, k: usize| ((o.abs() - 1).max(0)) as f64 * size[k];
         let inside = |o: [i32; 3]| {
@@ -384,9 +433,10 @@ impl Region {
                     })
                     .map(shift)
                     .collect(),
+                n,
             )
         });
-        let all = CellSet::new(all.iter().map(shift).collect());
+        let all = CellSet::new(all.iter().map(shift).collect(), n);
         Region { all, entering, reach }
     }
 }
@@ -398,12 +448,15 @@ pub(super) struct AxisRange {
     /// Coarse rows (wrapped), times the coarse grid's stride along the axis, so that a cell
     /// index is the sum of three entries.
     pub rows: [u32; 5],
-    /// Squared gap between the fine row's box and each coarse row's box, in m².
+    /// Squared gap between the fine row's box and each coarse row's box, in m² (+∞ past `len`).
     pub gap2: [f64; 5],
     /// Image shift of each coarse row (0 or ±period).
     pub shift: [f64; 5],
     /// Number of rows.
     pub len: u8,
+    /// Whether the rows are neighbours in memory along x (each entry the previous one plus 1:
+    /// the range does not wrap), so that their cells are a stretch of the grid's cells.
+    pub contiguous: bool,
 }
 
 /// For every fine row along each axis, the coarse rows within σ; `None` if a range would visit a
@@ -415,7 +468,7 @@ pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64;
             let (lo, hi) = fine.box_bounds(cf as i64, k);
             let a = floor_i((lo - sigma - coarse.origin[k]) / coarse.size[k]);
             let b = floor_i((hi + sigma - coarse.origin[k]) / coarse.size[k]);
-            let mut r = AxisRange::default();
+            let mut r = AxisRange { gap2: [f64::INFINITY; 5], ..AxisRange::default() };
             let nc = coarse.n[k] as i64;
             if coarse.periodic[k] && b - a + 1 > nc {
                 return None;
@@ -443,6 +496,7 @@ pub(super) fn cross_ranges(fine: &Grid, coarse: &Grid, sigma: f64, period: [f64;
                 r.gap2[r.len as usize] = gap * gap;
                 r.len += 1;
             }
+            r.contiguous = (1..r.len as usize).all(|e| r.rows[e] == r.rows[0] + e as u32);
             out[k].push(r);
         }
     }
@@ -455,7 +509,7 @@ mod tests {
 
     #[test]
     fn region_of_cells_as_large_as_sigma_is_the_27_cells_in_9_runs() {
-        let r = Region::new([1.0; 3], 1.0);
+        let r = Region::new(&Grid::new([8; 3], [1.0; 3], [0.0; 3], [false; 3], [0.0; 3], 0), 1.0);
         assert_eq!(r.reach, [2, 2, 2]);
         // Reach 2 along an axis only with 0 along both others would need a gap < σ: the gap of
         // offset ±2 is one cell, exactly σ, so it is out; the region is the 3×3×3 block.
@@ -512,7 +566,7 @@ mod tests {
 
     #[test]
     fn runs_cover_exactly_the_offsets() {
-        let r = Region::new([1.0, 1.0, 0.8], 1.5);
+        let r = Region::new(&Grid::new([8; 3], [1.0, 1.0, 0.8], [0.0; 3], [false; 3], [0.0; 3], 0), 1.5);
         for set in std::iter::once(&r.all).chain(r.entering.iter()) {
             let mut from_runs: Vec<[u8; 3]> = Vec::new();
             for run in &set.runs {

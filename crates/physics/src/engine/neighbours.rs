@@ -115,20 +115,20 @@ impl Neighbours {
         period: [f64; 3],
     ) -> Option<Neighbours> {
         let widen = |s: f64| (s + 2.0 * 3f64.sqrt() * half) * (1.0 + MARGIN);
-        let ff = Region::new(fine.size, widen(sigma_ff));
+        let ff = Region::new(fine, widen(sigma_ff));
         if !fits(fine, &ff) {
             return None;
         }
         let wide = if two_grid {
-            let bf = Region::new(fine.size, widen(sigma_fb));
-            let bb = Region::new(coarse.size, widen(sigma_bb));
+            let bf = Region::new(fine, widen(sigma_fb));
+            let bb = Region::new(coarse, widen(sigma_bb));
             if !fits(fine, &bf) || !fits(coarse, &bb) {
                 return None;
             }
             let ranges_fb = cross_ranges(fine, coarse, widen(sigma_fb), period)?;
             WideRegions { ff, bf, bb, ranges_fb, sigma_fb: widen(sigma_fb) }
         } else {
-            let empty = Region::new([1.0; 3], 0.5);
+            let empty = Region::new(coarse, 0.5);
             WideRegions { ff, bf: empty.clone(), bb: empty, ranges_fb: Default::default(), sigma_fb: widen(sigma_fb) }
         };
         Some(Neighbours {

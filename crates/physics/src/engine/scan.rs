@@ -20,19 +20,40 @@ pub(super) trait Visitor {
 
 impl Engine {
     /// Walk the lists of the cells of `set` around `c` in `grid`, showing every particle in them
-    /// to `v`. Where the x rows neither wrap nor end within reach, each run of cells along x is
+    /// to `v`. Where no row along any axis wraps or ends within reach, the runs are stretches at
+    /// fixed distances from the own cell's index. Else, where the x rows neither wrap nor end
+    /// within reach, each run of cells along x is
     /// a stretch of `head`; so it is where they end at a closed x end, the run cut at the end
     /// (the cells past it do not exist). Where they wrap, the cells go one by one through the row
     /// tables. Either way the cells come in the same order (z, y, x), so a visitor sees the same
     /// partners in the same order.
     #[inline(always)]
     pub(super) fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
-        if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
+        if set.interior(c) {
+            self.scan_stretches(grid, c, set, v);
+        } else if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
             self.scan_runs::<false, V>(grid, c, set, v);
         } else if !grid.periodic[0] {
             self.scan_runs::<true, V>(grid, c, set, v);
         } else {
             self.scan_offsets(grid, c, set, v);
+        }
+    }
+
+    /// The runs of `set` around a cell in the interior of `grid` (no row wraps or ends within
+    /// reach, so no image shifts): each run the stretch of cell indices at a fixed distance from
+    /// the own cell's, of which only the occupied cells are walked, in order.
+    #[inline(always)]
+    fn scan_stretches<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
+        let own = grid.index(c) as i64;
+        for s in &set.stretches {
+            let first = (own + s.delta) as usize;
+            let mut occupied = grid.occupied_in(first, s.mask);
+            while occupied != 0 {
+                let cell = first + occupied.trailing_zeros() as usize;
+                occupied &= occupied - 1;
+                self.walk_list(grid, grid.head[cell], DVec3::ZERO, v);
+            }
         }
     }
 
@@ -77,11 +98,8 @@ impl Engine {
     /// `shift`.
     #[inline(always)]
     fn walk_cell<V: Visitor>(&self, grid: &Grid, head: u32, shift: DVec3, v: &mut V) {
-        let mut j = head;
-        while j != NONE {
-            let ju = j as usize;
-            v.see(self, ju, shift);
-            j = grid.next[ju];
+        if head != NONE {
+            self.walk_list(grid, head, shift, v);
         }
     }
 
@@ -155,6 +173,23 @@ impl Engine {
                             continue;
                         }
                         let row = (ry.rows[y] + rz.rows[z]) as usize;
+                        if rx.contiguous {
+                            // The rows within σ, as bits (+∞ gaps past the range never are),
+                            // of which the occupied cells, in order.
+                            let first = row + rx.rows[0] as usize;
+                            let mut near = 0;
+                            for (x, &g) in rx.gap2.iter().enumerate() {
+                                near |= ((gyz + g < s2) as u64) << x;
+                            }
+                            let mut occupied = self.coarse.occupied_in(first, near);
+                            while occupied != 0 {
+                                let x = occupied.trailing_zeros() as usize;
+                                occupied &= occupied - 1;
+                                let shift = DVec3::new(rx.shift[x % 5], ry.shift[y], rz.shift[z]);
+                                self.walk_list(&self.coarse, self.coarse.head[first + x], shift, v);
+                            }
+                            continue;
+                        }
                         for x in 0..nx {
                             if gyz + rx.gap2[x] >= s2 {
                                 continue;

@@ -156,9 +156,9 @@ impl Engine {
             let coarse = grid(max_d);
             // With a relative margin against round-off in the box bounds.
             let sigma_fb = (r_small + r_large) * (1.0 + 1e-9);
-            let ff = Region::new(fine.size, 2.0 * r_small);
-            let bf = Region::new(fine.size, sigma_fb);
-            let bb = Region::new(coarse.size, max_d);
+            let ff = Region::new(&fine, 2.0 * r_small);
+            let bf = Region::new(&fine, sigma_fb);
+            let bb = Region::new(&coarse, max_d);
             let fits = |g: &Grid, r: &Region| {
                 (0..3).all(|k| r.reach[k] <= MAX_REACH && (!g.periodic[k] || g.n[k] as i32 > 2 * r.reach[k]))
             };
@@ -174,9 +174,9 @@ impl Engine {
             Some(l) => l,
             None => {
                 let fine = grid(max_d);
-                let ff = Region::new(fine.size, max_d);
+                let ff = Region::new(&fine, max_d);
                 let coarse = Grid::new([1, 1, 1], [1.0; 3], [0.0; 3], [false; 3], [0.0; 3], 0);
-                let empty = Region::new([1.0; 3], 0.5);
+                let empty = Region::new(&coarse, 0.5);
                 (false, fine, coarse, ff, empty.clone(), empty, Default::default(), 2.0 * r_max)
             }
         };
