@@ -30,6 +30,8 @@ pub(super) struct Grid {
     pub origin: [f64; 3],
     /// Periodic axes.
     pub periodic: [bool; 3],
+    /// No axis is periodic.
+    pub closed: bool,
     /// First particle of each cell's list.
     pub head: Vec<u32>,
     /// One bit per cell, set where its list is not empty, in cell index order (bit `c % 64` of
@@ -76,6 +78,7 @@ impl Grid {
             size,
             origin,
             periodic,
+            closed: !periodic.contains(&true),
             head: vec![NONE; n[0] * n[1] * n[2]],
             occupancy: vec![0; (n[0] * n[1] * n[2]).div_ceil(64) + 1],
             next: vec![NONE; particles],

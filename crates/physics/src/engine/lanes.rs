@@ -20,17 +20,21 @@ pub(super) const CHUNKS: usize = 8;
 /// Pairs in one [`Batch`].
 pub(super) const CAPACITY: usize = CHUNKS * LANES;
 
-/// Four gathered partners: their slots and image shifts (by axis, then lane), and the times
-/// found (+∞ for none).
+/// Four gathered partners' image shifts (by axis, then lane) and the times found (+∞ for none);
+/// their slots are in the [`Batch`] (so that a chunk is 128 bytes, and the place of partner n
+/// is found by shifts).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Lanes {
-    pub(super) j: [u32; LANES],
     pub(super) shift: [[f64; LANES]; 3],
     pub(super) time: [f64; LANES],
 }
 
-/// The gathered partners of one pair search, in chunks.
-pub(super) type Batch = [Lanes; CHUNKS];
+/// The gathered partners of one pair search: their slots, in order, and their chunks.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Batch {
+    pub(super) j: [u32; CAPACITY],
+    pub(super) chunks: [Lanes; CHUNKS],
+}
 
 /// The particle whose partners are tested: its state at `now`, and gravity.
 #[derive(Debug, Clone, Copy)]
@@ -64,6 +68,7 @@ pub(super) fn pair_times<const PERIODIC: bool, const GRAVITY: bool>(
     simd: bool,
     kin: &Kins,
     me: &Tester,
+    j: &[u32],
     chunks: &mut [Lanes],
     horizon: f64,
     masks: &mut [u32; CHUNKS],
@@ -73,12 +78,12 @@ pub(super) fn pair_times<const PERIODIC: bool, const GRAVITY: bool>(
         // SAFETY: `simd` says the CPU has AVX2, the one feature the function is compiled for.
         #[allow(unsafe_code)]
         unsafe {
-            lanes_avx2::<PERIODIC, GRAVITY>(kin, me, chunks, horizon, masks)
+            lanes_avx2::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon, masks)
         };
         return;
     }
     let _ = simd;
-    lanes_baseline::<PERIODIC, GRAVITY>(kin, me, chunks, horizon, masks)
+    lanes_baseline::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon, masks)
 }
 
 /// [`pair_times`] for the baseline CPU.
@@ -86,12 +91,13 @@ pub(super) fn pair_times<const PERIODIC: bool, const GRAVITY: bool>(
 pub(super) fn lanes_baseline<const PERIODIC: bool, const GRAVITY: bool>(
     kin: &Kins,
     me: &Tester,
+    j: &[u32],
     chunks: &mut [Lanes],
     horizon: f64,
     masks: &mut [u32; CHUNKS],
 ) {
-    for (c, m) in chunks.iter_mut().zip(masks.iter_mut()) {
-        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, c, horizon);
+    for ((c, m), j) in chunks.iter_mut().zip(masks.iter_mut()).zip(j.as_chunks::<LANES>().0) {
+        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon);
     }
 }
 
@@ -102,12 +108,13 @@ pub(super) fn lanes_baseline<const PERIODIC: bool, const GRAVITY: bool>(
 pub(super) fn lanes_avx2<const PERIODIC: bool, const GRAVITY: bool>(
     kin: &Kins,
     me: &Tester,
+    j: &[u32],
     chunks: &mut [Lanes],
     horizon: f64,
     masks: &mut [u32; CHUNKS],
 ) {
-    for (c, m) in chunks.iter_mut().zip(masks.iter_mut()) {
-        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, c, horizon);
+    for ((c, m), j) in chunks.iter_mut().zip(masks.iter_mut()).zip(j.as_chunks::<LANES>().0) {
+        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon);
     }
 }
 
@@ -115,8 +122,14 @@ pub(super) fn lanes_avx2<const PERIODIC: bool, const GRAVITY: bool>(
 /// every pair that can reach contact, instead of a minimum-image search), the root
 /// ([`dynamics::pair_time_or_inf`]) and its comparison with the horizon.
 #[inline(always)]
-fn lanes_body<const PERIODIC: bool, const GRAVITY: bool>(kin: &Kins, me: &Tester, c: &mut Lanes, horizon: f64) -> u32 {
-    let j = c.j.map(|j| j as usize);
+fn lanes_body<const PERIODIC: bool, const GRAVITY: bool>(
+    kin: &Kins,
+    me: &Tester,
+    j: &[u32; LANES],
+    c: &mut Lanes,
+    horizon: f64,
+) -> u32 {
+    let j = j.map(|j| j as usize);
     let ks = [&kin[j[0]], &kin[j[1]], &kin[j[2]], &kin[j[3]]];
     let mut mask = 0;
     for (l, kj) in ks.into_iter().enumerate() {
@@ -178,18 +191,19 @@ mod tests {
                 g: if G { 9.81 } else { 0.0 },
             };
             let mut c = Lanes::default();
+            let mut j = [0; LANES];
             for l in 0..LANES {
-                c.j[l] = (round * 7 + l * 13) as u32 % 64;
+                j[l] = (round * 7 + l * 13) as u32 % 64;
                 for axis in 0..3 {
                     c.shift[axis][l] = [-0.25, 0.0, 0.25][(round + l + axis) % 3];
                 }
             }
             let horizon = me.now + rng(&mut seed);
             let mut masks = [0; CHUNKS];
-            pair_times::<P, G>(simd, &kin, &me, std::slice::from_mut(&mut c), horizon, &mut masks);
+            pair_times::<P, G>(simd, &kin, &me, &j, std::slice::from_mut(&mut c), horizon, &mut masks);
             let mask = masks[0];
             for l in 0..LANES {
-                let kj = &kin[c.j[l] as usize];
+                let kj = &kin[j[l] as usize];
                 let dt = me.now - kj.t;
                 let g = me.g;
                 let dv = DVec3::new(me.v.x - kj.v.x, me.v.y - kj.v.y, me.v.z - (kj.v.z - g * dt));
@@ -227,10 +241,10 @@ mod tests {
             // Now at (1, 2, 0), relative velocity (0, 1, 0): tangent at (−1, 0, 0) after 2.
             at(0.0, 3.0, 1.0, -1.0),
         ]);
-        let mut c = Lanes { j: [0, 1, 2, 3], ..Lanes::default() };
+        let mut c = Lanes::default();
         c.shift[0][2] = 10.0;
         let mut masks = [0; CHUNKS];
-        pair_times::<true, true>(simd, &kin, &me, std::slice::from_mut(&mut c), 3.5, &mut masks);
+        pair_times::<true, true>(simd, &kin, &me, &[0, 1, 2, 3], std::slice::from_mut(&mut c), 3.5, &mut masks);
         assert_eq!(c.time, [3.0, f64::INFINITY, 3.0, 4.0]);
         // Before the horizon 3.5: lanes 0 and 2.
         assert_eq!(masks[0], 0b0101);

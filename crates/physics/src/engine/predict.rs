@@ -75,12 +75,12 @@ pub(super) struct PairSearch<'b, const PERIODIC: bool, const GRAVITY: bool> {
 impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<'_, PERIODIC, GRAVITY> {
     #[inline(always)]
     fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
-        let n = self.n;
-        let (c, l) = (&mut self.batch[(n / LANES) % lanes::CHUNKS], n % LANES);
-        c.j[l] = j as u32;
+        let n = self.n % lanes::CAPACITY;
+        self.batch.j[n] = j as u32;
         if PERIODIC {
+            let c = &mut self.batch.chunks[n / LANES];
             for axis in 0..3 {
-                c.shift[axis][l] = shift[axis];
+                c.shift[axis][n % LANES] = shift[axis];
             }
         }
         self.n = n + 1;
@@ -100,9 +100,10 @@ impl<const PERIODIC: bool, const GRAVITY: bool> PairSearch<'_, PERIODIC, GRAVITY
     #[inline(always)]
     fn flush(&mut self, e: &Engine) {
         let n = self.n;
-        let chunks = &mut self.batch[..n.div_ceil(LANES)];
+        let used = n.div_ceil(LANES);
+        let (js, chunks) = (&self.batch.j[..used * LANES], &mut self.batch.chunks[..used]);
         let mut masks = [0; lanes::CHUNKS];
-        lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, chunks, self.best.horizon, &mut masks);
+        lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, js, chunks, self.best.horizon, &mut masks);
         for (ci, (c, &mask)) in chunks.iter().zip(&masks).enumerate() {
             let valid = (1u32 << (n - ci * LANES).min(LANES)) - 1;
             let mut hits = mask & valid;
@@ -111,7 +112,7 @@ impl<const PERIODIC: bool, const GRAVITY: bool> PairSearch<'_, PERIODIC, GRAVITY
                 hits &= hits - 1;
                 let t = c.time[l];
                 if t < self.best.horizon {
-                    let j = c.j[l];
+                    let j = js[ci * LANES + l];
                     let p = Pending {
                         time: t,
                         partner: j,

@@ -31,6 +31,8 @@ impl Engine {
     pub(super) fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
         if set.interior(c) {
             self.scan_stretches(grid, c, set, v);
+        } else if grid.closed {
+            self.scan_closed(grid, c, set, v);
         } else if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
             self.scan_runs::<false, V>(grid, c, set, v);
         } else if !grid.periodic[0] {
@@ -49,6 +51,35 @@ impl Engine {
         for s in &set.stretches {
             let first = (own + s.delta) as usize;
             let mut occupied = grid.occupied_in(first, s.mask);
+            while occupied != 0 {
+                let cell = first + occupied.trailing_zeros() as usize;
+                occupied &= occupied - 1;
+                self.walk_list(grid, grid.head[cell], DVec3::ZERO, v);
+            }
+        }
+    }
+
+    /// The runs of `set` around a cell of a grid without periodic axes (no image shifts): the
+    /// stretches of [`Engine::scan_stretches`], less the runs whose y or z row lies past an end
+    /// and the cells of each run past an x end.
+    #[inline(always)]
+    fn scan_closed<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
+        // Per axis, the offsets (shifted by MAX_REACH) whose rows exist, as bits.
+        let inside = |k: usize| {
+            let lo = (MAX_REACH as i64 - c[k] as i64).max(0);
+            let hi = (grid.n[k] as i64 + MAX_REACH as i64 - c[k] as i64).min(2 * MAX_REACH as i64 + 1);
+            if hi <= lo { 0 } else { ((1u64 << hi) - 1) & !((1u64 << lo) - 1) }
+        };
+        let (bx, by, bz) = (inside(0), inside(1), inside(2));
+        let own = grid.index(c) as i64;
+        for (run, s) in set.runs.iter().zip(&set.stretches) {
+            let cells = (bx >> run.x0) & s.mask & (((by >> run.y) & (bz >> run.z) & 1).wrapping_neg());
+            if cells == 0 {
+                continue;
+            }
+            let skip = cells.trailing_zeros();
+            let first = (own + s.delta + skip as i64) as usize;
+            let mut occupied = grid.occupied_in(first, cells >> skip);
             while occupied != 0 {
                 let cell = first + occupied.trailing_zeros() as usize;
                 occupied &= occupied - 1;
@@ -216,6 +247,97 @@ impl Engine {
                     self.scan_region(&self.coarse, cc, &bb.entering[face.index()], v)
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::face::Face;
+    use super::*;
+    use crate::{RunConfig, run::build_engine};
+
+    /// Collects the partners shown.
+    struct Seen(Vec<usize>);
+
+    impl Visitor for Seen {
+        fn see(&mut self, _: &Engine, j: usize, _: DVec3) {
+            self.0.push(j);
+        }
+    }
+
+    /// Whether large sphere `j` can touch a small sphere in fine cell `ci` without either
+    /// leaving its cell, as the scans see it: its coarse cell within σ of that fine cell, and its
+    /// fine cell in the large spheres' region around `ci` (cell boxes, nearest images along
+    /// periodic axes).
+    fn in_reach(e: &Engine, ci: [i64; 3], j: usize) -> bool {
+        let (cj, fj) = (e.coarse.coords[j], e.fine.coords[j]);
+        let mut gap2 = 0.0;
+        let mut o = [0u8; 3];
+        for k in 0..3 {
+            let (lo, hi) = e.fine.box_bounds(ci[k], k);
+            let images: &[f64] = if e.fine.periodic[k] { &[-1.0, 0.0, 1.0] } else { &[0.0] };
+            let len = e.box_len[k];
+            let gap = images
+                .iter()
+                .map(|m| {
+                    let (clo, chi) = e.coarse.box_bounds(cj[k] as i64, k);
+                    (clo + m * len - hi).max(lo - chi - m * len).max(0.0)
+                })
+                .fold(f64::INFINITY, f64::min);
+            gap2 += gap * gap;
+            let n = e.fine.n[k] as i64;
+            let mut d = fj[k] as i64 - ci[k];
+            if e.fine.periodic[k] {
+                d = (d + n / 2).rem_euclid(n) - n / 2;
+            }
+            o[k] = (d + MAX_REACH as i64).clamp(0, 255) as u8;
+        }
+        gap2 < e.sigma_fb * e.sigma_fb && e.region_bf.all.offsets.contains(&o)
+    }
+
+    /// A small sphere's scan shows it every large sphere in reach of its fine cell, and so does
+    /// its scan right after a crossing (which must show every large sphere in reach that was not
+    /// in reach of the old cell), in binary mixtures with side walls and periodic.
+    #[test]
+    fn a_small_spheres_scans_find_every_large_sphere_in_reach() {
+        let walls = "seed = 3\n[sample]\nd_small_mm = 1.19\nlayers_large = 1.0\nlayers_small = 1.0\n\
+                     [[stage]]\nname = \"shake\"\nfrequency_hz = 15.0\ngamma = 4.5\ncycles = 1\n";
+        let periodic = "seed = 3\n[sample]\nd_small_mm = 1.19\nn_large = 432\nn_small = 432\n[container]\n\
+                        lateral = \"periodic_box\"\nwidth_mm = 24.0\nheight_mm = 24.0\n[[stage]]\nname = \"run\"\n\
+                        duration_s = 1.0\n";
+        for text in [walls, periodic] {
+            let (_, v) = RunConfig::parse(text).unwrap();
+            let e = build_engine(&v).unwrap();
+            assert!(e.two_grid);
+            let mut checked = 0;
+            for i in (0..e.kin.len()).filter(|&i| !e.big[i]) {
+                let ci = e.fine.coords[i].map(i64::from);
+                let mut all = Seen(Vec::new());
+                e.visit(i, None, &mut all);
+                for j in (0..e.kin.len()).filter(|&j| e.big[j] && in_reach(&e, ci, j)) {
+                    assert!(all.0.contains(&j), "{i} misses {j}");
+                }
+                for face in (0..6).map(|f| Face::new(f / 2, f % 2 == 1)) {
+                    // The old cell, before the crossing through `face` into this one.
+                    let (axis, n) = (face.axis(), e.fine.n[face.axis()] as i64);
+                    let mut old = ci;
+                    old[axis] += if face.up() { -1 } else { 1 };
+                    if !(0..n).contains(&old[axis]) {
+                        if !e.fine.periodic[axis] {
+                            continue;
+                        }
+                        old[axis] = old[axis].rem_euclid(n);
+                    }
+                    let mut entered = Seen(Vec::new());
+                    e.visit(i, Some(Crossing { face, level: Level::Fine }), &mut entered);
+                    for j in (0..e.kin.len()).filter(|&j| e.big[j] && in_reach(&e, ci, j) && !in_reach(&e, old, j)) {
+                        assert!(entered.0.contains(&j), "{i} through {face:?} misses {j}");
+                        checked += 1;
+                    }
+                }
+            }
+            assert!(checked > 1000, "{checked}");
         }
     }
 }
