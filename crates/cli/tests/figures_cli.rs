@@ -115,7 +115,7 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
     let o = granseg(&["figures", "task", "--plan", plan, "--index", "0", "--checkpoint-every-s", "0"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        cache_file.exists() && std::fs::read(&cache_file).unwrap() == reference,
+        cache_file.exists() && std::fs::read(cache_file).unwrap() == reference,
         "the resumed run's cache file differs from the uninterrupted run's (seed {seed}, {kills} kills)"
     );
     assert!(!checkpoint.exists(), "a finished run leaves no checkpoint");
@@ -125,7 +125,7 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
     // Run again: nothing to do.
     let o = granseg(&["figures", "task", "--plan", plan, "--index", "0"]);
     assert!(o.status.success() && stderr(&o).contains("already in the cache"), "{}", stderr(&o));
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -156,8 +156,8 @@ fn the_end_of_time_signal_stops_after_a_checkpoint_and_the_rerun_continues() {
     }
     let o = granseg(&["figures", "task", "--plan", plan, "--index", "0"]);
     assert!(o.status.success() && stderr(&o).contains("continued from t ="), "{}", stderr(&o));
-    assert!(std::fs::read(&cache_file).unwrap() == reference, "the continued run differs");
-    let _ = std::fs::remove_dir_all(&dir);
+    assert!(std::fs::read(cache_file).unwrap() == reference, "the continued run differs");
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

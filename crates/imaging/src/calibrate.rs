@@ -715,7 +715,7 @@ mod tests {
         assert_eq!(p.objective, Objective::P);
         assert!((p.groups[0].p_calibrated - 0.5).abs() < 1e-12, "{:?}", p.groups);
         let t = p.optimum.top_above_small_d_large;
-        assert!(t >= 0.6 - 1e-9 && t < 0.7, "{:?}", p.optimum);
+        assert!((0.6 - 1e-9..0.7).contains(&t), "{:?}", p.optimum);
         assert!(p.optimum.bottom_within_d_large > 0.5, "{:?}", p.optimum);
         assert_eq!(p.mean_abs_dp(false), 0.0);
         // D at the optimum is 0; M there: n_b one short and n_t one short in both states → √2
