@@ -422,20 +422,23 @@ impl Shader {
 /// with `seed` (four pixels per 64-bit draw; the tails beyond 4.3 σ are cut), then quantised to
 /// the nearest of 256 grey levels.
 fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayImage {
-    let grey = |v: f32| ((v * 255.0).clamp(0.0, 255.0) + 0.5) as u8;
+    // to the nearest grey level, half up: 0.5 … 255.5 truncated (through i32, which
+    // vectorises; the same integer as a clamp and the direct conversion, NaN to 0)
+    let grey = |v: f32| (((v * 255.0).max(0.0).min(255.0) + 0.5) as i32) as u8;
     let out: Vec<u8> = if noise_sigma > 0.0 {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let quantiles = normal_quantiles();
         let g = noise_sigma as f32;
-        let mut out = vec![0u8; values.len()];
-        for (o, v) in out.chunks_mut(4).zip(values.chunks(4)) {
+        // the noise's table look-ups first, then the grey levels in a loop that vectorises
+        let mut noisy = vec![0f32; values.len()];
+        for (o, v) in noisy.chunks_mut(4).zip(values.chunks(4)) {
             let mut bits = rng.next_u64();
             for (o, &v) in o.iter_mut().zip(v) {
-                *o = grey(v + g * quantiles[(bits & 0xffff) as usize]);
+                *o = v + g * quantiles[(bits & 0xffff) as usize];
                 bits >>= 16;
             }
         }
-        out
+        noisy.iter().map(|&v| grey(v)).collect()
     } else {
         values.iter().map(|&v| grey(v)).collect()
     };
@@ -812,10 +815,42 @@ fn add_interpolated(coarse: &[f32], w: usize, h: usize, f: usize, out: &mut [f32
         for ((b, &a0), &a1) in between.iter_mut().zip(r0).zip(r1) {
             *b = a0 * (1.0 - ty) + a1 * ty;
         }
-        for (o, &(x0, x1, tx)) in out[j * w..(j + 1) * w].iter_mut().zip(&cols) {
-            *o += between[x0] * (1.0 - tx) + between[x1] * tx;
+        let row = &mut out[j * w..(j + 1) * w];
+        // between block centres c and c + 1 (pixels c f + f/2 … c f + f/2 + f − 1) the weights
+        // repeat: x = c + (m + ½)/f exactly (dyadic), so the same sums as the edges' rule
+        let interior = match f {
+            2 => add_between_centres::<2>(&between, row),
+            4 => add_between_centres::<4>(&between, row),
+            8 => add_between_centres::<8>(&between, row),
+            _ => 0..0,
+        };
+        for i in (0..interior.start).chain(interior.end..w) {
+            let (x0, x1, tx) = cols[i];
+            row[i] += between[x0] * (1.0 - tx) + between[x1] * tx;
         }
     }
+}
+
+/// `row[i] += between[c] (1 − t) + between[c + 1] t` for the pixels i = c F + F/2 + m
+/// (m < F) lying between two block centres, t = (m + ½)/F: [`add_interpolated`]'s rule with
+/// its weights known, unrolled. The range of pixels done.
+#[inline(always)]
+fn add_between_centres<const F: usize>(between: &[f32], row: &mut [f32]) -> std::ops::Range<usize> {
+    let t: [f32; F] = std::array::from_fn(|m| {
+        let i = F / 2 + m;
+        let x = (i as f32 + 0.5) / F as f32 - 0.5;
+        x - x.floor()
+    });
+    let u: [f32; F] = t.map(|t| 1.0 - t);
+    let start = F / 2;
+    let blocks = (row.len().saturating_sub(start) / F).min(between.len().saturating_sub(1));
+    for ((pair, px), _) in between.windows(2).zip(row[start..start + blocks * F].chunks_exact_mut(F)).zip(0..blocks) {
+        let (a0, a1) = (pair[0], pair[1]);
+        for m in 0..F {
+            px[m] += a0 * u[m] + a1 * t[m];
+        }
+    }
+    start..start + blocks * F
 }
 
 #[cfg(test)]

@@ -466,29 +466,31 @@ pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut R
                 if empty[t] == 0 && front < least[t] {
                     continue;
                 }
+                let (ia, ib) = (i0.max(ti * TILE), i1.min(ti * TILE + TILE - 1));
+                let (mut filled, mut nearest_written) = (0u32, least[t]);
                 for j in j0.max(tj * TILE)..=j1.min(tj * TILE + TILE - 1) {
                     let dy = j as f64 + 0.5 - row;
+                    let dy2 = dy * dy;
                     let base = j * w;
-                    for i in i0.max(ti * TILE)..=i1.min(ti * TILE + TILE - 1) {
+                    // without branches (the disk's rim and the surfaces in front cut each row
+                    // unpredictably): every pixel's test computed, the winner selected
+                    for ((d, q), i) in depth[base + ia..=base + ib].iter_mut().zip(&mut index[base + ia..=base + ib]).zip(ia..)
+                    {
                         let dx = i as f64 + 0.5 - col;
-                        let rho2 = dx * dx + dy * dy;
-                        // outside the disk, or behind a surface in front of the sphere's
-                        // nearest point
-                        let (d, q) = (depth[base + i], index[base + i]);
-                        if rho2 > r2 || d > front {
-                            continue;
-                        }
+                        let rho2 = dx * dx + dy2;
                         let z = d_c + (r_m2 - rho2 * inv_s2).max(0.0).sqrt();
-                        if z > d || (z == d && k < q) {
-                            if q == NO_ID {
-                                empty[t] -= 1;
-                            }
-                            depth[base + i] = z;
-                            index[base + i] = k;
-                            least[t] = least[t].min(z);
-                        }
+                        // inside the disk, not behind a surface in front of the sphere's
+                        // nearest point, and in front of what the pixel shows (ties to the
+                        // sphere listed first)
+                        let wins = rho2 <= r2 && *d <= front && (z > *d || (z == *d && k < *q));
+                        filled += u32::from(wins && *q == NO_ID);
+                        nearest_written = nearest_written.min(if wins { z } else { f64::INFINITY });
+                        *d = if wins { z } else { *d };
+                        *q = if wins { k } else { *q };
                     }
                 }
+                empty[t] -= filled;
+                least[t] = nearest_written;
             }
         }
     }
