@@ -326,7 +326,8 @@ impl FrameRenderer {
         self.disks.extend(raster.disks.iter().map(|d| (d.col as f32, d.row as f32, (1.0 / d.radius_px) as f32)));
         let disks = &self.disks;
         for j in 0..h {
-            let mut shows = false;
+            // the first and one past the last pixel of the row that show a sphere
+            let (mut first, mut end) = (usize::MAX, 0);
             for i in 0..w {
                 let px = j * w + i;
                 let k = raster.index[px];
@@ -334,7 +335,8 @@ impl FrameRenderer {
                     (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
                     continue;
                 }
-                shows = true;
+                first = first.min(i);
+                end = i + 1;
                 if let Some(ids) = ids.as_deref_mut() {
                     ids[px] = spheres[k as usize].id;
                 }
@@ -347,10 +349,14 @@ impl FrameRenderer {
                 let behind = (z_ref - raster.depth[px]).max(0.0);
                 coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
             }
-            // a row of background adds nothing above the background
-            if shows {
-                self.shader.shade_row(nu_row, nd_row, on_row, light_row);
-                self.defocus.add_row(j, light_row, on_row, coc_row);
+            // a row of background adds nothing above the background, nor do the row's pixels
+            // of background before its first sphere and after its last (each pixel is shaded
+            // and deposited on its own)
+            if first < end {
+                let span = first..end;
+                let light = &mut light_row[span.clone()];
+                self.shader.shade_row(&nu_row[span.clone()], &nd_row[span.clone()], &on_row[span.clone()], light);
+                self.defocus.add_row(j, first, light, &on_row[span.clone()], &coc_row[span]);
             }
         }
         self.defocus.finish(&mut self.values);
@@ -648,14 +654,15 @@ impl LayeredDefocus {
         LayeredDefocus { w, h, sigmas, shift, light, grid_w, background, rows: [(usize::MAX, 0); COC_LEVELS_PX.len()] }
     }
 
-    /// Adds row `j`: the light above the background, `on` (1 where a sphere shows, 0 on the
+    /// Adds the pixels `i0 ..` of row `j`: the light above the background, `on` (1 where a sphere shows, 0 on the
     /// background) and the circles of confusion (radii, pixels). The image is the background
     /// level plus every level's blur of its light, so a sphere's pixel brings its whole light
     /// to its levels and takes the background's level from the sharp level (which spreads the
     /// background): a row of background adds nothing.
-    fn add_row(&mut self, j: usize, light: &[f32], on: &[f32], coc: &[f32]) {
+    fn add_row(&mut self, j: usize, i0: usize, light: &[f32], on: &[f32], coc: &[f32]) {
         let mut lit = [false; COC_LEVELS_PX.len()];
         for (i, ((&v, &r), &m)) in light.iter().zip(coc).zip(on).enumerate() {
+            let i = i0 + i;
             if m == 0.0 {
                 // the background
                 continue;
@@ -931,7 +938,7 @@ mod tests {
         for (i, r) in [(20usize, 0.0f32), (30, 1.5), (40, 6.0)] {
             (light[i], on[i], coc[i]) = (0.3, 1.0, r);
         }
-        d.add_row(25, &light, &on, &coc);
+        d.add_row(25, 0, &light, &on, &coc);
         let mut out = Vec::new();
         d.finish(&mut out);
         // rows far from the light hold the background exactly
