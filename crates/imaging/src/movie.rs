@@ -430,6 +430,7 @@ impl Shader {
 fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayImage {
     // to the nearest grey level, half up: 0.5 … 255.5 truncated (through i32, which
     // vectorises; the same integer as a clamp and the direct conversion, NaN to 0)
+    #[allow(clippy::manual_clamp)] // max, then min: NaN to 0 before the conversion
     let grey = |v: f32| (((v * 255.0).max(0.0).min(255.0) + 0.5) as i32) as u8;
     let out: Vec<u8> = if noise_sigma > 0.0 {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
