@@ -326,7 +326,8 @@ impl FrameRenderer {
         self.disks.extend(raster.disks.iter().map(|d| (d.col as f32, d.row as f32, (1.0 / d.radius_px) as f32)));
         let disks = &self.disks;
         for j in 0..h {
-            let mut shows = false;
+            // the first and one past the last pixel of the row that show a sphere
+            let (mut first, mut end) = (usize::MAX, 0);
             for i in 0..w {
                 let px = j * w + i;
                 let k = raster.index[px];
@@ -334,7 +335,8 @@ impl FrameRenderer {
                     (nu_row[i], nd_row[i], on_row[i], coc_row[i]) = (0.0, 0.0, 0.0, 0.0);
                     continue;
                 }
-                shows = true;
+                first = first.min(i);
+                end = i + 1;
                 if let Some(ids) = ids.as_deref_mut() {
                     ids[px] = spheres[k as usize].id;
                 }
@@ -347,10 +349,14 @@ impl FrameRenderer {
                 let behind = (z_ref - raster.depth[px]).max(0.0);
                 coc_row[i] = (options.aperture_na * behind * s).min(MAX_COC_PX) as f32;
             }
-            // a row of background adds nothing above the background
-            if shows {
-                self.shader.shade_row(nu_row, nd_row, on_row, light_row);
-                self.defocus.add_row(j, light_row, on_row, coc_row);
+            // a row of background adds nothing above the background, nor do the row's pixels
+            // of background before its first sphere and after its last (each pixel is shaded
+            // and deposited on its own)
+            if first < end {
+                let span = first..end;
+                let light = &mut light_row[span.clone()];
+                self.shader.shade_row(&nu_row[span.clone()], &nd_row[span.clone()], &on_row[span.clone()], light);
+                self.defocus.add_row(j, first, light, &on_row[span.clone()], &coc_row[span]);
             }
         }
         self.defocus.finish(&mut self.values);
@@ -422,20 +428,24 @@ impl Shader {
 /// with `seed` (four pixels per 64-bit draw; the tails beyond 4.3 σ are cut), then quantised to
 /// the nearest of 256 grey levels.
 fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayImage {
-    let grey = |v: f32| ((v * 255.0).clamp(0.0, 255.0) + 0.5) as u8;
+    // to the nearest grey level, half up: 0.5 … 255.5 truncated (through i32, which
+    // vectorises; the same integer as a clamp and the direct conversion, NaN to 0)
+    #[allow(clippy::manual_clamp)] // max, then min: NaN to 0 before the conversion
+    let grey = |v: f32| (((v * 255.0).max(0.0).min(255.0) + 0.5) as i32) as u8;
     let out: Vec<u8> = if noise_sigma > 0.0 {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let quantiles = normal_quantiles();
         let g = noise_sigma as f32;
-        let mut out = vec![0u8; values.len()];
-        for (o, v) in out.chunks_mut(4).zip(values.chunks(4)) {
+        // the noise's table look-ups first, then the grey levels in a loop that vectorises
+        let mut noisy = vec![0f32; values.len()];
+        for (o, v) in noisy.chunks_mut(4).zip(values.chunks(4)) {
             let mut bits = rng.next_u64();
             for (o, &v) in o.iter_mut().zip(v) {
-                *o = grey(v + g * quantiles[(bits & 0xffff) as usize]);
+                *o = v + g * quantiles[(bits & 0xffff) as usize];
                 bits >>= 16;
             }
         }
-        out
+        noisy.iter().map(|&v| grey(v)).collect()
     } else {
         values.iter().map(|&v| grey(v)).collect()
     };
@@ -645,14 +655,15 @@ impl LayeredDefocus {
         LayeredDefocus { w, h, sigmas, shift, light, grid_w, background, rows: [(usize::MAX, 0); COC_LEVELS_PX.len()] }
     }
 
-    /// Adds row `j`: the light above the background, `on` (1 where a sphere shows, 0 on the
+    /// Adds the pixels `i0 ..` of row `j`: the light above the background, `on` (1 where a sphere shows, 0 on the
     /// background) and the circles of confusion (radii, pixels). The image is the background
     /// level plus every level's blur of its light, so a sphere's pixel brings its whole light
     /// to its levels and takes the background's level from the sharp level (which spreads the
     /// background): a row of background adds nothing.
-    fn add_row(&mut self, j: usize, light: &[f32], on: &[f32], coc: &[f32]) {
+    fn add_row(&mut self, j: usize, i0: usize, light: &[f32], on: &[f32], coc: &[f32]) {
         let mut lit = [false; COC_LEVELS_PX.len()];
         for (i, ((&v, &r), &m)) in light.iter().zip(coc).zip(on).enumerate() {
+            let i = i0 + i;
             if m == 0.0 {
                 // the background
                 continue;
@@ -812,10 +823,42 @@ fn add_interpolated(coarse: &[f32], w: usize, h: usize, f: usize, out: &mut [f32
         for ((b, &a0), &a1) in between.iter_mut().zip(r0).zip(r1) {
             *b = a0 * (1.0 - ty) + a1 * ty;
         }
-        for (o, &(x0, x1, tx)) in out[j * w..(j + 1) * w].iter_mut().zip(&cols) {
-            *o += between[x0] * (1.0 - tx) + between[x1] * tx;
+        let row = &mut out[j * w..(j + 1) * w];
+        // between block centres c and c + 1 (pixels c f + f/2 … c f + f/2 + f − 1) the weights
+        // repeat: x = c + (m + ½)/f exactly (dyadic), so the same sums as the edges' rule
+        let interior = match f {
+            2 => add_between_centres::<2>(&between, row),
+            4 => add_between_centres::<4>(&between, row),
+            8 => add_between_centres::<8>(&between, row),
+            _ => 0..0,
+        };
+        for i in (0..interior.start).chain(interior.end..w) {
+            let (x0, x1, tx) = cols[i];
+            row[i] += between[x0] * (1.0 - tx) + between[x1] * tx;
         }
     }
+}
+
+/// `row[i] += between[c] (1 − t) + between[c + 1] t` for the pixels i = c F + F/2 + m
+/// (m < F) lying between two block centres, t = (m + ½)/F: [`add_interpolated`]'s rule with
+/// its weights known, unrolled. The range of pixels done.
+#[inline(always)]
+fn add_between_centres<const F: usize>(between: &[f32], row: &mut [f32]) -> std::ops::Range<usize> {
+    let t: [f32; F] = std::array::from_fn(|m| {
+        let i = F / 2 + m;
+        let x = (i as f32 + 0.5) / F as f32 - 0.5;
+        x - x.floor()
+    });
+    let u: [f32; F] = t.map(|t| 1.0 - t);
+    let start = F / 2;
+    let blocks = (row.len().saturating_sub(start) / F).min(between.len().saturating_sub(1));
+    for ((pair, px), _) in between.windows(2).zip(row[start..start + blocks * F].chunks_exact_mut(F)).zip(0..blocks) {
+        let (a0, a1) = (pair[0], pair[1]);
+        for m in 0..F {
+            px[m] += a0 * u[m] + a1 * t[m];
+        }
+    }
+    start..start + blocks * F
 }
 
 #[cfg(test)]
@@ -896,7 +939,7 @@ mod tests {
         for (i, r) in [(20usize, 0.0f32), (30, 1.5), (40, 6.0)] {
             (light[i], on[i], coc[i]) = (0.3, 1.0, r);
         }
-        d.add_row(25, &light, &on, &coc);
+        d.add_row(25, 0, &light, &on, &coc);
         let mut out = Vec::new();
         d.finish(&mut out);
         // rows far from the light hold the background exactly
