@@ -142,6 +142,8 @@ pub struct Engine {
     nbr_scratch: Vec<u32>,
     /// Scratch of the pair search: one batch of lanes its pair tests are gathered in.
     pair_lanes: Vec<lanes::Batch>,
+    /// Sine and cosine of the plate's last phase a prediction asked for.
+    plate_phase: crate::dynamics::PhaseCache,
 }
 
 impl Engine {

@@ -8,4 +8,4 @@ mod roots;
 mod sinusoid;
 
 pub use roots::{linear_exit, pair_time, pair_time_or_inf, parabola_exit_down, parabola_exit_up};
-pub use sinusoid::{Gap, SinusoidGap, first_contact};
+pub use sinusoid::{Gap, PhaseCache, SinusoidGap, first_contact, first_contact_from};

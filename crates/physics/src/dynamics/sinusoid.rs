@@ -43,15 +43,54 @@ pub struct SinusoidGap {
     pub above: bool,
 }
 
-impl Gap for SinusoidGap {
+impl SinusoidGap {
+    /// The plane's phase at τ from now, the argument of its sine and cosine.
     #[inline]
-    fn eval(&self, tau: f64) -> (f64, f64) {
+    pub fn phase_at(&self, tau: f64) -> f64 {
+        self.omega * tau + self.phase
+    }
+
+    /// [`Gap::eval`] at τ from now, given `(sin, cos)` of [`SinusoidGap::phase_at`] τ.
+    #[inline]
+    pub fn eval_with(&self, tau: f64, (s, c): (f64, f64)) -> (f64, f64) {
         let z = self.z + tau * (self.vz - 0.5 * self.g * tau);
         let vz = self.vz - self.g * tau;
-        let (s, c) = (self.omega * tau + self.phase).sin_cos();
         let zp = self.offset + self.amplitude * s;
         let vp = self.amplitude * self.omega * c;
         if self.above { (zp - self.radius - z, vp - vz) } else { (z - self.radius - zp, vz - vp) }
+    }
+}
+
+/// The sine and cosine of the last phase asked for, kept for the next request of the same
+/// argument (bit for bit): the predictions at one time ask for the plane's phase now again and
+/// again (both particles of a pair, the plate and the lid).
+#[derive(Debug, Clone, Copy)]
+pub struct PhaseCache {
+    /// Bits of the last argument.
+    bits: u64,
+    /// Its sine and cosine.
+    sin_cos: (f64, f64),
+}
+
+impl PhaseCache {
+    /// A cache holding no argument (NaN's bits, whose sine and cosine are NaN).
+    pub const EMPTY: PhaseCache = PhaseCache { bits: f64::NAN.to_bits(), sin_cos: (f64::NAN, f64::NAN) };
+
+    /// `phase.sin_cos()`, from the cache if `phase` has the bits of the last argument.
+    #[inline]
+    pub fn sin_cos(&mut self, phase: f64) -> (f64, f64) {
+        if phase.to_bits() != self.bits {
+            self.bits = phase.to_bits();
+            self.sin_cos = phase.sin_cos();
+        }
+        self.sin_cos
+    }
+}
+
+impl Gap for SinusoidGap {
+    #[inline]
+    fn eval(&self, tau: f64) -> (f64, f64) {
+        self.eval_with(tau, self.phase_at(tau).sin_cos())
     }
 
     #[inline]
@@ -82,12 +121,19 @@ pub const MAX_ITERATIONS: u32 = 1_000_000;
 /// if there is none before `tau_max`. `tol` is the gap (in metres) below which the sphere counts
 /// as touching; a touching sphere that approaches (ḣ < 0) collides at once.
 pub fn first_contact<G: Gap>(gap: &G, tau_max: f64, tol: f64) -> Option<f64> {
+    first_contact_from(gap, || gap.eval(0.0), tau_max, tol)
+}
+
+/// [`first_contact`], with `now` giving the gap and its rate now (`gap.eval(0.0)`, which a caller
+/// may have at hand), asked only past the cheap rejection.
+#[inline]
+pub fn first_contact_from<G: Gap>(gap: &G, now: impl FnOnce() -> (f64, f64), tau_max: f64, tol: f64) -> Option<f64> {
     if gap.lower_bound(tau_max) > tol {
         return None;
     }
     let m = gap.accel_bound();
     let mut tau = 0.0;
-    let (mut h, mut hd) = gap.eval(0.0);
+    let (mut h, mut hd) = now();
     for _ in 0..MAX_ITERATIONS {
         if h <= tol && hd < 0.0 {
             return Some(tau);
@@ -220,6 +266,30 @@ mod tests {
         let t = first_contact(&leaving, 1.0, 1e-15).unwrap();
         // It comes back after 2v/g.
         assert!((t - 2.0 * 0.01 / G).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn the_phase_cache_gives_the_bits_of_sin_cos_and_the_search_from_it_the_same_contact() {
+        let mut cache = PhaseCache::EMPTY;
+        for phase in [0.0, -0.0, 1.0, 1.0, 2.5e4, 2.5e4 + 1e-11, -3.0] {
+            let (s, c) = cache.sin_cos(phase);
+            let (s0, c0) = f64::sin_cos(phase);
+            assert_eq!((s.to_bits(), c.to_bits()), (s0.to_bits(), c0.to_bits()), "{phase}");
+        }
+        // A sphere 1 mm above the plate at phase 1000 (15 Hz, A = 5 mm), falling at 0.3 m/s: the
+        // search from the cached values now is the plain search, bit for bit, and both give the
+        // contact of the brute force.
+        let omega = 2.0 * PI * 15.0;
+        let amplitude = 4.5 * G / (omega * omega);
+        let gap = plate(amplitude * f64::sin(1.0e3) + 0.001 + 0.001, -0.3, amplitude, 15.0, 1.0e3);
+        let from_cache = first_contact_from(&gap, || gap.eval_with(0.0, cache.sin_cos(gap.phase_at(0.0))), 0.1, 1e-15);
+        let plain = first_contact(&gap, 0.1, 1e-15);
+        assert_eq!(from_cache.map(f64::to_bits), plain.map(f64::to_bits));
+        let reference = brute_force(&gap, 0.1).unwrap();
+        assert!((plain.unwrap() - reference).abs() < 1e-9, "{plain:?} vs {reference}");
+        // The cache now holds that phase: a second search from it is the same again.
+        let again = first_contact_from(&gap, || gap.eval_with(0.0, cache.sin_cos(gap.phase_at(0.0))), 0.1, 1e-15);
+        assert_eq!(again.map(f64::to_bits), plain.map(f64::to_bits));
     }
 
     #[test]

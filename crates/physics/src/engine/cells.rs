@@ -273,6 +273,31 @@ impl Grid {
         bits & (u64::MAX >> (64 - len))
     }
 
+    /// First particle of the list of `cell`, a cell whose occupancy bit a scan found set.
+    #[inline(always)]
+    pub fn head_of_occupied(&self, cell: usize) -> u32 {
+        // Occupancy bits are set only for cells of the grid (the bits past the last cell and the
+        // spare word stay clear), so a cell found by its bit is one of `head`.
+        debug_assert!(cell < self.head.len(), "cell {cell} of {}", self.head.len());
+        // SAFETY: `cell < head.len()` by the invariant above.
+        #[allow(unsafe_code)]
+        unsafe {
+            *self.head.get_unchecked(cell)
+        }
+    }
+
+    /// The particle after `j` in its cell's list, `j` a particle of a list of this grid.
+    #[inline(always)]
+    pub fn next_of(&self, j: usize) -> u32 {
+        // A list holds only particle indices, and `next` has one entry per particle.
+        debug_assert!(j < self.next.len(), "particle {j} of {}", self.next.len());
+        // SAFETY: `j < next.len()` by the invariant above.
+        #[allow(unsafe_code)]
+        unsafe {
+            *self.next.get_unchecked(j)
+        }
+    }
+
     /// As [`Grid::occupied`] for the cells of `mask` (its low bits) from index `first` on.
     #[inline(always)]
     pub fn occupied_in(&self, first: usize, mask: u64) -> u64 {
@@ -331,6 +356,20 @@ pub(super) struct Stretch {
     pub delta: i64,
     /// The low x1 − x0 + 1 bits.
     pub mask: u64,
+    /// Where the run's bits start in its group's word ([`StretchGroup`]).
+    pub pos: u32,
+}
+
+/// Consecutive runs of a [`CellSet`] whose cells fit one 64-bit word together, each run's bits
+/// at its [`Stretch::pos`], so that a scan walks the occupied cells of the whole group in one
+/// loop (one loop end for several runs).
+#[derive(Debug, Clone)]
+pub(super) struct StretchGroup {
+    /// The group's runs, `start..end` of [`CellSet::runs`] and [`CellSet::stretches`].
+    pub start: u32,
+    pub end: u32,
+    /// For each bit of the word, the index of its cell less the own cell's (in the interior).
+    pub delta: [i32; 64],
 }
 
 /// A set of cell offsets from a particle's own cell, one by one and as runs along x, for the
@@ -344,6 +383,8 @@ pub(super) struct CellSet {
     /// The runs as stretches of the grid's cell indices, for a cell in its interior
     /// ([`CellSet::interior`]).
     pub stretches: Vec<Stretch>,
+    /// The stretches in groups of at most 64 cells, in order.
+    pub groups: Vec<StretchGroup>,
     /// Largest |x offset| (unshifted).
     pub reach_x: u32,
     /// Largest |offset| along each axis (unshifted).
@@ -368,14 +409,34 @@ impl CellSet {
         });
         let inner = std::array::from_fn(|k| (n[k] as u32).saturating_sub(2 * reach[k]));
         let (sy, sz) = (n[0] as i64, (n[0] * n[1]) as i64);
-        let stretches = runs
+        let mut stretches: Vec<Stretch> = runs
             .iter()
             .map(|r| {
                 let o = |x: u8| x as i64 - MAX_REACH as i64;
-                Stretch { delta: o(r.z) * sz + o(r.y) * sy + o(r.x0), mask: u64::MAX >> (63 - (r.x1 - r.x0) as u32) }
+                Stretch {
+                    delta: o(r.z) * sz + o(r.y) * sy + o(r.x0),
+                    mask: u64::MAX >> (63 - (r.x1 - r.x0) as u32),
+                    pos: 0,
+                }
             })
             .collect();
-        CellSet { offsets, runs, stretches, reach_x: reach[0], reach, inner }
+        let mut groups: Vec<StretchGroup> = Vec::new();
+        let mut used = 64;
+        for (k, s) in stretches.iter_mut().enumerate() {
+            let len = s.mask.count_ones();
+            if used + len > 64 {
+                groups.push(StretchGroup { start: k as u32, end: k as u32, delta: [0; 64] });
+                used = 0;
+            }
+            let g = groups.last_mut().expect("a group");
+            s.pos = used;
+            for b in 0..len {
+                g.delta[(used + b) as usize] = i32::try_from(s.delta + b as i64).expect("cell offset fits i32");
+            }
+            g.end = k as u32 + 1;
+            used += len;
+        }
+        CellSet { offsets, runs, stretches, groups, reach_x: reach[0], reach, inner }
     }
 
     /// Whether every cell of the set around cell `c` lies inside the grid, none across a
@@ -530,6 +591,28 @@ mod tests {
             up_z.runs,
             vec![Run { y: 3, z: 5, x0: 3, x1: 5 }, Run { y: 4, z: 5, x0: 3, x1: 5 }, Run { y: 5, z: 5, x0: 3, x1: 5 }]
         );
+    }
+
+    #[test]
+    fn runs_are_packed_into_groups_of_at_most_64_cells() {
+        // Nine runs of nine cells (x offsets −4..=4, y −4..=4, z 0) in a grid 20 × 20 × 20:
+        // seven fill 63 bits of the first word, the eighth would pass 64, so the second group
+        // holds the last two.
+        let offsets = (0..9u8).flat_map(|y| (0..9u8).map(move |x| [x, y, 4])).collect();
+        let set = CellSet::new(offsets, [20; 3]);
+        assert_eq!(set.runs.len(), 9);
+        assert_eq!(set.groups.len(), 2);
+        assert_eq!((set.groups[0].start, set.groups[0].end), (0, 7));
+        assert_eq!((set.groups[1].start, set.groups[1].end), (7, 9));
+        let pos: Vec<u32> = set.stretches.iter().map(|s| s.pos).collect();
+        assert_eq!(pos, [0, 9, 18, 27, 36, 45, 54, 0, 9]);
+        // Bit b of a group is cell (x, y) = (b % 9 − 4, run − 4) of the run: index x + 20 y.
+        for (k, g) in set.groups.iter().enumerate() {
+            for b in 0..(g.end - g.start) * 9 {
+                let run = 7 * k as i32 + (b / 9) as i32;
+                assert_eq!(g.delta[b as usize], (b % 9) as i32 - 4 + 20 * (run - 4), "group {k} bit {b}");
+            }
+        }
     }
 
     #[test]

@@ -295,8 +295,15 @@ impl Engine {
                 above: false,
             };
             let tol = TOUCH_TOLERANCE * k.radius;
-            if let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
-                && now + tau < best.time
+            // The gap now from the sine and cosine of the phase now, which the other predictions
+            // at this time (and the lid's) reuse: the same bits as `gap.eval(0.0)`.
+            let cache = &mut self.plate_phase;
+            if let Some(tau) = dynamics::first_contact_from(
+                &gap,
+                || gap.eval_with(0.0, cache.sin_cos(gap.phase_at(0.0))),
+                horizon,
+                tol,
+            ) && now + tau < best.time
             {
                 best = Pending { time: now + tau, kind: EventKind::Plate, ..NO_EVENT };
             }
@@ -304,7 +311,12 @@ impl Engine {
             gap.offset = self.setup.height_m;
             let horizon = horizon.min(best.time - now);
             if gap.lower_bound(horizon) <= tol
-                && let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
+                && let Some(tau) = dynamics::first_contact_from(
+                    &gap,
+                    || gap.eval_with(0.0, cache.sin_cos(gap.phase_at(0.0))),
+                    horizon,
+                    tol,
+                )
                 && now + tau < best.time
             {
                 best = Pending { time: now + tau, kind: EventKind::Lid, ..NO_EVENT };

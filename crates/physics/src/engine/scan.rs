@@ -4,7 +4,7 @@
 use glam::DVec3;
 
 use super::Engine;
-use super::cells::{CellSet, Grid, MAX_REACH, NONE};
+use super::cells::{AxisRange, CellSet, Grid, MAX_REACH, NONE};
 use super::face::{Crossing, Level};
 use super::neighbours::WideRegions;
 
@@ -48,14 +48,23 @@ impl Engine {
     #[inline(always)]
     fn scan_stretches<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
         let own = grid.index(c) as i64;
-        for s in &set.stretches {
-            let first = (own + s.delta) as usize;
-            let mut occupied = grid.occupied_in(first, s.mask);
-            while occupied != 0 {
-                let cell = first + occupied.trailing_zeros() as usize;
-                occupied &= occupied - 1;
-                self.walk_list(grid, grid.head[cell], DVec3::ZERO, v);
+        for group in &set.groups {
+            let mut occupied = 0;
+            for s in &set.stretches[group.start as usize..group.end as usize] {
+                occupied |= grid.occupied_in((own + s.delta) as usize, s.mask) << s.pos;
             }
+            self.walk_group(grid, own, &group.delta, occupied, v);
+        }
+    }
+
+    /// The occupied cells of a group's word (bit p: the cell at `delta[p]` from `own`), in
+    /// order.
+    #[inline(always)]
+    fn walk_group<V: Visitor>(&self, grid: &Grid, own: i64, delta: &[i32; 64], mut occupied: u64, v: &mut V) {
+        while occupied != 0 {
+            let cell = (own + delta[occupied.trailing_zeros() as usize] as i64) as usize;
+            occupied &= occupied - 1;
+            self.walk_list(grid, grid.head_of_occupied(cell), DVec3::ZERO, v);
         }
     }
 
@@ -72,19 +81,21 @@ impl Engine {
         };
         let (bx, by, bz) = (inside(0), inside(1), inside(2));
         let own = grid.index(c) as i64;
-        for (run, s) in set.runs.iter().zip(&set.stretches) {
-            let cells = (bx >> run.x0) & s.mask & (((by >> run.y) & (bz >> run.z) & 1).wrapping_neg());
-            if cells == 0 {
-                continue;
+        for group in &set.groups {
+            let range = group.start as usize..group.end as usize;
+            let mut occupied = 0;
+            for (run, s) in set.runs[range.clone()].iter().zip(&set.stretches[range]) {
+                let cells = (bx >> run.x0) & s.mask & (((by >> run.y) & (bz >> run.z) & 1).wrapping_neg());
+                if cells == 0 {
+                    continue;
+                }
+                // The run's first cell may lie before the grid (its row past an end): read
+                // from its first cell that exists.
+                let skip = cells.trailing_zeros();
+                let first = (own + s.delta + skip as i64) as usize;
+                occupied |= grid.occupied_in(first, cells >> skip) << (s.pos + skip);
             }
-            let skip = cells.trailing_zeros();
-            let first = (own + s.delta + skip as i64) as usize;
-            let mut occupied = grid.occupied_in(first, cells >> skip);
-            while occupied != 0 {
-                let cell = first + occupied.trailing_zeros() as usize;
-                occupied &= occupied - 1;
-                self.walk_list(grid, grid.head[cell], DVec3::ZERO, v);
-            }
+            self.walk_group(grid, own, &group.delta, occupied, v);
         }
     }
 
@@ -102,7 +113,8 @@ impl Engine {
             // A row past a closed end is NONE, which puts the sum past the end of `head`.
             let row = ry[run.y as usize] as u64 + rz[run.z as usize] as u64;
             let (x0, x1) = if CUT {
-                let (x0, x1) = (c[0] as i64 + run.x0 as i64 - MAX_REACH as i64, c[0] as i64 + run.x1 as i64 - MAX_REACH as i64);
+                let (x0, x1) =
+                    (c[0] as i64 + run.x0 as i64 - MAX_REACH as i64, c[0] as i64 + run.x1 as i64 - MAX_REACH as i64);
                 let (x0, x1) = (x0.max(0), x1.min(last as i64));
                 if x0 > x1 {
                     continue;
@@ -120,7 +132,7 @@ impl Engine {
             while occupied != 0 {
                 let cell = first + occupied.trailing_zeros() as usize;
                 occupied &= occupied - 1;
-                self.walk_list(grid, grid.head[cell], shift, v);
+                self.walk_list(grid, grid.head_of_occupied(cell), shift, v);
             }
         }
     }
@@ -134,6 +146,29 @@ impl Engine {
         }
     }
 
+    /// The occupied cells of the gathered coarse rows, in order; empties `slots`.
+    #[inline(always)]
+    fn walk_slots<V: Visitor>(
+        &self,
+        slots: &mut CoarseSlots,
+        rx: &AxisRange,
+        ry: &AxisRange,
+        rz: &AxisRange,
+        v: &mut V,
+    ) {
+        let mut occupied = slots.occupied;
+        while occupied != 0 {
+            let p = occupied.trailing_zeros() as usize;
+            occupied &= occupied - 1;
+            let (k, x) = (p / 5, p % 5);
+            let [y, z] = slots.yz[k];
+            let shift = DVec3::new(rx.shift[x], ry.shift[y as usize], rz.shift[z as usize]);
+            self.walk_list(&self.coarse, self.coarse.head_of_occupied(slots.first[k] as usize + x), shift, v);
+        }
+        slots.occupied = 0;
+        slots.len = 0;
+    }
+
     /// As [`Engine::walk_cell`] for a list known not to be empty.
     #[inline(always)]
     fn walk_list<V: Visitor>(&self, grid: &Grid, head: u32, shift: DVec3, v: &mut V) {
@@ -141,7 +176,7 @@ impl Engine {
         loop {
             let ju = j as usize;
             v.see(self, ju, shift);
-            j = grid.next[ju];
+            j = grid.next_of(ju);
             if j == NONE {
                 break;
             }
@@ -197,6 +232,31 @@ impl Engine {
                 let ry = &ranges_fb[1][c[1] as usize];
                 let rz = &ranges_fb[2][c[2] as usize];
                 let (nx, ny, nz) = (rx.len as usize, ry.len as usize, rz.len as usize);
+                if rx.contiguous {
+                    // Each row within σ (y, z) a slot of five bits in one word: the cells along
+                    // x within σ (+∞ gaps past the range never are) that are occupied. The
+                    // occupied cells of up to twelve rows are walked in one loop, in order.
+                    let mut slots = CoarseSlots { occupied: 0, len: 0, first: [0; 12], yz: [[0; 2]; 12] };
+                    for z in 0..nz {
+                        for y in 0..ny {
+                            let gyz = rz.gap2[z] + ry.gap2[y];
+                            if gyz >= s2 {
+                                continue;
+                            }
+                            let first = (ry.rows[y] + rz.rows[z] + rx.rows[0]) as usize;
+                            let near = near_mask(gyz, &rx.gap2, s2);
+                            slots.occupied |= self.coarse.occupied_in(first, near) << (5 * slots.len);
+                            slots.first[slots.len] = first as u32;
+                            slots.yz[slots.len] = [y as u8, z as u8];
+                            slots.len += 1;
+                            if slots.len == 12 {
+                                self.walk_slots(&mut slots, rx, ry, rz, v);
+                            }
+                        }
+                    }
+                    self.walk_slots(&mut slots, rx, ry, rz, v);
+                    return;
+                }
                 for z in 0..nz {
                     for y in 0..ny {
                         let gyz = rz.gap2[z] + ry.gap2[y];
@@ -204,23 +264,6 @@ impl Engine {
                             continue;
                         }
                         let row = (ry.rows[y] + rz.rows[z]) as usize;
-                        if rx.contiguous {
-                            // The rows within σ, as bits (+∞ gaps past the range never are),
-                            // of which the occupied cells, in order.
-                            let first = row + rx.rows[0] as usize;
-                            let mut near = 0;
-                            for (x, &g) in rx.gap2.iter().enumerate() {
-                                near |= ((gyz + g < s2) as u64) << x;
-                            }
-                            let mut occupied = self.coarse.occupied_in(first, near);
-                            while occupied != 0 {
-                                let x = occupied.trailing_zeros() as usize;
-                                occupied &= occupied - 1;
-                                let shift = DVec3::new(rx.shift[x % 5], ry.shift[y], rz.shift[z]);
-                                self.walk_list(&self.coarse, self.coarse.head[first + x], shift, v);
-                            }
-                            continue;
-                        }
                         for x in 0..nx {
                             if gyz + rx.gap2[x] >= s2 {
                                 continue;
@@ -251,11 +294,66 @@ impl Engine {
     }
 }
 
+/// The coarse rows gathered by a small sphere's scan ([`Engine::visit_with`]): slot k holds
+/// bits 5k..5k + 5 of `occupied` (the occupied cells along x from `first[k]`), for the row
+/// `yz[k]` of the ranges along y and z.
+struct CoarseSlots {
+    occupied: u64,
+    len: usize,
+    first: [u32; 12],
+    yz: [[u8; 2]; 12],
+}
+
+/// Bit x set where gyz + gap2[x] < s2, for the five entries (the same sums and compares in
+/// either path).
+#[inline(always)]
+fn near_mask(gyz: f64, gap2: &[f64; 5], s2: f64) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_add_pd, _mm_cmplt_pd, _mm_movemask_pd, _mm_set_pd, _mm_set1_pd};
+        // SAFETY: SSE2 is part of every x86_64 CPU (the baseline the crate is compiled for).
+        #[allow(unsafe_code)]
+        let (lo, hi) = unsafe {
+            let (g, s) = (_mm_set1_pd(gyz), _mm_set1_pd(s2));
+            (
+                _mm_movemask_pd(_mm_cmplt_pd(_mm_add_pd(g, _mm_set_pd(gap2[1], gap2[0])), s)) as u64,
+                _mm_movemask_pd(_mm_cmplt_pd(_mm_add_pd(g, _mm_set_pd(gap2[3], gap2[2])), s)) as u64,
+            )
+        };
+        lo | hi << 2 | ((gyz + gap2[4] < s2) as u64) << 4
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut near = 0;
+        for (x, &g) in gap2.iter().enumerate() {
+            near |= ((gyz + g < s2) as u64) << x;
+        }
+        near
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::face::Face;
     use super::*;
     use crate::{RunConfig, run::build_engine};
+
+    #[test]
+    fn the_mask_of_coarse_rows_within_sigma_is_each_sum_below_sigma_squared() {
+        // σ² = 1: with gyz = 0.5, gaps 0.25, 0.5 (0.5 + 0.5 = 1 is not below), 0, 0.75, +∞.
+        let gap2 = [0.25, 0.5, 0.0, 0.75, f64::INFINITY];
+        assert_eq!(near_mask(0.5, &gap2, 1.0), 0b00101);
+        assert_eq!(near_mask(0.0, &gap2, 1.0), 0b01111);
+        assert_eq!(near_mask(1.0, &gap2, 1.0), 0);
+        // A NaN sum is never within σ, as in the scalar compare.
+        assert_eq!(near_mask(f64::NAN, &gap2, 1.0), 0);
+        // Every entry on its own (the SSE2 pairs and the fifth one).
+        for x in 0..5 {
+            let mut g = [f64::INFINITY; 5];
+            g[x] = 0.1;
+            assert_eq!(near_mask(0.2, &g, 0.5), 1 << x);
+        }
+    }
 
     /// Collects the partners shown.
     struct Seen(Vec<usize>);

@@ -248,6 +248,7 @@ impl Engine {
             mode_low: 0,
             nbr_scratch: Vec::new(),
             pair_lanes: vec![Default::default()],
+            plate_phase: crate::dynamics::PhaseCache::EMPTY,
             setup,
         };
         for i in 0..n {
