@@ -60,8 +60,8 @@ pub(super) fn simd() -> bool {
 }
 
 /// Collision times of the lanes of `chunks` (absolute, +∞ for none; see the module
-/// documentation), and for each chunk a mask in `masks` with bit l set where lane l's time is
-/// before `horizon`. `PERIODIC`: the shifts apply; `GRAVITY`: g ≠ 0 (with g = 0 the terms in g
+/// documentation), and a mask with bit 4c + l set where lane l of chunk c has its time before
+/// `horizon` (all chunks in one word, for one loop over the hits). `PERIODIC`: the shifts apply; `GRAVITY`: g ≠ 0 (with g = 0 the terms in g
 /// are skipped, exact zeros). `simd` as [`simd`] gives it.
 #[inline(always)]
 pub(super) fn pair_times<const PERIODIC: bool, const GRAVITY: bool>(
@@ -71,19 +71,15 @@ pub(super) fn pair_times<const PERIODIC: bool, const GRAVITY: bool>(
     j: &[u32],
     chunks: &mut [Lanes],
     horizon: f64,
-    masks: &mut [u32; CHUNKS],
-) {
+) -> u32 {
     #[cfg(target_arch = "x86_64")]
     if simd {
         // SAFETY: `simd` says the CPU has AVX2, the one feature the function is compiled for.
         #[allow(unsafe_code)]
-        unsafe {
-            lanes_avx2::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon, masks)
-        };
-        return;
+        return unsafe { lanes_avx2::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon) };
     }
     let _ = simd;
-    lanes_baseline::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon, masks)
+    lanes_baseline::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon)
 }
 
 /// [`pair_times`] for the baseline CPU.
@@ -94,11 +90,12 @@ pub(super) fn lanes_baseline<const PERIODIC: bool, const GRAVITY: bool>(
     j: &[u32],
     chunks: &mut [Lanes],
     horizon: f64,
-    masks: &mut [u32; CHUNKS],
-) {
-    for ((c, m), j) in chunks.iter_mut().zip(masks.iter_mut()).zip(j.as_chunks::<LANES>().0) {
-        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon);
+) -> u32 {
+    let mut hits = 0;
+    for (ci, (c, j)) in chunks.iter_mut().zip(j.as_chunks::<LANES>().0).enumerate() {
+        hits |= lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon) << (ci * LANES);
     }
+    hits
 }
 
 /// [`lanes_baseline`] compiled for AVX2 (the four lanes of a chunk in one register).
@@ -111,11 +108,12 @@ pub(super) fn lanes_avx2<const PERIODIC: bool, const GRAVITY: bool>(
     j: &[u32],
     chunks: &mut [Lanes],
     horizon: f64,
-    masks: &mut [u32; CHUNKS],
-) {
-    for ((c, m), j) in chunks.iter_mut().zip(masks.iter_mut()).zip(j.as_chunks::<LANES>().0) {
-        *m = lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon);
+) -> u32 {
+    let mut hits = 0;
+    for (ci, (c, j)) in chunks.iter_mut().zip(j.as_chunks::<LANES>().0).enumerate() {
+        hits |= lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon) << (ci * LANES);
     }
+    hits
 }
 
 /// The partner's state now, the separation with the cell's image shift (the same image for
@@ -199,9 +197,7 @@ mod tests {
                 }
             }
             let horizon = me.now + rng(&mut seed);
-            let mut masks = [0; CHUNKS];
-            pair_times::<P, G>(simd, &kin, &me, &j, std::slice::from_mut(&mut c), horizon, &mut masks);
-            let mask = masks[0];
+            let mask = pair_times::<P, G>(simd, &kin, &me, &j, std::slice::from_mut(&mut c), horizon);
             for l in 0..LANES {
                 let kj = &kin[j[l] as usize];
                 let dt = me.now - kj.t;
@@ -243,11 +239,24 @@ mod tests {
         ]);
         let mut c = Lanes::default();
         c.shift[0][2] = 10.0;
-        let mut masks = [0; CHUNKS];
-        pair_times::<true, true>(simd, &kin, &me, &[0, 1, 2, 3], std::slice::from_mut(&mut c), 3.5, &mut masks);
+        let mask = pair_times::<true, true>(simd, &kin, &me, &[0, 1, 2, 3], std::slice::from_mut(&mut c), 3.5);
         assert_eq!(c.time, [3.0, f64::INFINITY, 3.0, 4.0]);
         // Before the horizon 3.5: lanes 0 and 2.
-        assert_eq!(masks[0], 0b0101);
+        assert_eq!(mask, 0b0101);
+        // Three chunks, the partners in the order 3, 2, 1, 0 | 0, 0, 1, 1 | 2, 3, 3, 3, the image
+        // shift on every lane of partner 2: times 4, 3, ∞, 3 | 3, 3, ∞, ∞ | 3, 4, 4, 4, so
+        // below 3.5 the bits 1, 3 of the first chunk, 4 + 0, 4 + 1 of the second and 8 + 0 of
+        // the third, in one word.
+        let mut chunks = [Lanes::default(); 3];
+        let order = [3, 2, 1, 0, 0, 0, 1, 1, 2, 3, 3, 3];
+        for (b, &j) in order.iter().enumerate() {
+            if j == 2 {
+                chunks[b / LANES].shift[0][b % LANES] = 10.0;
+            }
+        }
+        let mask = pair_times::<true, true>(simd, &kin, &me, &order, &mut chunks, 3.5);
+        assert_eq!(mask, 0b0001_0011_1010);
+        assert_eq!(chunks[1].time, [3.0, 3.0, f64::INFINITY, f64::INFINITY]);
     }
 
     #[test]

@@ -102,26 +102,25 @@ impl<const PERIODIC: bool, const GRAVITY: bool> PairSearch<'_, PERIODIC, GRAVITY
         let n = self.n;
         let used = n.div_ceil(LANES);
         let (js, chunks) = (&self.batch.j[..used * LANES], &mut self.batch.chunks[..used]);
-        let mut masks = [0; lanes::CHUNKS];
-        lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, js, chunks, self.best.horizon, &mut masks);
-        for (ci, (c, &mask)) in chunks.iter().zip(&masks).enumerate() {
-            let valid = (1u32 << (n - ci * LANES).min(LANES)) - 1;
-            let mut hits = mask & valid;
-            while hits != 0 {
-                let l = hits.trailing_zeros() as usize % LANES;
-                hits &= hits - 1;
-                let t = c.time[l];
-                if t < self.best.horizon {
-                    let j = js[ci * LANES + l];
-                    let p = Pending {
-                        time: t,
-                        partner: j,
-                        partner_count: e.count[j as usize],
-                        kind: EventKind::Pair,
-                        ..NO_EVENT
-                    };
-                    if self.again { self.best.offer_again(p) } else { self.best.offer(p) }
-                }
+        // The hits of all chunks in one word (bit 4 c + l: lane l of chunk c, the order the
+        // partners were shown), of the n partners gathered, walked in one loop.
+        let mut hits =
+            lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, js, chunks, self.best.horizon);
+        hits &= ((1u64 << n) - 1) as u32;
+        while hits != 0 {
+            let b = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            let t = chunks[b / LANES].time[b % LANES];
+            if t < self.best.horizon {
+                let j = js[b];
+                let p = Pending {
+                    time: t,
+                    partner: j,
+                    partner_count: e.count[j as usize],
+                    kind: EventKind::Pair,
+                    ..NO_EVENT
+                };
+                if self.again { self.best.offer_again(p) } else { self.best.offer(p) }
             }
         }
         self.n = 0;
