@@ -75,6 +75,9 @@ pub(super) struct PairSearch<'b, const PERIODIC: bool, const GRAVITY: bool> {
 impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<'_, PERIODIC, GRAVITY> {
     #[inline(always)]
     fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
+        // The partner's state is read by the lanes at the flush: ask for its cache line now,
+        // while the scan walks on.
+        e.kin.prefetch(j);
         let n = self.n % lanes::CAPACITY;
         self.batch.j[n] = j as u32;
         if PERIODIC {

@@ -46,6 +46,24 @@ impl std::ops::IndexMut<usize> for Kins {
 }
 
 impl Kins {
+    /// Ask the CPU to bring the state in slot `i` into its cache (no effect on any value; an
+    /// index past the end fetches nothing useful and faults nothing).
+    #[inline(always)]
+    pub(super) fn prefetch(&self, i: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let p = self.0.as_ptr().wrapping_add(i).cast::<i8>();
+            // SAFETY: a prefetch reads nothing architecturally and never faults.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(p)
+            };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = i;
+    }
+
     pub(super) fn len(&self) -> usize {
         self.0.len()
     }
