@@ -261,6 +261,14 @@ impl Engine {
     /// Process the pending event of particle `i` at the current time.
     fn process(&mut self, i: usize) -> Result<(), EngineError> {
         let ev = self.pending[i];
+        // In large systems (those whose storage is reordered) the particles' data miss the
+        // cache: ask for the lines the event reads first, so that the misses overlap.
+        if self.reorder_every != u64::MAX {
+            self.prefetch_particle(i);
+            if ev.kind == EventKind::Pair {
+                self.prefetch_particle(ev.partner as usize);
+            }
+        }
         match ev.kind {
             EventKind::Pair => {
                 let j = ev.partner as usize;

@@ -46,22 +46,10 @@ impl std::ops::IndexMut<usize> for Kins {
 }
 
 impl Kins {
-    /// Ask the CPU to bring the state in slot `i` into its cache (no effect on any value; an
-    /// index past the end fetches nothing useful and faults nothing).
+    /// Ask the CPU to bring the state in slot `i` into its cache ([`prefetch`]).
     #[inline(always)]
     pub(super) fn prefetch(&self, i: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            let p = self.0.as_ptr().wrapping_add(i).cast::<i8>();
-            // SAFETY: a prefetch reads nothing architecturally and never faults.
-            #[allow(unsafe_code)]
-            unsafe {
-                _mm_prefetch::<_MM_HINT_T0>(p)
-            };
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = i;
+        prefetch(&self.0, i);
     }
 
     pub(super) fn len(&self) -> usize {
@@ -71,6 +59,24 @@ impl Kins {
     pub(super) fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
+}
+
+/// Ask the CPU to bring the cache line of `slice[i]` into its cache (no effect on any value; an
+/// index past the end fetches nothing useful and faults nothing).
+#[inline(always)]
+pub(super) fn prefetch<T>(slice: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = slice.as_ptr().wrapping_add(i).cast::<i8>();
+        // SAFETY: a prefetch reads nothing architecturally and never faults.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p)
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (slice, i);
 }
 
 /// Events between two reorderings of the particle storage, per particle (see
@@ -83,6 +89,17 @@ pub(super) const EVENTS_PER_REORDER: u64 = 8;
 pub(super) const REORDER_FROM: usize = 16_384;
 
 impl Engine {
+    /// Prefetch what an event of the particle in slot `s` reads first from arrays of its own
+    /// (its state, cell, mass, spin and kept candidates), so that those misses overlap.
+    #[inline(always)]
+    pub(super) fn prefetch_particle(&self, s: usize) {
+        self.kin.prefetch(s);
+        prefetch(&self.fine.coords, s);
+        prefetch(&self.omega, s);
+        prefetch(&self.mass, s);
+        prefetch(&self.coll, s);
+    }
+
     /// Store the particles in the order of their fine cells (z, then y, then x, as the cell
     /// index runs; within a cell by slot), so that the particles of a run of cells along x lie
     /// next to each other in memory and a scan reads few cache lines. Every per-particle array
