@@ -75,6 +75,9 @@ pub(super) struct PairSearch<'b, const PERIODIC: bool, const GRAVITY: bool> {
 impl<const PERIODIC: bool, const GRAVITY: bool> Visitor for PairSearch<'_, PERIODIC, GRAVITY> {
     #[inline(always)]
     fn see(&mut self, e: &Engine, j: usize, shift: DVec3) {
+        // The partner's state is read by the lanes at the flush: ask for its cache line now,
+        // while the scan walks on.
+        e.kin.prefetch(j);
         let n = self.n % lanes::CAPACITY;
         self.batch.j[n] = j as u32;
         if PERIODIC {
@@ -102,26 +105,25 @@ impl<const PERIODIC: bool, const GRAVITY: bool> PairSearch<'_, PERIODIC, GRAVITY
         let n = self.n;
         let used = n.div_ceil(LANES);
         let (js, chunks) = (&self.batch.j[..used * LANES], &mut self.batch.chunks[..used]);
-        let mut masks = [0; lanes::CHUNKS];
-        lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, js, chunks, self.best.horizon, &mut masks);
-        for (ci, (c, &mask)) in chunks.iter().zip(&masks).enumerate() {
-            let valid = (1u32 << (n - ci * LANES).min(LANES)) - 1;
-            let mut hits = mask & valid;
-            while hits != 0 {
-                let l = hits.trailing_zeros() as usize % LANES;
-                hits &= hits - 1;
-                let t = c.time[l];
-                if t < self.best.horizon {
-                    let j = js[ci * LANES + l];
-                    let p = Pending {
-                        time: t,
-                        partner: j,
-                        partner_count: e.count[j as usize],
-                        kind: EventKind::Pair,
-                        ..NO_EVENT
-                    };
-                    if self.again { self.best.offer_again(p) } else { self.best.offer(p) }
-                }
+        // The hits of all chunks in one word (bit 4 c + l: lane l of chunk c, the order the
+        // partners were shown), of the n partners gathered, walked in one loop.
+        let mut hits =
+            lanes::pair_times::<PERIODIC, GRAVITY>(self.simd, &e.kin, &self.me, js, chunks, self.best.horizon);
+        hits &= ((1u64 << n) - 1) as u32;
+        while hits != 0 {
+            let b = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            let t = chunks[b / LANES].time[b % LANES];
+            if t < self.best.horizon {
+                let j = js[b];
+                let p = Pending {
+                    time: t,
+                    partner: j,
+                    partner_count: e.count[j as usize],
+                    kind: EventKind::Pair,
+                    ..NO_EVENT
+                };
+                if self.again { self.best.offer_again(p) } else { self.best.offer(p) }
             }
         }
         self.n = 0;
@@ -295,8 +297,15 @@ impl Engine {
                 above: false,
             };
             let tol = TOUCH_TOLERANCE * k.radius;
-            if let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
-                && now + tau < best.time
+            // The gap now from the sine and cosine of the phase now, which the other predictions
+            // at this time (and the lid's) reuse: the same bits as `gap.eval(0.0)`.
+            let cache = &mut self.plate_phase;
+            if let Some(tau) = dynamics::first_contact_from(
+                &gap,
+                || gap.eval_with(0.0, cache.sin_cos(gap.phase_at(0.0))),
+                horizon,
+                tol,
+            ) && now + tau < best.time
             {
                 best = Pending { time: now + tau, kind: EventKind::Plate, ..NO_EVENT };
             }
@@ -304,7 +313,12 @@ impl Engine {
             gap.offset = self.setup.height_m;
             let horizon = horizon.min(best.time - now);
             if gap.lower_bound(horizon) <= tol
-                && let Some(tau) = dynamics::first_contact(&gap, horizon, tol)
+                && let Some(tau) = dynamics::first_contact_from(
+                    &gap,
+                    || gap.eval_with(0.0, cache.sin_cos(gap.phase_at(0.0))),
+                    horizon,
+                    tol,
+                )
                 && now + tau < best.time
             {
                 best = Pending { time: now + tau, kind: EventKind::Lid, ..NO_EVENT };
