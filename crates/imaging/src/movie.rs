@@ -561,14 +561,8 @@ pub fn render_movie(
     px_per_d_large: f64,
     options: &MovieOptions,
 ) -> Result<Movie> {
-    let camera = movie_camera_of(frames, plate_z_m, view, container, sizes, px_per_d_large)?;
-    let mut renderer = FrameRenderer::new(&camera, options)?;
-    let frames = frames
-        .iter()
-        .zip(plate_z_m)
-        .enumerate()
-        .map(|(k, (f, &z))| renderer.render(f, view_focus(view, z), k as u64))
-        .collect::<Result<Vec<_>>>()?;
+    let (camera, frames) =
+        render_each(frames, plate_z_m, view, container, sizes, px_per_d_large, options, FrameRenderer::render)?;
     Ok(Movie { camera, frames })
 }
 
@@ -582,15 +576,31 @@ pub fn render_movie_images(
     px_per_d_large: f64,
     options: &MovieOptions,
 ) -> Result<(Camera, Vec<GrayImage>)> {
+    render_each(frames, plate_z_m, view, container, sizes, px_per_d_large, options, FrameRenderer::render_image)
+}
+
+/// The movie's camera, and `draw` applied to every frame by one [`FrameRenderer`] (frame k with
+/// the focus of `plate_z_m[k]` and noise index k).
+#[allow(clippy::too_many_arguments)]
+fn render_each<T>(
+    frames: &[Vec<Sphere>],
+    plate_z_m: &[f64],
+    view: View,
+    container: Container,
+    sizes: Sizes,
+    px_per_d_large: f64,
+    options: &MovieOptions,
+    mut draw: impl FnMut(&mut FrameRenderer, &[Sphere], Focus, u64) -> Result<T>,
+) -> Result<(Camera, Vec<T>)> {
     let camera = movie_camera_of(frames, plate_z_m, view, container, sizes, px_per_d_large)?;
     let mut renderer = FrameRenderer::new(&camera, options)?;
-    let images = frames
+    let drawn = frames
         .iter()
         .zip(plate_z_m)
         .enumerate()
-        .map(|(k, (f, &z))| renderer.render_image(f, view_focus(view, z), k as u64))
+        .map(|(k, (f, &z))| draw(&mut renderer, f, view_focus(view, z), k as u64))
         .collect::<Result<Vec<_>>>()?;
-    Ok((camera, images))
+    Ok((camera, drawn))
 }
 
 /// The circle-of-confusion radii of the defocus levels, pixels: the sharp level, then a factor 2
