@@ -385,10 +385,8 @@ pub(super) struct CellSet {
     pub stretches: Vec<Stretch>,
     /// The stretches in groups of at most 64 cells, in order.
     pub groups: Vec<StretchGroup>,
-    /// Largest |x offset| (unshifted).
-    pub reach_x: u32,
     /// Largest |offset| along each axis (unshifted).
-    reach: [u32; 3],
+    pub reach: [u32; 3],
     /// Along each axis, how many rows of the grid are interior: a row c is if
     /// reach ≤ c < n − reach.
     inner: [u32; 3],
@@ -436,7 +434,7 @@ impl CellSet {
             g.end = k as u32 + 1;
             used += len;
         }
-        CellSet { offsets, runs, stretches, groups, reach_x: reach[0], reach, inner }
+        CellSet { offsets, runs, stretches, groups, reach, inner }
     }
 
     /// Whether every cell of the set around cell `c` lies inside the grid, none across a
@@ -580,7 +578,7 @@ mod tests {
         assert_eq!(r.all.offsets.len(), 27);
         assert_eq!(r.all.runs.len(), 9);
         assert!(r.all.runs.iter().all(|run| run.x0 == 3 && run.x1 == 5));
-        assert_eq!(r.all.reach_x, 1);
+        assert_eq!(r.all.reach[0], 1);
         // Moving up in x brings in the plane x = +1: 9 runs of one cell.
         let up_x = &r.entering[1];
         assert_eq!(up_x.offsets.len(), 9);

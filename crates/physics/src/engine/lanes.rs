@@ -91,11 +91,7 @@ pub(super) fn lanes_baseline<const PERIODIC: bool, const GRAVITY: bool>(
     chunks: &mut [Lanes],
     horizon: f64,
 ) -> u32 {
-    let mut hits = 0;
-    for (ci, (c, j)) in chunks.iter_mut().zip(j.as_chunks::<LANES>().0).enumerate() {
-        hits |= lanes_body::<PERIODIC, GRAVITY>(kin, me, j, c, horizon) << (ci * LANES);
-    }
-    hits
+    lanes_chunks::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon)
 }
 
 /// [`lanes_baseline`] compiled for AVX2 (the four lanes of a chunk in one register).
@@ -103,6 +99,19 @@ pub(super) fn lanes_baseline<const PERIODIC: bool, const GRAVITY: bool>(
 #[target_feature(enable = "avx2")]
 #[inline(never)]
 pub(super) fn lanes_avx2<const PERIODIC: bool, const GRAVITY: bool>(
+    kin: &Kins,
+    me: &Tester,
+    j: &[u32],
+    chunks: &mut [Lanes],
+    horizon: f64,
+) -> u32 {
+    lanes_chunks::<PERIODIC, GRAVITY>(kin, me, j, chunks, horizon)
+}
+
+/// The chunks' lanes one chunk after the other, their hits in one word (bit 4c + l): the body
+/// of [`lanes_baseline`] and [`lanes_avx2`], inlined into each and compiled for its CPU.
+#[inline(always)]
+fn lanes_chunks<const PERIODIC: bool, const GRAVITY: bool>(
     kin: &Kins,
     me: &Tester,
     j: &[u32],

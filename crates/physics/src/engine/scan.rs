@@ -33,7 +33,7 @@ impl Engine {
             self.scan_stretches(grid, c, set, v);
         } else if grid.closed {
             self.scan_closed(grid, c, set, v);
-        } else if c[0] >= set.reach_x && (c[0] + set.reach_x) < grid.n[0] as u32 {
+        } else if c[0] >= set.reach[0] && (c[0] + set.reach[0]) < grid.n[0] as u32 {
             self.scan_runs::<false, V>(grid, c, set, v);
         } else if !grid.periodic[0] {
             self.scan_runs::<true, V>(grid, c, set, v);
