@@ -2,7 +2,7 @@
 //!
 //! Runs as a test so it needs no harness settings: `cargo bench -p granseg-physics --bench events
 //! --no-run`, then run the binary with `--ignored --nocapture drive` and these variables:
-//! `GS_CASE` (`hs`, `mix`, `15`, `80`, `bne`), `GS_N` (particles of `hs` and `mix`, default 10976, FCC needs
+//! `GS_CASE` (`hs`, `mix`, `15`, `80`, `15m` and `80m` (one size), `bne`), `GS_N` (particles of `hs` and `mix`, default 10976, FCC needs
 //! 4k³), `GS_WARM` (warm-up in simulated s), `GS_EVENTS` (events timed)
 //! or `GS_SECONDS` (simulated seconds timed), `GS_PARANOID` (1 to check overlaps after every
 //! event). It prints the rate, the event mix and a checksum of the final state.
@@ -32,6 +32,17 @@ fn typical(f: f64, gamma: f64) -> String {
     )
 }
 
+/// The typical sample's drive, walls and collision rules on one size: `GS_LAYERS` layers (default
+/// 1.5) of `GS_D` mm spheres (default 2.38), so one grid. Against `15` and `80` it separates what
+/// the binary mixture costs from what the granular physics costs.
+fn typical_one_size(f: f64, gamma: f64) -> String {
+    let (d, layers) = (var("GS_D", 2.38), 0.5 * var("GS_LAYERS", 1.5));
+    format!(
+        "seed = 1\n[sample]\nd_large_mm = {d}\nd_small_mm = {d}\nlayers_large = {layers}\nlayers_small = {layers}\n\
+         [[stage]]\nname = \"shake\"\nfrequency_hz = {f}\ngamma = {gamma}\ncycles = 100\n"
+    )
+}
+
 /// The bed of the 10⁵-cycle sample (`data/samples/bne_80Hz_1e5_cycles.toml`): 1.2 + 0.8 layers,
 /// d_L/d_S = 2, walls, shaken at 80 Hz, Γ 4.29 (A = 0.07 d_L) from placement, without the mix.
 fn bne() -> String {
@@ -54,6 +65,8 @@ fn drive() {
         // Binary mixture (half the spheres 1.19 mm) in the periodic box: both grids, with wraps.
         "mix" => (hard_spheres(5488), None, 0.002),
         "80" => (typical(80.0, 20.0), Some((80.0, 20.0)), 1.0),
+        "15m" => (typical_one_size(15.0, 4.5), Some((15.0, 4.5)), 2.0),
+        "80m" => (typical_one_size(80.0, 20.0), Some((80.0, 20.0)), 1.0),
         "bne" => (bne(), Some((80.0, 0.07 * 2.38e-3 * (2.0 * std::f64::consts::PI * 80.0).powi(2) / 9.81)), 1.0),
         _ => (typical(15.0, 4.5), Some((15.0, 4.5)), 2.0),
     };
@@ -97,8 +110,10 @@ fn drive() {
         sum += p.x + 2.0 * p.y + 3.0 * p.z;
     }
     println!(
-        "case {case}: {n} events in {elapsed:.3} s = {:.0} events/s; t = {t:.4}; pair {} cell {} wall {} plate {} lid {} stale {}",
+        "case {case} (N = {}): {n} events in {elapsed:.3} s = {:.0} events/s, {:.0} collisions/s; t = {t:.4}; pair {} cell {} wall {} plate {} lid {} stale {}",
+        engine.len(),
         n as f64 / elapsed,
+        (c.pair + c.wall + c.plate + c.lid - c0.pair - c0.wall - c0.plate - c0.lid) as f64 / elapsed,
         c.pair - c0.pair,
         c.cell - c0.cell,
         c.wall - c0.wall,
