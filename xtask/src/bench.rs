@@ -99,6 +99,26 @@ cycles = 100
     )
 }
 
+/// The typical sample's drive, side walls and collision rules on one size: two layers of
+/// 2.38 mm spheres (the typical bed's volume of material), one grid. Beside (b) and (c) it
+/// shows what the second size costs, apart from the granular physics.
+fn one_size(f: f64, gamma: f64) -> String {
+    format!(
+        r#"seed = 1
+[sample]
+d_large_mm = 2.38
+d_small_mm = 2.38
+layers_large = 1.0
+layers_small = 1.0
+[[stage]]
+name = "shake"
+frequency_hz = {f}
+gamma = {gamma}
+cycles = 100
+"#
+    )
+}
+
 fn cases() -> Vec<Case> {
     let mut v = vec![
         Case {
@@ -121,6 +141,22 @@ fn cases() -> Vec<Case> {
             name: "typical_80Hz_gamma20_walls".into(),
             what: "(c) typical sample, 80 Hz, Γ 20, walls".into(),
             config: typical(80.0, 20.0, 25.0, "walls"),
+            drive: Some((80.0, 20.0)),
+            warmup_s: 1.0,
+            stated: &[],
+        },
+        Case {
+            name: "one_size_15Hz_gamma4.5_walls".into(),
+            what: "(d) as (b) on one size (2 layers of 2.38 mm)".into(),
+            config: one_size(15.0, 4.5),
+            drive: Some((15.0, 4.5)),
+            warmup_s: 2.0,
+            stated: &[],
+        },
+        Case {
+            name: "one_size_80Hz_gamma20_walls".into(),
+            what: "(e) as (c) on one size (2 layers of 2.38 mm)".into(),
+            config: one_size(80.0, 20.0),
             drive: Some((80.0, 20.0)),
             warmup_s: 1.0,
             stated: &[],

@@ -33,10 +33,10 @@ fn typical(f: f64, gamma: f64) -> String {
 }
 
 /// The typical sample's drive, walls and collision rules on one size: `GS_LAYERS` layers (default
-/// 1.5) of `GS_D` mm spheres (default 2.38), so one grid. Against `15` and `80` it separates what
+/// 2, the typical bed's volume of material) of `GS_D` mm spheres (default 2.38), so one grid. Against `15` and `80` it separates what
 /// the binary mixture costs from what the granular physics costs.
 fn typical_one_size(f: f64, gamma: f64) -> String {
-    let (d, layers) = (var("GS_D", 2.38), 0.5 * var("GS_LAYERS", 1.5));
+    let (d, layers) = (var("GS_D", 2.38), 0.5 * var("GS_LAYERS", 2.0));
     format!(
         "seed = 1\n[sample]\nd_large_mm = {d}\nd_small_mm = {d}\nlayers_large = {layers}\nlayers_small = {layers}\n\
          [[stage]]\nname = \"shake\"\nfrequency_hz = {f}\ngamma = {gamma}\ncycles = 100\n"
