@@ -482,6 +482,35 @@ struct MovieFile {
     images: Vec<GrayImage>,
 }
 
+/// A movie attribute's name, the test of its value and the range in words.
+type AttributeRange = (&'static str, fn(f64) -> bool, &'static str);
+
+/// The ranges of a movie file's numeric attributes: what `granseg movie` writes, and what its
+/// renderer and tracker can work with (the same bounds as the `movie` command's flags where it
+/// has one).
+const MOVIE_ATTRIBUTES: [AttributeRange; 20] = [
+    ("fps", |v| v > 0.0 && v <= 1e6, "in (0, 1e6]"),
+    ("px_per_metre", |v| v > 0.0 && v.is_finite(), "finite and > 0"),
+    ("u_min_m", f64::is_finite, "finite"),
+    ("v_max_m", f64::is_finite, "finite"),
+    ("d_large_m", |v| v > 0.0 && v <= 1.0, "in (0, 1] m"),
+    ("d_small_m", |v| v > 0.0 && v <= 1.0, "in (0, 1] m"),
+    ("container_lx_m", |v| v > 0.0 && v <= 100.0, "in (0, 100] m"),
+    ("container_ly_m", |v| v > 0.0 && v <= 100.0, "in (0, 100] m"),
+    ("layer_width_m", |v| (0.0..=1.0).contains(&v), "in [0, 1] m"),
+    ("frequency_hz", |v| (0.1..=1e4).contains(&v), "in [0.1, 1e4] Hz"),
+    ("amplitude_m", |v| (0.0..=1.0).contains(&v), "in [0, 1] m"),
+    ("aperture_na", |v| (0.0..1.0).contains(&v), "in [0, 1)"),
+    ("noise_sigma", |v| (0.0..=1.0).contains(&v), "in [0, 1]"),
+    ("blur_sigma_px", |v| (0.0..=granseg_imaging::MAX_BLUR_SIGMA_PX).contains(&v), "in [0, 20] px"),
+    ("bar_half_width_rad", |v| (0.0..=std::f64::consts::FRAC_PI_2).contains(&v), "in [0, π/2]"),
+    ("shininess", |v| (1.0..=1000.0).contains(&v), "in [1, 1000]"),
+    ("spot_gain", |v| (0.0..=1.0).contains(&v), "in [0, 1] (full scale 1)"),
+    ("ambient", |v| (0.0..=1.0).contains(&v), "in [0, 1] (full scale 1)"),
+    ("lambert_gain", |v| (0.0..=1.0).contains(&v), "in [0, 1] (full scale 1)"),
+    ("background", |v| (0.0..=1.0).contains(&v), "in [0, 1] (full scale 1)"),
+];
+
 fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
     let bad = |what: String| usage(format!("{}: not a movie of `granseg movie` ({what})", path.display()));
     let r = H5Reader::open(path).map_err(|e| usage(format!("cannot open {}: {e}", path.display())))?;
@@ -494,42 +523,91 @@ fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
         return Err(bad(format!("frames has shape {shape:?}, expected frames × rows × cols")));
     }
     let (n, h, w) = (shape[0], shape[1], shape[2]);
+    if u32::try_from(w).is_err() || u32::try_from(h).is_err() {
+        return Err(bad(format!("frames has shape {shape:?}: more than 2^32 − 1 rows or columns")));
+    }
     let time = r.read_vec::<f64>("time").map_err(|_| bad("no `time` dataset".into()))?;
     if time.len() != n {
         return Err(bad(format!("time has {} values for {n} frames", time.len())));
     }
-    let f = |name: &str| r.attr_f64("/", name).map_err(|_| bad(format!("no `{name}` attribute")));
-    let fps = f("fps")?;
-    let px = f("px_per_metre")?;
-    if !(fps > 0.0 && px > 0.0) {
-        return Err(bad(format!("fps = {fps}, px_per_metre = {px}")));
+    if let Some(k) = time.iter().position(|t| !t.is_finite()) {
+        return Err(bad(format!("time[{k}] = {}: must be finite", time[k])));
     }
+    if let Some(k) = time.windows(2).position(|p| p[1] <= p[0]) {
+        return Err(bad(format!("time[{}] = {} after time[{k}] = {}: the times must increase", k + 1, time[k + 1], time[k])));
+    }
+    let mut values = HashMap::new();
+    for (name, ok, allowed) in MOVIE_ATTRIBUTES {
+        let v = r.attr_f64("/", name).map_err(|_| bad(format!("no `{name}` attribute, or not a number")))?;
+        if !ok(v) {
+            return Err(bad(format!("`{name}` = {v}: must be {allowed}")));
+        }
+        values.insert(name, v);
+    }
+    let f = |name: &str| values[name];
+    let (d_large, d_small) = (f("d_large_m"), f("d_small_m"));
+    if d_small > d_large {
+        return Err(bad(format!("`d_small_m` = {d_small} above `d_large_m` = {d_large}")));
+    }
+    for side in ["container_lx_m", "container_ly_m"] {
+        if f(side) < d_large {
+            return Err(bad(format!("`{side}` = {} narrower than `d_large_m` = {d_large}", f(side))));
+        }
+    }
+    let small_px = f("px_per_metre") * d_small;
+    if small_px < 2.0 {
+        return Err(bad(format!(
+            "`d_small_m` = {d_small} spans {small_px} px at `px_per_metre` = {}: a small disk needs at least 2 px",
+            f("px_per_metre")
+        )));
+    }
+    let px_per_dl = f("px_per_metre") * d_large;
+    if !(4.0..=200.0).contains(&px_per_dl) {
+        return Err(bad(format!(
+            "`px_per_metre` = {} is {px_per_dl} px per d_L: must be in [4, 200] (as `granseg movie --px-per-dl`)",
+            f("px_per_metre")
+        )));
+    }
+    let fps = f("fps");
+    // the frames' times step by 1 / fps (to the rounding of the times written)
+    if let Some(k) = time.windows(2).position(|p| ((p[1] - p[0]) * fps - 1.0).abs() > 1e-6) {
+        return Err(bad(format!(
+            "`fps` = {fps}, but time[{}] − time[{k}] = {} s, not 1 / fps",
+            k + 1,
+            time[k + 1] - time[k]
+        )));
+    }
+    let px = f("px_per_metre");
     let camera = Camera {
         view: View::Side,
         px_per_metre: px,
-        u_min: f("u_min_m")?,
-        v_max: f("v_max_m")?,
+        u_min: f("u_min_m"),
+        v_max: f("v_max_m"),
         width: w as u32,
         height: h as u32,
     };
     let options = MovieOptions {
         light: BarLight {
-            bar_half_width_rad: f("bar_half_width_rad")?,
-            shininess: f("shininess")?,
-            spot_gain: f("spot_gain")?,
-            ambient: f("ambient")?,
-            lambert_gain: f("lambert_gain")?,
-            background: f("background")?,
+            bar_half_width_rad: f("bar_half_width_rad"),
+            shininess: f("shininess"),
+            spot_gain: f("spot_gain"),
+            ambient: f("ambient"),
+            lambert_gain: f("lambert_gain"),
+            background: f("background"),
         },
-        aperture_na: f("aperture_na")?,
+        aperture_na: f("aperture_na"),
         imperfections: Imperfections {
-            noise_sigma: f("noise_sigma")?,
-            blur_sigma_px: f("blur_sigma_px")?,
+            noise_sigma: f("noise_sigma"),
+            blur_sigma_px: f("blur_sigma_px"),
             uneven: 0.0,
             seed: 0,
         },
     };
+    options.check().map_err(|e| bad(e.to_string()))?;
     let pixels = r.read_vec::<u8>("frames").map_err(|e| bad(format!("frames: {e}")))?;
+    if pixels.len() != n * h * w {
+        return Err(bad(format!("frames holds {} values for its shape {shape:?}", pixels.len())));
+    }
     let images = pixels
         .chunks_exact(w * h)
         .map(|c| GrayImage::from_raw(w as u32, h as u32, c.to_vec()).expect("w*h pixels"))
@@ -538,12 +616,12 @@ fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
         view: r.attr_str("/", "view").map_err(|_| bad("no `view` attribute".into()))?,
         fps,
         camera,
-        sizes: Sizes { d_large: f("d_large_m")?, d_small: f("d_small_m")? },
-        container: Container { lx: f("container_lx_m")?, ly: f("container_ly_m")? },
+        sizes: Sizes { d_large, d_small },
+        container: Container { lx: f("container_lx_m"), ly: f("container_ly_m") },
         options,
-        layer_width_m: f("layer_width_m")?,
-        frequency_hz: f("frequency_hz")?,
-        amplitude_m: f("amplitude_m")?,
+        layer_width_m: f("layer_width_m"),
+        frequency_hz: f("frequency_hz"),
+        amplitude_m: f("amplitude_m"),
         images,
     };
     Ok((r, m))
@@ -611,6 +689,13 @@ pub fn track(args: &TrackArgs) -> Result<()> {
             m.images.len()
         )));
     }
+    for (k, species) in ["small", "large"].into_iter().enumerate() {
+        if net.windows[k] == 0 {
+            eprintln!(
+                "no {species} track spans {DEFAULT_NET_CYCLES} cycles: the {species} particles' net velocity is n/a"
+            );
+        }
+    }
     eprintln!(
         "{} frames tracked in {tracked_in:.1} s: {} track points, {} + {} tracks (small + large) with {} + {} links",
         m.images.len(),
@@ -628,14 +713,20 @@ pub fn track(args: &TrackArgs) -> Result<()> {
         validate(&reader, &m, &points, &v, &net, layer_width_m, &args.movie)?;
     } else {
         println!(
-            "wall layer: v_small {:.2} ± {:.2} mm/s, v_large {:.2} ± {:.2} mm/s",
-            net.mean_m_s[0] * 1e3,
-            net.std_err_m_s[0] * 1e3,
-            net.mean_m_s[1] * 1e3,
-            net.std_err_m_s[1] * 1e3
+            "wall layer: v_small {} ± {} mm/s, v_large {} ± {} mm/s",
+            mm_s(net.mean_m_s[0]),
+            mm_s(net.std_err_m_s[0]),
+            mm_s(net.mean_m_s[1]),
+            mm_s(net.std_err_m_s[1])
         );
     }
     Ok(())
+}
+
+/// A velocity in m/s as mm/s with two decimals, or `n/a` where it is undefined (NaN: a mean
+/// without a window, a standard error below two tracks).
+fn mm_s(v: f64) -> String {
+    if v.is_finite() { format!("{:.2}", v * 1e3) } else { "n/a".into() }
 }
 
 fn write_tracks(
@@ -861,11 +952,11 @@ fn validate(
         t_large * 1e3
     );
     println!(
-        "wall layer: v_small {:.2} mm/s (truth {:.2}), v_large {:.2} mm/s (truth {:.2}); track purity {:.1} %, completeness {:.1} %",
-        net.mean_m_s[0] * 1e3,
-        t_filmed.mean_m_s[0] * 1e3,
-        net.mean_m_s[1] * 1e3,
-        t_filmed.mean_m_s[1] * 1e3,
+        "wall layer: v_small {} mm/s (truth {}), v_large {} mm/s (truth {}); track purity {:.1} %, completeness {:.1} %",
+        mm_s(net.mean_m_s[0]),
+        mm_s(t_filmed.mean_m_s[0]),
+        mm_s(net.mean_m_s[1]),
+        mm_s(t_filmed.mean_m_s[1]),
         100.0 * tv.purity(),
         100.0 * tv.completeness()
     );

@@ -972,6 +972,12 @@ pub fn net_velocities<'a>(
     span_s: f64,
 ) -> NetVelocities {
     let span_frames = span_s / frame_dt_s;
+    let none =
+        NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
+    // a span no series of frames (u32 indices) can hold, or not a span at all: no window
+    if !(span_frames > 0.0 && span_frames < f64::from(u32::MAX)) {
+        return none;
+    }
     let k0 = span_frames.floor() as usize;
     let a = span_frames - k0 as f64;
     let need = k0 + usize::from(a > 1e-9);
@@ -1000,8 +1006,7 @@ pub fn net_velocities<'a>(
         }
         per_track[c].push((sum / n as f64, n));
     }
-    let mut out =
-        NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
+    let mut out = none;
     for (c, t) in per_track.iter().enumerate() {
         let n: u64 = t.iter().map(|x| x.1).sum();
         out.windows[c] = n;
@@ -1412,6 +1417,11 @@ mod tests {
         // too short a track gives no window
         let short: Vec<(u32, f64)> = (0..21).map(|k| (k, 0.0)).collect();
         assert_eq!(net_velocities([(0usize, short.as_slice())], 1e-3, 0.0215).windows, [0, 0]);
+        // spans no series of frames holds (2 cycles at 1e-300 Hz), or none at all: no window
+        for span in [2e300, f64::INFINITY, f64::NAN, 0.0, -1.0] {
+            let n = net_velocities([(0usize, lin.as_slice())], 1e-3, span);
+            assert_eq!(n.windows, [0, 0], "span {span}");
+        }
     }
 
     #[test]
