@@ -224,6 +224,20 @@ fn bad_plans_indices_directories_and_files() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join("figures/fig01_setup.h5").exists() && dir.join("figures/fig01_setup.png").exists());
 
+    // A file that holds the run's config and a final state but not the rest of a run file
+    // (the task takes it for done): assembly refuses it with one line naming the file.
+    {
+        let config = Plan::from_toml(&text).unwrap().runs[0].config.clone();
+        let f = granseg_h5::H5Writer::create(&cache_file).unwrap();
+        f.root().attr_str("config_toml", &config).unwrap();
+        f.group("final_state").unwrap().dataset("position", &[0.0f64; 3][..], "m").unwrap();
+        f.finish().unwrap();
+    }
+    let o = granseg(&["figures", "assemble", "--plan", plan]);
+    assert_input_error(&o, &format!("cache file {} (index 0", cache_file.display()));
+    assert!(stderr(&o).contains("delete it and run its task again"), "{}", stderr(&o));
+    std::fs::write(&cache_file, &reference).unwrap();
+
     // Assembling a plan that is not the one this version writes for its items (a config
     // changed, its key consistent with it).
     let mut other = Plan::from_toml(&text).unwrap();

@@ -90,7 +90,17 @@ pub fn read_results(plan: &Plan, cache_dir: &Path) -> Result<BTreeMap<String, Ru
     by_index.sort_by_key(|(i, _)| *i);
     let mut results = BTreeMap::new();
     for (i, r) in by_index {
-        results.insert(plan.runs[i].key.clone(), r?);
+        let run = &plan.runs[i];
+        // a file that opens and holds its config and final state, but not what a run writes
+        let r = r.map_err(|e| {
+            input_error(format!(
+                "cache file {} (index {i}, {}) is damaged: {}; delete it and run its task again",
+                cache::path(cache_dir, &run.key).display(),
+                run.label,
+                e.root_cause()
+            ))
+        })?;
+        results.insert(run.key.clone(), r);
     }
     Ok(results)
 }
