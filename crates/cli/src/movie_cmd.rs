@@ -534,7 +534,12 @@ fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
         return Err(bad(format!("time[{k}] = {}: must be finite", time[k])));
     }
     if let Some(k) = time.windows(2).position(|p| p[1] <= p[0]) {
-        return Err(bad(format!("time[{}] = {} after time[{k}] = {}: the times must increase", k + 1, time[k + 1], time[k])));
+        return Err(bad(format!(
+            "time[{}] = {} after time[{k}] = {}: the times must increase",
+            k + 1,
+            time[k + 1],
+            time[k]
+        )));
     }
     let mut values = HashMap::new();
     for (name, ok, allowed) in MOVIE_ATTRIBUTES {

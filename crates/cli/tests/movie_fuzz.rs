@@ -286,7 +286,8 @@ fn fuzz(cases: usize, seed: u64) {
     let config = dir.join("c.toml");
     std::fs::write(&config, CONFIG).unwrap();
     let real = dir.join("real.h5");
-    let out = common::granseg(&["movie", config.to_str().unwrap(), "-o", real.to_str().unwrap(), "--cycles", "3", "-q"]);
+    let out =
+        common::granseg(&["movie", config.to_str().unwrap(), "-o", real.to_str().unwrap(), "--cycles", "3", "-q"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let base = read(&real);
     // the file as rewritten by this test tracks: the rewriting itself is faithful

@@ -15,8 +15,8 @@ use std::io::Write;
 use std::time::{Duration, Instant};
 
 use granseg_imaging::{
-    Camera, Container, Counter, CounterConfig, ImageValidation, RenderOptions, SizeClass, Sizes, Templates, io, render,
-    disk_visible_fraction, spot_visible_fraction, validate_detections, visible_truth_by_disk,
+    Camera, Container, Counter, CounterConfig, ImageValidation, RenderOptions, SizeClass, Sizes, Templates,
+    disk_visible_fraction, io, render, spot_visible_fraction, validate_detections, visible_truth_by_disk,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

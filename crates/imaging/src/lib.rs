@@ -38,13 +38,12 @@ pub mod track;
 pub mod validate;
 
 pub use calibrate::{
-    Calibration, CalibrationState, CutoffGrid, GroupComparison, MAX_LARGE_MONOLAYERS, Objective, TopRule, calibrate,
-    COVER_DISK_RADII, cover_depth, large_monolayers,
+    COVER_DISK_RADII, Calibration, CalibrationState, CutoffGrid, GroupComparison, MAX_LARGE_MONOLAYERS, Objective,
+    TopRule, calibrate, cover_depth, large_monolayers,
 };
 pub use counter::{
     CorrelationMethod, Counter, CounterConfig, DISK_EROSION_BASE_PX, DISK_EROSION_PER_SMALL_RADIUS, Detection,
-    SMALL_SPOT_THRESHOLD_FRACTION,
-    Templates, annotate, class_counts,
+    SMALL_SPOT_THRESHOLD_FRACTION, Templates, annotate, class_counts,
 };
 pub use error::{Error, Result};
 pub use geometry::{Camera, Container, SizeClass, Sizes, Sphere, View};

@@ -259,7 +259,10 @@ pub struct FrameRenderer {
 
 impl std::fmt::Debug for FrameRenderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FrameRenderer").field("camera", &self.camera).field("options", &self.options).finish_non_exhaustive()
+        f.debug_struct("FrameRenderer")
+            .field("camera", &self.camera)
+            .field("options", &self.options)
+            .finish_non_exhaustive()
     }
 }
 
@@ -268,12 +271,8 @@ impl FrameRenderer {
     pub fn new(camera: &Camera, options: &MovieOptions) -> Result<FrameRenderer> {
         options.check()?;
         let (w, h) = (camera.width as usize, camera.height as usize);
-        let defocus = LayeredDefocus::new(
-            w,
-            h,
-            options.imperfections.blur_sigma_px as f32,
-            options.light.background as f32,
-        );
+        let defocus =
+            LayeredDefocus::new(w, h, options.imperfections.blur_sigma_px as f32, options.light.background as f32);
         Ok(FrameRenderer {
             camera: *camera,
             options: *options,
@@ -301,7 +300,13 @@ impl FrameRenderer {
         self.draw(spheres, focus, index, None)
     }
 
-    fn draw(&mut self, spheres: &[Sphere], focus: Focus, index: u64, mut ids: Option<&mut Vec<u32>>) -> Result<GrayImage> {
+    fn draw(
+        &mut self,
+        spheres: &[Sphere],
+        focus: Focus,
+        index: u64,
+        mut ids: Option<&mut Vec<u32>>,
+    ) -> Result<GrayImage> {
         let (camera, options) = (&self.camera, &self.options);
         check_spheres(spheres)?;
         let limit = crate::MAX_RADIUS_IMAGE_SIZES * f64::from(camera.width.max(camera.height));

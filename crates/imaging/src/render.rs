@@ -474,7 +474,8 @@ pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut R
                     let base = j * w;
                     // without branches (the disk's rim and the surfaces in front cut each row
                     // unpredictably): every pixel's test computed, the winner selected
-                    for ((d, q), i) in depth[base + ia..=base + ib].iter_mut().zip(&mut index[base + ia..=base + ib]).zip(ia..)
+                    for ((d, q), i) in
+                        depth[base + ia..=base + ib].iter_mut().zip(&mut index[base + ia..=base + ib]).zip(ia..)
                     {
                         let dx = i as f64 + 0.5 - col;
                         let rho2 = dx * dx + dy2;

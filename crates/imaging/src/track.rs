@@ -972,8 +972,7 @@ pub fn net_velocities<'a>(
     span_s: f64,
 ) -> NetVelocities {
     let span_frames = span_s / frame_dt_s;
-    let none =
-        NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
+    let none = NetVelocities { mean_m_s: [f64::NAN; 2], std_err_m_s: [f64::NAN; 2], windows: [0; 2], tracks: [0; 2] };
     // a span no series of frames (u32 indices) can hold, or not a span at all: no window
     if !(span_frames > 0.0 && span_frames < f64::from(u32::MAX)) {
         return none;

@@ -605,7 +605,11 @@ fn disk_rule_large_counts_per_ratio_and_boundary() {
         .chain(PERIODIC_HELD_OUT.iter().map(|(n, c)| (*n, 1.19, "periodic", *c)))
         .chain(RATIO15_HELD_OUT.iter().map(|(n, c)| (*n, 1.59, "walls", *c)))
         .chain(RATIO3_HELD_OUT.iter().map(|(n, c)| (*n, 0.79, "walls", *c)))
-        .chain(FIGURES_TUNING.iter().map(|(n, d, c)| (*n, *d, if n.contains("periodic") { "periodic" } else { "walls" }, *c)))
+        .chain(
+            FIGURES_TUNING
+                .iter()
+                .map(|(n, d, c)| (*n, *d, if n.contains("periodic") { "periodic" } else { "walls" }, *c)),
+        )
         .collect();
     let mut pooled: BTreeMap<(u64, &str), ImageValidation> = BTreeMap::new();
     let mut all = ImageValidation::default();
@@ -613,16 +617,21 @@ fn disk_rule_large_counts_per_ratio_and_boundary() {
         let sizes = sizes_with_small(*d_small_mm);
         let spheres = engine_packing(csv, name);
         let s = sizes.px_per_metre(40.0);
-        for (v, cam) in [Camera::top(Container::PAPER, s).unwrap(), Camera::bottom(Container::PAPER, s).unwrap()]
-            .iter()
-            .enumerate()
+        for (v, cam) in
+            [Camera::top(Container::PAPER, s).unwrap(), Camera::bottom(Container::PAPER, s).unwrap()].iter().enumerate()
         {
             let options = RenderOptions::noisy(1000 + 2 * k as u64 + v as u64);
             let counter = Counter::for_rendering_by_disk(sizes, s, &options, DISK_VISIBLE_FRACTION).unwrap();
             let r = render(&spheres, cam, &options).unwrap();
             let det = counter.count(&r.point, &r.diffuse).unwrap();
-            let truth =
-                visible_truth_by_disk(&spheres, cam, &r.ids, &sizes, &options.illumination.point, DISK_VISIBLE_FRACTION);
+            let truth = visible_truth_by_disk(
+                &spheres,
+                cam,
+                &r.ids,
+                &sizes,
+                &options.illumination.point,
+                DISK_VISIBLE_FRACTION,
+            );
             let iv = validate_detections(&det, &truth, &r.ids);
             println!("{name} {}: {iv}", ["top", "bottom"][v]);
             pooled.entry(((100.0 * 2.38 / d_small_mm).round() as u64, lateral)).or_default().add(&iv);
