@@ -13,8 +13,11 @@
 //! seconds <wall>` for case (a)'s state (N = 10976 elastic spheres at packing 0.30, periodic,
 //! FCC start). With `--reference SCRIPT` (or the default location, when it exists) the bench
 //! alternates one timed repetition of case (a) with one run of the script and prints the measured
-//! ratio of the medians. Without it, it prints no ratio.
+//! ratio of the medians; beside the scaling cases of hard spheres it runs a copy of the script
+//! set to their N (for as many collisions), where the script sets N and the run's length as the
+//! reference script does. Without it, it prints no ratio.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -50,6 +53,9 @@ struct Case {
     warmup_s: f64,
     /// Figures stated elsewhere, not measured here: (label, collisions/s, what they count).
     stated: &'static [(&'static str, f64, &'static str)],
+    /// The reference code runs beside this case, alternating, on the same state of this many
+    /// hard spheres (case (a) and its scaling cases).
+    reference_n: Option<u32>,
 }
 
 fn hard_spheres(n: u32) -> String {
@@ -128,6 +134,7 @@ fn cases() -> Vec<Case> {
             drive: None,
             warmup_s: 0.002,
             stated: &[("DynamO", 115e3, "pair collisions per second on this state")],
+            reference_n: Some(REFERENCE_N),
         },
         Case {
             name: "typical_15Hz_gamma4.5_walls".into(),
@@ -136,6 +143,7 @@ fn cases() -> Vec<Case> {
             drive: Some((15.0, 4.5)),
             warmup_s: 2.0,
             stated: &[],
+            reference_n: None,
         },
         Case {
             name: "typical_80Hz_gamma20_walls".into(),
@@ -144,6 +152,7 @@ fn cases() -> Vec<Case> {
             drive: Some((80.0, 20.0)),
             warmup_s: 1.0,
             stated: &[],
+            reference_n: None,
         },
         Case {
             name: "one_size_15Hz_gamma4.5_walls".into(),
@@ -152,6 +161,7 @@ fn cases() -> Vec<Case> {
             drive: Some((15.0, 4.5)),
             warmup_s: 2.0,
             stated: &[],
+            reference_n: None,
         },
         Case {
             name: "one_size_80Hz_gamma20_walls".into(),
@@ -160,6 +170,7 @@ fn cases() -> Vec<Case> {
             drive: Some((80.0, 20.0)),
             warmup_s: 1.0,
             stated: &[],
+            reference_n: None,
         },
     ];
     for n in [1372, 10976, 87808] {
@@ -170,6 +181,7 @@ fn cases() -> Vec<Case> {
             drive: None,
             warmup_s: 0.002,
             stated: &[],
+            reference_n: Some(n),
         });
     }
     for lateral in ["walls", "periodic"] {
@@ -183,6 +195,7 @@ fn cases() -> Vec<Case> {
                 // Shorter than (b)'s warm-up: the cost per collision settles within a second.
                 warmup_s: 1.0,
                 stated: &[],
+                reference_n: None,
             });
         }
     }
@@ -339,6 +352,35 @@ fn run_reference(script: &Path, work: &Path) -> Result<Rate> {
     Ok(Rate { wall: field("reference_collisions_per_second")?, cpu: field("collisions")? / cpu })
 }
 
+/// The number of spheres the reference script runs (case (a)).
+const REFERENCE_N: u32 = 10976;
+
+/// The reference script's run of case (a), 200 time units of N = [`REFERENCE_N`] spheres, made
+/// a run of `n` spheres for as many collisions (200 · 10976 / n time units), written to
+/// `work/run.sh` with the script's own directory for its sources; `None` when the script does not
+/// set N, the run's length and its directory the way the reference script does.
+fn scaled_reference(script: &Path, n: u32, work: &Path) -> Result<Option<PathBuf>> {
+    if n == REFERENCE_N {
+        return Ok(Some(script.to_path_buf()));
+    }
+    let text = std::fs::read_to_string(script)?;
+    let dir = script.parent().context("the reference script has no directory")?;
+    let (set_n, set_time, here) =
+        ("int N = 10976;", "double maxtime = 200;", r#"here=$(cd "$(dirname "$0")" && pwd)"#);
+    if !(text.contains(set_n) && text.contains(set_time) && text.contains(here)) {
+        return Ok(None);
+    }
+    let time = 200.0 * f64::from(REFERENCE_N) / f64::from(n);
+    let scaled = text
+        .replace(set_n, &format!("int N = {n};"))
+        .replace(set_time, &format!("double maxtime = {time};"))
+        .replace(here, &format!("here='{}'", dir.display()));
+    std::fs::create_dir_all(work)?;
+    let path = work.join("run.sh");
+    std::fs::write(&path, scaled)?;
+    Ok(Some(path))
+}
+
 /// The reference script to run, if any: the one given (which must exist), else the default
 /// location next to the repository, if it exists.
 fn reference_script(opts: &Options<'_>) -> Result<Option<PathBuf>> {
@@ -375,21 +417,30 @@ pub fn run(opts: &Options<'_>) -> Result<()> {
     let all = cases();
     let wanted = |name: &str| opts.only.is_none_or(|o| o.split(',').any(|w| name.contains(w)));
     let cases: Vec<&Case> = all.iter().filter(|c| wanted(&c.name)).collect();
-    let reference =
-        if cases.iter().any(|c| c.name == "hard_spheres_N10976_phi0.30") { reference_script(opts)? } else { None };
-    let work = std::env::current_dir()?.join("target/bench/reference");
+    let reference = if cases.iter().any(|c| c.reference_n.is_some()) { reference_script(opts)? } else { None };
+    let bench_dir = std::env::current_dir()?.join("target/bench");
     let load_before = load_average();
     println!("load average before: {load_before}; {} events per repetition, {} repetitions", opts.events, opts.repeats);
+    // per case with a reference: the script for its size and the directory it builds in
+    let mut references: BTreeMap<&str, (PathBuf, PathBuf)> = BTreeMap::new();
     if let Some(r) = &reference {
-        println!("reference: {} (Smallenburg's EDMD), alternating with case (a)", r.display());
-    }
-
-    if let Some(script) = &reference
-        && !work.join("md").exists()
-    {
-        // The script builds the reference on its first run: that run is not timed.
-        println!("building the reference (one untimed run)…");
-        run_reference(script, &work)?;
+        println!("reference: {} (Smallenburg's EDMD), alternating with the cases of hard spheres", r.display());
+        for case in cases.iter().filter(|c| c.reference_n.is_some()) {
+            let n = case.reference_n.unwrap_or(REFERENCE_N);
+            let work =
+                if n == REFERENCE_N { bench_dir.join("reference") } else { bench_dir.join(format!("reference_N{n}")) };
+            match scaled_reference(r, n, &work)? {
+                Some(script) => {
+                    if !work.join("md").exists() {
+                        // The script builds the reference on its first run: that run is not timed.
+                        println!("building the reference at N = {n} (one untimed run)…");
+                        run_reference(&script, &work)?;
+                    }
+                    references.insert(case.name.as_str(), (script, work));
+                }
+                None => println!("{}: the reference script cannot be set to N = {n}; no reference beside it", case.name),
+            }
+        }
     }
 
     let mut entries = Vec::new();
@@ -399,12 +450,12 @@ pub fn run(opts: &Options<'_>) -> Result<()> {
     ];
     for case in &cases {
         let mut reference_rates: Vec<Rate> = Vec::new();
-        let m = match (&reference, case.name == "hard_spheres_N10976_phi0.30") {
-            (Some(script), true) => measure(case, opts.events, opts.repeats, || {
-                reference_rates.push(run_reference(script, &work)?);
+        let m = match references.get(case.name.as_str()) {
+            Some((script, work)) => measure(case, opts.events, opts.repeats, || {
+                reference_rates.push(run_reference(script, work)?);
                 Ok(())
             })?,
-            _ => measure(case, opts.events, opts.repeats, || Ok(()))?,
+            None => measure(case, opts.events, opts.repeats, || Ok(()))?,
         };
         let (cps, eps, cpu) = (m.collisions_per_second(), m.events_per_second(), m.collisions_per_cpu_second());
         let ns = 1e9 / cpu;

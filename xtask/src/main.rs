@@ -24,7 +24,7 @@ enum Command {
         #[arg(long, default_value_t = 2_000_000)]
         events: u64,
         /// Timed repetitions per case (the median is reported); the reference runs as often,
-        /// alternating with case (a).
+        /// alternating with case (a) and with the scaling cases of hard spheres.
         #[arg(long, default_value_t = 5)]
         repeats: usize,
         /// Run only the cases whose name contains one of these comma-separated texts.
