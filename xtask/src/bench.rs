@@ -365,8 +365,7 @@ fn scaled_reference(script: &Path, n: u32, work: &Path) -> Result<Option<PathBuf
     }
     let text = std::fs::read_to_string(script)?;
     let dir = script.parent().context("the reference script has no directory")?;
-    let (set_n, set_time, here) =
-        ("int N = 10976;", "double maxtime = 200;", r#"here=$(cd "$(dirname "$0")" && pwd)"#);
+    let (set_n, set_time, here) = ("int N = 10976;", "double maxtime = 200;", r#"here=$(cd "$(dirname "$0")" && pwd)"#);
     if !(text.contains(set_n) && text.contains(set_time) && text.contains(here)) {
         return Ok(None);
     }
@@ -438,7 +437,9 @@ pub fn run(opts: &Options<'_>) -> Result<()> {
                     }
                     references.insert(case.name.as_str(), (script, work));
                 }
-                None => println!("{}: the reference script cannot be set to N = {n}; no reference beside it", case.name),
+                None => {
+                    println!("{}: the reference script cannot be set to N = {n}; no reference beside it", case.name)
+                }
             }
         }
     }

@@ -12,26 +12,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch_in("movie", name)
 }
 
-const CONFIG: &str = r#"
-seed = 3
-[sample]
-d_large_mm = 2.38
-d_small_mm = 1.19
-layers_large = 0.5
-layers_small = 0.5
-[container]
-lateral = "walls"
-[[stage]]
-name = "mix"
-frequency_hz = 15.0
-gamma = 4.5
-duration_s = 0.3
-[[stage]]
-name = "shake"
-frequency_hz = 15.0
-gamma = 4.5
-cycles = 3
-"#;
+use common::SHORT_MOVIE_CONFIG as CONFIG;
 
 #[test]
 fn a_short_run_is_filmed_tracked_and_validated() {

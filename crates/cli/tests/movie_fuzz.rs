@@ -17,27 +17,7 @@ use std::time::{Duration, Instant};
 
 use granseg_h5::{H5Reader, H5Writer};
 
-/// The short run of `movie_cli.rs`, filmed for 3 cycles (215 frames).
-const CONFIG: &str = r#"
-seed = 3
-[sample]
-d_large_mm = 2.38
-d_small_mm = 1.19
-layers_large = 0.5
-layers_small = 0.5
-[container]
-lateral = "walls"
-[[stage]]
-name = "mix"
-frequency_hz = 15.0
-gamma = 4.5
-duration_s = 0.3
-[[stage]]
-name = "shake"
-frequency_hz = 15.0
-gamma = 4.5
-cycles = 3
-"#;
+use common::{Rng, SHORT_MOVIE_CONFIG as CONFIG};
 
 /// The numeric attributes `granseg track` reads.
 const NUMBERS: [&str; 20] = [
@@ -66,22 +46,6 @@ const NUMBERS: [&str; 20] = [
 /// What a failed measurement (not a bad value) says: valid inputs under which the tracker finds
 /// nothing to measure.
 const MEASUREMENT_FAILURES: [&str; 4] = ["no track spans", "empty wall layer", "too low to link", "too coarse"];
-
-/// splitmix64: a seeded stream of the test's random choices.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
 
 /// A numeric attribute's value in a case: a number, a string, or absent.
 #[derive(Clone, Debug)]
