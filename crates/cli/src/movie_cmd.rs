@@ -160,25 +160,23 @@ pub fn movie(args: &MovieArgs) -> Result<()> {
         config.seed = seed;
     }
     let validated = config.validate().map_err(|e| usage(format!("{}: {e}", args.config.display())))?;
-    for (flag, value, ok) in [
-        ("--fps", args.fps, args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1e6),
-        ("--px-per-dl", args.px_per_dl, args.px_per_dl.is_finite() && args.px_per_dl >= 4.0 && args.px_per_dl <= 200.0),
-        ("--aperture-na", args.aperture_na, (0.0..1.0).contains(&args.aperture_na)),
-        ("--noise", args.noise, (0.0..=1.0).contains(&args.noise)),
-        ("--blur", args.blur, (0.0..=granseg_imaging::MAX_BLUR_SIGMA_PX).contains(&args.blur)),
-        ("--layer-width-dl", args.layer_width_dl, args.layer_width_dl.is_finite() && args.layer_width_dl >= 0.0),
+    // the flags that set a movie file's attribute take its range (MOVIE_ATTRIBUTES)
+    for (flag, attribute, value) in [
+        ("--fps", "fps", args.fps),
+        ("--aperture-na", "aperture_na", args.aperture_na),
+        ("--noise", "noise_sigma", args.noise),
+        ("--blur", "blur_sigma_px", args.blur),
     ] {
-        if !ok {
-            let allowed = match flag {
-                "--fps" => "in (0, 1e6]",
-                "--px-per-dl" => "in [4, 200]",
-                "--aperture-na" => "in [0, 1)",
-                "--noise" => "in [0, 1]",
-                "--blur" => "in [0, 20] px",
-                _ => "finite and >= 0",
-            };
+        let (_, ok, allowed) = attribute_range(attribute);
+        if !ok(value) {
             return Err(usage(format!("{flag} = {value}: must be {allowed}")));
         }
+    }
+    if !PX_PER_D_LARGE.contains(&args.px_per_dl) {
+        return Err(usage(format!("--px-per-dl = {}: must be in [4, 200]", args.px_per_dl)));
+    }
+    if !(args.layer_width_dl.is_finite() && args.layer_width_dl >= 0.0) {
+        return Err(usage(format!("--layer-width-dl = {}: must be finite and >= 0", args.layer_width_dl)));
     }
     if validated.setup.boundary != granseg_physics::Lateral::Walls && view_of(args.view) == View::Side {
         return Err(usage(format!(
@@ -485,9 +483,17 @@ struct MovieFile {
 /// A movie attribute's name, the test of its value and the range in words.
 type AttributeRange = (&'static str, fn(f64) -> bool, &'static str);
 
+/// The scales a movie may have, pixels per d_L (`--px-per-dl`, and a movie file's
+/// `px_per_metre` · `d_large_m`).
+const PX_PER_D_LARGE: std::ops::RangeInclusive<f64> = 4.0..=200.0;
+
+/// The range of the movie attribute `name`.
+fn attribute_range(name: &str) -> AttributeRange {
+    *MOVIE_ATTRIBUTES.iter().find(|a| a.0 == name).expect("a movie attribute")
+}
+
 /// The ranges of a movie file's numeric attributes: what `granseg movie` writes, and what its
-/// renderer and tracker can work with (the same bounds as the `movie` command's flags where it
-/// has one).
+/// renderer and tracker can work with (the `movie` command's flags that set one take its range).
 const MOVIE_ATTRIBUTES: [AttributeRange; 20] = [
     ("fps", |v| v > 0.0 && v <= 1e6, "in (0, 1e6]"),
     ("px_per_metre", |v| v > 0.0 && v.is_finite(), "finite and > 0"),
@@ -567,7 +573,7 @@ fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
         )));
     }
     let px_per_dl = f("px_per_metre") * d_large;
-    if !(4.0..=200.0).contains(&px_per_dl) {
+    if !PX_PER_D_LARGE.contains(&px_per_dl) {
         return Err(bad(format!(
             "`px_per_metre` = {} is {px_per_dl} px per d_L: must be in [4, 200] (as `granseg movie --px-per-dl`)",
             f("px_per_metre")
