@@ -81,39 +81,84 @@ pub fn flow(args: &FlowArgs) -> Result<()> {
         ))
         .into());
     }
-    let read = |name: &str| -> Result<Vec<f64>> {
-        file.read_vec::<f64>(&format!("{group}/{name}"))
-            .with_context(|| format!("{}: {group}/{name}", args.run.display()))
+    let bad = |name: &str, what: String| -> anyhow::Error {
+        UsageError(format!("{}: {group}/{name}: {what}; not a flow field of `granseg run`", args.run.display())).into()
     };
-    let cell = read("cell")?[0];
-    let height: Vec<f64> = read("height")?.iter().map(|h| h / cell).collect();
+    let read = |name: &str| -> Result<Vec<f64>> {
+        file.read_vec::<f64>(&format!("{group}/{name}")).map_err(|e| bad(name, e.to_string()))
+    };
+    // the grid: one cell side, and the cells' centres along z and across, finite and increasing
+    let cell = match read("cell")?.as_slice() {
+        [c] if c.is_finite() && *c > 0.0 => *c,
+        other => return Err(bad("cell", format!("{other:?}: must be one finite length > 0"))),
+    };
+    let axis = |name: &str| -> Result<Vec<f64>> {
+        let v = read(name)?;
+        if v.is_empty() || v.iter().any(|x| !x.is_finite()) || v.windows(2).any(|p| p[1] <= p[0]) {
+            return Err(bad(name, format!("{} values: must be at least one, finite and increasing", v.len())));
+        }
+        Ok(v.iter().map(|x| x / cell).collect())
+    };
+    let height = axis("height")?;
     let mut fields = Vec::new();
-    for (plane, axis) in [("xz", "x"), ("yz", "y")] {
-        let across: Vec<f64> = read(axis)?.iter().map(|v| v / cell).collect();
+    for (plane, axis_name) in [("xz", "x"), ("yz", "y")] {
+        let across = axis(axis_name)?;
+        let (rows, columns) = (height.len(), across.len());
+        // a panel's datasets: one value per cell; counts finite and >= 0, means finite where a
+        // cell has samples (NaN where it has none)
+        let per_cell = |name: &str| -> Result<Vec<f64>> {
+            let v = read(name)?;
+            if v.len() != rows * columns {
+                return Err(bad(
+                    name,
+                    format!("{} values for {rows} × {columns} cells (`height` × `{axis_name}`)", v.len()),
+                ));
+            }
+            Ok(v)
+        };
         for species in ["large", "small"] {
-            let count = read(&format!("{plane}/count_{species}"))?;
-            let columns = across.len();
+            let count_name = format!("{plane}/count_{species}");
+            let count = per_cell(&count_name)?;
+            if let Some(c) = count.iter().find(|c| !(c.is_finite() && **c >= 0.0)) {
+                return Err(bad(&count_name, format!("a count of {c}: counts must be finite and >= 0")));
+            }
+            let mean = |name: String| -> Result<Vec<f64>> {
+                let v = per_cell(&name)?;
+                if let Some((x, c)) = v.iter().zip(&count).find(|(x, c)| **c > 0.0 && !x.is_finite()) {
+                    return Err(bad(&name, format!("{x} in a cell of {c} samples: a mean must be finite")));
+                }
+                Ok(v)
+            };
             let keep = |values: Vec<f64>| -> Vec<f64> {
                 shown_mm_s(&values, &count, columns, args.min_count, args.min_fraction, args.relative)
             };
             fields.push(VectorField {
-                title: format!("{species}, {axis}–z"),
-                x_label: format!("{axis} / cell"),
+                title: format!("{species}, {axis_name}–z"),
+                x_label: format!("{axis_name} / cell"),
                 y_label: "height / cell".into(),
                 x: across.clone(),
                 y: height.clone(),
-                u: keep(read(&format!("{plane}/v{axis}_{species}"))?),
-                v: keep(read(&format!("{plane}/vz_{species}"))?),
+                u: keep(mean(format!("{plane}/v{axis_name}_{species}"))?),
+                v: keep(mean(format!("{plane}/vz_{species}"))?),
                 units: "mm/s".into(),
             });
         }
     }
     // rows above the highest cell with an arrow are left out
-    let top = fields
+    let Some(top) = fields
         .iter()
         .flat_map(|f| (0..f.y.len()).filter(|&r| (0..f.x.len()).any(|c| f.u[r * f.x.len() + c].is_finite())))
         .max()
-        .map_or(1, |r| r + 1);
+        .map(|r| r + 1)
+    else {
+        return Err(UsageError(format!(
+            "{}: no cell of {group} has enough particle-samples for an arrow (--min-count = {}, --min-fraction = {})",
+            args.run.display(),
+            args.min_count,
+            args.min_fraction
+        ))
+        .into());
+    };
     for f in &mut fields {
         let n = f.x.len();
         f.y.truncate(top);
@@ -130,9 +175,9 @@ pub fn flow(args: &FlowArgs) -> Result<()> {
 
 /// The cell side in d_L, from the run's large radius.
 fn cell_in_d_large(file: &H5Reader, args: &FlowArgs, cell_m: f64) -> Result<String> {
-    let radius = file
-        .read_vec::<f64>("final_state/radius")
-        .with_context(|| format!("{}: final_state/radius", args.run.display()))?;
+    let radius = file.read_vec::<f64>("final_state/radius").map_err(|e| {
+        UsageError(format!("{}: final_state/radius: {e}; not a run file of `granseg run`", args.run.display()))
+    })?;
     let d_large = 2.0 * radius.iter().copied().fold(0.0, f64::max);
     Ok(if d_large > 0.0 { format!("{:.2}", cell_m / d_large) } else { "?".into() })
 }

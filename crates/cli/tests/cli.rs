@@ -152,6 +152,80 @@ fn the_flow_field_is_written_and_drawn() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A flow field's datasets by name (under `observers/flow_field/`).
+type FlowSets = Vec<(String, Vec<f64>)>;
+
+/// A damaged flow field: a name, the damage, and what the error must say.
+type FlowCase<'a> = (&'a str, &'a dyn Fn(&mut FlowSets), &'a str);
+
+/// A run file holding only what `granseg flow` reads: a flow field of 2 rows × 3 columns with
+/// 10 samples a cell and 1 mm/s everywhere, then `edit` applied to its datasets.
+fn write_flow_file(path: &Path, edit: impl Fn(&mut FlowSets)) {
+    let mut sets: FlowSets = vec![
+        ("cell".into(), vec![0.005]),
+        ("height".into(), vec![0.0025, 0.0075]),
+        ("x".into(), vec![0.0025, 0.0075, 0.0125]),
+        ("y".into(), vec![0.0025, 0.0075, 0.0125]),
+    ];
+    for (plane, across) in [("xz", "x"), ("yz", "y")] {
+        for species in ["large", "small"] {
+            sets.push((format!("{plane}/count_{species}"), vec![10.0; 6]));
+            sets.push((format!("{plane}/v{across}_{species}"), vec![1e-3; 6]));
+            sets.push((format!("{plane}/vz_{species}"), vec![1e-3; 6]));
+        }
+    }
+    edit(&mut sets);
+    let f = granseg_h5::H5Writer::create(path).unwrap();
+    f.group("final_state").unwrap().dataset("radius", &[1.19e-3][..], "m").unwrap();
+    let g = f.group("observers/flow_field").unwrap();
+    for (name, v) in &sets {
+        if let Some((sub, leaf)) = name.split_once('/') {
+            g.group(sub).unwrap().dataset(leaf, v.as_slice(), "1").unwrap();
+        } else {
+            g.dataset(name, v.as_slice(), "1").unwrap();
+        }
+    }
+    f.finish().unwrap();
+}
+
+#[test]
+fn flow_refuses_a_damaged_flow_field_naming_the_dataset() {
+    let dir = scratch("flow-bad");
+    let png = dir.join("f.png");
+    let draw = |name: &str, edit: &dyn Fn(&mut FlowSets)| {
+        let file = dir.join(format!("{name}.h5"));
+        write_flow_file(&file, edit);
+        granseg(&["flow", file.to_str().unwrap(), "-o", png.to_str().unwrap(), "--min-count", "1"])
+    };
+    let set = |sets: &mut FlowSets, name: &str, v: Vec<f64>| {
+        sets.iter_mut().find(|(n, _)| n == name).unwrap().1 = v;
+    };
+    let o = draw("good", &|_| {});
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases: [FlowCase<'_>; 8] = [
+        ("no_cell", &|s| set(s, "cell", vec![]), "flow_field/cell: []"),
+        ("nan_cell", &|s| set(s, "cell", vec![f64::NAN]), "flow_field/cell: [NaN]"),
+        ("zero_cell", &|s| set(s, "cell", vec![0.0]), "must be one finite length > 0"),
+        ("falling", &|s| set(s, "height", vec![0.0075, 0.0025]), "flow_field/height: 2 values"),
+        ("no_x", &|s| set(s, "x", vec![]), "flow_field/x: 0 values"),
+        ("short", &|s| set(s, "xz/count_small", vec![10.0; 5]), "xz/count_small: 5 values for 2 × 3 cells"),
+        (
+            "nan_mean",
+            &|s| set(s, "yz/vz_large", vec![1e-3, f64::NAN, 1e-3, 1e-3, 1e-3, 1e-3]),
+            "yz/vz_large: NaN in a cell of 10 samples",
+        ),
+        (
+            "empty",
+            &|s| s.iter_mut().filter(|(n, _)| n.contains("count_")).for_each(|(_, v)| v.fill(0.0)),
+            "no cell of observers/flow_field has enough particle-samples",
+        ),
+    ];
+    for (name, edit, needle) in cases {
+        assert_usage_error(&draw(name, edit), needle);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn an_observer_of_an_unknown_stage_or_kind_is_a_usage_error() {
     let dir = scratch("observers-bad");
