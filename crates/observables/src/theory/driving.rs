@@ -8,7 +8,14 @@ pub fn gamma_from_amplitude(amplitude_m: f64, frequency_hz: f64, gravity_m_s2: f
     positive("gamma", "frequency_hz", frequency_hz)?;
     positive("gamma", "gravity_m_s2", gravity_m_s2)?;
     let omega = 2.0 * std::f64::consts::PI * frequency_hz;
-    Ok(omega * omega * amplitude_m / gravity_m_s2)
+    let gamma = omega * omega * amplitude_m / gravity_m_s2;
+    if !gamma.is_finite() {
+        return Err(Error::Conflict {
+            context: "gamma",
+            message: format!("Γ of A = {amplitude_m:e} m at f = {frequency_hz:e} Hz is {gamma}: beyond a double's range"),
+        });
+    }
+    Ok(gamma)
 }
 
 /// A = Γ g / (2πf)², in metres.
@@ -17,7 +24,14 @@ pub fn amplitude_from_gamma_m(gamma: f64, frequency_hz: f64, gravity_m_s2: f64) 
     positive("amplitude", "frequency_hz", frequency_hz)?;
     positive("amplitude", "gravity_m_s2", gravity_m_s2)?;
     let omega = 2.0 * std::f64::consts::PI * frequency_hz;
-    Ok(gamma * gravity_m_s2 / (omega * omega))
+    let amplitude = gamma * gravity_m_s2 / (omega * omega);
+    if !amplitude.is_finite() {
+        return Err(Error::Conflict {
+            context: "amplitude",
+            message: format!("A of Γ = {gamma:e} at f = {frequency_hz:e} Hz is {amplitude} m: beyond a double's range"),
+        });
+    }
+    Ok(amplitude)
 }
 
 #[cfg(test)]
@@ -48,5 +62,9 @@ mod tests {
         }
         let err = gamma_from_amplitude(1e-3, 0.0, G).unwrap_err().to_string();
         assert!(err.contains("frequency_hz") && err.contains('0'), "{err}");
+        // results beyond a double's range are errors, not infinities
+        let err = amplitude_from_gamma_m(1.0, 1e-300, G).unwrap_err().to_string();
+        assert!(err.contains("f = 1e-300 Hz is inf m"), "{err}");
+        assert!(gamma_from_amplitude(1e300, 1e300, G).is_err());
     }
 }
