@@ -243,12 +243,7 @@ pub fn figures(command: &FiguresCommand) -> Result<Finished> {
 }
 
 fn task(a: &TaskArgs) -> Result<Finished> {
-    if !(a.checkpoint_every_s >= 0.0 && a.checkpoint_every_s.is_finite()) {
-        return Err(input_error(format!(
-            "--checkpoint-every-s = {}: must be a number of seconds ≥ 0",
-            a.checkpoint_every_s
-        )));
-    }
+    submit::check_checkpoint_every_s(a.checkpoint_every_s)?;
     let plan = granseg_pipeline::read_plan(&a.plan)?;
     let dir = a.dir.clone().unwrap_or_else(|| a.plan.parent().map(|p| p.to_path_buf()).unwrap_or_default());
     let layout = Layout::in_dir(&dir);

@@ -259,6 +259,54 @@ fn sbatch(args: &[String], script: &Path) -> Result<String> {
     Ok(id)
 }
 
+impl Options {
+    /// Checks every option against its range; the error names the flag and its value.
+    pub fn check(&self) -> Result<()> {
+        if !(self.rate > 0.0 && self.rate.is_finite()) {
+            return Err(input_error(format!("--rate = {}: must be a positive number of events per second", self.rate)));
+        }
+        if self.max_task_s.is_nan() || self.max_task_s <= 0.0 || self.margin.is_nan() || self.margin < 1.0 {
+            return Err(input_error(format!(
+                "--max-task-minutes = {} and --margin = {}: need a positive task length and a margin of at least 1",
+                self.max_task_s / 60.0,
+                self.margin
+            )));
+        }
+        // a time limit is a Slurm time of at most a year (longer ones are a typing error, and the
+        // largest overflow Slurm's days field)
+        const YEAR_S: f64 = 365.0 * 86400.0;
+        for (flag, value, ok) in [
+            ("--max-task-minutes", self.max_task_s / 60.0, self.max_task_s <= YEAR_S),
+            ("--min-time-minutes", self.min_time_s / 60.0, (0.0..=YEAR_S).contains(&self.min_time_s)),
+            ("--margin", self.margin, self.margin <= 100.0),
+        ] {
+            if !ok {
+                let allowed = match flag {
+                    "--margin" => "at most 100",
+                    _ => "a number of minutes ≥ 0 and at most a year (525 600)",
+                };
+                return Err(input_error(format!("{flag} = {value}: must be {allowed}")));
+            }
+        }
+        if self.max_array_size < 2 {
+            return Err(input_error(format!(
+                "--max-array-size = {}: must be at least 2 (an array holds up to MaxArraySize − 1 tasks)",
+                self.max_array_size
+            )));
+        }
+        check_checkpoint_every_s(self.checkpoint_every_s)
+    }
+}
+
+/// `--checkpoint-every-s` (of `figures task`, and of the tasks `figures submit` writes): a finite
+/// number of seconds ≥ 0.
+pub fn check_checkpoint_every_s(seconds: f64) -> Result<()> {
+    if !(seconds >= 0.0 && seconds.is_finite()) {
+        return Err(input_error(format!("--checkpoint-every-s = {seconds}: must be a number of seconds ≥ 0")));
+    }
+    Ok(())
+}
+
 /// Pack `plan` (priced by `pricing`), write the plan with its tasks and the job scripts into
 /// `out` (`plan.toml`, `slurm/`, `logs/`), and unless `dry_run`, submit them.
 pub fn submit(
@@ -269,16 +317,7 @@ pub fn submit(
     options: &Options,
     dry_run: bool,
 ) -> Result<Submission> {
-    if !(options.rate > 0.0 && options.rate.is_finite()) {
-        return Err(input_error(format!("--rate = {}: must be a positive number of events per second", options.rate)));
-    }
-    if options.max_task_s.is_nan() || options.max_task_s <= 0.0 || options.margin.is_nan() || options.margin < 1.0 {
-        return Err(input_error(format!(
-            "--max-task-minutes = {} and --margin = {}: need a positive task length and a margin of at least 1",
-            options.max_task_s / 60.0,
-            options.margin
-        )));
-    }
+    options.check()?;
     let out = std::path::absolute(out).with_context(|| format!("resolving {}", out.display()))?;
     let layout = crate::Layout::in_dir(&out);
     layout.prepare()?;
@@ -336,6 +375,29 @@ mod tests {
             checkpoint_every_s: 300.0,
             mem: "1G".into(),
             sbatch_args: vec![],
+        }
+    }
+
+    #[test]
+    fn options_out_of_range_name_their_flag() {
+        assert!(options().check().is_ok());
+        type Spoil = fn(&mut Options);
+        let cases: [(&str, Spoil); 9] = [
+            ("--rate = NaN", |o| o.rate = f64::NAN),
+            ("--max-task-minutes = 0", |o| o.max_task_s = 0.0),
+            ("--margin = 0.5", |o| o.margin = 0.5),
+            ("--margin = 1000", |o| o.margin = 1000.0),
+            ("--max-task-minutes = 1000000", |o| o.max_task_s = 6e7),
+            ("--min-time-minutes = NaN", |o| o.min_time_s = f64::NAN),
+            ("--min-time-minutes = -1", |o| o.min_time_s = -60.0),
+            ("--max-array-size = 1", |o| o.max_array_size = 1),
+            ("--checkpoint-every-s = inf", |o| o.checkpoint_every_s = f64::INFINITY),
+        ];
+        for (needle, spoil) in cases {
+            let mut o = options();
+            spoil(&mut o);
+            let err = o.check().unwrap_err().to_string();
+            assert!(err.contains(needle), "{err} should name {needle}");
         }
     }
 

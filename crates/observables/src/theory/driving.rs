@@ -12,7 +12,9 @@ pub fn gamma_from_amplitude(amplitude_m: f64, frequency_hz: f64, gravity_m_s2: f
     if !gamma.is_finite() {
         return Err(Error::Conflict {
             context: "gamma",
-            message: format!("Γ of A = {amplitude_m:e} m at f = {frequency_hz:e} Hz is {gamma}: beyond a double's range"),
+            message: format!(
+                "Γ of A = {amplitude_m:e} m at f = {frequency_hz:e} Hz is {gamma}: beyond a double's range"
+            ),
         });
     }
     Ok(gamma)
