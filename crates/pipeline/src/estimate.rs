@@ -241,9 +241,19 @@ pub fn report(plan: &Plan, pricing: &Pricing, rate: f64) -> String {
     out
 }
 
+/// `--rate` (of `figures estimate` and `figures submit`): a finite number of events per second
+/// per core, at least one.
+pub fn check_rate(rate: f64) -> Result<()> {
+    if !(rate.is_finite() && rate >= 1.0) {
+        return Err(crate::input_error(format!("--rate = {rate}: must be a finite number of events per second ≥ 1")));
+    }
+    Ok(())
+}
+
 /// Price `plan` (from the runs cached in `from`, or the prior), write the per-run table to `table`
 /// if given, and return the summary ([`report`]).
 pub fn estimate(plan: &Plan, from: Option<&Path>, rate: f64, table_file: Option<&Path>) -> Result<String> {
+    check_rate(rate)?;
     let pricing = price(plan, from)?;
     let mut out = String::new();
     if let Some(path) = table_file {

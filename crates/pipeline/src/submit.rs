@@ -262,9 +262,7 @@ fn sbatch(args: &[String], script: &Path) -> Result<String> {
 impl Options {
     /// Checks every option against its range; the error names the flag and its value.
     pub fn check(&self) -> Result<()> {
-        if !(self.rate > 0.0 && self.rate.is_finite()) {
-            return Err(input_error(format!("--rate = {}: must be a positive number of events per second", self.rate)));
-        }
+        crate::estimate::check_rate(self.rate)?;
         if self.max_task_s.is_nan() || self.max_task_s <= 0.0 || self.margin.is_nan() || self.margin < 1.0 {
             return Err(input_error(format!(
                 "--max-task-minutes = {} and --margin = {}: need a positive task length and a margin of at least 1",
