@@ -734,6 +734,12 @@ pub fn track(args: &TrackArgs) -> Result<()> {
     Ok(())
 }
 
+/// A fraction as a percentage with one decimal, or `n/a` where it is undefined (NaN: nothing to
+/// count).
+fn percent(x: f64) -> String {
+    if x.is_finite() { format!("{:.1}", 100.0 * x) } else { "n/a".into() }
+}
+
 /// A velocity in m/s as mm/s with two decimals, or `n/a` where it is undefined (NaN: a mean
 /// without a window, a standard error below two tracks).
 fn mm_s(v: f64) -> String {
@@ -810,6 +816,50 @@ fn validate(
     let np = radius.len();
     if ids.len() != n * (w * h) as usize || pos.len() != n * np * 3 || vz.len() != n * np || species.len() != np {
         return Err(bad("sizes of truth/ids, truth/position, truth/velocity_z, truth/species"));
+    }
+    // the truth must be one: finite states, radii > 0, two species, and every pixel's id a
+    // particle whose disk covers the pixel (to a pixel, the rasteriser's rounding)
+    let damaged = |what: String| usage(format!("{}: damaged ground truth: {what}", path.display()));
+    if let Some(k) = pos.iter().position(|x| !x.is_finite()) {
+        return Err(damaged(format!("truth/position[{k}] = {}", pos[k])));
+    }
+    if let Some(k) = vz.iter().position(|x| x.is_nan() || x.abs() > 1e3) {
+        return Err(damaged(format!("truth/velocity_z[{k}] = {}: must be finite and at most 1000 m/s", vz[k])));
+    }
+    if let Some(k) = species.iter().position(|&c| c > 1) {
+        return Err(damaged(format!("truth/species[{k}] = {}: must be 0 (large) or 1 (small)", species[k])));
+    }
+    // each particle's radius is its species' (the file's d_large_m and d_small_m)
+    let radius_of = |c: u8| 0.5 * if c == 0 { m.sizes.d_large } else { m.sizes.d_small };
+    if let Some(k) = (0..np).find(|&k| {
+        let (r, own) = (radius[k], radius_of(species[k]));
+        r.is_nan() || (r - own).abs() > 1e-9 * own
+    }) {
+        return Err(damaged(format!(
+            "truth/radius[{k}] = {} m for a particle of species {}: its species' radius is {} m",
+            radius[k],
+            species[k],
+            radius_of(species[k])
+        )));
+    }
+    for k in 0..n {
+        let frame = &ids[k * (w * h) as usize..(k + 1) * (w * h) as usize];
+        for (px, &id) in frame.iter().enumerate().filter(|(_, id)| **id != granseg_imaging::NO_ID) {
+            let i = id as usize;
+            let (col, row) = ((px % w as usize) as f64 + 0.5, (px / w as usize) as f64 + 0.5);
+            let covered = i < np && {
+                let q = (k * np + i) * 3;
+                let [c, r, _] = m.camera.project([pos[q], pos[q + 1], pos[q + 2]]);
+                (col - c).hypot(row - r) <= radius[i] * m.camera.px_per_metre + 1.0
+            };
+            if !covered {
+                return Err(damaged(format!(
+                    "truth/ids: frame {k}, pixel ({}, {}) shows particle {id}, whose disk does not cover it",
+                    px % w as usize,
+                    px / w as usize
+                )));
+            }
+        }
     }
     let large: HashSet<u32> = (0..np as u32).filter(|&i| species[i as usize] == 0).collect();
     let mut truth = Vec::with_capacity(n);
@@ -963,13 +1013,13 @@ fn validate(
         t_large * 1e3
     );
     println!(
-        "wall layer: v_small {} mm/s (truth {}), v_large {} mm/s (truth {}); track purity {:.1} %, completeness {:.1} %",
+        "wall layer: v_small {} mm/s (truth {}), v_large {} mm/s (truth {}); track purity {} %, completeness {} %",
         mm_s(net.mean_m_s[0]),
         mm_s(t_filmed.mean_m_s[0]),
         mm_s(net.mean_m_s[1]),
         mm_s(t_filmed.mean_m_s[1]),
-        100.0 * tv.purity(),
-        100.0 * tv.completeness()
+        percent(tv.purity()),
+        percent(tv.completeness())
     );
     Ok(())
 }

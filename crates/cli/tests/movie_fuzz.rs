@@ -5,6 +5,10 @@
 //! finite velocities or `n/a`) or 2 with one message naming what was touched or the measurement
 //! that failed for it; a panic, another exit code or a run past the time limit fails the test.
 //!
+//! `damaged_ground_truth_is_refused_by_validate` damages the truth `--validate` reads (a state
+//! not finite, a radius not its species', a species not 0 or 1, an id on a pixel its particle's
+//! disk does not cover): each must exit 2 naming the dataset.
+//!
 //! `hostile_movie_files` runs 150 seeded cases; `GRANSEG_FUZZ_CASES=1000 cargo test --release -p
 //! granseg --test movie_fuzz -- --ignored hostile_movie_files_long` runs as many as asked
 //! (default 1000).
@@ -85,6 +89,11 @@ fn read(path: &Path) -> Movie {
 }
 
 fn write(m: &Movie, path: &Path) {
+    write_file(m, None, path);
+}
+
+/// `m`, with the ground truth `t` when given (what `--validate` reads).
+fn write_file(m: &Movie, t: Option<&Truth>, path: &Path) {
     let f = H5Writer::create(path).unwrap();
     let root = f.root();
     match &m.frames {
@@ -92,19 +101,31 @@ fn write(m: &Movie, path: &Path) {
         Frames::Floats(v, shape) => root.dataset_shaped("frames", v, shape, "1").unwrap(),
     };
     root.dataset("time", m.time.as_slice(), "s").unwrap();
-    let attr = |name: &str, a: &Attr| match a {
-        Attr::Number(v) => {
-            root.attr_f64(name, *v).unwrap();
+    let named = [("layout", &m.layout), ("view", &m.view)].into_iter().chain(m.numbers.iter().map(|(n, a)| (*n, a)));
+    for (name, a) in named {
+        match a {
+            Attr::Number(v) => {
+                root.attr_f64(name, *v).unwrap();
+            }
+            Attr::Text(s) => {
+                root.attr_str(name, s).unwrap();
+            }
+            Attr::Absent => {}
         }
-        Attr::Text(s) => {
-            root.attr_str(name, s).unwrap();
+    }
+    if let Some(t) = t {
+        let g = f.group("truth").unwrap();
+        g.dataset_shaped("ids", &t.ids.0, &t.ids.1, "1").unwrap();
+        g.dataset_shaped("position", &t.position.0, &t.position.1, "m").unwrap();
+        g.dataset_shaped("velocity_z", &t.velocity_z.0, &t.velocity_z.1, "m/s").unwrap();
+        g.dataset("radius", t.radius.as_slice(), "m").unwrap();
+        g.dataset("species", t.species.as_slice(), "1").unwrap();
+        let c = g.group("sidewall_convection").unwrap();
+        for (name, v, units) in &t.convection {
+            c.dataset(name, &[*v][..], units).unwrap();
         }
-        Attr::Absent => {}
-    };
-    attr("layout", &m.layout);
-    attr("view", &m.view);
-    for (name, a) in &m.numbers {
-        attr(name, a);
+        c.dataset("particle_samples_large", &[t.samples[0]][..], "1").unwrap();
+        c.dataset("particle_samples_small", &[t.samples[1]][..], "1").unwrap();
     }
     f.finish().unwrap();
 }
@@ -178,6 +199,39 @@ fn mutate(rng: &mut Rng, m: &mut Movie) -> Vec<&'static str> {
     }
 }
 
+/// A movie's ground truth, as `granseg track --validate` reads it.
+#[derive(Clone)]
+struct Truth {
+    ids: (Vec<u32>, Vec<usize>),
+    position: (Vec<f64>, Vec<usize>),
+    velocity_z: (Vec<f64>, Vec<usize>),
+    radius: Vec<f64>,
+    species: Vec<u8>,
+    /// The sidewall-convection observer's scalars: name, value, units.
+    convection: Vec<(&'static str, f64, &'static str)>,
+    samples: [u64; 2],
+}
+
+fn read_truth(path: &Path) -> Truth {
+    let r = H5Reader::open(path).unwrap();
+    let both = |name: &str| (r.read_vec::<f64>(name).unwrap(), r.shape(name).unwrap());
+    let scalar = |name: &str| r.read_vec::<f64>(&format!("truth/sidewall_convection/{name}")).unwrap()[0];
+    let count = |name: &str| r.read_vec::<u64>(&format!("truth/sidewall_convection/{name}")).unwrap()[0];
+    Truth {
+        ids: (r.read_vec::<u32>("truth/ids").unwrap(), r.shape("truth/ids").unwrap()),
+        position: both("truth/position"),
+        velocity_z: both("truth/velocity_z"),
+        radius: r.read_vec::<f64>("truth/radius").unwrap(),
+        species: r.read_vec::<u8>("truth/species").unwrap(),
+        convection: vec![
+            ("layer_width", scalar("layer_width"), "m"),
+            ("mean_vertical_velocity_large", scalar("mean_vertical_velocity_large"), "m/s"),
+            ("mean_vertical_velocity_small", scalar("mean_vertical_velocity_small"), "m/s"),
+        ],
+        samples: [count("particle_samples_large"), count("particle_samples_small")],
+    }
+}
+
 #[derive(Debug, PartialEq)]
 enum Outcome {
     Tracked,
@@ -245,15 +299,20 @@ fn run_case(dir: &Path, k: usize, m: &Movie, touched: &[&str], limit: Duration) 
     outcome
 }
 
-fn fuzz(cases: usize, seed: u64) {
-    let dir = common::scratch_in("movie-fuzz", &format!("seed{seed}"));
+/// The short run filmed for 3 cycles into `dir/real.h5`.
+fn film(dir: &Path) -> std::path::PathBuf {
     let config = dir.join("c.toml");
     std::fs::write(&config, CONFIG).unwrap();
     let real = dir.join("real.h5");
     let out =
         common::granseg(&["movie", config.to_str().unwrap(), "-o", real.to_str().unwrap(), "--cycles", "3", "-q"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let base = read(&real);
+    real
+}
+
+fn fuzz(cases: usize, seed: u64) {
+    let dir = common::scratch_in("movie-fuzz", &format!("seed{seed}"));
+    let base = read(&film(&dir));
     // the file as rewritten by this test tracks: the rewriting itself is faithful
     assert_eq!(run_case(&dir, usize::MAX, &base, &[], Duration::from_secs(60)), Outcome::Tracked);
     let mut rng = Rng(seed);
@@ -273,6 +332,43 @@ fn fuzz(cases: usize, seed: u64) {
     eprintln!("{cases} hostile movie files: {tracked} tracked, {refused} refused with exit 2, {failures} failures");
     assert_eq!(failures, 0, "{failures} of {cases} cases failed (printed above)");
     assert!(refused > cases / 2, "only {refused} of {cases} cases were refused: the mutations are too mild");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn damaged_ground_truth_is_refused_by_validate() {
+    let dir = common::scratch_in("movie-fuzz", "truth");
+    let real = film(&dir);
+    let (movie, truth) = (read(&real), read_truth(&real));
+    let validate = |t: &Truth, name: &str| {
+        let file = dir.join(format!("{name}.h5"));
+        write_file(&movie, Some(t), &file);
+        common::granseg(&["track", file.to_str().unwrap(), "--validate"])
+    };
+    // the rewritten file validates as the original does
+    let o = validate(&truth, "faithful");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("track purity"));
+    // a particle shown where it is not: the pixel of the first id moved to another particle
+    let np = truth.radius.len() as u32;
+    let first = truth.ids.0.iter().position(|&i| i != u32::MAX).unwrap();
+    let shown = truth.ids.0[first];
+    type Damage = (&'static str, fn(&mut Truth, usize, u32, u32), &'static str);
+    let cases: [Damage; 5] = [
+        ("position", |t, _, _, _| t.position.0[7] = f64::NAN, "truth/position[7] = NaN"),
+        ("radius", |t, _, _, _| t.radius[0] *= 2.0, "truth/radius[0]"),
+        ("species", |t, _, _, _| t.species[0] = 7, "truth/species[0] = 7"),
+        ("velocity", |t, _, _, _| t.velocity_z.0[3] = 1e300, "truth/velocity_z[3]"),
+        ("ids", |t, px, shown, np| t.ids.0[px] = (shown + np / 2) % np, "whose disk does not cover it"),
+    ];
+    for (name, damage, needle) in cases {
+        let mut t = truth.clone();
+        damage(&mut t, first, shown, np);
+        let o = validate(&t, name);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains("damaged ground truth") && err.contains(needle), "{name}: {err}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
