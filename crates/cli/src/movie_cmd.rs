@@ -817,8 +817,8 @@ fn validate(
     if ids.len() != n * (w * h) as usize || pos.len() != n * np * 3 || vz.len() != n * np || species.len() != np {
         return Err(bad("sizes of truth/ids, truth/position, truth/velocity_z, truth/species"));
     }
-    // the truth must be one: finite states, radii > 0, two species, and every pixel's id a
-    // particle whose disk covers the pixel (to a pixel, the rasteriser's rounding)
+    // the truth must be one: finite states, two species, each radius its species' (and, below,
+    // every pixel's id a particle whose disk covers the pixel)
     let damaged = |what: String| usage(format!("{}: damaged ground truth: {what}", path.display()));
     if let Some(k) = pos.iter().position(|x| !x.is_finite()) {
         return Err(damaged(format!("truth/position[{k}] = {}", pos[k])));
@@ -842,32 +842,12 @@ fn validate(
             radius_of(species[k])
         )));
     }
-    for k in 0..n {
-        let frame = &ids[k * (w * h) as usize..(k + 1) * (w * h) as usize];
-        for (px, &id) in frame.iter().enumerate().filter(|(_, id)| **id != granseg_imaging::NO_ID) {
-            let i = id as usize;
-            let (col, row) = ((px % w as usize) as f64 + 0.5, (px / w as usize) as f64 + 0.5);
-            let covered = i < np && {
-                let q = (k * np + i) * 3;
-                let [c, r, _] = m.camera.project([pos[q], pos[q + 1], pos[q + 2]]);
-                (col - c).hypot(row - r) <= radius[i] * m.camera.px_per_metre + 1.0
-            };
-            if !covered {
-                return Err(damaged(format!(
-                    "truth/ids: frame {k}, pixel ({}, {}) shows particle {id}, whose disk does not cover it",
-                    px % w as usize,
-                    px / w as usize
-                )));
-            }
-        }
-    }
     let large: HashSet<u32> = (0..np as u32).filter(|&i| species[i as usize] == 0).collect();
     let mut truth = Vec::with_capacity(n);
     // the filmed wall's truth: mean v_z of the spheres within the layer of the wall y = 0
     let mut wall = ([0.0f64; 2], [0u64; 2]);
     for k in 0..n {
-        let buf =
-            IdBuffer::from_vec(w, h, ids[k * (w * h) as usize..(k + 1) * (w * h) as usize].to_vec()).expect("w*h ids");
+        let frame = &ids[k * (w * h) as usize..(k + 1) * (w * h) as usize];
         let mut disks = HashMap::new();
         let mut in_layer = HashSet::new();
         for i in 0..np {
@@ -881,6 +861,20 @@ fn validate(
                 wall.1[cls] += 1;
             }
         }
+        // every pixel's id a particle whose disk covers the pixel (to a pixel, the rasteriser's
+        // rounding)
+        for (px, &id) in frame.iter().enumerate().filter(|(_, id)| **id != granseg_imaging::NO_ID) {
+            let (col, row) = ((px % w as usize) as f64 + 0.5, (px / w as usize) as f64 + 0.5);
+            let covered = disks.get(&id).is_some_and(|&(c, r, radius_px)| (col - c).hypot(row - r) <= radius_px + 1.0);
+            if !covered {
+                return Err(damaged(format!(
+                    "truth/ids: frame {k}, pixel ({}, {}) shows particle {id}, whose disk does not cover it",
+                    px % w as usize,
+                    px / w as usize
+                )));
+            }
+        }
+        let buf = IdBuffer::from_vec(w, h, frame.to_vec()).expect("w*h ids");
         truth.push(FrameTruth { ids: buf, disks, in_layer, large: large.clone() });
     }
     let (tv, detected) = validate_tracks(points, &truth).map_err(|e| usage(format!("{}: {e}", path.display())))?;

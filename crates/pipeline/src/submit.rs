@@ -273,16 +273,13 @@ impl Options {
         // a time limit is a Slurm time of at most a year (longer ones are a typing error, and the
         // largest overflow Slurm's days field)
         const YEAR_S: f64 = 365.0 * 86400.0;
-        for (flag, value, ok) in [
-            ("--max-task-minutes", self.max_task_s / 60.0, self.max_task_s <= YEAR_S),
-            ("--min-time-minutes", self.min_time_s / 60.0, (0.0..=YEAR_S).contains(&self.min_time_s)),
-            ("--margin", self.margin, self.margin <= 100.0),
+        let minutes = "a number of minutes ≥ 0 and at most a year (525 600)";
+        for (flag, value, ok, allowed) in [
+            ("--max-task-minutes", self.max_task_s / 60.0, self.max_task_s <= YEAR_S, minutes),
+            ("--min-time-minutes", self.min_time_s / 60.0, (0.0..=YEAR_S).contains(&self.min_time_s), minutes),
+            ("--margin", self.margin, self.margin <= 100.0, "at most 100"),
         ] {
             if !ok {
-                let allowed = match flag {
-                    "--margin" => "at most 100",
-                    _ => "a number of minutes ≥ 0 and at most a year (525 600)",
-                };
                 return Err(input_error(format!("{flag} = {value}: must be {allowed}")));
             }
         }
