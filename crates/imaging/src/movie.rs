@@ -277,7 +277,7 @@ impl FrameRenderer {
             camera: *camera,
             options: *options,
             shader: Shader::new(&options.light),
-            raster: Raster { index: Vec::new(), depth: Vec::new(), disks: Vec::new() },
+            raster: Raster::default(),
             defocus,
             rows: std::array::from_fn(|_| vec![0.0f32; w]),
             values: Vec::new(),
@@ -319,7 +319,7 @@ impl FrameRenderer {
         }
         rasterise_into(spheres, camera, &mut self.raster);
         let raster = &self.raster;
-        let (w, h) = (camera.width as usize, camera.height as usize);
+        let w = camera.width as usize;
         let s = camera.px_per_metre;
         let z_ref = match focus {
             Focus::Depth(d) => d,
@@ -330,10 +330,11 @@ impl FrameRenderer {
         self.disks.clear();
         self.disks.extend(raster.disks.iter().map(|d| (d.col as f32, d.row as f32, (1.0 / d.radius_px) as f32)));
         let disks = &self.disks;
-        for j in 0..h {
-            // the first and one past the last pixel of the row that show a sphere
+        for (j, &(start, stop)) in raster.spans.iter().enumerate() {
+            // the first and one past the last pixel of the row that show a sphere (none
+            // outside the row's span)
             let (mut first, mut end) = (usize::MAX, 0);
-            for i in 0..w {
+            for i in start as usize..stop as usize {
                 let px = j * w + i;
                 let k = raster.index[px];
                 if k == NO_ID {
@@ -899,6 +900,34 @@ mod tests {
         assert!(at(52, 49) > at(49, 47) + 10, "{} vs {}", at(52, 49), at(49, 47));
         assert_eq!(f.ids.get(50, 50), Some(3));
         assert_eq!(f.ids.get(50, 65), None);
+    }
+
+    #[test]
+    fn a_renderer_kept_from_frame_to_frame_draws_each_frame_as_a_new_one_would() {
+        // a wide frame, then one in which the spheres have moved and fewer show: what the
+        // first drew must not remain in the second (only the first's spans are cleared)
+        let cam = camera([0.0, 0.01]);
+        let opts = MovieOptions::default();
+        let wide: Vec<Sphere> = (0..12)
+            .map(|k| Sphere {
+                center: [0.0008 + 0.0008 * k as f64, 0.0004 + 0.0003 * (k % 4) as f64, 0.001 + 0.0007 * k as f64],
+                radius: 0.0004 + 0.0002 * (k % 2) as f64,
+                id: k,
+            })
+            .collect();
+        let moved: Vec<Sphere> = wide
+            .iter()
+            .take(5)
+            .map(|s| Sphere { center: [s.center[0] + 0.0011, s.center[1], s.center[2] + 0.0023], ..*s })
+            .collect();
+        let frames = [wide.clone(), moved, Vec::new(), wide];
+        let mut kept = FrameRenderer::new(&cam, &opts).unwrap();
+        for (k, spheres) in frames.iter().enumerate() {
+            let again = kept.render(spheres, Focus::Depth(0.0), k as u64).unwrap();
+            let new = render_frame(spheres, &cam, &opts, Focus::Depth(0.0), k as u64).unwrap();
+            assert_eq!(again.image.as_raw(), new.image.as_raw(), "frame {k}");
+            assert_eq!(again.ids, new.ids, "frame {k}");
+        }
     }
 
     #[test]

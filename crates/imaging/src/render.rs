@@ -382,10 +382,14 @@ impl Disk {
 
 /// Result of the geometric pass: for every pixel the index of the visible sphere and the depth
 /// of its surface (metres, towards the camera; −∞ for background).
+#[derive(Default)]
 pub(crate) struct Raster {
     pub(crate) index: Vec<u32>,
     pub(crate) depth: Vec<f64>,
     pub(crate) disks: Vec<Disk>,
+    /// Per row: the columns `start..end` that some sphere's disk may cover (every pixel outside
+    /// shows the background; `start ≥ end` for a row of background).
+    pub(crate) spans: Vec<(u32, u32)>,
 }
 
 /// Checks spheres: finite, positive radii, unique ids, no reserved id.
@@ -414,19 +418,30 @@ const TILE: usize = 8;
 /// nearest point. The result is that of drawing every sphere in the given order (a tie in depth
 /// goes to the sphere listed first): which tiles are skipped changes the work, not the pixels.
 pub(crate) fn rasterise(spheres: &[Sphere], camera: &Camera) -> Raster {
-    let mut raster = Raster { index: Vec::new(), depth: Vec::new(), disks: Vec::new() };
+    let mut raster = Raster::default();
     rasterise_into(spheres, camera, &mut raster);
     raster
 }
 
-/// [`rasterise`] into the buffers of `raster` (reused from frame to frame).
+/// [`rasterise`] into the buffers of `raster` (reused from frame to frame: of a frame of the
+/// same size only the previous frame's spans are cleared).
 pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut Raster) {
     let (w, h) = (camera.width as usize, camera.height as usize);
-    let Raster { index, depth, disks } = raster;
-    index.clear();
-    index.resize(w * h, NO_ID);
-    depth.clear();
-    depth.resize(w * h, f64::NEG_INFINITY);
+    let Raster { index, depth, disks, spans } = raster;
+    if index.len() == w * h && spans.len() == h {
+        for (j, &(a, b)) in spans.iter().enumerate().filter(|(_, (a, b))| a < b) {
+            let row = j * w + a as usize..j * w + b as usize;
+            index[row.clone()].fill(NO_ID);
+            depth[row].fill(f64::NEG_INFINITY);
+        }
+    } else {
+        index.clear();
+        index.resize(w * h, NO_ID);
+        depth.clear();
+        depth.resize(w * h, f64::NEG_INFINITY);
+    }
+    spans.clear();
+    spans.resize(h, (u32::MAX, 0));
     disks.clear();
     let s = camera.px_per_metre;
     let mut order: Vec<(f64, u32)> = Vec::with_capacity(spheres.len());
@@ -458,6 +473,9 @@ pub(crate) fn rasterise_into(spheres: &[Sphere], camera: &Camera, raster: &mut R
             continue;
         }
         let (i0, i1, j0, j1) = (i0 as usize, i1 as usize, j0 as usize, j1 as usize);
+        for span in &mut spans[j0..=j1] {
+            *span = (span.0.min(i0 as u32), span.1.max(i1 as u32 + 1));
+        }
         let r2 = r * r;
         let r_m2 = sphere.radius * sphere.radius;
         for tj in j0 / TILE..=j1 / TILE {
