@@ -4,11 +4,11 @@
 //! experiment's method) beside those of the height rule (the simulation's), computed when the
 //! figures are assembled.
 //!
-//! `film`: the high-speed movie of a run's `movie` observer — a replica continues the filmed
-//! stage's drive from its final state for the movie's cycles (the run itself is not sampled
-//! any more often, so its trajectory is untouched), the frames are rendered as the sidewall
-//! camera sees them, tracked, and reduced to the wall layer's net velocities beside the same
-//! estimator's truth (docs/imaging.md, "Movies and tracking").
+//! `film`: the high-speed movie of a run's `movie` observer — the frames it recorded during
+//! the filmed stage's last cycles (without synchronising the particles, so the run's trajectory
+//! is that of the same run without a camera) are rendered as the sidewall camera sees them,
+//! tracked, and reduced to the wall layer's net velocities beside the same estimator's truth
+//! (docs/imaging.md, "Movies and tracking").
 //!
 //! Pure computation: no files. The caller stores the result (the run cache).
 
@@ -18,14 +18,13 @@ use granseg_imaging::track::{
     track_series, wall_velocities,
 };
 use granseg_imaging::{Container, DISK_VISIBLE_FRACTION, RenderOptions, Sizes, Sphere, View, validate_state_by_disk};
-use granseg_observables::FrameRecorder;
 use granseg_observables::dataset::Datasets;
 use granseg_observables::expansion::MostExpanded;
-use granseg_observables::frames::FilmStart;
+use granseg_observables::frames::Film;
 use granseg_observables::spec::BuiltObserver;
 use granseg_observables::{Dataset, HeightRule, SegregationState, segregation_state};
 use granseg_physics::run::{CheckpointSink, NoCheckpoints, RunCheckpoint, build_engine, restore_engine, run_engine};
-use granseg_physics::{Engine, Observer, Progress, RunConfig, RunOutput, Validated};
+use granseg_physics::{Observer, Progress, RunConfig, RunOutput, Validated};
 
 use crate::error::{Error, Result};
 use crate::result::RunResult;
@@ -208,8 +207,8 @@ pub fn execute_resumable(
     let segregation = segregation_state(&owned.view(), &HeightRule::default());
     let mut datasets: Vec<Dataset> = observers.iter().flat_map(|o| o.results()).collect();
     for o in &observers {
-        if let Some(start) = o.film_start() {
-            datasets.extend(film(o.name(), start, &validated, config.seed).map_err(|e| match e {
+        if let Some(movie) = o.film() {
+            datasets.extend(film(o.name(), movie, &validated, config.seed).map_err(|e| match e {
                 Error::Run { source, .. } => Error::Run { key: key.clone(), source },
                 other => other,
             })?);
@@ -221,40 +220,32 @@ pub fn execute_resumable(
     Ok(RunArtifacts { key, config, output, segregation, datasets })
 }
 
-/// The datasets of the movie shot from `start` (a `movie` observer named `name` of a run of
-/// `validated` with seed `seed`), under `name/…`: the tracked net velocities of the wall layer
-/// and their standard errors, the same estimator's truth over every stay in the layer of the
-/// four walls and of the filmed wall, and the sidewall-convection observer's per-sample means
-/// over the movie's frames. Nothing if the stage never ended.
-pub fn film(name: &str, start: &FilmStart, validated: &Validated, seed: u64) -> Result<Vec<Dataset>> {
-    let Some(particles) = start.particles() else { return Ok(Vec::new()) };
-    let mut stage = validated
+/// The datasets of the movie `movie` (a `movie` observer named `name` of a run of `validated`
+/// with seed `seed`), under `name/…`: the tracked net velocities of the wall layer and their
+/// standard errors, the same estimator's truth over every stay in the layer of the four walls
+/// and of the filmed wall, and the sidewall-convection observer's per-sample means over the
+/// movie's frames. Nothing if no frame was recorded (the stage never ran).
+pub fn film(name: &str, movie: &Film, validated: &Validated, seed: u64) -> Result<Vec<Dataset>> {
+    let recorder = movie.recorder();
+    if recorder.frames().is_empty() {
+        return Ok(Vec::new());
+    }
+    let stage = validated
         .stages
         .iter()
-        .find(|s| s.name == start.stage())
-        .cloned()
-        .ok_or_else(|| Error::Observer(format!("movie: no stage named {:?}", start.stage())))?;
+        .find(|s| s.name == movie.stage())
+        .ok_or_else(|| Error::Observer(format!("movie: no stage named {:?}", movie.stage())))?;
     let f = stage.frequency_hz;
     let d_large = validated.sample.d_large_m;
-    let step = 2.0 * std::f64::consts::PI * f * stage.amplitude_m / start.fps;
+    let step = 2.0 * std::f64::consts::PI * f * stage.amplitude_m / movie.fps;
     if step > 0.5 * d_large {
         return Err(Error::Observer(format!(
             "movie: fps = {}: the plate moves {:.3} mm per frame, more than a large radius; at least {:.0} fps",
-            start.fps,
+            movie.fps,
             step * 1e3,
-            (start.fps * step / (0.5 * d_large)).ceil()
+            (movie.fps * step / (0.5 * d_large)).ceil()
         )));
     }
-    stage.name = "film".into();
-    stage.duration_s = start.cycles / f;
-    let replica = Validated { stages: vec![stage.clone()], ..validated.clone() };
-    let run_error = |source| Error::Run { key: String::new(), source };
-    let mut engine = Engine::new(replica.setup.clone(), &particles)
-        .map_err(|source| run_error(granseg_physics::RunError::Engine { stage: "film".into(), source }))?;
-    let mut recorder = FrameRecorder::new(&stage, start.fps, start.cycles, start.layer_width_m)
-        .map_err(|e| Error::Observer(e.to_string()))?;
-    run_engine(&mut engine, &replica, &mut [&mut recorder], &mut |_| {}, None, &mut NoCheckpoints)
-        .map_err(run_error)?;
     let frames = recorder.frames();
     let radii = recorder.radii_m();
     let large: Vec<bool> = recorder.species().iter().map(|&s| s == 0).collect();
@@ -280,16 +271,16 @@ pub fn film(name: &str, start: &FilmStart, validated: &Validated, seed: u64) -> 
         View::Side,
         Container { lx: width, ly: width },
         sizes,
-        start.px_per_d_large,
+        movie.px_per_d_large,
         &options,
     )?;
     drop(spheres);
     let s = camera.px_per_metre;
     let params =
-        LinkParams { search_range_px: start.search_range_small_radii * 0.5 * sizes.d_small * s, memory: start.memory };
-    let w = start.layer_width_m;
+        LinkParams { search_range_px: movie.search_range_small_radii * 0.5 * sizes.d_small * s, memory: movie.memory };
+    let w = movie.layer_width_m;
     let points = track_frames(&images, sizes, s, &options, CALIBRATION_GAP_FACTOR * w, &params)?;
-    let dt = 1.0 / start.fps;
+    let dt = 1.0 / movie.fps;
     let span = DEFAULT_NET_CYCLES / f;
     let series = track_series(&points, s);
     let tracked = net_velocities(series.iter().map(|(c, p)| (*c, p.as_slice())), dt, span);

@@ -17,7 +17,7 @@ use crate::samples::SampleId;
 /// most-expanded snapshot, observers outside the config, the movie's renderer and tracker): part
 /// of every key, so a stale cache is never reused. Image counts are not part of a run (they are computed when figures are
 /// assembled), so the counter can change without new runs.
-pub const RUNNER_VERSION: &str = "granseg-figures-runner/3";
+pub const RUNNER_VERSION: &str = "granseg-figures-runner/4";
 
 /// How the drive's strength is given.
 #[derive(Debug, Clone, Copy, PartialEq)]

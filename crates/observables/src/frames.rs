@@ -6,17 +6,16 @@
 //! The recorder samples at a fixed interval (1 / frame rate) during the stage it films and keeps
 //! only the samples of the last `cycles` cycles: the first sample of a stage arrives one interval
 //! after the stage starts (the driver's `Sampling::Interval`), which fixes the start, and the
-//! stage's length in cycles is known from its config.
+//! stage's length in cycles is known from its config. Its samples do not synchronise the
+//! particles (`Observer::synchronises`), so a filmed run follows bitwise the trajectory of the
+//! same run without the camera.
 //!
-//! [`FilmStart`] (the `movie` observer of a run config) keeps the whole state at the end of the
-//! stage it films from: the figures shoot their movie from it in a replica that continues the
-//! stage's drive for the movie's cycles, so the run itself is sampled no more often than without
-//! a movie and its trajectory is untouched.
+//! [`Film`] (the `movie` observer of a run config) is a recorder of the last cycles of the stage
+//! it names and the settings of the camera and the tracker: the figures render, track and reduce
+//! its frames once the run has ended.
 
-use glam::DVec3;
 use granseg_physics::config::Stage;
-use granseg_physics::stage::StageKind;
-use granseg_physics::{Observer, ParticleInit, Sampling, Species, StateView};
+use granseg_physics::{Observer, Sampling, StateView};
 
 use crate::convection::SidewallConvection;
 use crate::dataset::{Dataset, Datasets, join};
@@ -31,11 +30,10 @@ pub fn default_movie_cycles(frequency_hz: f64) -> f64 {
     if frequency_hz < 40.0 { 6.0 } else { 30.0 }
 }
 
-/// The settings of a movie shot from the end of a stage, and that stage's final state once it
-/// has ended (the `movie` observer).
+/// The `movie` observer: a [`FrameRecorder`] of the last `cycles` cycles of one shaking stage
+/// and the settings of the camera and the tracker that the figures film it with.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct FilmStart {
-    stage: String,
+pub struct Film {
     /// Frames per second.
     pub fps: f64,
     /// Cycles filmed.
@@ -48,93 +46,54 @@ pub struct FilmStart {
     pub search_range_small_radii: f64,
     /// Frames a track may miss and still be continued.
     pub memory: u32,
-    state: Option<FinalState>,
+    recorder: FrameRecorder,
 }
 
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct FinalState {
-    time_s: f64,
-    positions_m: Vec<DVec3>,
-    velocities_m_s: Vec<DVec3>,
-    angular_velocities_rad_s: Vec<DVec3>,
-    radii_m: Vec<f64>,
-    masses_kg: Vec<f64>,
-    large: Vec<bool>,
-}
-
-impl FilmStart {
-    /// Keep the final state of the stage named `stage`, for a movie of `cycles` cycles at `fps`
-    /// and `px_per_d_large`, its truth over a layer of `layer_width_m` (tracked with a search
-    /// range of 2 small radii and a memory of 5 frames unless the fields are set).
-    pub fn new(stage: &str, fps: f64, cycles: f64, px_per_d_large: f64, layer_width_m: f64) -> Result<Self, Error> {
-        positive("movie", "fps", fps)?;
-        positive("movie", "cycles", cycles)?;
+impl Film {
+    /// Film the last `cycles` cycles of `stage` (shaking at `frequency_hz` for `duration_s`) at
+    /// `fps` and `px_per_d_large`, its truth over a layer of `layer_width_m` (tracked with a
+    /// search range of 2 small radii and a memory of 5 frames unless the fields are set).
+    pub fn new(
+        stage: &str,
+        frequency_hz: f64,
+        duration_s: f64,
+        fps: f64,
+        cycles: f64,
+        px_per_d_large: f64,
+        layer_width_m: f64,
+    ) -> Result<Self, Error> {
         positive("movie", "px_per_d_large", px_per_d_large)?;
         crate::error::non_negative("movie", "layer_width_d_large", layer_width_m)?;
-        Ok(FilmStart {
-            stage: stage.to_owned(),
-            fps,
-            cycles,
-            px_per_d_large,
-            layer_width_m,
-            search_range_small_radii: 2.0,
-            memory: 5,
-            state: None,
-        })
+        let recorder = FrameRecorder::for_stage(stage, frequency_hz, duration_s, fps, cycles, layer_width_m)?;
+        Ok(Film { fps, cycles, px_per_d_large, layer_width_m, search_range_small_radii: 2.0, memory: 5, recorder })
     }
 
-    /// The stage filmed from.
+    /// The stage filmed.
     pub fn stage(&self) -> &str {
-        &self.stage
+        &self.recorder.stage
     }
 
-    /// The particles at the end of the stage, as an engine takes them (`None` before it ended).
-    pub fn particles(&self) -> Option<Vec<ParticleInit>> {
-        let s = self.state.as_ref()?;
-        Some(
-            (0..s.positions_m.len())
-                .map(|i| ParticleInit {
-                    position_m: s.positions_m[i],
-                    velocity_m_s: s.velocities_m_s[i],
-                    angular_velocity_rad_s: s.angular_velocities_rad_s[i],
-                    radius_m: s.radii_m[i],
-                    mass_kg: s.masses_kg[i],
-                    species: if s.large[i] { Species::Large } else { Species::Small },
-                })
-                .collect(),
-        )
-    }
-
-    /// Time at which the stage ended, s (`None` before).
-    pub fn end_time_s(&self) -> Option<f64> {
-        self.state.as_ref().map(|s| s.time_s)
+    /// The frames recorded so far and their truth.
+    pub fn recorder(&self) -> &FrameRecorder {
+        &self.recorder
     }
 }
 
-impl Observer for FilmStart {
+impl Observer for Film {
     fn sampling(&self) -> Sampling {
-        Sampling::StageEnds
+        self.recorder.sampling()
     }
 
     fn observes_stage(&self, stage: &str) -> bool {
-        stage == self.stage
+        self.recorder.observes_stage(stage)
     }
 
-    fn observe(&mut self, _view: &StateView<'_>) {}
+    fn observe(&mut self, view: &StateView<'_>) {
+        self.recorder.observe(view);
+    }
 
-    fn stage_ended(&mut self, stage: &str, _kind: StageKind, view: &StateView<'_>) {
-        if stage != self.stage {
-            return;
-        }
-        self.state = Some(FinalState {
-            time_s: view.time_s,
-            positions_m: view.positions_m.to_vec(),
-            velocities_m_s: view.velocities_m_s.to_vec(),
-            angular_velocities_rad_s: view.angular_velocities_rad_s.to_vec(),
-            radii_m: view.radii_m.to_vec(),
-            masses_kg: view.masses_kg.to_vec(),
-            large: view.species.iter().map(|s| *s == Species::Large).collect(),
-        });
+    fn synchronises(&self) -> bool {
+        self.recorder.synchronises()
     }
 
     fn save_state(&self) -> Option<Vec<u8>> {
@@ -146,7 +105,7 @@ impl Observer for FilmStart {
     }
 }
 
-impl Datasets for FilmStart {
+impl Datasets for Film {
     fn datasets(&self, prefix: &str) -> Vec<Dataset> {
         vec![
             Dataset::scalar(&join(prefix, "fps"), "1/s", "frame rate of the movie", self.fps),
@@ -157,7 +116,7 @@ impl Datasets for FilmStart {
 }
 
 /// One recorded frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RecordedFrame {
     /// Simulation time, s.
     pub time_s: f64,
@@ -171,8 +130,9 @@ pub struct RecordedFrame {
     pub velocities_z_m_s: Vec<f64>,
 }
 
-/// Records frames at `1 / fps` during the last `cycles` cycles of one stage.
-#[derive(Debug, Clone)]
+/// Records frames at `1 / fps` during the last `cycles` cycles of one stage, without
+/// synchronising the particles.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FrameRecorder {
     stage: String,
     interval_s: f64,
@@ -189,20 +149,33 @@ impl FrameRecorder {
     /// Film the last `cycles` cycles of `stage` (a shaking stage) at `fps` frames per second,
     /// with the convection truth taken over the same frames in a layer of `layer_width_m`.
     pub fn new(stage: &Stage, fps: f64, cycles: f64, layer_width_m: f64) -> Result<Self, Error> {
+        FrameRecorder::for_stage(&stage.name, stage.frequency_hz, stage.duration_s, fps, cycles, layer_width_m)
+    }
+
+    /// [`FrameRecorder::new`] for the stage named `stage` that shakes at `frequency_hz` for
+    /// `duration_s`.
+    pub fn for_stage(
+        stage: &str,
+        frequency_hz: f64,
+        duration_s: f64,
+        fps: f64,
+        cycles: f64,
+        layer_width_m: f64,
+    ) -> Result<Self, Error> {
         positive("movie", "fps", fps)?;
         positive("movie", "cycles", cycles)?;
-        if stage.frequency_hz <= 0.0 {
-            return Err(Error::invalid("movie", "stage", &stage.name, "a shaking stage (frequency_hz > 0)"));
+        if !(frequency_hz > 0.0) {
+            return Err(Error::invalid("movie", "stage", stage, "a shaking stage (frequency_hz > 0)"));
         }
-        let stage_cycles = (stage.duration_s * stage.frequency_hz - 1e-9).ceil().max(1.0);
+        let stage_cycles = (duration_s * frequency_hz - 1e-9).ceil().max(1.0);
         if cycles > stage_cycles + 1e-9 {
             return Err(Error::invalid("movie", "cycles", cycles, "at most the cycles of the filmed stage"));
         }
         let interval_s = 1.0 / fps;
         Ok(FrameRecorder {
-            stage: stage.name.clone(),
+            stage: stage.to_owned(),
             interval_s,
-            skip_s: (stage_cycles - cycles) / stage.frequency_hz,
+            skip_s: (stage_cycles - cycles) / frequency_hz,
             start_s: None,
             radii_m: Vec::new(),
             species: Vec::new(),
@@ -239,6 +212,10 @@ impl Observer for FrameRecorder {
 
     fn observes_stage(&self, stage: &str) -> bool {
         stage == self.stage
+    }
+
+    fn synchronises(&self) -> bool {
+        false
     }
 
     fn observe(&mut self, view: &StateView<'_>) {

@@ -22,12 +22,13 @@
 //! samples_per_cycle = 20
 //! ```
 //!
-//! `kind = "movie"` keeps the final state of the one stage it names (`stages = ["measure"]`)
-//! and the settings of a high-speed movie shot from there (`fps`, default 1077; `cycles`,
-//! default 6 below 40 Hz, 30 above; `px_per_d_large`, default 24; `layer_width_d_large`, default
-//! 0.5; the tracker's `search_range_small_radii`, default 2, and `memory`, default 5): `granseg
-//! figures` films and tracks it ([`crate::frames::FilmStart`]); other runs only
-//! keep the state.
+//! `kind = "movie"` records the last cycles of the one shaking stage it names (`stages =
+//! ["measure"]`) at the frame rate of a high-speed movie, without synchronising the particles
+//! (the run's trajectory is that of the same run without it), with the settings of the camera
+//! and the tracker (`fps`, default 1077; `cycles`, default 6 below 40 Hz, 30 above;
+//! `px_per_d_large`, default 24; `layer_width_d_large`, default 0.5; the tracker's
+//! `search_range_small_radii`, default 2, and `memory`, default 5): `granseg figures` renders,
+//! tracks and reduces its frames ([`crate::frames::Film`]); other runs only record them.
 //!
 //! `kind = "segregation"` also takes `at_stop_ends = true`: one state at the end of every stop
 //! stage (the bed at rest), instead of a sampling.
@@ -48,7 +49,7 @@ use crate::convection::SidewallConvection;
 use crate::dataset::{Dataset, Datasets};
 use crate::error::{Error, non_negative, positive};
 use crate::flow::FlowField;
-use crate::frames::FilmStart;
+use crate::frames::Film;
 use crate::msd::Msd;
 use crate::phase::PhaseProfiles;
 use crate::profiles::Profiles;
@@ -70,7 +71,8 @@ pub enum ObserverSpec {
     Msd(MsdSpec),
     /// Mean velocity field per species in the x–z and y–z planes ([`FlowField`]).
     FlowField(FlowSpec),
-    /// The final state of a stage and the settings of a movie shot from it ([`FilmStart`]).
+    /// The frames of the last cycles of a stage and the settings of the movie filmed from them
+    /// ([`Film`]).
     Movie(MovieSpec),
 }
 
@@ -204,7 +206,7 @@ pub struct MovieSpec {
     pub search_range_small_radii: Option<f64>,
     /// Frames a track may miss and still be continued (default 5).
     pub memory: Option<u32>,
-    /// The one shaking stage whose final state the movie starts from.
+    /// The one shaking stage whose last cycles are filmed.
     pub stages: Option<Vec<String>>,
 }
 
@@ -217,6 +219,9 @@ pub struct BuildContext {
     pub frequency_hz: Option<f64>,
     /// Default top of the profiles' range: container height above the floor, in metres.
     pub container_height_m: f64,
+    /// Duration of that same stage (the last shaking stage observed), in seconds (needed for
+    /// `movie`); `None` without one.
+    pub stage_duration_s: Option<f64>,
 }
 
 impl SamplingSpec {
@@ -391,7 +396,7 @@ impl ObserverSpec {
                             kind,
                             "stages",
                             format!("{other:?}"),
-                            "exactly one stage name (the shaking stage filmed from)",
+                            "exactly one stage name (the shaking stage filmed)",
                         ));
                     }
                 };
@@ -427,7 +432,8 @@ impl ObserverSpec {
                 if memory > 10 {
                     return Err(Error::invalid(kind, "memory", memory, "at most 10 frames"));
                 }
-                let mut film = FilmStart::new(&stage, fps, cycles, px, w * d)?;
+                let duration = ctx.stage_duration_s.unwrap_or(f64::NAN);
+                let mut film = Film::new(&stage, f, duration, fps, cycles, px, w * d)?;
                 film.search_range_small_radii = sr;
                 film.memory = memory;
                 (&s.name, Inner::Film(Box::new(film)))
@@ -460,7 +466,7 @@ enum Inner {
     Convection(SidewallConvection),
     Msd(Box<Msd>),
     Flow(Box<FlowField>),
-    Film(Box<FilmStart>),
+    Film(Box<Film>),
 }
 
 /// An observer built from a spec: observes, and reports datasets under its name.
@@ -482,8 +488,8 @@ impl BuiltObserver {
         self.datasets(&self.name)
     }
 
-    /// The movie's start, if this is a `movie` observer.
-    pub fn film_start(&self) -> Option<&FilmStart> {
+    /// The movie's frames and settings, if this is a `movie` observer.
+    pub fn film(&self) -> Option<&Film> {
         match &self.inner {
             Inner::Film(f) => Some(f),
             _ => None,
@@ -506,6 +512,13 @@ impl Observer for BuiltObserver {
 
     fn observes_stage(&self, stage: &str) -> bool {
         self.stages.as_ref().is_none_or(|list| list.iter().any(|s| s == stage))
+    }
+
+    fn synchronises(&self) -> bool {
+        match &self.inner {
+            Inner::Film(o) => o.synchronises(),
+            _ => true,
+        }
     }
 
     fn stage_ended(&mut self, stage: &str, kind: StageKind, view: &StateView<'_>) {
@@ -578,17 +591,17 @@ pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<Bu
                 return Err(fail(format!(".stages: no stage is named {name:?}")));
             }
         }
-        let frequency_hz = validated
+        let last_shaking = validated
             .stages
             .iter()
             .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
             .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
-            .map(|s| s.frequency_hz)
             .next_back();
         let ctx = BuildContext {
             d_large_m: validated.sample.d_large_m,
-            frequency_hz,
+            frequency_hz: last_shaking.map(|s| s.frequency_hz),
             container_height_m: validated.setup.height_m + validated.setup.max_amplitude_m,
+            stage_duration_s: last_shaking.map(|s| s.duration_s),
         };
         let observer = spec.build(&ctx).map_err(|e| fail(format!(": {e}")))?;
         let samples = planned_samples(validated, observer.sampling(), &|stage| observer.observes_stage(stage));

@@ -432,7 +432,7 @@ struct Config {
 }
 
 fn ctx() -> BuildContext {
-    BuildContext { d_large_m: D_L, frequency_hz: Some(15.0), container_height_m: 0.36 }
+    BuildContext { d_large_m: D_L, frequency_hz: Some(15.0), container_height_m: 0.36, stage_duration_s: Some(0.4) }
 }
 
 fn check_spec(toml_text: &str, expected: Result<Sampling, &[&str]>) {
@@ -486,7 +486,12 @@ fn observer_specs_build_or_name_the_bad_field() {
         "[[observer]]\nkind = \"segregation\"\ninterval_s = 1.0\ntop_above_small_d_large = -0.3",
         Err(&["top_above_small_d_large", "-0.3"]),
     );
-    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"measure\"]", Ok(Sampling::StageEnds));
+    check_spec(
+        "[[observer]]\nkind = \"movie\"\nstages = [\"measure\"]",
+        Ok(Sampling::Interval { interval_s: 1.0 / 1077.0 }),
+    );
+    // the context's stage: 0.4 s at 15 Hz, 6 cycles
+    check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\ncycles = 7", Err(&["cycles", "7"]));
     check_spec("[[observer]]\nkind = \"movie\"", Err(&["stages", "exactly one"]));
     check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"a\", \"b\"]", Err(&["stages", "exactly one"]));
     check_spec("[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nfps = 0.0", Err(&["fps", "0"]));
@@ -500,10 +505,11 @@ fn observer_specs_build_or_name_the_bad_field() {
 }
 
 #[test]
-fn movie_observer_keeps_the_final_state_of_its_stage_only() {
-    // two shaking stages; the movie starts from the end of the first: its particles are the
-    // state at that stage's end (the time of the first stage record), not the run's final state
-    let text = r#"
+fn movie_observer_films_the_last_cycles_of_its_stage_and_leaves_the_run_as_it_is() {
+    // two shaking stages; the movie records the last 2 of the first one's 3 cycles at 1077 fps:
+    // its frames lie in that window, and the run's trajectory is bitwise that of the same run
+    // without a camera (the frames do not synchronise the particles)
+    let run_text = r#"
 seed = 3
 [sample]
 d_small_mm = 1.19
@@ -515,36 +521,46 @@ lateral = "walls"
 name = "measure"
 frequency_hz = 15.0
 gamma = 3.0
-cycles = 2
+cycles = 3
 [[stage]]
 name = "after"
 frequency_hz = 15.0
 gamma = 3.0
 cycles = 1
-[[observer]]
-kind = "movie"
-stages = ["measure"]
 "#;
-    let (config, validated) = granseg_physics::RunConfig::parse(text).unwrap();
+    let text = format!("{run_text}[[observer]]\nkind = \"movie\"\ncycles = 2\nstages = [\"measure\"]\n");
+    let (config, validated) = granseg_physics::RunConfig::parse(&text).unwrap();
     let mut built = granseg_observables::spec::build_all(&config.observers, &validated).unwrap();
-    assert!(built[0].film_start().unwrap().particles().is_none());
+    assert!(built[0].film().unwrap().recorder().frames().is_empty());
     let out = {
         let mut refs: Vec<&mut dyn granseg_physics::Observer> = built.iter_mut().map(|o| o as _).collect();
         granseg_physics::run(&validated, &mut refs, &mut |_| {}).unwrap()
     };
-    let film = built[0].film_start().unwrap();
+    let (_, bare) = granseg_physics::RunConfig::parse(run_text).unwrap();
+    let unfilmed = granseg_physics::run(&bare, &mut [], &mut |_| {}).unwrap();
+    assert_eq!(out.final_state.positions_m, unfilmed.final_state.positions_m);
+    assert_eq!(out.final_state.velocities_m_s, unfilmed.final_state.velocities_m_s);
+    assert_eq!(out.counts, unfilmed.counts);
+    let film = built[0].film().unwrap();
     assert_eq!(film.stage(), "measure");
-    assert_eq!((film.fps, film.cycles, film.memory), (1077.0, 6.0, 5));
-    assert_eq!(film.end_time_s(), Some(out.stages[0].end_s));
-    let p = film.particles().unwrap();
-    assert_eq!(p.len(), out.final_state.positions_m.len());
-    assert_ne!(p[0].position_m, out.final_state.positions_m[0]);
-    // the state survives a checkpoint
+    assert_eq!((film.fps, film.cycles, film.memory), (1077.0, 2.0, 5));
+    let frames = film.recorder().frames();
+    let (start, end) = (out.stages[0].start_s, out.stages[0].end_s);
+    assert!((frames.len() as f64 - 2.0 / 15.0 * 1077.0).abs() <= 1.0, "{} frames", frames.len());
+    assert!(frames[0].time_s >= end - 2.0 / 15.0 - 1e-9 && frames[0].time_s > start);
+    assert!(frames.last().unwrap().time_s <= end + 1e-9);
+    assert!(frames.windows(2).all(|w| (w[1].time_s - w[0].time_s - 1.0 / 1077.0).abs() < 1e-9));
+    assert_eq!(frames[0].positions_m.len(), out.final_state.positions_m.len());
+    // the frames survive a checkpoint
     let bytes = granseg_physics::Observer::save_state(&built[0]).unwrap();
-    let (_, validated2) = granseg_physics::RunConfig::parse(text).unwrap();
-    let mut again = granseg_observables::spec::build_all(&config.observers, &validated2).unwrap();
+    let mut again = granseg_observables::spec::build_all(&config.observers, &validated).unwrap();
     granseg_physics::Observer::restore_state(&mut again[0], &bytes).unwrap();
-    assert_eq!(again[0].film_start().unwrap().particles().unwrap()[0].position_m, p[0].position_m);
+    assert_eq!(again[0].film().unwrap().recorder().frames(), frames);
+    // more cycles than the stage has are refused, naming the field
+    let long = format!("{run_text}[[observer]]\nkind = \"movie\"\ncycles = 4\nstages = [\"measure\"]\n");
+    let (config, validated) = granseg_physics::RunConfig::parse(&long).unwrap();
+    let err = granseg_observables::spec::build_all(&config.observers, &validated).unwrap_err().to_string();
+    assert!(err.contains("cycles"), "{err}");
 }
 
 #[test]

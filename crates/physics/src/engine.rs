@@ -211,6 +211,16 @@ impl Engine {
 
     /// Process every event before `t_end`, then bring all particles to `t_end`.
     pub fn run_until(&mut self, t_end: f64) -> Result<(), EngineError> {
+        self.process_until(t_end)?;
+        self.synchronise();
+        Ok(())
+    }
+
+    /// Process every event before `t_end` and set the clock to `t_end`, leaving each particle
+    /// at the time of its last event: the trajectory is bitwise that of one call for the whole
+    /// span ([`Engine::run_until`] brings every particle to `t_end`, which changes the rounding
+    /// of the trajectory from there on). [`Engine::view_unsynchronised`] shows the state then.
+    pub fn process_until(&mut self, t_end: f64) -> Result<(), EngineError> {
         let system = self.kin.len();
         self.queue.update(system, t_end);
         let mut stall_time = self.time;
@@ -254,7 +264,6 @@ impl Engine {
         }
         self.queue.update(system, f64::INFINITY);
         self.time = t_end;
-        self.synchronise();
         Ok(())
     }
 
@@ -366,10 +375,32 @@ impl Engine {
     /// A read-only view of the synchronised state (call after [`Engine::run_until`]).
     pub fn view(&mut self) -> StateView<'_> {
         self.synchronise();
+        self.fill_view()
+    }
+
+    /// The view of [`Engine::view`] without synchronising the particles: each one's free flight
+    /// from its own time to the current time computed as [`Engine::view`]'s synchronisation
+    /// computes it (the same bits), but only into the view, so that the trajectory stays as it
+    /// is (call after [`Engine::process_until`] or [`Engine::run_until`]).
+    pub fn view_unsynchronised(&mut self) -> StateView<'_> {
+        self.fill_view()
+    }
+
+    /// The view of the state at the current time; a particle not yet there is shown where its
+    /// free flight takes it ([`Engine::advance`]'s arithmetic).
+    fn fill_view(&mut self) -> StateView<'_> {
         for (l, &i) in self.slot.iter().enumerate() {
             let i = i as usize;
-            self.view_positions[l] = self.kin[i].r;
-            self.view_velocities[l] = self.kin[i].v;
+            let k = &self.kin[i];
+            let (mut r, mut v) = (k.r, k.v);
+            let dt = self.time - k.t;
+            if dt != 0.0 {
+                r += v * dt;
+                r.z -= 0.5 * self.gravity * dt * dt;
+                v.z -= self.gravity * dt;
+            }
+            self.view_positions[l] = r;
+            self.view_velocities[l] = v;
             self.view_omega[l] = self.omega[i];
             self.view_images[l] = self.images[i];
             // In list mode a centre is wrapped only when it leaves its box, so it may lie up to

@@ -1,8 +1,11 @@
-//! The read-only view of the synchronised state that observers receive, and the observer trait.
+//! The read-only view of the state that observers receive, and the observer trait.
 //!
-//! The engine hands a [`StateView`] to observers only after a sampling event has brought every
-//! particle to the same time. Observers cannot change the state or push work into the engine
-//! (the invariant DynamO's output plugins keep).
+//! The engine hands a [`StateView`] to observers at a sampling time, every particle shown at
+//! that time: synchronised (brought there in the engine's own state), or, when the sample is
+//! taken only for observers that answer [`Observer::synchronises`] with `false` (no series
+//! sample, checkpoint or stage end falls then), computed into the view only, which leaves the
+//! trajectory as it is. Observers cannot change the state or push work into the
+//! engine (the invariant DynamO's output plugins keep).
 
 use glam::DVec3;
 
@@ -114,8 +117,16 @@ pub enum Sampling {
 pub trait Observer {
     /// When this observer wants samples.
     fn sampling(&self) -> Sampling;
-    /// Receive one synchronised view of the state.
+    /// Receive one view of the state (every particle at the view's time).
     fn observe(&mut self, view: &StateView<'_>);
+    /// Whether a sample taken for this observer alone synchronises the particles (brings every
+    /// one to the sample's time in the engine's own state, which changes the rounding of the
+    /// trajectory from there on). An observer that answers `false` sees the same views but
+    /// leaves the trajectory bitwise what it is without it ([`crate::Engine::view_unsynchronised`]).
+    /// Default: `true`.
+    fn synchronises(&self) -> bool {
+        true
+    }
     /// Whether the observer samples during the stage named `stage` (default: every stage).
     fn observes_stage(&self, stage: &str) -> bool {
         let _ = stage;

@@ -503,8 +503,21 @@ pub fn run_engine(
         };
         loop {
             let t_obs = next_obs.iter().cloned().fold(f64::INFINITY, f64::min);
-            let t_next = end.min(next_series).min(t_obs).min(next_stop_check).min(next_checkpoint);
-            engine.run_until(t_next).map_err(wrap)?;
+            // the samples of observers that do not synchronise leave the trajectory as it is
+            let t_sync_obs = next_obs
+                .iter()
+                .zip(observers.iter())
+                .filter(|(_, o)| o.synchronises())
+                .map(|(&t, _)| t)
+                .fold(f64::INFINITY, f64::min);
+            let t_sync = end.min(next_series).min(t_sync_obs).min(next_stop_check).min(next_checkpoint);
+            let t_next = t_sync.min(t_obs);
+            let synchronised = t_next >= t_sync;
+            if synchronised {
+                engine.run_until(t_next).map_err(wrap)?;
+            } else {
+                engine.process_until(t_next).map_err(wrap)?;
+            }
             let now = engine.time();
             if watch_collapse && let Some((rate, window_s)) = collapse.check(now, engine.counts().pair, n) {
                 return Err(RunError::Collapse { stage: stage.name.clone(), index, time_s: now, rate, window_s });
@@ -522,7 +535,7 @@ pub fn run_engine(
                 });
             }
             if t_obs <= now {
-                let view = engine.view();
+                let view = if synchronised { engine.view() } else { engine.view_unsynchronised() };
                 for (k, o) in observers.iter_mut().enumerate() {
                     if next_obs[k] <= now {
                         o.observe(&view);

@@ -542,6 +542,41 @@ mod tests {
     }
 
     #[test]
+    fn unsynchronised_views_show_the_synchronised_state_and_leave_the_trajectory_bit_for_bit() {
+        // a camera's 1077 frames per second over 0.1 s of the shaken dense bed: each view
+        // without synchronising equals the synchronised view at its time, bit for bit, and the
+        // engine that took them continues exactly as one that ran through
+        let mut a = forced(DENSE_BED);
+        shake_80hz(&mut a);
+        let mut b = a.clone();
+        let bits = |v: &[DVec3]| v.iter().flat_map(|p| p.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        for k in 1..=107 {
+            let t = k as f64 / 1077.0;
+            a.process_until(t).unwrap();
+            let view = a.view_unsynchronised();
+            let (lazy_r, lazy_v) = (bits(view.positions_m), bits(view.velocities_m_s));
+            let mut synced = a.clone();
+            let view = synced.view();
+            assert_eq!(lazy_r, bits(view.positions_m), "positions at frame {k}");
+            assert_eq!(lazy_v, bits(view.velocities_m_s), "velocities at frame {k}");
+        }
+        a.run_until(0.1).unwrap();
+        b.run_until(0.1).unwrap();
+        assert!(a.lists_on && a.counts().pair > 10_000);
+        assert_eq!(a.counts(), b.counts());
+        let positions = |s: &EngineState| bits(&s.positions_m);
+        assert_eq!(positions(&a.state()), positions(&b.state()));
+        // synchronising at the frames instead changes the trajectory's rounding
+        let mut c = forced(DENSE_BED);
+        shake_80hz(&mut c);
+        for k in 1..=107 {
+            c.run_until(k as f64 / 1077.0).unwrap();
+        }
+        c.run_until(0.1).unwrap();
+        assert_ne!(positions(&c.state()), positions(&b.state()));
+    }
+
+    #[test]
     fn the_dense_bed_turns_the_lists_on_and_the_dilute_gas_does_not() {
         let (_, v) = RunConfig::parse(DENSE_BED).unwrap();
         let mut e = build_engine(&v).unwrap();
