@@ -164,7 +164,7 @@ impl FrameRecorder {
     ) -> Result<Self, Error> {
         positive("movie", "fps", fps)?;
         positive("movie", "cycles", cycles)?;
-        if !(frequency_hz > 0.0) {
+        if frequency_hz.is_nan() || frequency_hz <= 0.0 {
             return Err(Error::invalid("movie", "stage", stage, "a shaking stage (frequency_hz > 0)"));
         }
         let stage_cycles = (duration_s * frequency_hz - 1e-9).ceil().max(1.0);

@@ -595,8 +595,7 @@ pub fn build_all(tables: &[toml::Table], validated: &Validated) -> Result<Vec<Bu
             .stages
             .iter()
             .filter(|s| s.kind == StageKind::Shake && s.frequency_hz > 0.0)
-            .filter(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)))
-            .next_back();
+            .rfind(|s| stages.as_ref().is_none_or(|list| list.contains(&s.name)));
         let ctx = BuildContext {
             d_large_m: validated.sample.d_large_m,
             frequency_hz: last_shaking.map(|s| s.frequency_hz),
