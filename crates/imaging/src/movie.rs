@@ -18,8 +18,8 @@
 //! is spread over a circle of confusion of radius `aperture_na · h` (thin lens), capped at
 //! [`MAX_COC_PX`], and the sensor blurs by σ_s (`blur_sigma_px`). A uniform disk of radius r
 //! has the second moment r²/2 per axis, so a pixel's light is spread with σ_s² + r²/2. The
-//! spread is computed in layers: Gaussians at the radii 0, 1, 2, 4, 8 and
-//! 16 px (a factor 2 apart, as a photographer's stops of defocus), each pixel's light shared
+//! spread is computed in layers: Gaussians at the radii 0, 2, 4, 8 and 16 px (from 2 px a
+//! factor 2 apart, as a photographer's stops of defocus), each pixel's light shared
 //! between the two about its r, linearly in r², so that its own spread keeps its second moment;
 //! every pixel is blurred once, sensor blur included. The background (no sphere) lies in focus.
 //! Light is conserved (a real lens adds the haze of what lies behind to the sharp image of the
@@ -28,7 +28,7 @@
 //! of a disk per pixel.
 //!
 //! **Exposure.** Camera noise of σ `noise_sigma` (full scale 1), Gaussian by the normal
-//! distribution's 2^16 quantiles, one drawn per pixel by 16 bits of a xoshiro256++ stream seeded
+//! distribution's 2^12 quantiles, one drawn per pixel by 12 bits of a xoshiro256++ stream seeded
 //! per frame (`seed + frame index`), then 8 bits (the illumination is even; `uneven` of
 //! [`Imperfections`] is ignored).
 
@@ -430,8 +430,9 @@ impl Shader {
 
 /// The camera's exposure of the light after the lens and the sensor's blur: additive Gaussian
 /// noise of σ `noise_sigma` (full scale 1), each pixel's drawn from a table of the normal
-/// distribution's 2^16 quantiles at (i + ½)/2^16 by 16 bits of a xoshiro256++ stream seeded
-/// with `seed` (four pixels per 64-bit draw; the tails beyond 4.3 σ are cut), then quantised to
+/// distribution's 2^12 quantiles at (i + ½)/2^12 by 12 bits of a xoshiro256++ stream seeded
+/// with `seed` (five pixels per 64-bit draw, a table of 16 kB that stays in the L1 cache; the
+/// tails beyond 3.67 σ are cut), then quantised to
 /// the nearest of 256 grey levels.
 fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayImage {
     // to the nearest grey level, half up: 0.5 … 255.5 truncated (through i32, which
@@ -444,11 +445,11 @@ fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayI
         let g = noise_sigma as f32;
         // the noise's table look-ups first, then the grey levels in a loop that vectorises
         let mut noisy = vec![0f32; values.len()];
-        for (o, v) in noisy.chunks_mut(4).zip(values.chunks(4)) {
+        for (o, v) in noisy.chunks_mut(5).zip(values.chunks(5)) {
             let mut bits = rng.next_u64();
             for (o, &v) in o.iter_mut().zip(v) {
-                *o = v + g * quantiles[(bits & 0xffff) as usize];
-                bits >>= 16;
+                *o = v + g * quantiles[(bits & 0xfff) as usize];
+                bits >>= 12;
             }
         }
         noisy.iter().map(|&v| grey(v)).collect()
@@ -458,12 +459,12 @@ fn expose(values: &[f32], camera: &Camera, noise_sigma: f64, seed: u64) -> GrayI
     GrayImage::from_raw(camera.width, camera.height, out).expect("buffer has w*h values")
 }
 
-/// The standard normal distribution's quantiles at the probabilities (i + ½)/2^16,
-/// i = 0 … 2^16 − 1 (computed once).
+/// The standard normal distribution's quantiles at the probabilities (i + ½)/2^12,
+/// i = 0 … 2^12 − 1 (computed once).
 fn normal_quantiles() -> &'static [f32] {
     static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        let n = 1usize << 16;
+        let n = 1usize << 12;
         (0..n).map(|i| normal_quantile((i as f64 + 0.5) / n as f64) as f32).collect()
     })
 }
@@ -609,9 +610,9 @@ fn render_each<T>(
     Ok((camera, drawn))
 }
 
-/// The circle-of-confusion radii of the defocus levels, pixels: the sharp level, then a factor 2
-/// apart up to [`MAX_COC_PX`].
-const COC_LEVELS_PX: [f32; 6] = [0.0, 1.0, 2.0, 4.0, 8.0, 16.0];
+/// The circle-of-confusion radii of the defocus levels, pixels: the sharp level, then from 2 px
+/// a factor 2 apart up to [`MAX_COC_PX`].
+const COC_LEVELS_PX: [f32; 5] = [0.0, 2.0, 4.0, 8.0, 16.0];
 
 /// The defocus levels about a circle of confusion of radius `r` px: `(l, t)`, the light shared
 /// `1 − t` to level `l` and `t` to level `l + 1` ([`COC_LEVELS_PX`]), so that
@@ -619,8 +620,8 @@ const COC_LEVELS_PX: [f32; 6] = [0.0, 1.0, 2.0, 4.0, 8.0, 16.0];
 fn level_split(r: f32) -> (usize, f32) {
     let top = COC_LEVELS_PX.len() - 1;
     let r = r.min(COC_LEVELS_PX[top]);
-    // the level at or below r: 0 below 1 px, else 1 + ⌊log2 r⌋ (the levels are powers of two)
-    let l = if r < 1.0 { 0 } else { ((r.to_bits() >> 23) as usize - 126).min(top) };
+    // the level at or below r: 0 below 2 px, else ⌊log2 r⌋ (the levels are powers of two)
+    let l = if r < 2.0 { 0 } else { ((r.to_bits() >> 23) as usize - 127).min(top) };
     if l == top || r == COC_LEVELS_PX[l] {
         return (l, 0.0);
     }
@@ -634,9 +635,9 @@ fn level_split(r: f32) -> (usize, f32) {
 /// Gaussians of σ_l² = σ_s² + r_l²/2, and each pixel's light is shared between the two levels
 /// about its r, linearly in r², so that its spread keeps its own second moment (light is
 /// conserved: the haze of the spheres behind adds to the sharp image of the wall layer). Every
-/// pixel is blurred once. Levels of σ ≥ 2 px (r ≥ 4 px: surfaces at least 0.56 d_L behind the
+/// pixel is blurred once. Levels of σ ≥ 1.5 px (r ≥ 2 px: surfaces at least 0.28 d_L behind the
 /// focus at the default aperture and 24 px per d_L) are blurred on a grid coarser by a power of
-/// two ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
+/// two, at least 2 ([`blur_on_coarse_grid`]), the levels of one grid summed there and interpolated back
 /// once; the others at full resolution over the rows they light.
 struct LayeredDefocus {
     w: usize,
@@ -659,7 +660,7 @@ struct LayeredDefocus {
 impl LayeredDefocus {
     fn new(w: usize, h: usize, sensor_sigma: f32, background: f32) -> LayeredDefocus {
         let sigmas = COC_LEVELS_PX.map(|r| (sensor_sigma * sensor_sigma + 0.5 * r * r).sqrt());
-        let shift = sigmas.map(|sg| if sg < 2.0 { 0 } else { coarse_factor(sg).trailing_zeros() });
+        let shift = sigmas.map(|sg| if sg < 1.5 { 0 } else { coarse_factor(sg).max(2).trailing_zeros() });
         let light = shift
             .iter()
             .map(|&sh| {
@@ -754,7 +755,7 @@ impl LayeredDefocus {
     }
 }
 
-/// The grid factor of a blur of σ ≥ 2 px: f = 2^⌊log2 σ⌋, at most 8.
+/// The grid factor of a blur of σ px: f = 2^⌊log2 σ⌋, at most 8 (a level's grid is at least 2).
 fn coarse_factor(sigma: f32) -> usize {
     (1usize << (sigma.log2().floor() as u32)).min(8)
 }
@@ -786,7 +787,7 @@ fn pow_whole(mut x: f32, mut n: u32) -> f32 {
     acc
 }
 
-/// A Gaussian blur of σ px (σ ≥ 2) on a grid coarser by `f`: `sums` holds the light of each
+/// A Gaussian blur of σ px (σ ≥ 1.5) on a grid coarser by `f`: `sums` holds the light of each
 /// block of f × f pixels of the `w` × `h` image; their means are blurred by σ_c with
 /// f² σ_c² + (f² − 1)/12 + f²/12 = σ² (the blocks' and the bilinear interpolation's own spread
 /// counted); [`add_interpolated`] takes them back to the pixels. Light is conserved up to the
@@ -948,21 +949,25 @@ mod tests {
         let pin = MovieOptions { aperture_na: 0.0, ..opts };
         let s = Sphere { center: [0.005, 0.002, 0.005], radius: 0.001, id: 0 };
         let f = render_frame(&[s], &cam, &pin, Focus::Depth(0.0), 0).unwrap();
-        assert_eq!(f.image.pixels().map(|p| p[0]).max().unwrap(), p0);
+        // (within a grey level: the highlight of the sphere at the wall lies up to 0.1 px of
+        // circle of confusion behind the focus)
+        assert!((i32::from(f.image.pixels().map(|p| p[0]).max().unwrap()) - i32::from(p0)).abs() <= 1);
     }
 
     #[test]
     fn light_is_shared_between_the_two_levels_about_its_circle_of_confusion() {
-        // levels 0, 1, 2, 4, 8, 16 px; the share keeps the second moment r²
+        // levels 0, 2, 4, 8, 16 px; the share keeps the second moment r²
         assert_eq!(level_split(0.0), (0, 0.0));
-        assert_eq!(level_split(0.5), (0, 0.25));
-        assert_eq!(level_split(1.0), (1, 0.0));
-        let (l, t) = level_split(1.5);
-        assert_eq!(l, 1);
-        assert!((t - 1.25 / 3.0).abs() < 1e-6, "{t}");
-        assert_eq!(level_split(3.0), (2, 5.0 / 12.0));
-        assert_eq!(level_split(16.0), (5, 0.0));
-        assert_eq!(level_split(40.0), (5, 0.0));
+        assert_eq!(level_split(0.5), (0, 0.0625));
+        assert_eq!(level_split(1.0), (0, 0.25));
+        assert_eq!(level_split(1.5), (0, 0.5625));
+        assert_eq!(level_split(2.0), (1, 0.0));
+        assert_eq!(level_split(3.0), (1, 5.0 / 12.0));
+        let (l, t) = level_split(6.0);
+        assert_eq!(l, 2);
+        assert!((t - 20.0 / 48.0).abs() < 1e-6, "{t}");
+        assert_eq!(level_split(16.0), (4, 0.0));
+        assert_eq!(level_split(40.0), (4, 0.0));
         for r in [0.3f32, 0.9, 1.7, 2.5, 5.0, 9.0, 15.9] {
             let (l, t) = level_split(r);
             let (a, b) = (COC_LEVELS_PX[l], COC_LEVELS_PX[l + 1]);
@@ -1032,13 +1037,13 @@ mod tests {
         assert!((normal_quantile(0.841_344_746) - 1.0).abs() < 1e-8);
         assert!((normal_quantile(1e-5) + 4.264_890_794).abs() < 1e-7);
         let q = normal_quantiles();
-        assert_eq!(q.len(), 1 << 16);
+        assert_eq!(q.len(), 1 << 12);
         assert!(q.windows(2).all(|p| p[0] < p[1]));
         assert!(q.iter().zip(q.iter().rev()).all(|(a, b)| (a + b).abs() < 1e-6));
         let var: f64 = q.iter().map(|&z| f64::from(z).powi(2)).sum::<f64>() / q.len() as f64;
-        // the tails beyond the extreme quantiles (4.33 σ) are cut
-        assert!((0.999..1.0).contains(&var), "{var}");
-        assert!((f64::from(q[q.len() - 1]) - 4.332).abs() < 0.01, "{}", q[q.len() - 1]);
+        // the tails beyond the extreme quantiles (3.67 σ) are cut
+        assert!((0.9995..1.0).contains(&var), "{var}");
+        assert!((f64::from(q[q.len() - 1]) - 3.668).abs() < 0.01, "{}", q[q.len() - 1]);
         // a flat field of 0.5 with σ 0.02: grey 127.5 ± 5.1 (and the quantisation's 1/12),
         // the same bytes for the same seed
         let cam = Camera::side(Container { lx: 0.02, ly: 0.01 }, [0.0, 0.02], 10_000.0).unwrap();
