@@ -660,7 +660,7 @@ struct LayeredDefocus {
 impl LayeredDefocus {
     fn new(w: usize, h: usize, sensor_sigma: f32, background: f32) -> LayeredDefocus {
         let sigmas = COC_LEVELS_PX.map(|r| (sensor_sigma * sensor_sigma + 0.5 * r * r).sqrt());
-        let shift = sigmas.map(|sg| if sg < 1.5 { 0 } else { coarse_factor(sg).max(2).trailing_zeros() });
+        let shift = sigmas.map(|sg| if sg < 1.5 { 0 } else { coarse_factor(sg).trailing_zeros() });
         let light = shift
             .iter()
             .map(|&sh| {
@@ -755,9 +755,9 @@ impl LayeredDefocus {
     }
 }
 
-/// The grid factor of a blur of σ px: f = 2^⌊log2 σ⌋, at most 8 (a level's grid is at least 2).
+/// The grid factor of a blur of σ px (σ ≥ 1.5): f = 2^⌊log2 σ⌋, at least 2 and at most 8.
 fn coarse_factor(sigma: f32) -> usize {
-    (1usize << (sigma.log2().floor() as u32)).min(8)
+    (1usize << (sigma.log2().floor() as u32)).clamp(2, 8)
 }
 
 /// `x^25` by the multiplications of [`pow_whole`] (the same bits), written out.
