@@ -911,7 +911,8 @@ fn validate(
     let is_large: Vec<bool> = species.iter().map(|&s| s == 0).collect();
     let stays = |in_layer: &dyn Fn(usize, usize) -> bool| layer_stays(n, &is_large, &z_of, in_layer);
     let (lx, ly) = (m.container.lx, m.container.ly);
-    let filmed = stays(&|k, i| pos[(k * np + i) * 3 + 1] - radius[i] <= layer_width_m);
+    let filmed_layer = |width_m: f64| stays(&|k, i| pos[(k * np + i) * 3 + 1] - radius[i] <= width_m);
+    let filmed = filmed_layer(layer_width_m);
     let four = stays(&|k, i| {
         let (x, y) = (pos[(k * np + i) * 3], pos[(k * np + i) * 3 + 1]);
         x.min(lx - x).min(y).min(ly - y) - radius[i] <= layer_width_m
@@ -976,6 +977,15 @@ fn validate(
         paired[1].len()
     );
     show("truth, every stay in the layer of the filmed wall", &t_filmed);
+    // how sharply the quantity itself is defined: the same truth with the layer's edge moved
+    let (narrow, wide) = (netv(&filmed_layer(0.9 * layer_width_m)), netv(&filmed_layer(1.1 * layer_width_m)));
+    println!(
+        "  the same with the layer 10 % narrower / wider: v_small {:.2} / {:.2} mm/s, v_large {:.2} / {:.2} mm/s",
+        narrow.mean_m_s[0] * 1e3,
+        wide.mean_m_s[0] * 1e3,
+        narrow.mean_m_s[1] * 1e3,
+        wide.mean_m_s[1] * 1e3
+    );
     show("truth, every stay in the layer of the four walls", &t_four);
     println!(
         "link means (Δz / Δt frame to frame, all phases): v_small {:.2} mm/s, v_large {:.2} mm/s",

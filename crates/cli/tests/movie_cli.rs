@@ -55,6 +55,11 @@ fn a_short_run_is_filmed_tracked_and_validated() {
         assert!(v.is_finite() && v.abs() < 1000.0, "{last}");
     }
     assert!(stdout.contains("truth, every stay in the layer of the four walls: v_small "), "{stdout}");
+    let band = stdout.lines().find(|l| l.contains("the layer 10 % narrower / wider: v_small ")).expect("the layer's band");
+    let values: Vec<f64> =
+        band.split(": ").nth(1).unwrap().split(['/', ',', ' ']).filter_map(|w| w.parse().ok()).collect();
+    assert_eq!(values.len(), 4, "{band}");
+    assert!(values.iter().all(|v| v.is_finite() && v.abs() < 1000.0), "{band}");
     let t = H5Reader::open(&tracks).unwrap();
     let v = t.read_vec::<f64>("wall_layer/mean_vertical_velocity_small").unwrap();
     assert!(v[0].is_finite() && v[0].abs() < 1.0, "{v:?} m/s");
