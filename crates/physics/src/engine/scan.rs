@@ -21,12 +21,11 @@ pub(super) trait Visitor {
 impl Engine {
     /// Walk the lists of the cells of `set` around `c` in `grid`, showing every particle in them
     /// to `v`. Where no row along any axis wraps or ends within reach, the runs are stretches at
-    /// fixed distances from the own cell's index. Else, where the x rows neither wrap nor end
-    /// within reach, each run of cells along x is
-    /// a stretch of `head`; so it is where they end at a closed x end, the run cut at the end
-    /// (the cells past it do not exist). Where they wrap, the cells go one by one through the row
-    /// tables. Either way the cells come in the same order (z, y, x), so a visitor sees the same
-    /// partners in the same order.
+    /// fixed distances from the own cell's index; in a grid without periodic axes, the same
+    /// stretches cut at the ends. Else (a periodic grid), where the x rows neither wrap nor end
+    /// within reach, each run of cells along x is a stretch of `head`; where they wrap, the cells
+    /// go one by one through the row tables. Either way the cells come in the same order (z, y,
+    /// x), so a visitor sees the same partners in the same order.
     #[inline(always)]
     pub(super) fn scan_region<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
         if set.interior(c) {
@@ -34,9 +33,7 @@ impl Engine {
         } else if grid.closed {
             self.scan_closed(grid, c, set, v);
         } else if c[0] >= set.reach[0] && (c[0] + set.reach[0]) < grid.n[0] as u32 {
-            self.scan_runs::<false, V>(grid, c, set, v);
-        } else if !grid.periodic[0] {
-            self.scan_runs::<true, V>(grid, c, set, v);
+            self.scan_runs(grid, c, set, v);
         } else {
             self.scan_offsets(grid, c, set, v);
         }
@@ -99,30 +96,19 @@ impl Engine {
         }
     }
 
-    /// The runs of `set` as stretches of `head`, cut at the closed x ends if `CUT`; of each run
-    /// only the cells that hold particles (by the occupancy bits), in order.
+    /// The runs of `set` as stretches of `head` (the x rows neither wrap nor end within reach);
+    /// of each run only the cells that hold particles (by the occupancy bits), in order.
     #[inline(always)]
-    fn scan_runs<const CUT: bool, V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
+    fn scan_runs<V: Visitor>(&self, grid: &Grid, c: [u32; 3], set: &CellSet, v: &mut V) {
         let (ry, rz) = (grid.rows(c[1], 1), grid.rows(c[2], 2));
         let (sy, sz) = (grid.shifts(c[1], 1), grid.shifts(c[2], 2));
         // Offset x of a run is cell c[0] + x − MAX_REACH, at stride 1 (the sum wraps below 0 and
         // back; a run is cut only where it is not inside the row).
         let x_base = (c[0] as u64).wrapping_sub(MAX_REACH as u64);
-        let last = grid.n[0] as u64 - 1;
         for run in &set.runs {
             // A row past a closed end is NONE, which puts the sum past the end of `head`.
             let row = ry[run.y as usize] as u64 + rz[run.z as usize] as u64;
-            let (x0, x1) = if CUT {
-                let (x0, x1) =
-                    (c[0] as i64 + run.x0 as i64 - MAX_REACH as i64, c[0] as i64 + run.x1 as i64 - MAX_REACH as i64);
-                let (x0, x1) = (x0.max(0), x1.min(last as i64));
-                if x0 > x1 {
-                    continue;
-                }
-                (x0 as u64, x1 as u64)
-            } else {
-                (x_base.wrapping_add(run.x0 as u64), x_base.wrapping_add(run.x1 as u64))
-            };
+            let (x0, x1) = (x_base.wrapping_add(run.x0 as u64), x_base.wrapping_add(run.x1 as u64));
             let first = (row + x0) as usize;
             if first >= grid.head.len() {
                 continue;
