@@ -91,7 +91,11 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
     let seed = std::process::id() as u64 | 1;
     let mut rng = seed;
     let (mut kills, mut resumed_from_checkpoint) = (0, 0);
-    for _ in 0..5 {
+    // the share of the uninterrupted run's time at which a life is killed; halved when a run
+    // finishes before three kills landed (the machine ran faster than when the reference was
+    // timed), the run then started over
+    let mut scale = 1.0;
+    for _ in 0..12 {
         resumed_from_checkpoint += usize::from(checkpoint.exists());
         let mut child = Command::new(env!("CARGO_BIN_EXE_granseg"))
             .args(["figures", "task", "--plan", plan, "--index", "0", "--checkpoint-every-s", "0"])
@@ -99,7 +103,7 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
             .spawn()
             .unwrap();
         // Between 15 % and 45 % of an uninterrupted run: each life gets further than the last.
-        let at = took.mul_f64(0.15 + 0.30 * (next(&mut rng) % 1000) as f64 / 1000.0);
+        let at = took.mul_f64(scale * (0.15 + 0.30 * (next(&mut rng) % 1000) as f64 / 1000.0));
         std::thread::sleep(at);
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap();
@@ -107,7 +111,11 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_same_bytes() {
         }
         child.wait().unwrap();
         if cache_file.exists() {
-            break;
+            if kills >= 3 {
+                break;
+            }
+            std::fs::remove_file(cache_file).unwrap();
+            (kills, resumed_from_checkpoint, scale) = (0, 0, scale * 0.5);
         }
     }
     assert!(kills >= 3, "only {kills} kills landed (seed {seed})");
