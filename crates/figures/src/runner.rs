@@ -237,13 +237,13 @@ pub fn film(name: &str, movie: &Film, validated: &Validated, seed: u64) -> Resul
         .ok_or_else(|| Error::Observer(format!("movie: no stage named {:?}", movie.stage())))?;
     let f = stage.frequency_hz;
     let d_large = validated.sample.d_large_m;
-    let step = 2.0 * std::f64::consts::PI * f * stage.amplitude_m / movie.fps;
+    let step = 2.0 * std::f64::consts::PI * f * stage.amplitude_m / movie.fps();
     if step > 0.5 * d_large {
         return Err(Error::Observer(format!(
             "movie: fps = {}: the plate moves {:.3} mm per frame, more than a large radius; at least {:.0} fps",
-            movie.fps,
+            movie.fps(),
             step * 1e3,
-            (movie.fps * step / (0.5 * d_large)).ceil()
+            (movie.fps() * step / (0.5 * d_large)).ceil()
         )));
     }
     let frames = recorder.frames();
@@ -278,9 +278,9 @@ pub fn film(name: &str, movie: &Film, validated: &Validated, seed: u64) -> Resul
     let s = camera.px_per_metre;
     let params =
         LinkParams { search_range_px: movie.search_range_small_radii * 0.5 * sizes.d_small * s, memory: movie.memory };
-    let w = movie.layer_width_m;
+    let w = movie.layer_width_m();
     let points = track_frames(&images, sizes, s, &options, CALIBRATION_GAP_FACTOR * w, &params)?;
-    let dt = 1.0 / movie.fps;
+    let dt = 1.0 / movie.fps();
     let span = DEFAULT_NET_CYCLES / f;
     let series = track_series(&points, s);
     let tracked = net_velocities(series.iter().map(|(c, p)| (*c, p.as_slice())), dt, span);

@@ -39,6 +39,11 @@ impl SidewallConvection {
         })
     }
 
+    /// Width of the layer (surface-to-wall gap), m.
+    pub fn layer_width_m(&self) -> f64 {
+        self.layer_width_m
+    }
+
     /// Mean vertical velocity in the layer per species (index `Species::index()`), in m/s;
     /// NaN if no particle of that species was ever in the layer.
     pub fn mean_vertical_velocity_m_s(&self) -> [f64; 2] {

@@ -34,14 +34,8 @@ pub fn default_movie_cycles(frequency_hz: f64) -> f64 {
 /// and the settings of the camera and the tracker that the figures film it with.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Film {
-    /// Frames per second.
-    pub fps: f64,
-    /// Cycles filmed.
-    pub cycles: f64,
     /// Pixels per d_L.
     pub px_per_d_large: f64,
-    /// Wall layer of the truth and of the detector's calibration (surface-to-wall gap), m.
-    pub layer_width_m: f64,
     /// Search range of the tracker's linker, in small radii.
     pub search_range_small_radii: f64,
     /// Frames a track may miss and still be continued.
@@ -65,7 +59,22 @@ impl Film {
         positive("movie", "px_per_d_large", px_per_d_large)?;
         crate::error::non_negative("movie", "layer_width_d_large", layer_width_m)?;
         let recorder = FrameRecorder::for_stage(stage, frequency_hz, duration_s, fps, cycles, layer_width_m)?;
-        Ok(Film { fps, cycles, px_per_d_large, layer_width_m, search_range_small_radii: 2.0, memory: 5, recorder })
+        Ok(Film { px_per_d_large, search_range_small_radii: 2.0, memory: 5, recorder })
+    }
+
+    /// Frames per second.
+    pub fn fps(&self) -> f64 {
+        self.recorder.fps
+    }
+
+    /// Cycles filmed.
+    pub fn cycles(&self) -> f64 {
+        self.recorder.cycles
+    }
+
+    /// Wall layer of the truth and of the detector's calibration (surface-to-wall gap), m.
+    pub fn layer_width_m(&self) -> f64 {
+        self.recorder.truth.layer_width_m()
     }
 
     /// The stage filmed.
@@ -108,8 +117,8 @@ impl Observer for Film {
 impl Datasets for Film {
     fn datasets(&self, prefix: &str) -> Vec<Dataset> {
         vec![
-            Dataset::scalar(&join(prefix, "fps"), "1/s", "frame rate of the movie", self.fps),
-            Dataset::scalar(&join(prefix, "cycles"), "1", "cycles filmed", self.cycles),
+            Dataset::scalar(&join(prefix, "fps"), "1/s", "frame rate of the movie", self.fps()),
+            Dataset::scalar(&join(prefix, "cycles"), "1", "cycles filmed", self.cycles()),
             Dataset::scalar(&join(prefix, "px_per_d_large"), "1", "pixels per d_L", self.px_per_d_large),
         ]
     }
@@ -135,6 +144,8 @@ pub struct RecordedFrame {
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FrameRecorder {
     stage: String,
+    fps: f64,
+    cycles: f64,
     interval_s: f64,
     /// Time from the stage's start to the first filmed frame, s.
     skip_s: f64,
@@ -174,6 +185,8 @@ impl FrameRecorder {
         let interval_s = 1.0 / fps;
         Ok(FrameRecorder {
             stage: stage.to_owned(),
+            fps,
+            cycles,
             interval_s,
             skip_s: (stage_cycles - cycles) / frequency_hz,
             start_s: None,

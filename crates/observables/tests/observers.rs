@@ -543,7 +543,7 @@ cycles = 1
     assert_eq!(out.counts, unfilmed.counts);
     let film = built[0].film().unwrap();
     assert_eq!(film.stage(), "measure");
-    assert_eq!((film.fps, film.cycles, film.memory), (1077.0, 2.0, 5));
+    assert_eq!((film.fps(), film.cycles(), film.memory), (1077.0, 2.0, 5));
     let frames = film.recorder().frames();
     let (start, end) = (out.stages[0].start_s, out.stages[0].end_s);
     assert!((frames.len() as f64 - 2.0 / 15.0 * 1077.0).abs() <= 1.0, "{} frames", frames.len());
