@@ -25,6 +25,7 @@ use granseg_imaging::track::{
 };
 use granseg_imaging::{Camera, Container, IdBuffer, Imperfections, SizeClass, Sizes, Sphere, View};
 use granseg_observables::FrameRecorder;
+use granseg_observables::frames::MAX_MOVIE_LAYER_WIDTH_D_LARGE;
 use granseg_physics::run::{NoCheckpoints, build_engine, run_engine};
 use granseg_physics::{Observer, RunConfig};
 use image::GrayImage;
@@ -175,8 +176,11 @@ pub fn movie(args: &MovieArgs) -> Result<()> {
     if !PX_PER_D_LARGE.contains(&args.px_per_dl) {
         return Err(usage(format!("--px-per-dl = {}: must be in [4, 200]", args.px_per_dl)));
     }
-    if !(args.layer_width_dl.is_finite() && args.layer_width_dl >= 0.0) {
-        return Err(usage(format!("--layer-width-dl = {}: must be finite and >= 0", args.layer_width_dl)));
+    if !(0.0..=MAX_MOVIE_LAYER_WIDTH_D_LARGE).contains(&args.layer_width_dl) {
+        return Err(usage(format!(
+            "--layer-width-dl = {}: must be in [0, {MAX_MOVIE_LAYER_WIDTH_D_LARGE}]",
+            args.layer_width_dl
+        )));
     }
     if validated.setup.boundary != granseg_physics::Lateral::Walls && view_of(args.view) == View::Side {
         return Err(usage(format!(
@@ -660,8 +664,8 @@ pub fn track(args: &TrackArgs) -> Result<()> {
     check_frame_rate(m.fps, m.frequency_hz, m.amplitude_m, m.sizes.d_large)
         .map_err(|e| usage(format!("{}: {e}", args.movie.display())))?;
     let layer_width_m = match args.layer_width_dl {
-        Some(w) if !(w.is_finite() && w >= 0.0) => {
-            return Err(usage(format!("--layer-width-dl = {w}: must be finite and >= 0")));
+        Some(w) if !(0.0..=MAX_MOVIE_LAYER_WIDTH_D_LARGE).contains(&w) => {
+            return Err(usage(format!("--layer-width-dl = {w}: must be in [0, {MAX_MOVIE_LAYER_WIDTH_D_LARGE}]")));
         }
         Some(w) => w * m.sizes.d_large,
         None => m.layer_width_m,

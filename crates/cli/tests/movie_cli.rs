@@ -138,6 +138,12 @@ fn a_file_of_the_wrong_layout_and_an_empty_wall_layer_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("empty wall layer: 0 links in 5 frames"), "{err}");
 
+    // a layer of the whole container is not a wall layer
+    let out = common::granseg(&["track", empty.to_str().unwrap(), "--validate", "--layer-width-dl", "1e3"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--layer-width-dl = 1000: must be in [0, 5]"), "{err}");
+
     // not an HDF5 file at all
     let text = dir.join("text.h5");
     std::fs::write(&text, "not hdf5").unwrap();

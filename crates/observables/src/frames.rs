@@ -24,6 +24,10 @@ use crate::error::{Error, positive};
 /// Default frame rate of a movie: the paper's Phantom camera, frames per second.
 pub const DEFAULT_MOVIE_FPS: f64 = 1077.0;
 
+/// Widest wall layer a movie takes, in d_L: its detector is calibrated on isolated spheres
+/// that far behind the wall at most (a layer of the whole bed is not a wall layer).
+pub const MAX_MOVIE_LAYER_WIDTH_D_LARGE: f64 = 5.0;
+
 /// Default cycles of a movie at `frequency_hz`: the paper's 6 cycles (15 Hz) or 30 (80 Hz),
 /// switching at 40 Hz.
 pub fn default_movie_cycles(frequency_hz: f64) -> f64 {

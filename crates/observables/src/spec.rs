@@ -423,7 +423,10 @@ impl ObserverSpec {
                 if !(px.is_finite() && (4.0..=200.0).contains(&px)) {
                     return Err(Error::invalid(kind, "px_per_d_large", px, "in [4, 200]"));
                 }
-                let w = non_negative(kind, "layer_width_d_large", s.layer_width_d_large.unwrap_or(0.5))?;
+                let w = s.layer_width_d_large.unwrap_or(0.5);
+                if !(0.0..=crate::frames::MAX_MOVIE_LAYER_WIDTH_D_LARGE).contains(&w) {
+                    return Err(Error::invalid(kind, "layer_width_d_large", w, "in [0, 5]"));
+                }
                 let sr = s.search_range_small_radii.unwrap_or(2.0);
                 if !(sr.is_finite() && sr > 0.0 && sr <= 4.0) {
                     return Err(Error::invalid(kind, "search_range_small_radii", sr, "in (0, 4]"));

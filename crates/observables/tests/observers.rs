@@ -502,6 +502,20 @@ fn observer_specs_build_or_name_the_bad_field() {
         "[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nsearch_range_small_radii = 5.0",
         Err(&["search_range_small_radii", "5"]),
     );
+    // a wall layer of the whole bed is not one: at most 5 d_L, as the message says
+    assert_eq!(granseg_observables::frames::MAX_MOVIE_LAYER_WIDTH_D_LARGE, 5.0);
+    check_spec(
+        "[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nlayer_width_d_large = 5.5",
+        Err(&["layer_width_d_large", "5.5", "in [0, 5]"]),
+    );
+    check_spec(
+        "[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nlayer_width_d_large = -0.1",
+        Err(&["layer_width_d_large", "-0.1"]),
+    );
+    check_spec(
+        "[[observer]]\nkind = \"movie\"\nstages = [\"m\"]\nlayer_width_d_large = 5.0",
+        Ok(Sampling::Interval { interval_s: 1.0 / 1077.0 }),
+    );
 }
 
 #[test]
