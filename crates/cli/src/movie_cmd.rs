@@ -583,6 +583,13 @@ fn read_movie(path: &Path) -> Result<(H5Reader, MovieFile)> {
             f("px_per_metre")
         )));
     }
+    let layer_dl = f("layer_width_m") / d_large;
+    if layer_dl > MAX_MOVIE_LAYER_WIDTH_D_LARGE {
+        return Err(bad(format!(
+            "`layer_width_m` = {} is {layer_dl} d_L: must be at most {MAX_MOVIE_LAYER_WIDTH_D_LARGE} (as `granseg movie --layer-width-dl`)",
+            f("layer_width_m")
+        )));
+    }
     let fps = f("fps");
     // the frames' times step by 1 / fps (to the rounding of the times written)
     if let Some(k) = time.windows(2).position(|p| ((p[1] - p[0]) * fps - 1.0).abs() > 1e-6) {

@@ -86,6 +86,11 @@ fn a_frame_rate_too_low_to_link_is_refused_before_the_run() {
 
 /// A movie file with every attribute `granseg track` reads, dark frames, and `layout`.
 fn write_dark_movie(path: &Path, layout: &str) {
+    write_dark_movie_with_layer(path, layout, 1.19e-3);
+}
+
+/// [`write_dark_movie`] with the wall layer `layer_width_m`.
+fn write_dark_movie_with_layer(path: &Path, layout: &str, layer_width_m: f64) {
     let (n, h, w) = (5usize, 40usize, 60usize);
     let f = H5Writer::create(path).unwrap();
     let root = f.root();
@@ -103,7 +108,7 @@ fn write_dark_movie(path: &Path, layout: &str) {
         ("d_small_m", 1.19e-3),
         ("container_lx_m", 0.025),
         ("container_ly_m", 0.025),
-        ("layer_width_m", 1.19e-3),
+        ("layer_width_m", layer_width_m),
         ("frequency_hz", 15.0),
         ("amplitude_m", 0.005),
         ("aperture_na", 0.18),
@@ -143,6 +148,14 @@ fn a_file_of_the_wrong_layout_and_an_empty_wall_layer_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--layer-width-dl = 1000: must be in [0, 5]"), "{err}");
+
+    // a movie file whose wall layer is the whole container (0.1 m, 42 d_L)
+    let wide = dir.join("wide.h5");
+    write_dark_movie_with_layer(&wide, "granseg movie 1", 0.1);
+    let out = common::granseg(&["track", wide.to_str().unwrap(), "--validate"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("`layer_width_m` = 0.1 is 42.0") && err.contains("must be at most 5"), "{err}");
 
     // not an HDF5 file at all
     let text = dir.join("text.h5");
