@@ -443,8 +443,14 @@ impl ObserverSpec {
             }
         };
         let name = name.clone().unwrap_or_else(|| kind.to_owned());
-        if name.is_empty() || name.contains('/') {
-            return Err(Error::invalid(kind, "name", format!("{name:?}"), "non-empty, without '/'"));
+        // an HDF5 group's name: not `.` or `..`, no '/' (the path separator), no NUL
+        if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\0']) {
+            return Err(Error::invalid(
+                kind,
+                "name",
+                format!("{name:?}"),
+                "non-empty, not \".\" or \"..\", without '/' or NUL",
+            ));
         }
         let stages = self.stages().cloned();
         if let Some(list) = &stages
