@@ -348,9 +348,20 @@ fn check_width(width_mm: Option<f64>) -> anyhow::Result<()> {
 
 /// Every sphere valid and no larger than the tube (a radius in mm written as metres would
 /// otherwise make a sphere wider than the image), and an image of at most [`MAX_PIXELS`].
-fn check_scene(input: &Path, spheres: &[Sphere], container: Container, camera: &Camera) -> anyhow::Result<()> {
+fn check_spheres(input: &Path, spheres: &[Sphere], container: Container) -> anyhow::Result<()> {
     for p in spheres {
         p.check().map_err(|e| UsageError(format!("{}: {e}", input.display())))?;
+        // a centre outside the tube (by more than the sphere's radius) is no sphere of this tube
+        for (axis, x, l) in [("x", p.center[0], container.lx), ("y", p.center[1], container.ly)] {
+            if !(-p.radius..=l + p.radius).contains(&x) {
+                return Err(UsageError(format!(
+                    "{}: sphere {} has {axis} = {x} m: outside the tube ({axis} in [0, {l}] m)",
+                    input.display(),
+                    p.id
+                ))
+                .into());
+            }
+        }
         if p.radius > 0.5 * container.lx.max(container.ly) {
             return Err(UsageError(format!(
                 "{}: sphere {} has radius_m = {}: must be at most half the tube width ({} m)",
@@ -362,6 +373,11 @@ fn check_scene(input: &Path, spheres: &[Sphere], container: Container, camera: &
             .into());
         }
     }
+    Ok(())
+}
+
+/// The image of `camera` is small enough to render.
+fn check_image(camera: &Camera) -> anyhow::Result<()> {
     let pixels = camera.width as f64 * camera.height as f64;
     if pixels > MAX_PIXELS {
         return Err(UsageError(format!(
@@ -391,16 +407,23 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let spheres = &input.spheres;
     let default_scale = if matches!(args.view, ViewArg::Side) { 24.0 } else { 40.0 };
     let s = sizes.px_per_metre(args.imaging.px_per_dl.unwrap_or(default_scale));
+    check_spheres(&args.input, spheres, container)?;
     let camera = match args.view {
-        ViewArg::Top => Camera::top(container, s)?,
-        ViewArg::Bottom => Camera::bottom(container, s)?,
+        ViewArg::Top => Camera::top(container, s),
+        ViewArg::Bottom => Camera::bottom(container, s),
         ViewArg::Side => {
             let top = spheres.iter().map(|p| p.center[2] + p.radius).fold(0.0, f64::max);
             let z_max = args.z_max_mm.map_or(top, |z| z * 1e-3);
-            Camera::side(container, [args.z_min_mm * 1e-3, z_max], s)?
+            Camera::side(container, [args.z_min_mm * 1e-3, z_max], s)
         }
-    };
-    check_scene(&args.input, spheres, container, &camera)?;
+    }
+    .map_err(|e| {
+        UsageError(format!(
+            "{}: {e} (lower --px-per-dl, or --z-max-mm for a side view)",
+            args.input.display()
+        ))
+    })?;
+    check_image(&camera)?;
     let options = args.noise.options(args.imaging.blur);
     let t = std::time::Instant::now();
     let r = render_view(spheres, &camera, &options)?;

@@ -117,6 +117,21 @@ fn render_and_count_refuse_options_and_inputs_out_of_range() {
     let big = dir.join("big.csv");
     std::fs::write(&big, "x_m,y_m,z_m,radius_m,id\n0.01,0.01,0.01,1.19,0\n").unwrap();
     assert_usage_error(&granseg(&["render", s(&big), "-o", s(&dir.join("b.png"))]), "radius_m = 1.19");
+    // A sphere outside the tube, and one 1000 m above the bed in focus (once a hang: the bed
+    // behind it spread over circles of confusion of 84 000 px, pixel by pixel).
+    let outside = dir.join("outside.csv");
+    std::fs::write(&outside, "x_m,y_m,z_m,radius_m,id\n0.01,0.01,0.001,0.0006,0\n0.5,0.005,0.001,0.0012,1\n").unwrap();
+    assert_usage_error(&granseg(&["render", s(&outside), "-o", s(&dir.join("b.png"))]), "sphere 1 has x = 0.5 m");
+    let high = dir.join("high.csv");
+    let mut text = String::from("x_m,y_m,z_m,radius_m,id\n0.0125,0.0125,1000,0.0012,0\n");
+    for k in 0..60 {
+        text += &format!("{},{},0.001,0.0006,{}\n", 0.002 + 0.003 * (k % 8) as f64, 0.002 + 0.003 * (k / 8) as f64, k + 1);
+    }
+    std::fs::write(&high, text).unwrap();
+    let o = granseg(&["render", s(&high), "-o", s(&dir.join("h.png"))]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = granseg(&["render", s(&high), "--view", "side", "-o", s(&dir.join("h.png"))]);
+    assert_usage_error(&o, "image size (px)");
     // A blur of 1e6 px (once a hang in render and count).
     assert_usage_error(&granseg(&["render", s(&csv), "-o", s(&dir.join("b.png")), "--blur=1e6"]), "--blur = 1000000");
     assert_usage_error(&granseg(&["count", s(&point), s(&diffuse), "--blur=1e6"]), "--blur = 1000000");

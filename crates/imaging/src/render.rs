@@ -638,15 +638,25 @@ fn lit_fraction(
     if total > 0.0 { free / total } else { 1.0 }
 }
 
+/// Circles of confusion up to this radius (pixels) are spread pixel by pixel; wider ones (a
+/// sphere far in front of the rest: the focus on it, the rest far behind) row by row, at a cost
+/// that grows with the radius instead of its square.
+const DEFOCUS_DIRECT_MAX_RADIUS_PX: f32 = 16.0;
+
 /// Depth of field: every pixel's value spread uniformly over its circle of confusion (radius
-/// `radius_px[k]`, at least the pixel itself), normalised by the weights received.
+/// `radius_px[k]`, at least the pixel itself, at most the image's width plus its height, which
+/// covers the image from anywhere), normalised by the weights received.
 fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
     let mut sum = vec![0.0f32; w * h];
     let mut weight = vec![0.0f32; w * h];
+    // the wide circles' row spans, as differences along each row (w + 1 per row)
+    let mut span_sum: Vec<f32> = Vec::new();
+    let mut span_weight: Vec<f32> = Vec::new();
+    let widest = (w + h) as f32;
     for j in 0..h {
         for i in 0..w {
             let k = j * w + i;
-            let r = radius_px[k];
+            let r = radius_px[k].min(widest);
             if r < 0.5 {
                 sum[k] += values[k];
                 weight[k] += 1.0;
@@ -656,6 +666,38 @@ fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
             let r2 = r * r;
             let a = 1.0 / (std::f32::consts::PI * r2).max(1.0);
             let v = values[k] * a;
+            if r > DEFOCUS_DIRECT_MAX_RADIUS_PX {
+                if span_sum.is_empty() {
+                    span_sum = vec![0.0; (w + 1) * h];
+                    span_weight = vec![0.0; (w + 1) * h];
+                }
+                for dj in -ri..=ri {
+                    let y = j as i64 + dj;
+                    if y < 0 || y >= h as i64 {
+                        continue;
+                    }
+                    // the half width of the row: the largest di with di² + dj² <= r² (as below)
+                    let inside = |di: i64| ((di * di + dj * dj) as f32) <= r2;
+                    if !inside(0) {
+                        continue;
+                    }
+                    let mut hw = (r2 - (dj * dj) as f32).max(0.0).sqrt() as i64;
+                    while inside(hw + 1) {
+                        hw += 1;
+                    }
+                    while !inside(hw) {
+                        hw -= 1;
+                    }
+                    let x0 = (i as i64 - hw).max(0) as usize;
+                    let x1 = (i as i64 + hw).min(w as i64 - 1) as usize;
+                    let row = y as usize * (w + 1);
+                    span_sum[row + x0] += v;
+                    span_sum[row + x1 + 1] -= v;
+                    span_weight[row + x0] += a;
+                    span_weight[row + x1 + 1] -= a;
+                }
+                continue;
+            }
             for dj in -ri..=ri {
                 let y = j as i64 + dj;
                 if y < 0 || y >= h as i64 {
@@ -669,6 +711,17 @@ fn defocus(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
                         weight[q] += a;
                     }
                 }
+            }
+        }
+    }
+    if !span_sum.is_empty() {
+        for j in 0..h {
+            let (mut s_run, mut w_run) = (0.0f32, 0.0f32);
+            for i in 0..w {
+                s_run += span_sum[j * (w + 1) + i];
+                w_run += span_weight[j * (w + 1) + i];
+                sum[j * w + i] += s_run;
+                weight[j * w + i] += w_run;
             }
         }
     }
@@ -926,6 +979,52 @@ pub(crate) fn gaussian_blur(values: &[f32], w: usize, h: usize, sigma: f32) -> V
 mod tests {
     use super::*;
     use image::{ImageBuffer, Luma};
+
+    /// The depth of field pixel by pixel, for every radius: what [`defocus`] computes.
+    fn defocus_by_pixel(values: &[f32], radius_px: &[f32], w: usize, h: usize) -> Vec<f32> {
+        let mut sum = vec![0.0f32; w * h];
+        let mut weight = vec![0.0f32; w * h];
+        for j in 0..h {
+            for i in 0..w {
+                let k = j * w + i;
+                let r = radius_px[k];
+                if r < 0.5 {
+                    sum[k] += values[k];
+                    weight[k] += 1.0;
+                    continue;
+                }
+                let (ri, r2) = (r.ceil() as i64, r * r);
+                let a = 1.0 / (std::f32::consts::PI * r2).max(1.0);
+                for dj in -ri..=ri {
+                    for di in -ri..=ri {
+                        let (x, y) = (i as i64 + di, j as i64 + dj);
+                        if x >= 0 && y >= 0 && x < w as i64 && y < h as i64 && (di * di + dj * dj) as f32 <= r2 {
+                            sum[y as usize * w + x as usize] += values[k] * a;
+                            weight[y as usize * w + x as usize] += a;
+                        }
+                    }
+                }
+            }
+        }
+        sum.iter().zip(&weight).map(|(s, w)| if *w > 0.0 { s / w } else { 0.0 }).collect()
+    }
+
+    #[test]
+    fn wide_circles_of_confusion_spread_as_pixel_by_pixel_and_the_widest_cover_the_image() {
+        let (w, h) = (40, 30);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let values: Vec<f32> = (0..w * h).map(|_| rng.random::<f32>()).collect();
+        // radii on both sides of the row-by-row threshold, and fractional ones
+        let radius: Vec<f32> = (0..w * h).map(|_| 45.0 * rng.random::<f32>()).collect();
+        let (fast, slow) = (defocus(&values, &radius, w, h), defocus_by_pixel(&values, &radius, w, h));
+        let worst = fast.iter().zip(&slow).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-5, "largest difference {worst}");
+        // a circle of confusion of 1e30 px (a sphere 1000 m above the bed, in focus) covers the
+        // image from every pixel: every pixel shows the mean, at once
+        let mean = values.iter().sum::<f32>() / values.len() as f32;
+        let out = defocus(&values, &vec![1e30; w * h], w, h);
+        assert!(out.iter().all(|v| (v - mean).abs() < 1e-4), "{:?} against {mean}", &out[..4]);
+    }
 
     #[test]
     fn rasterise_covers_the_pixels_whose_centre_lies_in_a_disk() {
