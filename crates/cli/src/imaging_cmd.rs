@@ -243,11 +243,36 @@ fn read_run_file(path: &Path) -> anyhow::Result<Input> {
         let d: Vec<f64> = radius.iter().zip(&species).filter(|(_, s)| **s == sp).map(|(r, _)| 2.0 * r).collect();
         (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64)
     };
-    let width = r
-        .attr_str("/", "config_toml")
-        .ok()
-        .and_then(|t| granseg_physics::RunConfig::from_toml(&t).ok())
-        .map(|c| c.container.width_mm * 1e-3);
+    let config = r.attr_str("/", "config_toml").ok().and_then(|t| granseg_physics::RunConfig::from_toml(&t).ok());
+    let width = config.as_ref().map(|c| c.container.width_mm * 1e-3);
+    // the final state lies in the run's tube: within its walls (a periodic run's centres may be
+    // unwrapped), below its top and above the plate's lowest reach
+    if let Some(c) = &config {
+        let (w, height) = (c.container.width_mm * 1e-3, c.container.height_mm * 1e-3);
+        for p in &spheres {
+            p.check().map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+            let walls = c.container.lateral == granseg_physics::Lateral::Walls;
+            for (axis, x) in [("x", p.center[0]), ("y", p.center[1])] {
+                if walls && !(-p.radius..=w + p.radius).contains(&x) {
+                    return Err(UsageError(format!(
+                        "{}: final state: particle {} has {axis} = {x} m, outside the tube ({axis} in [0, {w}] m)",
+                        path.display(),
+                        p.id
+                    ))
+                    .into());
+                }
+            }
+            if !(-height..=height + p.radius).contains(&p.center[2]) {
+                return Err(UsageError(format!(
+                    "{}: final state: particle {} has z = {} m, outside the tube (z in [-{height}, {height}] m)",
+                    path.display(),
+                    p.id,
+                    p.center[2]
+                ))
+                .into());
+            }
+        }
+    }
     Ok(Input { spheres, diameters: [mean_d(0), mean_d(1)], width })
 }
 
@@ -561,7 +586,8 @@ fn validate(args: &CountArgs, run: &Path) -> anyhow::Result<()> {
         &options,
         &HeightRule::default(),
         args.min_disk,
-    )?;
+    )
+    .map_err(|e| UsageError(format!("{}: {e}", run.display())))?;
     println!(
         "{}: final state, {} spheres, tube {:.2} mm, {px_per_dl} px per d_L",
         run.display(),

@@ -158,6 +158,32 @@ fn render_and_count_refuse_options_and_inputs_out_of_range() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A run file whose final state has a particle outside its tube (1000 m above the plate, or
+/// beyond a wall) is refused by `render` and `count --validate`, naming the particle; before,
+/// the top view hung and `count --validate` reported the height rule's counts as success.
+#[test]
+fn a_final_state_outside_the_tube_is_refused() {
+    let dir = scratch("outside");
+    for (name, bad) in [("high", [0.0125, 0.0125, 1000.0]), ("beyond", [0.03, 0.0125, 0.001])] {
+        let run = dir.join(format!("{name}.h5"));
+        let w = granseg_h5::H5Writer::create(&run).unwrap();
+        let root = w.root();
+        root.attr_str("config_toml", SHORT).unwrap();
+        let fs = w.group("final_state").unwrap();
+        let position = [bad[0], bad[1], bad[2], 0.010, 0.010, 0.0006];
+        fs.dataset_shaped("position", &position[..], &[2, 3], "m").unwrap();
+        fs.dataset("radius", &[1.19e-3, 0.595e-3][..], "m").unwrap();
+        fs.dataset("species", &[0u8, 1][..], "1").unwrap();
+        drop(fs);
+        drop(root);
+        w.finish().unwrap();
+        let axis = if name == "high" { "z = 1000 m" } else { "x = 0.03 m" };
+        assert_usage_error(&granseg(&["render", s(&run), "-o", s(&dir.join("x.png"))]), axis);
+        assert_usage_error(&granseg(&["count", "--validate", s(&run)]), axis);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `strace -e inject=SYSCALL:signal=SIGKILL:when=N` kills the run at the N-th call of each
 /// write step (every `pwrite64` of HDF5, `fsync`, `close`, `rename`); afterwards the run file and
 /// the checkpoint are each either absent or byte for byte those of the uninterrupted run.
