@@ -245,33 +245,12 @@ fn read_run_file(path: &Path) -> anyhow::Result<Input> {
     };
     let config = r.attr_str("/", "config_toml").ok().and_then(|t| granseg_physics::RunConfig::from_toml(&t).ok());
     let width = config.as_ref().map(|c| c.container.width_mm * 1e-3);
-    // the final state lies in the run's tube: within its walls (a periodic run's centres may be
-    // unwrapped), below its top and above the plate's lowest reach
+    // the final state lies in the run's tube: within its walls (periodic sides have none),
+    // below its top and as far below the plate
     if let Some(c) = &config {
         let (w, height) = (c.container.width_mm * 1e-3, c.container.height_mm * 1e-3);
-        for p in &spheres {
-            p.check().map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
-            let walls = c.container.lateral == granseg_physics::Lateral::Walls;
-            for (axis, x) in [("x", p.center[0]), ("y", p.center[1])] {
-                if walls && !(-p.radius..=w + p.radius).contains(&x) {
-                    return Err(UsageError(format!(
-                        "{}: final state: particle {} has {axis} = {x} m, outside the tube ({axis} in [0, {w}] m)",
-                        path.display(),
-                        p.id
-                    ))
-                    .into());
-                }
-            }
-            if !(-height..=height + p.radius).contains(&p.center[2]) {
-                return Err(UsageError(format!(
-                    "{}: final state: particle {} has z = {} m, outside the tube (z in [-{height}, {height}] m)",
-                    path.display(),
-                    p.id,
-                    p.center[2]
-                ))
-                .into());
-            }
-        }
+        let walls = (c.container.lateral == granseg_physics::Lateral::Walls).then_some([w, w]);
+        check_in_tube(path, &spheres, walls, Some([-height, height]))?;
     }
     Ok(Input { spheres, diameters: [mean_d(0), mean_d(1)], width })
 }
@@ -373,20 +352,37 @@ fn check_width(width_mm: Option<f64>) -> anyhow::Result<()> {
 
 /// Every sphere valid and no larger than the tube (a radius in mm written as metres would
 /// otherwise make a sphere wider than the image), and an image of at most [`MAX_PIXELS`].
-fn check_spheres(input: &Path, spheres: &[Sphere], container: Container) -> anyhow::Result<()> {
+/// Every sphere of `spheres` is finite and lies in the tube, its centre at most its radius
+/// beyond the walls `walls` (the sides along x and y, from 0) and the heights `heights` (z)
+/// where they are given: a centre beyond them is no sphere of this tube.
+fn check_in_tube(
+    input: &Path,
+    spheres: &[Sphere],
+    walls: Option<[f64; 2]>,
+    heights: Option<[f64; 2]>,
+) -> anyhow::Result<()> {
     for p in spheres {
         p.check().map_err(|e| UsageError(format!("{}: {e}", input.display())))?;
-        // a centre outside the tube (by more than the sphere's radius) is no sphere of this tube
-        for (axis, x, l) in [("x", p.center[0], container.lx), ("y", p.center[1], container.ly)] {
-            if !(-p.radius..=l + p.radius).contains(&x) {
+        let lateral = walls.map(|[lx, ly]| [("x", p.center[0], 0.0, lx), ("y", p.center[1], 0.0, ly)]);
+        let vertical = heights.map(|[lo, hi]| ("z", p.center[2], lo, hi));
+        for (axis, x, lo, hi) in lateral.into_iter().flatten().chain(vertical) {
+            if !(lo - p.radius..=hi + p.radius).contains(&x) {
                 return Err(UsageError(format!(
-                    "{}: sphere {} has {axis} = {x} m: outside the tube ({axis} in [0, {l}] m)",
+                    "{}: sphere {} has {axis} = {x} m: outside the tube ({axis} in [{lo}, {hi}] m)",
                     input.display(),
                     p.id
                 ))
                 .into());
             }
         }
+    }
+    Ok(())
+}
+
+/// The spheres of `render`'s input: in the tube of `container`, none wider than half of it.
+fn check_spheres(input: &Path, spheres: &[Sphere], container: Container) -> anyhow::Result<()> {
+    check_in_tube(input, spheres, Some([container.lx, container.ly]), None)?;
+    for p in spheres {
         if p.radius > 0.5 * container.lx.max(container.ly) {
             return Err(UsageError(format!(
                 "{}: sphere {} has radius_m = {}: must be at most half the tube width ({} m)",
@@ -443,10 +439,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         }
     }
     .map_err(|e| {
-        UsageError(format!(
-            "{}: {e} (lower --px-per-dl, or --z-max-mm for a side view)",
-            args.input.display()
-        ))
+        UsageError(format!("{}: {e} (lower --px-per-dl, or --z-max-mm for a side view)", args.input.display()))
     })?;
     check_image(&camera)?;
     let options = args.noise.options(args.imaging.blur);

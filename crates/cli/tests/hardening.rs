@@ -125,7 +125,8 @@ fn render_and_count_refuse_options_and_inputs_out_of_range() {
     let high = dir.join("high.csv");
     let mut text = String::from("x_m,y_m,z_m,radius_m,id\n0.0125,0.0125,1000,0.0012,0\n");
     for k in 0..60 {
-        text += &format!("{},{},0.001,0.0006,{}\n", 0.002 + 0.003 * (k % 8) as f64, 0.002 + 0.003 * (k / 8) as f64, k + 1);
+        text +=
+            &format!("{},{},0.001,0.0006,{}\n", 0.002 + 0.003 * (k % 8) as f64, 0.002 + 0.003 * (k / 8) as f64, k + 1);
     }
     std::fs::write(&high, text).unwrap();
     let o = granseg(&["render", s(&high), "-o", s(&dir.join("h.png"))]);

@@ -55,7 +55,8 @@ fn a_short_run_is_filmed_tracked_and_validated() {
         assert!(v.is_finite() && v.abs() < 1000.0, "{last}");
     }
     assert!(stdout.contains("truth, every stay in the layer of the four walls: v_small "), "{stdout}");
-    let band = stdout.lines().find(|l| l.contains("the layer 10 % narrower / wider: v_small ")).expect("the layer's band");
+    let band =
+        stdout.lines().find(|l| l.contains("the layer 10 % narrower / wider: v_small ")).expect("the layer's band");
     let values: Vec<f64> =
         band.split(": ").nth(1).unwrap().split(['/', ',', ' ']).filter_map(|w| w.parse().ok()).collect();
     assert_eq!(values.len(), 4, "{band}");
