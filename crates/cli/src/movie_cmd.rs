@@ -176,12 +176,7 @@ pub fn movie(args: &MovieArgs) -> Result<()> {
     if !PX_PER_D_LARGE.contains(&args.px_per_dl) {
         return Err(usage(format!("--px-per-dl = {}: must be in [4, 200]", args.px_per_dl)));
     }
-    if !(0.0..=MAX_MOVIE_LAYER_WIDTH_D_LARGE).contains(&args.layer_width_dl) {
-        return Err(usage(format!(
-            "--layer-width-dl = {}: must be in [0, {MAX_MOVIE_LAYER_WIDTH_D_LARGE}]",
-            args.layer_width_dl
-        )));
-    }
+    check_layer_width_dl(args.layer_width_dl)?;
     if validated.setup.boundary != granseg_physics::Lateral::Walls && view_of(args.view) == View::Side {
         return Err(usage(format!(
             "{}: container.lateral is not \"walls\": a side view needs a side wall",
@@ -491,6 +486,15 @@ type AttributeRange = (&'static str, fn(f64) -> bool, &'static str);
 /// `px_per_metre` · `d_large_m`).
 const PX_PER_D_LARGE: std::ops::RangeInclusive<f64> = 4.0..=200.0;
 
+/// `--layer-width-dl` (of `movie` and `track`) in its range, [0, MAX_MOVIE_LAYER_WIDTH_D_LARGE].
+fn check_layer_width_dl(w: f64) -> Result<f64> {
+    if (0.0..=MAX_MOVIE_LAYER_WIDTH_D_LARGE).contains(&w) {
+        Ok(w)
+    } else {
+        Err(usage(format!("--layer-width-dl = {w}: must be in [0, {MAX_MOVIE_LAYER_WIDTH_D_LARGE}]")))
+    }
+}
+
 /// The range of the movie attribute `name`.
 fn attribute_range(name: &str) -> AttributeRange {
     *MOVIE_ATTRIBUTES.iter().find(|a| a.0 == name).expect("a movie attribute")
@@ -671,10 +675,7 @@ pub fn track(args: &TrackArgs) -> Result<()> {
     check_frame_rate(m.fps, m.frequency_hz, m.amplitude_m, m.sizes.d_large)
         .map_err(|e| usage(format!("{}: {e}", args.movie.display())))?;
     let layer_width_m = match args.layer_width_dl {
-        Some(w) if !(0.0..=MAX_MOVIE_LAYER_WIDTH_D_LARGE).contains(&w) => {
-            return Err(usage(format!("--layer-width-dl = {w}: must be in [0, {MAX_MOVIE_LAYER_WIDTH_D_LARGE}]")));
-        }
-        Some(w) => w * m.sizes.d_large,
+        Some(w) => check_layer_width_dl(w)? * m.sizes.d_large,
         None => m.layer_width_m,
     };
     let s = m.camera.px_per_metre;
